@@ -46,53 +46,25 @@ struct Args {
     double spacing_mm = 1.0;
 };
 
-double number(const std::string &opt, const std::string &v) {
-    try {
-        std::size_t used = 0;
-        const double d = std::stod(v, &used);
-        if (used != v.size() || !std::isfinite(d)) throw std::invalid_argument(v);
-        return d;
-    } catch (const std::exception &) {
-        throw UsageError("option " + opt + " takes a number, not '" + v + "'");
-    }
-}
-
-Args parse(const std::vector<std::string> &a) {
+Args parse(const std::vector<std::string> &argv) {
+    const Options o(std::vector<std::string>(argv.begin() + 1, argv.end()),
+                    {"--output", "--png", "--model", "--arm", "--arm-base", "--depth", "--spacing", "--assembly"},
+                    {"--exhaustive", "--suggest", "--trace"}, {{"-o", "--output"}});
     Args r;
-    std::vector<std::string> pos;
-    for (std::size_t i = 1; i < a.size(); ++i) {
-        const std::string &s = a[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= a.size()) throw UsageError("option " + s + " needs a value");
-            return a[++i];
-        };
-        if (s == "-o" || s == "--output") r.out = value();
-        else if (s == "--png") r.png = value();
-        else if (s == "--model") r.model = value();
-        else if (s == "--arm") r.arm = value();
-        else if (s == "--exhaustive") r.exhaustive = true;
-        else if (s == "--suggest") r.suggest = true;
-        else if (s == "--trace") r.trace = true;
-        else if (s == "--depth") r.depth = static_cast<int>(number(s, value()));
-        else if (s == "--assembly") r.assembly = static_cast<int>(number(s, value()));
-        else if (s == "--spacing") r.spacing_mm = number(s, value());
-        else if (s == "--arm-base") {
-            const std::string v = value();
-            std::vector<double> xs;
-            std::size_t start = 0;
-            while (start <= v.size()) {
-                const auto comma = v.find(',', start);
-                xs.push_back(number(s, v.substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
-                if (comma == std::string::npos) break;
-                start = comma + 1;
-            }
-            if (xs.size() != 3) throw UsageError("--arm-base takes X,Y,THETA (mm, mm, rad)");
-            r.base = Eigen::Vector3d(xs[0], xs[1], xs[2]);
-        } else if (!s.empty() && s[0] == '-') throw UsageError("unknown option " + s);
-        else pos.push_back(s);
-    }
-    if (pos.size() != 1) throw UsageError("expected one SPEC (a spec file or a scene folder)");
-    r.spec = pos[0];
+    if (o.help()) return r;
+    if (o.positional().size() != 1) throw UsageError("expected one SPEC (a spec file or a scene folder)");
+    r.spec = o.positional().front();
+    r.out = o.get("--output").value_or("");
+    r.png = o.get("--png").value_or("");
+    r.model = o.get("--model").value_or("");
+    r.arm = o.get("--arm").value_or("");
+    r.base = arm_base_option(o);
+    r.exhaustive = o.flag("--exhaustive");
+    r.suggest = o.flag("--suggest");
+    r.trace = o.flag("--trace");
+    r.depth = static_cast<int>(o.integer("--depth").value_or(2));
+    r.assembly = static_cast<int>(o.integer("--assembly").value_or(0));
+    r.spacing_mm = o.number("--spacing").value_or(1.0);
     if (r.out.empty() && !r.suggest) throw UsageError("missing -o plan.json");
     if (r.depth < 0 || r.depth > 6) throw UsageError("--depth is 0..6");
     if (!(r.spacing_mm >= 0.1 && r.spacing_mm <= 10)) throw UsageError("--spacing is 0.1..10 mm");
@@ -100,13 +72,11 @@ Args parse(const std::vector<std::string> &a) {
 }
 
 int run(const std::vector<std::string> &argv) {
-    for (const auto &s : argv) {
-        if (s == "--help" || s == "-h") {
-            std::printf("%s", kHelp);
-            return 0;
-        }
-    }
     const Args a = parse(argv);
+    if (a.spec.empty()) {  // --help
+        std::printf("%s", kHelp);
+        return 0;
+    }
     const Planning planning = load_planning(a.arm, a.model);
     const double spacing = a.spacing_mm / 1000.0, fw = planning.arm.gripper.finger_width;
 

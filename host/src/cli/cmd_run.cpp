@@ -263,13 +263,7 @@ int run(const std::vector<std::string> &args) {
     PlanOptions po;
     po.depth = static_cast<int>(o.integer("--depth").value_or(2));
     if (po.depth < 0 || po.depth > 6) throw UsageError("--depth is 0..6");
-    if (auto b = o.get("--arm-base")) {
-        std::vector<double> v;
-        std::stringstream ss(*b);
-        for (std::string item; std::getline(ss, item, ',');) v.push_back(Options::parse_number("--arm-base", item));
-        if (v.size() != 3) throw UsageError("--arm-base takes X,Y,THETA (mm, mm, rad)");
-        po.base = Eigen::Vector3d(v[0], v[1], v[2]);
-    }
+    po.base = arm_base_option(o);
     const int64_t plan_id = o.integer("--plan-id").value_or(
         std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
 

@@ -70,10 +70,22 @@ double Options::parse_number(const std::string &what, const std::string &text) {
     return v;
 }
 
+std::vector<double> Options::parse_list(const std::string &what, const std::string &text, std::size_t n,
+                                        const std::string &form) {
+    std::vector<double> v;
+    for (std::size_t start = 0;;) {
+        const auto comma = text.find(',', start);
+        v.push_back(parse_number(what, text.substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    if (v.size() != n) throw UsageError(what + " '" + text + "' is not " + form);
+    return v;
+}
+
 std::pair<double, double> Options::parse_pair(const std::string &what, const std::string &text) {
-    const auto comma = text.find(',');
-    if (comma == std::string::npos) throw UsageError(what + " '" + text + "' is not two numbers A,B");
-    return {parse_number(what, text.substr(0, comma)), parse_number(what, text.substr(comma + 1))};
+    const auto v = parse_list(what, text, 2, "two numbers A,B");
+    return {v[0], v[1]};
 }
 
 std::optional<double> Options::number(const std::string &name) const {

@@ -38,6 +38,9 @@ public:
     const std::vector<std::string> &positional() const { return positional_; }
 
     static double parse_number(const std::string &what, const std::string &text);
+    // "A,B,..." -> exactly n numbers (UsageError naming `what` and the expected form otherwise).
+    static std::vector<double> parse_list(const std::string &what, const std::string &text, std::size_t n,
+                                          const std::string &form);
     // "U,V" -> two numbers.
     static std::pair<double, double> parse_pair(const std::string &what, const std::string &text);
 

@@ -58,4 +58,11 @@ std::string no_plan_message(const assembly::Scene &scene, const planner::Result 
     return "no assembly plan for " + scene.id + " (" + result.failure + "); try --trace, --depth, --arm-base";
 }
 
+std::optional<Eigen::Vector3d> arm_base_option(const Options &o) {
+    const auto b = o.get("--arm-base");
+    if (!b) return std::nullopt;
+    const auto v = Options::parse_list("--arm-base", *b, 3, "X,Y,THETA (mm, mm, rad)");
+    return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
 }  // namespace brace::cli

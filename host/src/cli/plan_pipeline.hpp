@@ -10,6 +10,7 @@
 #include "brace/assembly.hpp"
 #include "brace/learn.hpp"
 #include "brace/planner.hpp"
+#include "options.hpp"
 
 namespace brace::cli {
 
@@ -30,6 +31,9 @@ struct PlanOptions {
     bool exhaustive = false;
     std::optional<Eigen::Vector3d> base;  // x mm, y mm, theta rad; none: automatic placement
 };
+
+// --arm-base X,Y,TH (mm, mm, rad) of brace plan and brace run; none when the option is absent.
+std::optional<Eigen::Vector3d> arm_base_option(const Options &o);
 
 struct Planned {
     planner::Problem problem;
