@@ -273,8 +273,9 @@ def test_stop_mid_plan_halts_the_arm_and_reports_failed(daemon: Daemon, bus: Bus
     assert at(bus.get("BRACE_ARM_STATE", t0)[-1], rest.position, 0.02)
 
 
-def test_daemon_restart_mid_plan_resumes_nothing(link: Path, url: str, bus: Bus) -> None:
-    first = Daemon(str(link), url)
+def test_daemon_restart_mid_plan_resumes_nothing(link: Path, url: str, bus: Bus, tmp_path: Path) -> None:
+    ledger = str(tmp_path / "plan_ledger")
+    first = Daemon(str(link), url, "--ledger", ledger)
     try:
         wait_ready(bus)
         bus.publish("BRACE_PLAN", make_plan(4004, LONG + ZIGZAG[:2], min_duration=3.0))
@@ -282,7 +283,7 @@ def test_daemon_restart_mid_plan_resumes_nothing(link: Path, url: str, bus: Bus)
     finally:
         first.stop(signal.SIGKILL)  # a crash: no clean stop
     t0 = time.monotonic()
-    second = Daemon(str(link), url)
+    second = Daemon(str(link), url, "--ledger", ledger)
     try:
         bus.wait("BRACE_ARM_STATE", lambda m: m.link_up, 10, t0)
         notice = bus.wait("BRACE_FAULT", lambda m: "not resumed" in m.message or "watchdog" in m.message, 5, t0)
@@ -297,6 +298,12 @@ def test_daemon_restart_mid_plan_resumes_nothing(link: Path, url: str, bus: Bus)
         assert later.controller_state != controller_status_t.STATE_RUNNING
         # nothing about plan 4004 comes from the new daemon, and it works: clear, run a new plan
         assert not [m for m in bus.get("BRACE_PLAN_STATUS", t0) if m.plan_id == 4004]
+        # a sender retrying the interrupted plan after the crash: the ledger file says it was accepted
+        t1 = time.monotonic()
+        bus.publish("BRACE_PLAN", make_plan(4004, LONG + ZIGZAG[:2], min_duration=3.0))
+        dup = bus.wait("BRACE_PLAN_STATUS", lambda m: m.plan_id == 4004, 5, t1)
+        assert dup.state == PS.DUPLICATE and "not executed again" in dup.reason
+        assert "plan ledger" in second.output() and "(1 plan ids)" in second.output()
         cmd = command_t()
         cmd.op = command_t.CLEAR_FAULTS
         bus.publish("BRACE_COMMAND", cmd)

@@ -4,7 +4,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <unistd.h>
 
 #include "brace/daemon.hpp"
 
@@ -222,6 +226,97 @@ TEST(PlanLedger, RepeatedIdIsSeenAndOldestIsForgottenBeyondCapacity) {
     EXPECT_TRUE(ledger.seen(11));
     EXPECT_TRUE(ledger.seen(12));
     EXPECT_EQ(ledger.size(), 2u);
+}
+
+// A fresh ledger path in a temporary folder of its own (removed at the end of the test).
+struct LedgerDir {
+    std::filesystem::path dir;
+    LedgerDir() {
+        dir = std::filesystem::temp_directory_path() /
+              ("brace-ledger-" + std::to_string(::getpid()) + "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        std::filesystem::remove_all(dir);
+        std::filesystem::create_directories(dir);
+    }
+    ~LedgerDir() { std::filesystem::remove_all(dir); }
+    std::string path() const { return (dir / "plan_ledger").string(); }
+    std::string text() const {
+        std::ifstream in(path());
+        std::stringstream ss;
+        ss << in.rdbuf();
+        return ss.str();
+    }
+    void write(const std::string &t) const { std::ofstream(path()) << t; }
+};
+
+TEST(PlanLedger, FileLedgerRemembersIdsAcrossARestart) {
+    LedgerDir d;
+    std::string err;
+    {
+        PlanLedger ledger;
+        ASSERT_TRUE(ledger.open(d.path(), &err)) << err;
+        EXPECT_EQ(d.text(), "brace plan ledger v1\n");
+        ASSERT_TRUE(ledger.record(41, &err)) << err;
+        ASSERT_TRUE(ledger.record(-7, &err)) << err;
+    }
+    EXPECT_EQ(d.text(), "brace plan ledger v1\n41\n-7\n");
+    PlanLedger again;
+    ASSERT_TRUE(again.open(d.path(), &err)) << err;
+    EXPECT_TRUE(again.seen(41));
+    EXPECT_TRUE(again.seen(-7));
+    EXPECT_FALSE(again.seen(42));
+}
+
+TEST(PlanLedger, TornLastLineIsDroppedAndTheFileRepaired) {
+    LedgerDir d;
+    d.write("brace plan ledger v1\n5\n12");   // power lost in the middle of appending an id
+    PlanLedger ledger;
+    std::string err;
+    ASSERT_TRUE(ledger.open(d.path(), &err)) << err;
+    EXPECT_TRUE(ledger.seen(5));
+    EXPECT_FALSE(ledger.seen(12));             // its plan was never acknowledged as accepted
+    EXPECT_EQ(d.text(), "brace plan ledger v1\n5\n");
+    ASSERT_TRUE(ledger.record(6, &err)) << err;
+    EXPECT_EQ(d.text(), "brace plan ledger v1\n5\n6\n");
+}
+
+TEST(PlanLedger, CorruptLineOrHeaderIsRefusedNamingTheFileAndLine) {
+    LedgerDir d;
+    std::string err;
+    d.write("brace plan ledger v1\n5\nxyz\n6\n");
+    PlanLedger a;
+    EXPECT_FALSE(a.open(d.path(), &err));
+    EXPECT_NE(err.find("line 3 'xyz' is not a plan id"), std::string::npos) << err;
+    EXPECT_NE(err.find(d.path()), std::string::npos) << err;
+    d.write("something else\n1\n");
+    PlanLedger b;
+    EXPECT_FALSE(b.open(d.path(), &err));
+    EXPECT_NE(err.find("does not start with 'brace plan ledger v1'"), std::string::npos) << err;
+    EXPECT_EQ(d.text(), "something else\n1\n");   // a refused file is left as it was
+}
+
+TEST(PlanLedger, FileIsCompactedToTheNewestIdsBeyondTwiceTheCapacity) {
+    LedgerDir d;
+    PlanLedger ledger(3);
+    std::string err;
+    ASSERT_TRUE(ledger.open(d.path(), &err)) << err;
+    for (int64_t id = 1; id <= 7; ++id) ASSERT_TRUE(ledger.record(id, &err)) << err;
+    EXPECT_EQ(d.text(), "brace plan ledger v1\n5\n6\n7\n");   // 7 lines > 2 x 3: rewritten
+    PlanLedger again(3);
+    ASSERT_TRUE(again.open(d.path(), &err)) << err;
+    EXPECT_FALSE(again.seen(4));
+    EXPECT_TRUE(again.seen(5) && again.seen(7));
+}
+
+TEST(PlanLedger, UnwritableLedgerFailsTheRecordSoThePlanIsNotAccepted) {
+    LedgerDir d;
+    PlanLedger ledger;
+    std::string err;
+    ASSERT_TRUE(ledger.open(d.path(), &err)) << err;
+    std::filesystem::remove(d.path());
+    std::filesystem::create_directory(d.path());   // the ledger's path is now a folder: appends fail
+    EXPECT_FALSE(ledger.record(9, &err));
+    EXPECT_NE(err.find("cannot append to the plan ledger"), std::string::npos) << err;
+    EXPECT_FALSE(ledger.seen(9));
 }
 
 // ---- one plan -------------------------------------------------------------------------------------

@@ -83,18 +83,31 @@ std::optional<std::string> validate_plan(const brace::plan_t &plan, const PlanLi
 
 // ---- plan ids: each is executed at most once --------------------------------------------------
 
+// In memory, or kept in a file (one decimal id per line after a header line) so that a restarted
+// daemon still refuses an id it accepted before: an id is appended and fsync'd before its plan is
+// accepted. The file is rewritten atomically (the newest `capacity` ids) when it grows past twice
+// that. A torn last line (power lost mid-append) is ignored; any other bad line refuses the file.
 class PlanLedger {
 public:
     explicit PlanLedger(size_t capacity = 65536) : capacity_(capacity) {}
+    // Load (or create) the ledger file at path; false with *error naming the problem and the fix.
+    bool open(const std::string &path, std::string *error);
     bool seen(int64_t plan_id) const { return ids_.count(plan_id) != 0; }
-    // Remember an accepted plan id (the oldest is forgotten beyond capacity).
-    void record(int64_t plan_id);
+    // Remember an accepted plan id (the oldest is forgotten beyond capacity). With a file: false
+    // (and *error) when the id could not be made durable; the plan must then not be accepted.
+    bool record(int64_t plan_id, std::string *error = nullptr);
     size_t size() const { return ids_.size(); }
+    const std::string &path() const { return path_; }
 
 private:
+    void remember(int64_t plan_id);
+    bool rewrite(std::string *error);
+
     size_t capacity_;
     std::unordered_set<int64_t> ids_;
     std::deque<int64_t> order_;
+    std::string path_;            // empty: in memory only
+    size_t lines_ = 0;            // id lines in the file
 };
 
 // ---- one plan on the controller ---------------------------------------------------------------
@@ -202,6 +215,7 @@ struct Options {
     std::string arm_path;
     double state_hz = 100.0;
     double connect_timeout_s = 5.0;   // first connection only
+    std::string ledger_path;          // accepted plan ids kept across restarts; empty: in memory only
 };
 
 // Runs until stop_flag becomes nonzero (SIGINT/SIGTERM). Returns the exit code; on a fatal error

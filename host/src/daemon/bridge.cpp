@@ -45,6 +45,18 @@ public:
         lcm_.subscribe("BRACE_COMMAND", &Bridge::on_command, this);
     }
 
+    // The ledger of accepted plan ids (a file when opt.ledger_path is set): false with *error.
+    bool open_ledger(std::string *error) {
+        if (opt_.ledger_path.empty()) {
+            std::fprintf(stderr, "braced: plan ids are remembered in memory only (give --ledger FILE to keep them "
+                                 "across restarts)\n");
+            return true;
+        }
+        if (!ledger_.open(opt_.ledger_path, error)) return false;
+        std::fprintf(stderr, "braced: plan ledger %s (%zu plan ids)\n", opt_.ledger_path.c_str(), ledger_.size());
+        return true;
+    }
+
     // The first connection: true when ready, else *error says why.
     bool connect_first(double timeout_s, volatile const int *stop, std::string *error) {
         const uint64_t end = link::monotonic_us() + static_cast<uint64_t>(timeout_s * 1e6);
@@ -399,7 +411,12 @@ private:
             return;
         }
         const brace_controller_status_t &st = *conn_.status();
-        ledger_.record(p.plan_id);
+        std::string ledger_error;
+        if (!ledger_.record(p.plan_id, &ledger_error)) {
+            answer_plan(p, plan_status_t::REJECTED, ledger_error + "; the plan is not executed (it could not be "
+                        "recorded as run once); check the ledger's disk");
+            return;
+        }
         run_ = std::make_unique<PlanRun>(p, next_segment_id_, st.queue_capacity - st.queue_depth, st.segments_done);
         torque_ready_ = false;
         torque_requested_ = false;
@@ -545,6 +562,10 @@ int run_daemon(const Options &opt, volatile const int *stop_flag) {
     }
     Bridge bridge(opt, lcm);
     std::string error;
+    if (!bridge.open_ledger(&error)) {
+        std::fprintf(stderr, "brace: error: %s\n", error.c_str());
+        return 1;
+    }
     if (!bridge.connect_first(opt.connect_timeout_s, stop_flag, &error)) {
         std::fprintf(stderr, "brace: error: %s\n", error.c_str());
         return *stop_flag ? 0 : 1;

@@ -20,6 +20,7 @@ void on_signal(int) {
 
 const char *const kUsage =
     "usage: braced --port PATH [--lcm-url URL] [--arm ARM.yaml] [--state-hz N] [--connect-timeout S]\n"
+    "              [--ledger FILE|none]\n"
     "\n"
     "Bridges LCM and the arm controller's serial link (protocol/LINK.md).\n"
     "  --port PATH          controller link: a tty, USB-serial adapter (/dev/brace-controller) or pty\n"
@@ -27,6 +28,8 @@ const char *const kUsage =
     "  --arm ARM.yaml       joint configuration to upload (default: keep the controller's)\n"
     "  --state-hz N         BRACE_ARM_STATE rate, 1..1000 (default 100)\n"
     "  --connect-timeout S  how long to wait for the controller at start-up (default 5)\n"
+    "  --ledger FILE|none   accepted plan ids, kept so a restarted braced never runs a plan id twice\n"
+    "                       (default: $STATE_DIRECTORY/plan_ledger under systemd, else none: memory)\n"
     "\n"
     "Subscribes BRACE_PLAN (plan_t) and BRACE_COMMAND (command_t); publishes BRACE_ARM_STATE,\n"
     "BRACE_PLAN_STATUS, BRACE_FAULT and BRACE_LINK_STATS. SIGINT/SIGTERM stop the arm and exit 0.\n";
@@ -50,6 +53,7 @@ bool parse_number(const char *text, double lo, double hi, double *out) {
 
 int main(int argc, char **argv) {
     brace::daemon::Options opt;
+    bool ledger_given = false;
     for (int i = 1; i < argc; i++) {
         const std::string a = argv[i];
         if (a == "--help" || a == "-h") {
@@ -66,6 +70,9 @@ int main(int argc, char **argv) {
             opt.lcm_url = value;
         } else if (a == "--arm") {
             opt.arm_path = value;
+        } else if (a == "--ledger") {
+            opt.ledger_path = std::string(value) == "none" ? "" : value;
+            ledger_given = true;
         } else if (a == "--state-hz") {
             if (!parse_number(value, 1.0, 1000.0, &opt.state_hz)) {
                 return usage_error(std::string("--state-hz ") + value + " (must be a number in 1..1000)");
@@ -80,6 +87,10 @@ int main(int argc, char **argv) {
     }
     if (opt.port.empty()) {
         return usage_error("--port is required (the controller's serial device)");
+    }
+    // systemd's StateDirectory= (host/daemon/braced.service) names where state survives restarts.
+    if (const char *state = std::getenv("STATE_DIRECTORY"); !ledger_given && state != nullptr && *state != '\0') {
+        opt.ledger_path = std::string(state) + "/plan_ledger";
     }
     if (!opt.arm_path.empty()) {
         std::string error;
