@@ -37,7 +37,7 @@ static void outbox_put(controller *c, link_type type, const link_message *msg) {
 }
 
 static void outbox_flush(controller *c) {
-    while (c->out_count > 0 && !link_session_window_full(&c->link)) {
+    while (c->out_count > 0 && link_session_can_send(&c->link, c->outbox[c->out_head].type)) {
         outbox_item *it = &c->outbox[c->out_head];
         if (link_session_send(&c->link, it->type, &it->msg, hal_micros(), NULL) != BRACE_OK) {
             break;
@@ -273,7 +273,10 @@ void controller_next_segment(controller *c) {
 static int8_t handle_command_op(controller *c, int8_t op) {
     switch (op) {
     case BRACE_COMMAND_T_STATUS:
+        /* LINK.md v2: the telemetry datagram, and the same status reliably (fragmented DATA, ahead
+         * of this command's link_ack_t) so that a host can read the counters over a bad line. */
         controller_send_status(c);
+        outbox_put(c, LINK_TYPE_STATUS, &c->scratch);
         return BRACE_LINK_ACK_T_OK;
     case BRACE_COMMAND_T_KEEPALIVE:
         return BRACE_LINK_ACK_T_OK;
@@ -513,6 +516,7 @@ void controller_step(controller *c) {
         link_session_receive(&c->link, buf, n, hal_micros(), on_link_event, c);
     }
     link_session_poll(&c->link, hal_micros(), on_link_event, c);
+    controller_bus_service(c);  /* feedback READs in flight: never waits */
     uint32_t missed = 0;
     if (hal_tick_take(&missed)) {
         controller_tick(c, missed);
@@ -520,5 +524,5 @@ void controller_step(controller *c) {
     outbox_flush(c);
     drain_tx(c);
     const uint8_t *p = NULL;
-    hal_wait(link_session_tx_peek(&c->link, &p) > 0 || c->out_count > 0 ? 100u : 1000u);
+    hal_wait(controller_bus_wait_us(c, link_session_tx_peek(&c->link, &p) > 0 || c->out_count > 0 ? 100u : 1000u));
 }

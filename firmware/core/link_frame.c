@@ -6,21 +6,27 @@
 #include "cobs.h"
 #include "crc16.h"
 
-/* The flag rules of LINK.md: reserved bits clear, DATA and DATAGRAM exclusive, a payload exactly
- * with DATA or DATAGRAM, and then at least a fingerprint's worth of it. */
+/* The flag rules of LINK.md: reserved bits clear, DATA and DATAGRAM exclusive, MORE only with DATA,
+ * a payload exactly with DATA or DATAGRAM: a DATAGRAM carries a whole message (at least a
+ * fingerprint), a DATA frame one fragment of one (at least a byte; the 8-byte minimum applies to
+ * the reassembled message). */
 static bool link_flags_valid(uint8_t flags, size_t payload_len)
 {
-    const bool carries = (flags & (LINK_FLAG_DATA | LINK_FLAG_DATAGRAM)) != 0u;
-    if ((flags & LINK_FLAGS_RESERVED) != 0u) {
+    const bool data = (flags & LINK_FLAG_DATA) != 0u;
+    const bool datagram = (flags & LINK_FLAG_DATAGRAM) != 0u;
+    if ((flags & LINK_FLAGS_RESERVED) != 0u || (data && datagram)) {
         return false;
     }
-    if ((flags & LINK_FLAG_DATA) != 0u && (flags & LINK_FLAG_DATAGRAM) != 0u) {
+    if ((flags & LINK_FLAG_MORE) != 0u && !data) {
         return false;
     }
-    if (!carries) {
-        return payload_len == 0u;
+    if (data) {
+        return payload_len >= 1u;
     }
-    return payload_len >= LINK_FINGERPRINT_SIZE;
+    if (datagram) {
+        return payload_len >= LINK_FINGERPRINT_SIZE;
+    }
+    return payload_len == 0u;
 }
 
 size_t link_frame_encode(const link_frame *f, uint8_t *out, size_t out_size)

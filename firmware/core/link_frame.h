@@ -20,7 +20,8 @@
 #define LINK_FLAG_NAK      0x02u
 #define LINK_FLAG_RESET    0x04u
 #define LINK_FLAG_DATAGRAM 0x08u
-#define LINK_FLAGS_RESERVED 0xF0u
+#define LINK_FLAG_MORE     0x10u   /* v2: the DATA message continues in the next seq (a fragment) */
+#define LINK_FLAGS_RESERVED 0xE0u
 
 typedef struct {
     uint8_t seq;

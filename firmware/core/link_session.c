@@ -1,4 +1,4 @@
-/* Reliable link session (protocol/LINK.md "Reliable delivery" and "Handshake"). */
+/* Reliable link session, protocol v2 (protocol/LINK.md "Fragments", "Reliable delivery", "Handshake"). */
 #include "link_session.h"
 
 #include <string.h>
@@ -12,7 +12,22 @@ void link_session_init(link_session *s, bool is_host, uint32_t rto_us)
     memset(s, 0, sizeof(*s));
     s->is_host = is_host;
     s->rto_us = rto_us != 0u ? rto_us : (is_host ? LINK_RTO_HOST_US : LINK_RTO_CONTROLLER_US);
+    s->fragment = (uint16_t)(is_host ? LINK_FRAGMENT_HOST : LINK_FRAGMENT_CONTROLLER);
     link_rx_init(&s->rx);
+}
+
+brace_err link_session_set_fragment(link_session *s, size_t fragment)
+{
+    if (fragment < LINK_FRAGMENT_MIN || fragment > LINK_MAX_PAYLOAD) {
+        return BRACE_ERR_BAD_ARG;
+    }
+    s->fragment = (uint16_t)fragment;
+    return BRACE_OK;
+}
+
+size_t link_session_fragments(const link_session *s, size_t len)
+{
+    return (len + s->fragment - 1u) / s->fragment;
 }
 
 /* ---- tx ring buffer ------------------------------------------------------------------------ */
@@ -53,7 +68,7 @@ void link_session_tx_consume(link_session *s, size_t n)
 
 /* ---- sending ------------------------------------------------------------------------------- */
 
-/* Queue a fresh frame carrying ack = rx_expected (so any pending ack is now sent). */
+/* Queue a frame carrying ack = rx_expected (so any pending ack is now sent). */
 static bool link_emit(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len)
 {
     uint8_t wire[LINK_MAX_WIRE];
@@ -74,35 +89,59 @@ static void link_window_clear(link_session *s)
     s->timeouts = 0;
 }
 
-/* Encode msg as a DATA frame with seq = tx_seq, keep it in the window and queue it. */
-static brace_err link_send_data(link_session *s, uint8_t flags, link_type type, const link_message *msg,
+static void link_rx_clear(link_session *s)
+{
+    for (uint32_t i = 0; i < LINK_WINDOW; i++) {
+        s->rx_slots[i].full = false;
+    }
+    s->reasm.active = false;
+    s->nak_sent = false;
+}
+
+static link_tx_slot *link_slot(link_session *s, uint8_t i)
+{
+    return &s->window[(s->win_head + i) % LINK_WINDOW];
+}
+
+bool link_session_can_send(const link_session *s, link_type type)
+{
+    const size_t k = link_session_fragments(s, link_type_size(type));
+    return k > 0u && s->win_count + k <= LINK_WINDOW;
+}
+
+/* Encode msg and send it as consecutive DATA frames from tx_seq, each kept in the window. first_flags
+ * (RESET for a hello) goes on the first fragment only; MORE on every fragment but the last. */
+static brace_err link_send_data(link_session *s, uint8_t first_flags, link_type type, const link_message *msg,
                                 uint64_t now_us, uint8_t *seq_out)
 {
     const size_t n = link_message_encode(type, msg, s->enc, sizeof(s->enc));
     if (n == 0u) {
         return BRACE_ERR_SIZE;
     }
-    link_window_slot *slot = &s->window[(s->win_head + s->win_count) % LINK_WINDOW];
-    const link_frame f = {s->tx_seq, s->rx_expected, flags, s->enc, n};
-    const size_t wire = link_frame_encode(&f, slot->wire, sizeof(slot->wire));
-    if (wire == 0u) {
-        return BRACE_ERR_SIZE;
+    const size_t k = link_session_fragments(s, n);
+    if (s->win_count + k > LINK_WINDOW) {
+        return BRACE_ERR_FULL;
     }
-    slot->len = (uint16_t)wire;
-    slot->seq = s->tx_seq;
     if (s->win_count == 0u) {
         s->oldest_sent_us = now_us;
     }
-    s->win_count++;
     if (seq_out != NULL) {
         *seq_out = s->tx_seq;
     }
-    s->tx_seq++;
-    if (link_tx_push(s, slot->wire, wire)) {
-        s->counters.tx_frames++;
-        s->ack_pending = false;
+    for (size_t i = 0; i < k; i++) {
+        const size_t at = i * s->fragment;
+        const size_t len = n - at < s->fragment ? n - at : s->fragment;
+        link_tx_slot *slot = link_slot(s, s->win_count);
+        memcpy(slot->payload, &s->enc[at], len);
+        slot->len = (uint16_t)len;
+        slot->seq = s->tx_seq;
+        slot->flags = (uint8_t)(LINK_FLAG_DATA | (i == 0u ? first_flags : 0u) | (i + 1u < k ? LINK_FLAG_MORE : 0u));
+        s->win_count++;
+        s->tx_seq++;
+        /* a frame that did not fit the tx buffer is resent on timeout */
+        (void)link_emit(s, slot->seq, slot->flags, slot->payload, slot->len);
     }
-    return BRACE_OK;   /* a frame that did not fit the tx buffer is resent on timeout */
+    return BRACE_OK;
 }
 
 brace_err link_session_send(link_session *s, link_type type, const link_message *msg, uint64_t now_us,
@@ -111,10 +150,7 @@ brace_err link_session_send(link_session *s, link_type type, const link_message 
     if (!s->in_session) {
         return BRACE_ERR_STATE;
     }
-    if (link_session_window_full(s)) {
-        return BRACE_ERR_FULL;
-    }
-    return link_send_data(s, LINK_FLAG_DATA, type, msg, now_us, seq_out);
+    return link_send_data(s, 0u, type, msg, now_us, seq_out);
 }
 
 brace_err link_session_send_datagram(link_session *s, link_type type, const link_message *msg)
@@ -133,10 +169,12 @@ brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, u
     if (s->is_host) {
         static const uint8_t resync = 0u;
         link_window_clear(s);
+        link_rx_clear(s);
         s->tx_seq = 0;
         s->rx_expected = 0;
         s->in_session = false;
-        s->nak_sent = false;
+        s->rx_open = true;       /* the controller's answer may come in any order */
+        s->hello_start_len = 0;
         s->ack_pending = false;
         (void)link_tx_push(s, &resync, 1u);
     } else {
@@ -146,18 +184,16 @@ brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, u
         link_window_clear(s);
         s->tx_seq = 0;
     }
-    return link_send_data(s, LINK_FLAG_DATA | LINK_FLAG_RESET, LINK_TYPE_HELLO, msg, now_us, NULL);
+    return link_send_data(s, LINK_FLAG_RESET, LINK_TYPE_HELLO, msg, now_us, NULL);
 }
 
-/* Go-back-N: resend every unacknowledged frame from the oldest, unchanged. */
-static void link_retransmit(link_session *s, uint64_t now_us)
+/* Selective repeat: resend one frame (the oldest unacknowledged, the only one a NAK or a timeout can
+ * name), re-encoded with the current ack. */
+static void link_resend_oldest(link_session *s, uint64_t now_us)
 {
-    for (uint8_t i = 0; i < s->win_count; i++) {
-        const link_window_slot *slot = &s->window[(s->win_head + i) % LINK_WINDOW];
-        if (link_tx_push(s, slot->wire, slot->len)) {
-            s->counters.tx_frames++;
-            s->counters.retransmits++;
-        }
+    const link_tx_slot *slot = link_slot(s, 0u);
+    if (link_emit(s, slot->seq, slot->flags, slot->payload, slot->len)) {
+        s->counters.retransmits++;
     }
     s->oldest_sent_us = now_us;
 }
@@ -169,7 +205,7 @@ static void link_apply_ack(link_session *s, uint8_t ack, uint64_t now_us)
     if (s->win_count == 0u) {
         return;
     }
-    const uint8_t released = (uint8_t)(ack - s->window[s->win_head].seq);
+    const uint8_t released = (uint8_t)(ack - link_slot(s, 0u)->seq);
     if (released == 0u || released > s->win_count) {
         return;   /* nothing new, or not within the window (stale) */
     }
@@ -187,6 +223,15 @@ static void link_schedule_ack(link_session *s, uint64_t now_us)
     }
 }
 
+/* Ask for exactly the frame rx_expected, once per value of rx_expected (the NAK carries the ack). */
+static void link_nak(link_session *s)
+{
+    if (!s->nak_sent && link_emit(s, 0u, LINK_FLAG_NAK, NULL, 0u)) {
+        s->nak_sent = true;
+        s->counters.tx_naks++;
+    }
+}
+
 static void link_emit_event(link_event_fn fn, void *ctx, link_event_kind kind, const link_frame *f)
 {
     link_event ev;
@@ -201,15 +246,15 @@ static void link_emit_event(link_event_fn fn, void *ctx, link_event_kind kind, c
     }
 }
 
-/* Decode the payload of an accepted frame and deliver it (or report why it cannot be). */
-static void link_deliver(link_session *s, const link_frame *f, brace_err err, link_type type,
-                         link_event_fn fn, void *ctx)
+/* Report a whole message (decoded into s->scratch when err is BRACE_OK), or why it cannot be used. */
+static void link_deliver(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len,
+                         brace_err err, link_type type, link_event_fn fn, void *ctx)
 {
     link_event ev;
     memset(&ev, 0, sizeof(ev));
-    ev.seq = f->seq;
-    ev.flags = f->flags;
-    ev.fingerprint = link_payload_fingerprint(f->payload, f->payload_len);
+    ev.seq = seq;
+    ev.flags = flags;
+    ev.fingerprint = link_payload_fingerprint(payload, len);
     if (err == BRACE_OK) {
         ev.kind = LINK_EVENT_MESSAGE;
         ev.type = type;
@@ -218,6 +263,8 @@ static void link_deliver(link_session *s, const link_frame *f, brace_err err, li
     } else {
         if (err == BRACE_ERR_UNKNOWN_TYPE) {
             s->counters.rx_unknown_type++;
+        } else if (err == BRACE_ERR_SIZE) {
+            s->rx.counters.size_errors++;   /* LINK.md reason size: too short, or reassembled too long */
         } else {
             s->counters.rx_decode_errors++;
             err = BRACE_ERR_DECODE;
@@ -232,61 +279,142 @@ static void link_deliver(link_session *s, const link_frame *f, brace_err err, li
     }
 }
 
-/* DATA | RESET, seq 0, carrying a hello: the handshake. Returns false if f is not one. */
-static bool link_handle_hello(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn,
-                              void *ctx)
+/* A reassembled message whose first fragment was DATA|RESET seq 0: the handshake if it is a hello. */
+static void link_complete_hello(link_session *s, brace_err err, link_type type, link_event_fn fn, void *ctx)
 {
-    link_type type = LINK_TYPE_COUNT;
-    if ((f->flags & (LINK_FLAG_DATA | LINK_FLAG_RESET)) != (LINK_FLAG_DATA | LINK_FLAG_RESET) ||
-        f->seq != 0u ||
-        link_message_decode(f->payload, f->payload_len, &type, &s->scratch) != BRACE_OK ||
-        type != LINK_TYPE_HELLO) {
-        return false;
+    const link_reassembly *r = &s->reasm;
+    if (err != BRACE_OK || type != LINK_TYPE_HELLO) {
+        if (s->in_session) {
+            link_deliver(s, r->seq, r->flags, r->buf, r->len, err == BRACE_OK ? BRACE_ERR_DECODE : err,
+                         LINK_TYPE_COUNT, fn, ctx);
+        } else {
+            s->counters.rx_decode_errors++;   /* a broken hello: no session; the host says hello again */
+        }
+        return;
     }
-    if (s->is_host && s->in_session) {
-        /* The controller resent its answer (our acknowledgement was late or lost): a duplicate of
-         * its seq 0. Restarting here would deliver its later frames a second time (found by
-         * tests/test_reliability_link.py). Acknowledge again, deliver nothing. */
-        s->counters.rx_duplicates++;
-        link_schedule_ack(s, now_us);
-        return true;
-    }
-    if (s->is_host) {
-        /* The controller's answer: its seq 0; its ack releases our hello. */
-        link_apply_ack(s, f->ack, now_us);
-    } else {
-        /* A host (re)starts the session: forget what we had in flight. */
-        link_window_clear(s);
-        s->tx_seq = 0;
-    }
-    s->rx_expected = 1;
     s->in_session = true;
+    link_deliver(s, r->seq, r->flags, r->buf, r->len, BRACE_OK, type, fn, ctx);
+}
+
+/* Append one in-order fragment; when it ends the message, decode and report it. */
+static void link_take_fragment(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len,
+                               link_event_fn fn, void *ctx)
+{
+    link_reassembly *r = &s->reasm;
+    if (!r->active) {
+        r->active = true;
+        r->oversize = false;
+        r->len = 0;
+        r->seq = seq;
+        r->flags = flags;
+    }
+    if (r->oversize || r->len + len > LINK_MAX_PAYLOAD) {
+        r->oversize = true;
+    } else {
+        memcpy(&r->buf[r->len], payload, len);
+        r->len = (uint16_t)(r->len + len);
+    }
+    if ((flags & LINK_FLAG_MORE) != 0u) {
+        return;
+    }
+    r->active = false;
+    link_type type = LINK_TYPE_COUNT;
+    const brace_err err = r->oversize ? BRACE_ERR_SIZE : link_message_decode(r->buf, r->len, &type, &s->scratch);
+    if ((r->flags & LINK_FLAG_RESET) != 0u && r->seq == 0u) {
+        link_complete_hello(s, err, type, fn, ctx);
+    } else if (s->in_session) {
+        link_deliver(s, r->seq, r->flags, r->buf, r->len, err, type, fn, ctx);
+    }
+    /* else: pre-session frames of no handshake (the host's stale ones): consumed, not delivered */
+}
+
+/* Deliver frame f (seq == rx_expected), then every buffered frame that now follows without a gap.
+ * The callback may restart the session (a host answering PEER_RESET...), so state is re-read. */
+static void link_deliver_run(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn, void *ctx)
+{
+    s->rx_expected++;
     s->nak_sent = false;
     link_schedule_ack(s, now_us);
-    link_deliver(s, f, BRACE_OK, type, fn, ctx);
-    return true;
+    link_take_fragment(s, f->seq, f->flags, f->payload, f->payload_len, fn, ctx);
+    for (uint32_t n = 0; n < LINK_WINDOW; n++) {
+        link_rx_slot *slot = &s->rx_slots[s->rx_expected % LINK_WINDOW];
+        if (!slot->full) {
+            break;
+        }
+        slot->full = false;
+        const uint8_t seq = s->rx_expected;
+        s->rx_expected++;
+        link_take_fragment(s, seq, slot->flags, slot->payload, slot->len, fn, ctx);
+    }
+    for (uint32_t i = 0; i < LINK_WINDOW; i++) {
+        if (s->rx_slots[i].full) {
+            link_nak(s);   /* another gap before frames we hold: ask for it now */
+            break;
+        }
+    }
 }
 
 static void link_handle_data(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn,
                              void *ctx)
 {
     const uint8_t behind = (uint8_t)(s->rx_expected - f->seq);
+    const uint8_t ahead = (uint8_t)(f->seq - s->rx_expected);
     if (behind == 0u) {
-        link_type type = LINK_TYPE_COUNT;
-        s->rx_expected++;
-        s->nak_sent = false;
-        link_schedule_ack(s, now_us);
-        const brace_err err = link_message_decode(f->payload, f->payload_len, &type, &s->scratch);
-        link_deliver(s, f, err, type, fn, ctx);
+        link_deliver_run(s, f, now_us, fn, ctx);
     } else if (behind <= 128u) {
         s->counters.rx_duplicates++;   /* our ack was lost: drop, acknowledge again */
         link_schedule_ack(s, now_us);
     } else {
-        s->counters.rx_out_of_order++;   /* a frame before it was lost: ask for a resend, once */
-        if (!s->nak_sent) {
-            s->nak_sent = link_emit(s, 0u, LINK_FLAG_NAK, NULL, 0u);
+        s->counters.rx_out_of_order++;   /* a frame before it was lost */
+        link_rx_slot *slot = &s->rx_slots[f->seq % LINK_WINDOW];
+        if (ahead < LINK_WINDOW) {
+            if (slot->full) {
+                s->counters.rx_duplicates++;
+            } else {
+                memcpy(slot->payload, f->payload, f->payload_len);
+                slot->len = (uint16_t)f->payload_len;
+                slot->flags = f->flags;
+                slot->full = true;
+                s->counters.rx_buffered++;
+            }
         }
+        link_nak(s);
     }
+}
+
+/* DATA|RESET seq 0: the first fragment of a hello. A resend of the one already taken is a duplicate;
+ * a new one restarts the receiver (and, on the controller, ends the old session). Returns false if
+ * it is a duplicate (acknowledged again, nothing else). */
+static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_us)
+{
+    const bool same = s->hello_start_len == f->payload_len &&
+                      memcmp(s->hello_start, f->payload, f->payload_len) == 0;
+    if (same || (s->is_host && s->in_session)) {
+        /* The peer resent it (our acknowledgement was late or lost). On the host in session, any
+         * controller hello is one: restarting would deliver its later frames twice (found by
+         * tests/test_reliability_link.py). */
+        s->counters.rx_duplicates++;
+        link_schedule_ack(s, now_us);
+        return false;
+    }
+    memcpy(s->hello_start, f->payload, f->payload_len);
+    s->hello_start_len = (uint16_t)f->payload_len;
+    if (!s->is_host) {
+        /* A host (re)starts the session: forget what we had in flight. */
+        link_window_clear(s);
+        s->tx_seq = 0;
+        s->in_session = false;
+        s->rx_open = true;
+        link_rx_clear(s);
+        s->rx_expected = 0;
+    } else {
+        /* The controller's answer starts here (whatever came before it since our hello was stale);
+         * its later fragments may have come first: keep those. */
+        s->reasm.active = false;
+        s->nak_sent = false;
+        s->rx_expected = 0;
+    }
+    return true;
 }
 
 static void link_handle_frame(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn,
@@ -305,30 +433,36 @@ static void link_handle_frame(link_session *s, const link_frame *f, uint64_t now
         }
         link_type type = LINK_TYPE_COUNT;
         const brace_err err = link_message_decode(f->payload, f->payload_len, &type, &s->scratch);
-        link_deliver(s, f, err, type, fn, ctx);
+        link_deliver(s, f->seq, f->flags, f->payload, f->payload_len, err, type, fn, ctx);
         return;
     }
-    if (link_handle_hello(s, f, now_us, fn, ctx)) {
+    const bool hello_start = data && (f->flags & LINK_FLAG_RESET) != 0u && f->seq == 0u;
+    if (hello_start && (s->rx_open || !s->is_host) && !link_hello_start(s, f, now_us)) {
+        if (s->rx_open) {
+            link_apply_ack(s, f->ack, now_us);
+        }
         return;
     }
-    if (!s->in_session) {
-        /* Controller: tell the host there is no session. Host: stale frames from before the hello
-         * answer (their acks would be meaningless), ignored. */
+    if (!s->rx_open) {
+        /* Controller: tell the host there is no session. Host: no handshake under way, ignored. */
         if (!s->is_host && data) {
             (void)link_emit(s, 0u, LINK_FLAG_RESET, NULL, 0u);
         }
         return;
     }
     link_apply_ack(s, f->ack, now_us);
-    if ((f->flags & LINK_FLAG_NAK) != 0u) {
-        link_retransmit(s, now_us);
+    if ((f->flags & LINK_FLAG_NAK) != 0u && s->win_count > 0u && link_slot(s, 0u)->seq == f->ack) {
+        link_resend_oldest(s, now_us);
     }
-    if (s->is_host && pure_reset) {
-        s->in_session = false;
-        link_window_clear(s);
-        s->ack_pending = false;
-        link_emit_event(fn, ctx, LINK_EVENT_PEER_RESET, f);
-        return;
+    if (pure_reset) {
+        if (s->is_host && s->in_session) {
+            s->in_session = false;
+            s->rx_open = false;
+            link_window_clear(s);
+            s->ack_pending = false;
+            link_emit_event(fn, ctx, LINK_EVENT_PEER_RESET, f);
+        }
+        return;   /* a host handshaking ignores it: it may answer a frame from before our hello */
     }
     if (data) {
         link_handle_data(s, f, now_us, fn, ctx);
@@ -361,11 +495,12 @@ void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void 
         if (s->timeouts >= LINK_MAX_TIMEOUTS) {
             link_window_clear(s);
             s->in_session = false;
+            s->rx_open = false;
             s->ack_pending = false;
             link_emit_event(fn, ctx, LINK_EVENT_LINK_DOWN, NULL);
             return;
         }
-        link_retransmit(s, now_us);
+        link_resend_oldest(s, now_us);
     }
     if (s->ack_pending && now_us >= s->ack_due_us) {
         (void)link_emit(s, 0u, 0u, NULL, 0u);

@@ -1,5 +1,7 @@
-/* Reliable link session (protocol/LINK.md): sequence numbers, cumulative acks, go-back-N window,
- * retransmit on timeout or NAK, duplicate suppression, the hello/RESET handshake. Used by the
+/* Reliable link session (protocol/LINK.md, v2): sequence numbers, cumulative acks, a selective-repeat
+ * window (the receiver buffers frames after a gap; a NAK asks for exactly the missing one; a timeout
+ * resends only the oldest), messages fragmented over consecutive DATA frames (flag MORE) and
+ * reassembled, duplicate suppression, the hello/RESET handshake. Used by the
  * controller (is_host = false) and by the host daemon and tests (is_host = true).
  * Time is passed in (now_us) so the session is testable and portable. Bytes to send accumulate
  * in an internal buffer that the caller drains with link_session_tx_peek / _consume. */
@@ -9,10 +11,13 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "brace_err.h"
+#include "link_config.h"
 #include "link_frame.h"
 #include "link_types.h"
 
-#define LINK_WINDOW        4u
+#define LINK_WINDOW        32u     /* unacknowledged DATA frames (fragments) per sender; <= 127, divides 256 */
+/* The smallest fragment size a sender may use: the largest message must fit the window. */
+#define LINK_FRAGMENT_MIN  ((LINK_MAX_PAYLOAD + LINK_WINDOW - 1u) / LINK_WINDOW)
 #define LINK_TX_BUFFER     2048u
 #define LINK_MAX_TIMEOUTS  25u
 #define LINK_RTO_BACKOFF_MAX_SHIFT 3u   /* consecutive timeouts double the RTO, up to 8 x */
@@ -29,21 +34,25 @@ typedef struct {
     uint32_t rx_decode_errors;
     uint32_t retransmits;      /* frames resent */
     uint32_t tx_overflows;     /* frames that did not fit the tx buffer (dropped; retransmission recovers) */
+    uint32_t rx_buffered;      /* DATA frames after a gap kept for later delivery (selective repeat) */
+    uint32_t tx_naks;          /* NAKs sent (each asks for one frame) */
 } link_counters;
 
 typedef enum {
     LINK_EVENT_MESSAGE,        /* a message was delivered (in order, once) */
     LINK_EVENT_PEER_RESET,     /* host: the controller has no session (pure RESET frame) */
     LINK_EVENT_LINK_DOWN,      /* LINK_MAX_TIMEOUTS retransmit timeouts without progress */
-    LINK_EVENT_BAD_MESSAGE     /* an in-order DATA frame (or a datagram) whose payload did not decode:
+    LINK_EVENT_BAD_MESSAGE     /* a reassembled DATA message (or a datagram) that did not decode:
                                   acknowledged (resending cannot fix it), not acted upon; error says
-                                  why (BRACE_ERR_UNKNOWN_TYPE or BRACE_ERR_DECODE), msg is NULL */
+                                  why (BRACE_ERR_UNKNOWN_TYPE, BRACE_ERR_DECODE, or BRACE_ERR_SIZE:
+                                  shorter than a fingerprint or reassembled beyond LINK_MAX_PAYLOAD),
+                                  msg is NULL */
 } link_event_kind;
 
 typedef struct {
     link_event_kind kind;
-    uint8_t seq;               /* frame seq of the message */
-    uint8_t flags;             /* frame flags (RESET marks a hello that restarted the session) */
+    uint8_t seq;               /* seq of the message's first frame (fragment) */
+    uint8_t flags;             /* flags of its first frame (RESET marks a hello that restarted the session) */
     link_type type;
     const link_message *msg;   /* valid during the callback only */
     int64_t fingerprint;       /* the payload's fingerprint (MESSAGE, BAD_MESSAGE), else 0 */
@@ -52,27 +61,54 @@ typedef struct {
 
 typedef void (*link_event_fn)(void *ctx, const link_event *ev);
 
+/* A sent, unacknowledged DATA frame (re-encoded with the current ack when resent). */
 typedef struct {
-    uint8_t wire[LINK_MAX_WIRE];
+    uint8_t payload[LINK_MAX_PAYLOAD];
     uint16_t len;
     uint8_t seq;
-} link_window_slot;
+    uint8_t flags;
+} link_tx_slot;
+
+/* A DATA frame received after a gap, kept until the gap fills (index: seq mod LINK_WINDOW). */
+typedef struct {
+    uint8_t payload[LINK_MAX_PAYLOAD];
+    uint16_t len;
+    uint8_t flags;
+    bool full;
+} link_rx_slot;
+
+/* The message being put together from in-order fragments. */
+typedef struct {
+    uint8_t buf[LINK_MAX_PAYLOAD];
+    uint16_t len;
+    bool active;               /* a fragment with MORE was delivered: the message continues */
+    bool oversize;             /* more than LINK_MAX_PAYLOAD bytes: a size error when it ends */
+    uint8_t seq;               /* its first fragment's seq and flags */
+    uint8_t flags;
+} link_reassembly;
 
 typedef struct {
     bool is_host;
-    bool in_session;           /* controller: a hello arrived; host: the controller's hello arrived */
+    bool in_session;           /* controller: a host hello arrived; host: the controller's hello arrived */
+    bool rx_open;              /* DATA frames are taken in: in session, host handshaking, controller
+                                  receiving the fragments of a host hello */
     uint8_t tx_seq;
     uint8_t rx_expected;
+    uint16_t fragment;         /* payload bytes per DATA frame this end sends */
     bool ack_pending;
     uint64_t ack_due_us;
     bool nak_sent;             /* a NAK for rx_expected was already sent */
-    link_window_slot window[LINK_WINDOW];
+    link_tx_slot window[LINK_WINDOW];
     uint8_t win_head;          /* index of the oldest unacknowledged slot */
     uint8_t win_count;
     uint64_t oldest_sent_us;
     uint32_t rto_us;
     uint32_t timeouts;         /* consecutive, reset by progress */
     uint64_t last_rx_us;       /* time of the last valid frame (watchdog) */
+    link_rx_slot rx_slots[LINK_WINDOW];
+    link_reassembly reasm;
+    uint8_t hello_start[LINK_MAX_PAYLOAD];   /* first fragment of the last hello taken (a resend of it */
+    uint16_t hello_start_len;                /* is a duplicate, not a new handshake) */
     uint8_t txbuf[LINK_TX_BUFFER];
     size_t tx_head, tx_len;    /* ring buffer of bytes waiting for the UART */
     link_rx rx;
@@ -81,16 +117,24 @@ typedef struct {
     uint8_t enc[LINK_MAX_PAYLOAD];
 } link_session;
 
-/* rto_us = 0 selects the role's default (LINK_RTO_CONTROLLER_US / LINK_RTO_HOST_US). */
+/* rto_us = 0 selects the role's default (LINK_RTO_CONTROLLER_US / LINK_RTO_HOST_US); the fragment
+ * size starts at the role's default (LINK_FRAGMENT_CONTROLLER / LINK_FRAGMENT_HOST). */
 void link_session_init(link_session *s, bool is_host, uint32_t rto_us);
+/* Payload bytes per DATA frame from now on, LINK_FRAGMENT_MIN .. LINK_MAX_PAYLOAD (BRACE_ERR_BAD_ARG
+ * otherwise). Messages already in the window keep their fragments. */
+brace_err link_session_set_fragment(link_session *s, size_t fragment);
+/* Frames a message of len encoded bytes takes at the current fragment size (0 if len is 0). */
+size_t link_session_fragments(const link_session *s, size_t len);
+/* True when a message of this type fits the window now (link_session_send would not say FULL). */
+bool link_session_can_send(const link_session *s, link_type type);
 
 /* Process received bytes; calls fn for every event, in order. */
 void link_session_receive(link_session *s, const uint8_t *bytes, size_t n, uint64_t now_us,
                           link_event_fn fn, void *ctx);
 
-/* Send a message reliably (DATA). BRACE_ERR_FULL: the window is full, try again after acks.
- * BRACE_ERR_STATE: no session (handshake first), BRACE_ERR_SIZE: the message does not encode.
- * *seq_out (may be NULL) receives the frame's sequence number. */
+/* Send a message reliably (DATA, fragmented). BRACE_ERR_FULL: the window has no room for all its
+ * fragments, try again after acks. BRACE_ERR_STATE: no session (handshake first), BRACE_ERR_SIZE:
+ * the message does not encode. *seq_out (may be NULL) receives its first fragment's seq. */
 brace_err link_session_send(link_session *s, link_type type, const link_message *msg, uint64_t now_us,
                             uint8_t *seq_out);
 /* Send a message unreliably (DATAGRAM): telemetry. BRACE_ERR_FULL if the tx buffer has no room. */
@@ -109,6 +153,7 @@ void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void 
 size_t link_session_tx_peek(const link_session *s, const uint8_t **data);
 void link_session_tx_consume(link_session *s, size_t n);
 
+/* True when no frame at all fits the window (see link_session_can_send for a given message). */
 bool link_session_window_full(const link_session *s);
 /* True when every reliable frame sent has been acknowledged. */
 bool link_session_idle(const link_session *s);

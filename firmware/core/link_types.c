@@ -26,6 +26,23 @@ int64_t link_type_fingerprint(link_type type)
     return 0;
 }
 
+size_t link_type_size(link_type type)
+{
+    static const link_message zero;
+    int n = -1;
+    switch (type) {
+    case LINK_TYPE_HELLO:        n = brace_hello_t_encoded_size(&zero.hello); break;
+    case LINK_TYPE_JOINT_CONFIG: n = brace_joint_config_t_encoded_size(&zero.joint_config); break;
+    case LINK_TYPE_SEGMENT:      n = brace_segment_t_encoded_size(&zero.segment); break;
+    case LINK_TYPE_COMMAND:      n = brace_command_t_encoded_size(&zero.command); break;
+    case LINK_TYPE_LINK_ACK:     n = brace_link_ack_t_encoded_size(&zero.link_ack); break;
+    case LINK_TYPE_STATUS:       n = brace_controller_status_t_encoded_size(&zero.status); break;
+    case LINK_TYPE_FAULT:        n = brace_controller_fault_t_encoded_size(&zero.fault); break;
+    case LINK_TYPE_COUNT:        break;
+    }
+    return n > 0 ? (size_t)n : 0u;
+}
+
 const char *link_type_name(link_type type)
 {
     return (unsigned)type < (unsigned)LINK_TYPE_COUNT ? link_type_names[type] : "unknown";

@@ -36,6 +36,8 @@ typedef union {
 
 /* LCM fingerprint of a link type (what the encoding starts with). */
 int64_t link_type_fingerprint(link_type type);
+/* Encoded size of a message of this type, fingerprint included (every link type has one size). */
+size_t link_type_size(link_type type);
 /* Name of the type ("segment_t"), for diagnostics. */
 const char *link_type_name(link_type type);
 

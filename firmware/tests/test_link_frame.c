@@ -10,10 +10,9 @@
 #include "link_frame.h"
 #include "../build/host/gen/link_vectors.h"
 
-static int frame_level(brace_err reason)
+static int frame_level(const lv_reject *v)
 {
-    return reason == BRACE_ERR_SIZE || reason == BRACE_ERR_COBS || reason == BRACE_ERR_CRC ||
-           reason == BRACE_ERR_BAD_ARG;
+    return !v->message;
 }
 
 static void test_link_frame_encode_matches_every_vector(void **state)
@@ -28,6 +27,45 @@ static void test_link_frame_encode_matches_every_vector(void **state)
             fail_msg("%s: encoded %zu bytes, vector has %zu", v->name, n, v->wire_len);
         }
     }
+}
+
+static void test_fragment_frames_encode_and_decode_byte_exact(void **state)
+{
+    (void)state;
+    uint8_t out[LINK_MAX_WIRE];
+    uint8_t scratch[LINK_MAX_FRAME];
+    for (size_t c = 0; c < LV_FRAGMENTED_CASES_COUNT; c++) {
+        for (size_t i = 0; i < lv_fragmented_cases[c].n_frames; i++) {
+            const lv_fragment *v = &lv_fragmented_cases[c].frames[i];
+            const link_frame f = {v->seq, v->ack, v->flags, v->payload, v->payload_len};
+            const size_t n = link_frame_encode(&f, out, sizeof(out));
+            if (n != v->wire_len || memcmp(out, v->wire, n) != 0) {
+                fail_msg("%s frame %zu: encoded %zu bytes, vector has %zu", lv_fragmented_cases[c].name, i, n,
+                         v->wire_len);
+            }
+            link_frame g;
+            assert_int_equal(link_frame_decode(v->wire, v->wire_len - 1u, scratch, sizeof(scratch), &g), BRACE_OK);
+            assert_int_equal(g.flags, v->flags);
+            assert_int_equal(g.payload_len, v->payload_len);
+        }
+    }
+}
+
+static void test_more_flag_is_refused_without_data_and_with_datagram(void **state)
+{
+    (void)state;
+    uint8_t out[LINK_MAX_WIRE];
+    const uint8_t payload[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    const link_frame more_datagram = {0, 0, LINK_FLAG_DATAGRAM | LINK_FLAG_MORE, payload, sizeof(payload)};
+    const link_frame more_alone = {0, 0, LINK_FLAG_MORE, NULL, 0};
+    const link_frame more_nak = {0, 0, LINK_FLAG_NAK | LINK_FLAG_MORE, NULL, 0};
+    const link_frame data_one_byte = {0, 0, LINK_FLAG_DATA | LINK_FLAG_MORE, payload, 1};
+    const link_frame datagram_short = {0, 0, LINK_FLAG_DATAGRAM, payload, 7};
+    assert_int_equal(link_frame_encode(&more_datagram, out, sizeof(out)), 0);
+    assert_int_equal(link_frame_encode(&more_alone, out, sizeof(out)), 0);
+    assert_int_equal(link_frame_encode(&more_nak, out, sizeof(out)), 0);
+    assert_int_equal(link_frame_encode(&datagram_short, out, sizeof(out)), 0);
+    assert_true(link_frame_encode(&data_one_byte, out, sizeof(out)) > 0u);   /* a fragment may be 1 byte */
 }
 
 static void test_link_frame_decode_matches_every_vector(void **state)
@@ -59,7 +97,7 @@ static void test_link_frame_decode_rejects_every_corrupt_vector_for_its_reason(v
         const lv_reject *v = &lv_rejects[i];
         link_frame f;
         const brace_err err = link_frame_decode(v->stuffed, v->len, scratch, sizeof(scratch), &f);
-        const brace_err want = frame_level(v->reason) ? v->reason : BRACE_OK;
+        const brace_err want = frame_level(v) ? v->reason : BRACE_OK;
         if (err != want) {
             fail_msg("%s: got %d want %d", v->name, (int)err, (int)want);
         }
@@ -93,7 +131,7 @@ static void test_link_rx_counts_each_corrupt_vector_once_by_reason(void **state)
         const size_t frames = feed(&rx, v->stuffed, v->len, &f) + feed(&rx, &zero, 1, &f);
         const link_rx_counters *c = &rx.counters;
         const uint32_t rejected = c->size_errors + c->cobs_errors + c->crc_errors + c->flag_errors;
-        if (frame_level(v->reason)) {
+        if (frame_level(v)) {
             const uint32_t want = v->reason == BRACE_ERR_SIZE ? c->size_errors
                                 : v->reason == BRACE_ERR_COBS ? c->cobs_errors
                                 : v->reason == BRACE_ERR_CRC ? c->crc_errors : c->flag_errors;
@@ -169,10 +207,10 @@ static void test_link_frame_encode_refuses_invalid_frames(void **state)
     uint8_t payload[LINK_MAX_PAYLOAD + 1u] = {0};
     uint8_t out[LINK_MAX_WIRE + 8u];
     const link_frame too_long = {0, 0, LINK_FLAG_DATA, payload, sizeof(payload)};
-    const link_frame reserved = {0, 0, 0x10, NULL, 0};
+    const link_frame reserved = {0, 0, 0x20, NULL, 0};
     const link_frame both = {0, 0, LINK_FLAG_DATA | LINK_FLAG_DATAGRAM, payload, 8};
     const link_frame no_flag = {0, 0, 0, payload, 8};
-    const link_frame short_data = {0, 0, LINK_FLAG_DATA, payload, 7};
+    const link_frame short_data = {0, 0, LINK_FLAG_DATA, payload, 0};   /* a fragment needs a byte */
     const link_frame ack = {0, 1, 0, NULL, 0};
     assert_int_equal(link_frame_encode(&too_long, out, sizeof(out)), 0);
     assert_int_equal(link_frame_encode(&reserved, out, sizeof(out)), 0);
@@ -208,6 +246,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_link_frame_encode_matches_every_vector),
         cmocka_unit_test(test_link_frame_decode_matches_every_vector),
+        cmocka_unit_test(test_fragment_frames_encode_and_decode_byte_exact),
+        cmocka_unit_test(test_more_flag_is_refused_without_data_and_with_datagram),
         cmocka_unit_test(test_link_frame_decode_rejects_every_corrupt_vector_for_its_reason),
         cmocka_unit_test(test_link_rx_counts_each_corrupt_vector_once_by_reason),
         cmocka_unit_test(test_link_rx_finds_frames_between_garbage_and_empty_frames),

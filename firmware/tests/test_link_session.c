@@ -263,12 +263,15 @@ static void test_handshake_sets_both_ends_in_session_and_acknowledges_both_hello
 {
     (void)state;
     handshake();
+    /* each hello (177 bytes) goes out in 24-byte fragments: seq 0 .. 7 */
+    const uint8_t k = (uint8_t)link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_HELLO));
+    assert_int_equal(k, 8);
     assert_int_equal(ctl_end.hellos, 1);
     assert_int_equal(host_end.hellos, 1);
-    assert_int_equal(host_end.s.tx_seq, 1);
-    assert_int_equal(host_end.s.rx_expected, 1);
-    assert_int_equal(ctl_end.s.tx_seq, 1);
-    assert_int_equal(ctl_end.s.rx_expected, 1);
+    assert_int_equal(host_end.s.tx_seq, k);
+    assert_int_equal(host_end.s.rx_expected, k);
+    assert_int_equal(ctl_end.s.tx_seq, k);
+    assert_int_equal(ctl_end.s.rx_expected, k);
     assert_true(link_session_idle(&host_end.s));
     assert_true(link_session_idle(&ctl_end.s));   /* the host's pure ack released the controller hello */
 }
@@ -276,17 +279,35 @@ static void test_handshake_sets_both_ends_in_session_and_acknowledges_both_hello
 static void test_host_hello_is_resent_until_the_controller_answer_arrives(void **state)
 {
     (void)state;
-    /* the controller's answer and its own retransmission (RTO 20 ms) are lost, so the host's hello
-     * times out (30 ms) and is resent */
-    const uint32_t drop[] = {0, 1, UINT32_MAX};
+    /* every fragment of the host's first hello is lost: the host's RTO resends the oldest, and each
+     * fragment the controller then acknowledges makes the next one the oldest */
+    const uint32_t drop[] = {0, 1, 2, 3, 4, 5, 6, 7, UINT32_MAX};
     brace_hello_t h;
     memset(&h, 0, sizeof(h));
     assert_int_equal(link_session_send_hello(&host_end.s, &h, now_us), BRACE_OK);
-    run(LINK_RTO_HOST_US * 3u, 500, NULL, drop_listed, (void *)drop);
+    run(LINK_RTO_HOST_US * 12u, 500, drop_listed, NULL, (void *)drop);
     assert_true(host_end.s.in_session);
-    assert_int_equal(ctl_end.hellos, 2);          /* the repeated host hello was answered again */
-    assert_true(host_end.s.counters.retransmits >= 1u);
+    assert_true(ctl_end.s.in_session);
+    assert_int_equal(ctl_end.hellos, 1);
+    assert_int_equal(host_end.s.counters.retransmits, 8);      /* one resend per fragment, no more */
     assert_true(link_session_idle(&host_end.s));
+    assert_true(link_session_idle(&ctl_end.s));
+}
+
+static void test_fragments_of_the_controller_answer_that_come_first_are_kept(void **state)
+{
+    (void)state;
+    /* the first fragment of the controller's answer is lost: the host keeps 1 .. 7, asks for 0 (NAK),
+     * and the controller resends only that one */
+    const uint32_t drop[] = {0, UINT32_MAX};
+    brace_hello_t h;
+    memset(&h, 0, sizeof(h));
+    assert_int_equal(link_session_send_hello(&host_end.s, &h, now_us), BRACE_OK);
+    run(LINK_RTO_CONTROLLER_US * 2u, 100, NULL, drop_listed, (void *)drop);
+    assert_true(host_end.s.in_session);
+    assert_int_equal(host_end.hellos, 1);
+    assert_int_equal(ctl_end.s.counters.retransmits, 1);
+    assert_true(host_end.s.counters.rx_buffered >= 7u);
     assert_true(link_session_idle(&ctl_end.s));
 }
 
@@ -340,18 +361,48 @@ static void test_mixed_faults_both_ways_with_answers_still_deliver_exactly_once(
     assert_int_equal(host_end.events[LINK_EVENT_MESSAGE], 1u + ctl_end.answers_sent);
 }
 
-static void test_window_of_four_refuses_a_fifth_frame_until_acked(void **state)
+static void test_window_of_32_frames_refuses_more_until_acked(void **state)
 {
     (void)state;
     handshake();
-    for (int32_t i = 0; i < 4; i++) {
+    for (int32_t i = 0; i < (int32_t)LINK_WINDOW; i++) {   /* a command_t is one frame */
         assert_int_equal(send_command(i), BRACE_OK);
     }
     assert_true(link_session_window_full(&host_end.s));
-    assert_int_equal(send_command(4), BRACE_ERR_FULL);
+    assert_int_equal(send_command(99), BRACE_ERR_FULL);
     run(3000, 100, NULL, NULL, NULL);
     assert_false(link_session_window_full(&host_end.s));
-    assert_int_equal(send_command(4), BRACE_OK);
+    assert_int_equal(send_command(99), BRACE_OK);
+}
+
+static void test_a_message_is_refused_whole_when_its_fragments_do_not_fit(void **state)
+{
+    (void)state;
+    handshake();
+    for (int32_t i = 0; i < (int32_t)LINK_WINDOW - 6; i++) {   /* 6 slots left; a segment_t needs 7 */
+        assert_int_equal(send_command(i), BRACE_OK);
+    }
+    link_message m;
+    memset(&m, 0, sizeof(m));
+    const uint8_t tx_seq = host_end.s.tx_seq;
+    assert_false(link_session_can_send(&host_end.s, LINK_TYPE_SEGMENT));
+    assert_true(link_session_can_send(&host_end.s, LINK_TYPE_COMMAND));
+    assert_int_equal(link_session_send(&host_end.s, LINK_TYPE_SEGMENT, &m, now_us, NULL), BRACE_ERR_FULL);
+    assert_int_equal(host_end.s.tx_seq, tx_seq);                 /* nothing of it was sent */
+    run(3000, 100, NULL, NULL, NULL);
+    assert_true(link_session_can_send(&host_end.s, LINK_TYPE_SEGMENT));
+}
+
+static void test_fragment_size_is_bounded_by_the_window_and_the_payload(void **state)
+{
+    (void)state;
+    assert_int_equal(LINK_FRAGMENT_MIN, 10);
+    assert_int_equal(link_session_set_fragment(&host_end.s, 9), BRACE_ERR_BAD_ARG);
+    assert_int_equal(link_session_set_fragment(&host_end.s, LINK_MAX_PAYLOAD + 1u), BRACE_ERR_BAD_ARG);
+    assert_int_equal(link_session_set_fragment(&host_end.s, 10), BRACE_OK);
+    assert_int_equal(link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_STATUS)), 30);
+    assert_int_equal(link_session_set_fragment(&host_end.s, LINK_MAX_PAYLOAD), BRACE_OK);
+    assert_int_equal(link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_STATUS)), 1);
 }
 
 static void test_lost_frame_is_resent_unchanged_after_the_rto(void **state)
@@ -377,7 +428,7 @@ static void test_lost_frame_is_resent_unchanged_after_the_rto(void **state)
     assert_int_equal(ctl_end.delivered[0], 7);
 }
 
-static void test_nak_triggers_go_back_n_before_the_rto(void **state)
+static void test_nak_resends_exactly_the_missing_frame_before_the_rto(void **state)
 {
     (void)state;
     handshake();
@@ -387,12 +438,57 @@ static void test_nak_triggers_go_back_n_before_the_rto(void **state)
     }
     (void)transfer(&host_end, &ctl_end, &to_ctl, drop_listed, (void *)drop);
     assert_int_equal(ctl_end.s.counters.rx_out_of_order, 2);
+    assert_int_equal(ctl_end.s.counters.rx_buffered, 2);          /* kept, not dropped */
+    assert_int_equal(ctl_end.s.counters.tx_naks, 1);
     (void)transfer(&ctl_end, &host_end, &to_host, NULL, NULL);   /* one NAK */
-    assert_int_equal(host_end.s.counters.retransmits, 3);          /* all three resent at once */
+    assert_int_equal(host_end.s.counters.retransmits, 1);          /* only the lost one */
     (void)transfer(&host_end, &ctl_end, &to_ctl, NULL, NULL);
     assert_delivered_once_in_order(3);
     run(3000, 100, NULL, NULL, NULL);
     assert_true(link_session_idle(&host_end.s));
+    assert_int_equal(host_end.s.counters.retransmits, 1);
+}
+
+static void test_timeout_resends_only_the_oldest_frame(void **state)
+{
+    (void)state;
+    handshake();
+    for (int32_t i = 0; i < 3; i++) {
+        assert_int_equal(send_command(i), BRACE_OK);
+    }
+    (void)transfer(&host_end, &ctl_end, &to_ctl, drop_all, NULL);   /* all three lost */
+    const uint32_t frames = to_ctl.frames;
+    link_session_poll(&host_end.s, now_us + LINK_RTO_HOST_US, on_event, &host_end);
+    assert_int_equal(host_end.s.counters.retransmits, 1);
+    assert_int_equal(transfer(&host_end, &ctl_end, &to_ctl, NULL, NULL), 1);
+    assert_int_equal(to_ctl.frames, frames + 1u);
+    assert_int_equal(ctl_end.n_delivered, 1);
+}
+
+static void test_fragmented_messages_cross_a_lossy_link_once_in_order(void **state)
+{
+    (void)state;
+    handshake();
+    /* the controller sends 60 controller_status_t reliably (13 fragments each), one in four frames lost
+     * both ways (acks and NAKs included) */
+    uint32_t sent = 0;
+    const uint64_t deadline = now_us + 120000000u;
+    link_message m;
+    while ((sent < 60u || !link_session_idle(&ctl_end.s)) && now_us < deadline) {
+        memset(&m, 0, sizeof(m));
+        m.status.utime = (int64_t)sent;
+        m.status.num_joints = 5;
+        if (sent < 60u && link_session_send(&ctl_end.s, LINK_TYPE_STATUS, &m, now_us, NULL) == BRACE_OK) {
+            sent++;
+        }
+        run(1000, 100, lose_one_in_four, lose_one_in_four, NULL);
+    }
+    assert_int_equal(sent, 60u);
+    assert_true(link_session_idle(&ctl_end.s));
+    assert_int_equal(host_end.events[LINK_EVENT_MESSAGE], 1u + 60u);   /* the hello, then every status */
+    assert_int_equal(host_end.events[LINK_EVENT_BAD_MESSAGE], 0u);
+    assert_true(host_end.s.counters.rx_buffered > 0u);
+    assert_true(ctl_end.s.counters.retransmits > 0u);
 }
 
 static void test_pure_ack_leaves_within_the_ack_delay(void **state)
@@ -426,7 +522,9 @@ static void test_answer_in_the_callback_carries_the_ack_and_no_pure_ack_follows(
     assert_int_equal(send_command(1), BRACE_OK);
     (void)transfer(&host_end, &ctl_end, &to_ctl, NULL, NULL);
     link_session_poll(&ctl_end.s, now_us + LINK_ACK_DELAY_US, on_event, &ctl_end);
-    assert_int_equal(ctl_end.s.counters.tx_frames, tx_before + 1u);   /* the link_ack_t only */
+    /* the link_ack_t's fragments only */
+    assert_int_equal(ctl_end.s.counters.tx_frames,
+                     tx_before + link_session_fragments(&ctl_end.s, link_type_size(LINK_TYPE_LINK_ACK)));
 }
 
 static void test_datagram_is_delivered_without_ack_or_sequence(void **state)
@@ -515,13 +613,14 @@ static void test_undecodable_in_order_frame_is_acked_and_reported_not_delivered(
     /* a frame with a valid CRC whose fingerprint is not a link type */
     uint8_t payload[16] = {0x01, 0x23, 0x45, 0x67, 0x89, 0xab, 0xcd, 0xef, 1, 2, 3, 4, 5, 6, 7, 8};
     uint8_t wire[LINK_MAX_WIRE];
-    const link_frame f = {1, 1, LINK_FLAG_DATA, payload, sizeof(payload)};
+    const uint8_t seq = ctl_end.s.rx_expected;
+    const link_frame f = {seq, 1, LINK_FLAG_DATA, payload, sizeof(payload)};
     const size_t n = link_frame_encode(&f, wire, sizeof(wire));
     deliver(&ctl_end, wire, n);
     assert_int_equal(ctl_end.events[LINK_EVENT_BAD_MESSAGE], 1);
     assert_int_equal(ctl_end.last_error, BRACE_ERR_UNKNOWN_TYPE);
     assert_int_equal(ctl_end.s.counters.rx_unknown_type, 1);
-    assert_int_equal(ctl_end.s.rx_expected, 2);
+    assert_int_equal(ctl_end.s.rx_expected, (uint8_t)(seq + 1u));
     assert_int_equal(ctl_end.n_delivered, 0);
 }
 
@@ -582,6 +681,49 @@ static void test_controller_refuses_hello_answer_and_data_without_a_session(void
     assert_int_equal(link_session_send(&ctl_end.s, LINK_TYPE_FAULT, &m, now_us, NULL), BRACE_ERR_STATE);
 }
 
+/* ---- the fragmented messages of protocol/vectors/frames.json: byte-exact from the sender ---- */
+static void test_sender_fragments_every_vector_message_byte_exact(void **state)
+{
+    (void)state;
+    static uint8_t got[LINK_WINDOW * LINK_MAX_WIRE];
+    for (size_t c = 0; c < LV_FRAGMENTED_CASES_COUNT; c++) {
+        const lv_fragmented *v = &lv_fragmented_cases[c];
+        link_session *s = &ctl_end.s;
+        link_session_init(s, false, 0);
+        s->in_session = s->rx_open = true;
+        s->tx_seq = v->first_seq;
+        s->rx_expected = v->ack;
+        assert_int_equal(link_session_set_fragment(s, v->fragment), BRACE_OK);
+        link_type t;
+        link_message m;
+        assert_int_equal(link_message_decode(v->payload, v->payload_len, &t, &m), BRACE_OK);
+        assert_int_equal((int)t, v->type);
+        if ((v->first_flags & LINK_FLAG_RESET) != 0u) {
+            assert_int_equal(link_session_send_hello(s, &m.hello, 0u), BRACE_OK);
+        } else {
+            assert_int_equal(link_session_send(s, t, &m, 0u, NULL), BRACE_OK);
+        }
+        size_t n = 0;
+        const uint8_t *p;
+        size_t k;
+        while ((k = link_session_tx_peek(s, &p)) > 0u) {
+            memcpy(&got[n], p, k);
+            n += k;
+            link_session_tx_consume(s, k);
+        }
+        size_t at = 0;
+        for (size_t i = 0; i < v->n_frames; i++) {
+            const lv_fragment *fr = &v->frames[i];
+            if (at + fr->wire_len > n || memcmp(&got[at], fr->wire, fr->wire_len) != 0) {
+                fail_msg("%s: frame %zu differs from the vector", v->name, i);
+            }
+            at += fr->wire_len;
+        }
+        assert_int_equal(at, n);
+        assert_int_equal(s->win_count, v->n_frames);
+    }
+}
+
 /* ---- the session cases of protocol/vectors/frames.json ---- */
 static void collect_headers(link_session *s, lv_hdr *out, size_t max, size_t *n)
 {
@@ -626,6 +768,7 @@ static void test_session_vectors_give_their_outcomes_replies_and_counters(void *
         setup(NULL);
         e->answer_hello = false;
         e->s.in_session = v->in_session != 0;
+        e->s.rx_open = v->in_session != 0;
         e->s.rx_expected = v->rx_expected;
         for (size_t i = 0; i < v->n_steps; i++) {
             const lv_step *st = &v->steps[i];
@@ -633,12 +776,16 @@ static void test_session_vectors_give_their_outcomes_replies_and_counters(void *
             const uint32_t before_dup = e->s.counters.rx_duplicates;
             const uint32_t before_ooo = e->s.counters.rx_out_of_order;
             const uint32_t before_reset = e->events[LINK_EVENT_PEER_RESET];
+            const uint32_t before_bad = e->events[LINK_EVENT_BAD_MESSAGE];
             link_session_receive(&e->s, st->wire, st->wire_len, 0, on_event, e);
             bool ok = false;
             switch (st->outcome) {
-            case LV_DELIVER:    ok = e->events[LINK_EVENT_MESSAGE] == before_msg + 1u; break;
+            case LV_DELIVER:    ok = e->events[LINK_EVENT_MESSAGE] == before_msg + st->messages; break;
+            case LV_FRAGMENT:   ok = e->events[LINK_EVENT_MESSAGE] == before_msg; break;
+            case LV_BAD_MESSAGE: ok = e->events[LINK_EVENT_BAD_MESSAGE] == before_bad + 1u; break;
             case LV_DUPLICATE:  ok = e->s.counters.rx_duplicates == before_dup + 1u; break;
-            case LV_ORDER:      ok = e->s.counters.rx_out_of_order == before_ooo + 1u; break;
+            case LV_ORDER:      ok = e->s.counters.rx_out_of_order == before_ooo + 1u &&
+                                     e->events[LINK_EVENT_MESSAGE] == before_msg; break;
             case LV_NO_SESSION: ok = e->events[LINK_EVENT_MESSAGE] == before_msg; break;
             case LV_PEER_RESET: ok = e->events[LINK_EVENT_PEER_RESET] == before_reset + 1u; break;
             }
@@ -671,9 +818,9 @@ int main(void)
         cmocka_unit_test_setup(test_duplicated_frames_are_delivered_once_and_counted, setup),
         cmocka_unit_test_setup(test_reordered_frames_are_naked_and_delivered_in_order, setup),
         cmocka_unit_test_setup(test_mixed_faults_both_ways_with_answers_still_deliver_exactly_once, setup),
-        cmocka_unit_test_setup(test_window_of_four_refuses_a_fifth_frame_until_acked, setup),
+        cmocka_unit_test_setup(test_window_of_32_frames_refuses_more_until_acked, setup),
         cmocka_unit_test_setup(test_lost_frame_is_resent_unchanged_after_the_rto, setup),
-        cmocka_unit_test_setup(test_nak_triggers_go_back_n_before_the_rto, setup),
+        cmocka_unit_test_setup(test_nak_resends_exactly_the_missing_frame_before_the_rto, setup),
         cmocka_unit_test_setup(test_pure_ack_leaves_within_the_ack_delay, setup),
         cmocka_unit_test_setup(test_answer_in_the_callback_carries_the_ack_and_no_pure_ack_follows, setup),
         cmocka_unit_test_setup(test_datagram_is_delivered_without_ack_or_sequence, setup),
@@ -685,6 +832,12 @@ int main(void)
         cmocka_unit_test_setup(test_tx_ring_wraps_and_counts_overflow, setup),
         cmocka_unit_test_setup(test_controller_refuses_hello_answer_and_data_without_a_session, setup),
         cmocka_unit_test_setup(test_session_vectors_give_their_outcomes_replies_and_counters, setup),
+        cmocka_unit_test_setup(test_sender_fragments_every_vector_message_byte_exact, setup),
+        cmocka_unit_test_setup(test_fragments_of_the_controller_answer_that_come_first_are_kept, setup),
+        cmocka_unit_test_setup(test_a_message_is_refused_whole_when_its_fragments_do_not_fit, setup),
+        cmocka_unit_test_setup(test_fragment_size_is_bounded_by_the_window_and_the_payload, setup),
+        cmocka_unit_test_setup(test_timeout_resends_only_the_oldest_frame, setup),
+        cmocka_unit_test_setup(test_fragmented_messages_cross_a_lossy_link_once_in_order, setup),
     };
     return cmocka_run_group_tests_name("link_session", tests, NULL, NULL);
 }

@@ -68,7 +68,7 @@ static void test_message_level_rejects_of_the_vectors_give_their_reason(void **s
     unsigned checked = 0;
     for (size_t i = 0; i < LV_REJECTS_COUNT; i++) {
         const lv_reject *v = &lv_rejects[i];
-        if (v->reason != BRACE_ERR_UNKNOWN_TYPE && v->reason != BRACE_ERR_DECODE) {
+        if (!v->message) {
             continue;
         }
         link_frame f;
@@ -80,7 +80,7 @@ static void test_message_level_rejects_of_the_vectors_give_their_reason(void **s
         }
         checked++;
     }
-    assert_true(checked >= 3u);
+    assert_true(checked >= 4u);
 }
 
 static void test_decode_rejects_short_and_oversized_payloads(void **state)

@@ -47,18 +47,21 @@ static void test_resent_controller_hello_is_a_duplicate_not_a_new_session(void *
     m.hello.role = BRACE_HELLO_T_ROLE_CONTROLLER;
     assert_int_equal(link_session_send_hello(&ctl, &m.hello, 0), BRACE_OK);
     memset(&m, 0, sizeof m);
-    assert_int_equal(link_session_send(&ctl, LINK_TYPE_LINK_ACK, &m, 0, NULL), BRACE_OK);   /* its seq 1 */
+    assert_int_equal(link_session_send(&ctl, LINK_TYPE_LINK_ACK, &m, 0, NULL), BRACE_OK);   /* after the hello */
     carry(&ctl, &host, 10, 0);
     assert_int_equal(delivered[LINK_TYPE_HELLO], 1);
     assert_int_equal(delivered[LINK_TYPE_LINK_ACK], 1);
     link_session_poll(&host, 2000, count_event, NULL);
     carry(&host, &ctl, 2000, 1);                       /* the host's acknowledgement is lost */
-    link_session_poll(&ctl, 25000, count_event, NULL);  /* RTO: hello and seq 1 again */
+    link_session_poll(&ctl, 25000, count_event, NULL);  /* RTO: the oldest frame (the hello's first) again */
     carry(&ctl, &host, 25010, 0);
     assert_int_equal(delivered[LINK_TYPE_HELLO], 1);   /* not a new session ... */
     assert_int_equal(delivered[LINK_TYPE_LINK_ACK], 1); /* ... and nothing delivered twice */
-    assert_int_equal(host.rx_expected, 2);
-    assert_int_equal(host.counters.rx_duplicates, 2);
+    /* (v2: the hello and the link_ack_t are fragmented; selective repeat resends one frame) */
+    const size_t frames = link_session_fragments(&ctl, link_type_size(LINK_TYPE_HELLO)) +
+                          link_session_fragments(&ctl, link_type_size(LINK_TYPE_LINK_ACK));
+    assert_int_equal(host.rx_expected, frames);
+    assert_int_equal(host.counters.rx_duplicates, 1);
 }
 
 int main(void) {

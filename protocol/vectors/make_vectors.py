@@ -27,8 +27,9 @@ HERE = Path(__file__).resolve().parent
 OUT = HERE / "frames.json"
 
 # LINK.md constants, restated here on purpose (not imported from any codec).
-DATA, NAK, RESET, DATAGRAM = 0x01, 0x02, 0x04, 0x08
+DATA, NAK, RESET, DATAGRAM, MORE = 0x01, 0x02, 0x04, 0x08, 0x10
 MAX_PAYLOAD = 320
+WINDOW = 32                      # LINK.md v2: unacknowledged DATA frames per sender
 LINK_ORDER = ["hello_t", "joint_config_t", "segment_t", "command_t", "link_ack_t",
               "controller_status_t", "controller_fault_t"]
 
@@ -128,10 +129,10 @@ def messages() -> dict[str, Any]:
     """One realistic message per link type (floats exact in float32)."""
     b = brace
     return {
-        "hello_host": make(b.hello_t, utime=1_000_000, role=0, protocol_version=1, firmware_version=0,
+        "hello_host": make(b.hello_t, utime=1_000_000, role=0, protocol_version=2, firmware_version=0,
                            boot_id=0, num_types=7, type_fingerprint=pad(FINGERPRINTS, 16), num_joints=0,
                            servo_id=bytes(8), servo_found=bytes(8), control_hz=0, queue_capacity=0),
-        "hello_controller": make(b.hello_t, utime=52_000_123, role=1, protocol_version=1,
+        "hello_controller": make(b.hello_t, utime=52_000_123, role=1, protocol_version=2,
                                  firmware_version=(0 << 16) | (1 << 8) | 0, boot_id=-559038737,
                                  num_types=7, type_fingerprint=pad(FINGERPRINTS, 16), num_joints=5,
                                  servo_id=bytes([1, 2, 3, 4, 5, 0, 0, 0]),
@@ -206,8 +207,12 @@ def frames(m: dict[str, Any]) -> list[dict[str, Any]]:
     ]
 
 
+MESSAGE_REASONS = ("unknown_type", "decode", "message_size")   # the frame is valid, its message is not
+
+
 def reject(name: str, reason: str, stuffed: bytes, note: str, stream: bool = True) -> dict[str, Any]:
-    return {"name": name, "reason": reason, "note": note, "stuffed": stuffed.hex(), "stream": stream}
+    return {"name": name, "reason": reason, "level": "message" if reason in MESSAGE_REASONS else "frame",
+            "note": note, "stuffed": stuffed.hex(), "stream": stream}
 
 
 def rejects(m: dict[str, Any]) -> list[dict[str, Any]]:
@@ -235,11 +240,18 @@ def rejects(m: dict[str, Any]) -> list[dict[str, Any]]:
                f"payload of 321 bytes: {len(over_stuffed)} stuffed bytes before the delimiter (more than 327)"),
         reject("oversized_unstuffed", "size", over_unstuffed,
                f"payload of 321 bytes with many zeros: {len(over_unstuffed)} stuffed bytes that unstuff to 326 (> 325)"),
-        reject("reserved_flag_0x10", "flags", cobs_stuff(raw_frame(0, 0, 0x10, b"")), "bit 4 set"),
+        reject("more_without_data", "flags", cobs_stuff(raw_frame(0, 0, MORE, b"")), "MORE (bit 4) alone"),
+        reject("more_with_datagram", "flags", cobs_stuff(raw_frame(0, 1, DATAGRAM | MORE, cmd)),
+               "datagrams are never fragmented"),
+        reject("reserved_flag_0x20", "flags", cobs_stuff(raw_frame(3, 1, DATA | 0x20, cmd)), "DATA plus bit 5"),
         reject("reserved_flag_0x80", "flags", cobs_stuff(raw_frame(3, 1, 0x81, cmd)), "DATA plus bit 7"),
         reject("data_and_datagram", "flags", cobs_stuff(raw_frame(3, 1, DATA | DATAGRAM, cmd)), "both set"),
         reject("data_without_payload", "flags", cobs_stuff(raw_frame(3, 1, DATA, b"")), "DATA, no payload"),
-        reject("data_short_payload", "flags", cobs_stuff(raw_frame(3, 1, DATA, cmd[:7])), "7 payload bytes"),
+        reject("datagram_short_payload", "flags", cobs_stuff(raw_frame(0, 1, DATAGRAM, cmd[:7])),
+               "a datagram of 7 payload bytes (a datagram is a whole message: at least its fingerprint)"),
+        reject("data_short_message", "message_size", cobs_stuff(raw_frame(3, 1, DATA, cmd[:7])),
+               "a DATA frame of 7 bytes is a valid fragment, but as a whole message (no MORE) it is shorter "
+               "than a fingerprint"),
         reject("payload_without_data", "flags", cobs_stuff(raw_frame(0, 1, 0, cmd)), "payload, no DATA/DATAGRAM"),
         reject("unknown_fingerprint", "unknown_type",
                cobs_stuff(raw_frame(4, 1, DATA, m["plan_status"].encode())),
@@ -331,6 +343,43 @@ def crc_cases() -> list[dict[str, Any]]:
     return out
 
 
+def fragmented_case(name: str, note: str, first_seq: int, ack: int, fragment: int, msg: Any,
+                    first_flags: int = 0) -> dict[str, Any]:
+    """LINK.md "Fragments": the message's encoding cut into `fragment`-byte pieces (the last one shorter),
+    one DATA frame each with consecutive seq (mod 256); first_flags on the first only, MORE on all but
+    the last."""
+    payload = msg.encode()
+    parts = [payload[i:i + fragment] for i in range(0, len(payload), fragment)]
+    frames_out = []
+    for i, part in enumerate(parts):
+        flags = DATA | (first_flags if i == 0 else 0) | (MORE if i < len(parts) - 1 else 0)
+        seq = (first_seq + i) & 0xFF
+        frames_out.append({"seq": seq, "ack": ack, "flags": flags, "payload": part.hex(),
+                           "wire": wire_of(seq, ack, flags, part).hex()})
+    return {"name": name, "note": note, "fragment": fragment, "first_seq": first_seq, "ack": ack,
+            "first_flags": first_flags, "type": type(msg).__name__, "fields": fields_of(msg),
+            "payload": payload.hex(), "frames": frames_out}
+
+
+def fragmented(m: dict[str, Any]) -> list[dict[str, Any]]:
+    cases = [
+        fragmented_case("segment_24", "segment_t (157 bytes) in 24-byte fragments: 6 x 24 + 13", 2, 1, 24,
+                        m["segment"]),
+        fragmented_case("hello_controller_24", "the controller's hello answer: DATA|RESET|MORE on seq 0 only",
+                        0, 8, 24, m["hello_controller"], RESET),
+        fragmented_case("status_24_seq_wraps", "controller_status_t (291 bytes) in 13 fragments, seq 250 .. 6",
+                        250, 9, 24, m["status"]),
+        fragmented_case("link_ack_10", "the smallest fragment size (ceil(320 / 32) = 10): 37 bytes in 4 frames",
+                        1, 3, 10, m["link_ack_joint_limit"]),
+        fragmented_case("joint_config_320", "a fragment size at least the message's: one frame, no MORE (as v1)",
+                        1, 1, 320, m["joint_config"]),
+    ]
+    for c in cases:
+        assert bytes.fromhex("".join(fr["payload"] for fr in c["frames"])) == bytes.fromhex(c["payload"])
+        assert len(c["frames"]) <= WINDOW and (len(c["frames"]) == 1) == (c["fragment"] >= len(c["payload"]) // 2)
+    return cases
+
+
 def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
     """Receiver behaviour as sequences: feed each step's wire bytes at t = 0; after a step, tx_now lists
     the frames the receiver queued at once (seq, ack, flags); after the last step, poll at
@@ -343,8 +392,20 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
     def f(seq: int, ack: int, flags: int) -> dict[str, int]:
         return {"seq": seq, "ack": ack, "flags": flags}
 
-    def step(wire: str, outcome: str, rx_expected: int, tx_now: list | None = None) -> dict[str, Any]:
-        return {"wire": wire, "outcome": outcome, "rx_expected": rx_expected, "tx_now": tx_now or []}
+    def step(wire: str, outcome: str, rx_expected: int, tx_now: list | None = None,
+             messages: int | None = None) -> dict[str, Any]:
+        if messages is None:
+            messages = 1 if outcome == "deliver" else 0
+        return {"wire": wire, "outcome": outcome, "rx_expected": rx_expected, "tx_now": tx_now or [],
+                "messages": messages}
+
+    seg = {fr["seq"]: fr["wire"] for fr in fragmented_case(
+        "", "", 2, 1, 24, m["segment"])["frames"]}                  # seq 2..8, the last one 13 bytes
+    hello = [fr["wire"] for fr in fragmented_case("", "", 0, 0, 24, m["hello_host"], RESET)["frames"]]
+    wrap = [fr["wire"] for fr in fragmented_case("", "", 250, 9, 24, m["status"])["frames"]]
+    filler = bytes((i % 251) + 1 for i in range(24))
+    big = [wire_of(10 + i, 0, DATA | (MORE if i < 13 else 0),
+                   (m["segment"].encode()[:8] + filler[8:]) if i == 0 else filler).hex() for i in range(14)]
 
     return [
         {"name": "duplicate_seq", "role": "controller", "in_session": True, "rx_expected": 5,
@@ -352,10 +413,11 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
          "steps": [step(data(5), "deliver", 6), step(data(5), "duplicate", 6), step(data(4), "duplicate", 6)],
          "tx_after_ack_delay": [f(0, 6, 0)], "counters": {"rx_duplicates": 2, "rx_out_of_order": 0}},
         {"name": "out_of_order_seq", "role": "controller", "in_session": True, "rx_expected": 5,
-         "note": "frame 5 was lost: 6 and 7 are dropped with one NAK, then the resent 5, 6 are delivered",
+         "note": "frame 5 was lost: 6 and 7 are kept (selective repeat) with one NAK asking for 5; the resent "
+                 "5 delivers 5, 6 and 7 and the cumulative ack jumps to 8",
          "steps": [step(data(6), "order", 5, [f(0, 5, NAK)]), step(data(7), "order", 5),
-                   step(data(5), "deliver", 6), step(data(6), "deliver", 7)],
-         "tx_after_ack_delay": [f(0, 7, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 2}},
+                   step(data(5), "deliver", 8, messages=3)],
+         "tx_after_ack_delay": [f(0, 8, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 2}},
         {"name": "seq_wraps_at_256", "role": "host", "in_session": True, "rx_expected": 255,
          "note": "255 is followed by 0",
          "steps": [step(data(255), "deliver", 0), step(data(0), "deliver", 1)],
@@ -373,6 +435,42 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
          "note": "the hello is delivered with RESET set and rx_expected becomes 1",
          "steps": [step(wire_of(0, 0, DATA | RESET, m["hello_host"].encode()).hex(), "deliver", 1)],
          "tx_after_ack_delay": [f(0, 1, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 0}},
+        {"name": "fragments_reassemble_in_order", "role": "controller", "in_session": True, "rx_expected": 2,
+         "note": "segment_t in 24-byte fragments (seq 2..8): nothing is delivered until the fragment without "
+                 "MORE; every fragment advances rx_expected",
+         "steps": [step(seg[q], "fragment", q + 1) for q in range(2, 8)] + [step(seg[8], "deliver", 9)],
+         "tx_after_ack_delay": [f(0, 9, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 0}},
+        {"name": "fragment_gap_selective_repeat", "role": "controller", "in_session": True, "rx_expected": 2,
+         "note": "fragment 4 lost: 5..8 are kept, one NAK asks for 4; the resent 4 completes the message",
+         "steps": [step(seg[2], "fragment", 3), step(seg[3], "fragment", 4), step(seg[5], "order", 4, [f(0, 4, NAK)]),
+                   step(seg[6], "order", 4), step(seg[7], "order", 4), step(seg[8], "order", 4),
+                   step(seg[4], "deliver", 9)],
+         "tx_after_ack_delay": [f(0, 9, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 4}},
+        {"name": "two_gaps_each_naked_once", "role": "controller", "in_session": True, "rx_expected": 2,
+         "note": "fragments 3 and 6 lost: NAK 3; the resent 3 delivers 3..5 and, 7 and 8 being held, a NAK "
+                 "for 6 leaves at once (it carries ack 6); a frame held twice is a duplicate",
+         "steps": [step(seg[2], "fragment", 3), step(seg[4], "order", 3, [f(0, 3, NAK)]), step(seg[5], "order", 3),
+                   step(seg[7], "order", 3), step(seg[7], "order", 3), step(seg[8], "order", 3),
+                   step(seg[3], "fragment", 6, [f(0, 6, NAK)]), step(seg[6], "deliver", 9)],
+         "tx_after_ack_delay": [f(0, 9, 0)], "counters": {"rx_duplicates": 1, "rx_out_of_order": 5}},
+        {"name": "oversized_reassembly_dropped_whole", "role": "controller", "in_session": True, "rx_expected": 10,
+         "note": "14 fragments of 24 bytes (336 > 320): a size error when the last arrives, nothing delivered, "
+                 "every frame acknowledged",
+         "steps": [step(w, "fragment", 11 + i) for i, w in enumerate(big[:-1])] + [step(big[-1], "bad_message", 24)],
+         "tx_after_ack_delay": [f(0, 24, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 0}},
+        {"name": "seq_wrap_inside_a_fragmented_message", "role": "host", "in_session": True, "rx_expected": 250,
+         "note": "controller_status_t in 13 fragments of 24 bytes, seq 250 .. 255, 0 .. 6",
+         "steps": [step(w, "fragment", (251 + i) & 0xFF) for i, w in enumerate(wrap[:-1])] +
+                  [step(wrap[-1], "deliver", 7)],
+         "tx_after_ack_delay": [f(0, 7, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 0}},
+        {"name": "fragmented_hello_starts_session", "role": "controller", "in_session": False, "rx_expected": 0,
+         "note": "a host hello in 24-byte fragments (DATA|RESET|MORE seq 0, then DATA|MORE ...): no RESET answers "
+                 "to its later fragments; the session starts when the last arrives; the first fragment resent is "
+                 "a duplicate",
+         "steps": [step(hello[0], "fragment", 1), step(hello[1], "fragment", 2), step(hello[0], "duplicate", 2)] +
+                  [step(w, "fragment", 3 + i) for i, w in enumerate(hello[2:-1])] +
+                  [step(hello[-1], "deliver", len(hello))],
+         "tx_after_ack_delay": [f(0, len(hello), 0)], "counters": {"rx_duplicates": 1, "rx_out_of_order": 0}},
         {"name": "host_sees_peer_reset", "role": "host", "in_session": True, "rx_expected": 3,
          "note": "a pure RESET frame tells the host the controller lost its session",
          "steps": [step(wire_of(0, 0, RESET, b"").hex(), "peer_reset", 3)],
@@ -397,7 +495,7 @@ def build() -> dict[str, Any]:
     m["plan_status"] = make(brace.plan_status_t, utime=1, plan_id=2, state=1, segments_done=0, num_segments=3,
                             progress=0.0, reason="")
     return {
-        "version": 1,
+        "version": 2,
         "generator": "protocol/vectors/make_vectors.py (independent of the codecs; see README.md)",
         "format": "hex strings are lowercase bytes; 'wire' includes the 0x00 delimiter, 'stuffed' does not",
         "crc16": crc_cases(),
@@ -408,6 +506,7 @@ def build() -> dict[str, Any]:
                        for i, (n, fp) in enumerate(zip(LINK_ORDER, FINGERPRINTS))],
         "frames": frames(m),
         "rejects": rejects(m),
+        "fragmented": fragmented(m),
         "sessions": session_cases(m),
         "host_payloads": host_payloads(),
     }

@@ -14,9 +14,11 @@ from pathlib import Path
 from typing import Any
 
 REASONS = {"size": "BRACE_ERR_SIZE", "cobs": "BRACE_ERR_COBS", "crc": "BRACE_ERR_CRC",
-           "flags": "BRACE_ERR_BAD_ARG", "unknown_type": "BRACE_ERR_UNKNOWN_TYPE", "decode": "BRACE_ERR_DECODE"}
+           "flags": "BRACE_ERR_BAD_ARG", "unknown_type": "BRACE_ERR_UNKNOWN_TYPE", "decode": "BRACE_ERR_DECODE",
+           "message_size": "BRACE_ERR_SIZE"}
 OUTCOMES = {"deliver": "LV_DELIVER", "duplicate": "LV_DUPLICATE", "order": "LV_ORDER",
-            "no_session": "LV_NO_SESSION", "peer_reset": "LV_PEER_RESET"}
+            "no_session": "LV_NO_SESSION", "peer_reset": "LV_PEER_RESET", "fragment": "LV_FRAGMENT",
+            "bad_message": "LV_BAD_MESSAGE"}
 
 
 def c_bytes(hexstr: str) -> str:
@@ -39,11 +41,19 @@ def header(v: dict[str, Any], source: str) -> str:
            "typedef struct { const char *name; const uint8_t *enc; size_t enc_len; } lv_cobs_bad;",
            "typedef struct { const char *name; uint8_t seq, ack, flags; const uint8_t *payload; size_t payload_len;",
            "                 const uint8_t *wire; size_t wire_len; int type; int64_t utime; } lv_frame;",
-           "typedef struct { const char *name; brace_err reason; const uint8_t *stuffed; size_t len; int stream; } lv_reject;",
-           "typedef enum { LV_DELIVER, LV_DUPLICATE, LV_ORDER, LV_NO_SESSION, LV_PEER_RESET } lv_outcome;",
+           "/* message: the frame is valid, its (whole) message is rejected for reason */",
+           "typedef struct { const char *name; brace_err reason; const uint8_t *stuffed; size_t len; int stream;",
+           "                 int message; } lv_reject;",
+           "typedef enum { LV_DELIVER, LV_DUPLICATE, LV_ORDER, LV_NO_SESSION, LV_PEER_RESET, LV_FRAGMENT,",
+           "               LV_BAD_MESSAGE } lv_outcome;",
            "typedef struct { uint8_t seq, ack, flags; } lv_hdr;",
            "typedef struct { const uint8_t *wire; size_t wire_len; lv_outcome outcome; uint8_t rx_expected;",
-           "                 const lv_hdr *tx_now; size_t n_tx_now; } lv_step;",
+           "                 const lv_hdr *tx_now; size_t n_tx_now; uint32_t messages; } lv_step;",
+           "typedef struct { uint8_t seq, ack, flags; const uint8_t *payload; size_t payload_len;",
+           "                 const uint8_t *wire; size_t wire_len; } lv_fragment;",
+           "typedef struct { const char *name; uint16_t fragment; uint8_t first_seq, ack, first_flags; int type;",
+           "                 const uint8_t *payload; size_t payload_len; const lv_fragment *frames; size_t n_frames;",
+           "               } lv_fragmented;",
            "typedef struct { const char *name; int is_host; int in_session; uint8_t rx_expected;",
            "                 const lv_step *steps; size_t n_steps; const lv_hdr *tx_after; size_t n_tx_after;",
            "                 uint32_t rx_duplicates, rx_out_of_order; } lv_session;", ""]
@@ -71,7 +81,15 @@ def header(v: dict[str, Any], source: str) -> str:
                     f"{c_bytes(f['wire'])}, {t}, INT64_C({utime})}}")
     array("lv_frame", "lv_frames", rows)
     array("lv_reject", "lv_rejects", [f"{{{c_str(r['name'])}, {REASONS[r['reason']]}, {c_bytes(r['stuffed'])}, "
-                                      f"{int(r['stream'])}}}" for r in v["rejects"]])
+                                      f"{int(r['stream'])}, {int(r['level'] == 'message')}}}" for r in v["rejects"]])
+    rows = []
+    for c in v["fragmented"]:
+        frs = ",".join(f"{{{fr['seq']}u, {fr['ack']}u, {fr['flags']}u, {c_bytes(fr['payload'])}, {c_bytes(fr['wire'])}}}"
+                       for fr in c["frames"])
+        rows.append(f"{{{c_str(c['name'])}, {c['fragment']}u, {c['first_seq']}u, {c['ack']}u, {c['first_flags']}u, "
+                    f"{type_index[c['type']]}, {c_bytes(c['payload'])}, (const lv_fragment[]){{{frs}}}, "
+                    f"{len(c['frames'])}u}}")
+    array("lv_fragmented", "lv_fragmented_cases", rows)
 
     def hdrs(lst: list[dict[str, int]]) -> str:
         if not lst:
@@ -82,7 +100,7 @@ def header(v: dict[str, Any], source: str) -> str:
     rows = []
     for s in v["sessions"]:
         steps = ",".join(f"{{{c_bytes(st['wire'])}, {OUTCOMES[st['outcome']]}, {st['rx_expected']}u, "
-                         f"{hdrs(st['tx_now'])}}}" for st in s["steps"])
+                         f"{hdrs(st['tx_now'])}, {st['messages']}u}}" for st in s["steps"])
         rows.append(f"{{{c_str(s['name'])}, {int(s['role'] == 'host')}, {int(s['in_session'])}, "
                     f"{s['rx_expected']}u, (const lv_step[]){{{steps}}}, {len(s['steps'])}u, "
                     f"{hdrs(s['tx_after_ack_delay'])}, {s['counters']['rx_duplicates']}u, "
