@@ -3,9 +3,16 @@
 Order of the effects, as light goes through a real camera: sheet and table surface -> soft shadows ->
 objects (colour, bands, texture, shading) -> lighting gradient and slight colour cast -> vignetting ->
 optics blur -> sensor noise (read + shot) -> demosaicing / noise reduction (a small blur of the noisy
-signal) -> 8-bit quantisation -> optional JPEG (the webcam's encoder).
-Ground truth (labels, mask) is rasterised from the true outlines at pixel centres; the field of view
-is the part of the image that shows the sheet (minus a thin border), where vision looks.
+signal) -> 8-bit quantisation -> optional JPEG (the webcam's MJPEG encoder, 4:2:2 chroma).
+
+Objects are drawn with their area coverage: the fraction of each pixel's square that the true outline
+covers, from SUPERSAMPLE x SUPERSAMPLE samples at the sub-pixel centres. The same coverage defines the
+ground truth: a pixel is labelled with an object when MORE THAN HALF of its area is that object (what
+a careful human labeller or a matting ground truth means). A symmetric blur of a straight edge keeps
+its 50 % level on the true edge, which is also where the coverage crosses 1/2, so the rendered image
+and the ground truth agree on where an edge is. Shadows darken the sheet but are background.
+The field of view is the part of the image that shows the sheet (minus a thin border), where vision
+looks.
 """
 from __future__ import annotations
 
@@ -13,7 +20,6 @@ from dataclasses import asdict, dataclass
 
 import cv2
 import numpy as np
-from matplotlib.path import Path as MplPath
 
 from .camera import SHEET_H_MM, SHEET_W_MM, Camera
 from .layout import Placed
@@ -22,6 +28,10 @@ from .shapes import inverse_transform
 SHEET_RGB = (55, 135, 65)
 TABLE_RGB = (178, 168, 150)
 FOV_BORDER_PX = 6
+SUPERSAMPLE = 8              # coverage samples per pixel side (64 per pixel)
+JPEG_QUALITY_RANGE = (60, 75)  # drawn per frame, inclusive
+# UVC webcams' MJPEG is 4:2:2 (chroma halved horizontally only), not the 4:2:0 of still-image JPEG
+JPEG_SAMPLING = "4:2:2"
 
 
 @dataclass(frozen=True)
@@ -50,9 +60,10 @@ class RenderParams:
 
 
 def random_params(rng: np.random.Generator, jpeg_quality: int | None) -> RenderParams:
-    """Effects of one frame. jpeg_quality None draws 65..80, 0 disables the JPEG stage."""
+    """Effects of one frame. jpeg_quality None draws from JPEG_QUALITY_RANGE, 0 disables the JPEG stage."""
     sheet = tuple(float(c + rng.uniform(-6, 6)) for c in SHEET_RGB)
-    q = int(rng.integers(65, 81)) if jpeg_quality is None else int(jpeg_quality)
+    lo, hi = JPEG_QUALITY_RANGE
+    q = int(rng.integers(lo, hi + 1)) if jpeg_quality is None else int(jpeg_quality)
     return RenderParams(
         sheet_rgb=sheet,  # type: ignore[arg-type]
         light_dir=float(rng.uniform(-np.pi, np.pi)),
@@ -155,15 +166,43 @@ def _object_colour(obj: Placed, xy: np.ndarray, rng: np.random.Generator) -> np.
     return col
 
 
-def _ground_truth(cam: Camera, objects: list[tuple[int, Placed]]) -> np.ndarray:
+def coverage(px: np.ndarray, box: tuple[int, int, int, int], s: int = SUPERSAMPLE) -> np.ndarray:
+    """Area fraction (float32, 0..1, steps of 1/s^2) of each pixel of box = (x0, y0, x1, y1) inside the
+    polygon px (N x 2 image px, pixel centres at integers, so pixel (u, v) is the square
+    [u - 1/2, u + 1/2] x [v - 1/2, v + 1/2]). Samples at the centres of an s x s grid of sub-pixels;
+    a sample is inside by the even-odd rule, scanline by scanline: an edge crosses the sample row y when
+    y lies in [min(y_a, y_b), max(y_a, y_b)) (half-open, so a vertex is counted once), and a sample is
+    inside when an odd number of crossings lie to its left."""
+    x0, y0, x1, y1 = box
+    w, h = x1 - x0, y1 - y0
+    ys = y0 - 0.5 + (np.arange(h * s) + 0.5) / s
+    a = np.asarray(px, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)
+    lo, hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
+    rows, edges = np.nonzero((ys[:, None] >= lo[None, :]) & (ys[:, None] < hi[None, :]))
+    ea, eb = a[edges], b[edges]
+    t = (ys[rows] - ea[:, 1]) / (eb[:, 1] - ea[:, 1])        # denominator != 0 on a crossing row
+    xc = ea[:, 0] + t * (eb[:, 0] - ea[:, 0])
+    # the first sample column j whose centre x0 - 1/2 + (j + 1/2)/s lies right of the crossing
+    col = np.clip(np.floor((xc - x0 + 0.5) * s - 0.5).astype(np.int64) + 1, 0, w * s)
+    toggles = np.zeros((h * s, w * s + 1), np.int32)
+    np.add.at(toggles, (rows, col), 1)
+    inside = np.bitwise_xor.accumulate((toggles[:, :w * s] & 1).astype(np.uint8), axis=1)
+    return (inside.reshape(h, s, w, s).sum(axis=(1, 3), dtype=np.int32) / float(s * s)).astype(np.float32)
+
+
+def object_coverage(cam: Camera, obj: Placed) -> tuple[tuple[int, int, int, int], np.ndarray]:
+    """The object's bounding box in the image (x0, y0, x1, y1) and its coverage there."""
+    px = cam.to_image(obj.outline)
+    box = _bbox(px, cam, 2)
+    return box, coverage(px, box)
+
+
+def ground_truth(cam: Camera, covers: list[tuple[int, tuple[int, int, int, int], np.ndarray]]) -> np.ndarray:
+    """Labels: the id of the object that covers more than half of a pixel's area, else 0."""
     labels = np.zeros((cam.height, cam.width), np.uint8)
-    for oid, obj in objects:
-        px = cam.to_image(obj.outline)
-        x0, y0, x1, y1 = _bbox(px, cam, 1)
-        v, u = np.mgrid[y0:y1, x0:x1]
-        inside = MplPath(px).contains_points(np.stack([u.ravel(), v.ravel()], axis=1))
-        sub = labels[y0:y1, x0:x1]
-        sub[inside.reshape(sub.shape)] = oid
+    for oid, (x0, y0, x1, y1), cov in covers:
+        labels[y0:y1, x0:x1][cov > 0.5] = oid
     return labels
 
 
@@ -184,13 +223,12 @@ def render(cam: Camera, objects: list[tuple[int, Placed]], p: RenderParams,
     sh = cv2.GaussianBlur(shadow.astype(np.float32) / 255.0, (0, 0), p.shadow_blur_px)
     img *= (1.0 - p.shadow_strength * sh)[..., None]
 
-    for _, obj in objects:
-        px = cam.to_image(obj.outline)
-        x0, y0, x1, y1 = _bbox(px, cam, 2)
-        alpha = np.zeros((y1 - y0, x1 - x0), np.uint8)
-        shifted = np.round((px - [x0, y0]) * 16).astype(np.int32)
-        cv2.fillPoly(alpha, [shifted], 255, cv2.LINE_AA, shift=4)
-        a = (alpha.astype(np.float32) / 255.0)[..., None]
+    covers = []
+    for oid, obj in objects:
+        box, cov = object_coverage(cam, obj)
+        covers.append((oid, box, cov))
+        x0, y0, x1, y1 = box
+        a = cov[..., None]
         col = _object_colour(obj, xy[y0:y1, x0:x1], rng)
         img[y0:y1, x0:x1] = img[y0:y1, x0:x1] * (1 - a) + col * a
 
@@ -208,11 +246,12 @@ def render(cam: Camera, objects: list[tuple[int, Placed]], p: RenderParams,
     out = np.clip(np.round(img), 0, 255).astype(np.uint8)
     if p.jpeg_quality > 0:
         ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out, cv2.COLOR_RGB2BGR),
-                               [cv2.IMWRITE_JPEG_QUALITY, p.jpeg_quality])
+                               [cv2.IMWRITE_JPEG_QUALITY, p.jpeg_quality,
+                                cv2.IMWRITE_JPEG_SAMPLING_FACTOR, cv2.IMWRITE_JPEG_SAMPLING_FACTOR_422])
         if not ok:
             raise RuntimeError("JPEG encoding failed")
         out = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
 
-    labels = _ground_truth(cam, objects)
+    labels = ground_truth(cam, covers)
     mask = np.where(labels > 0, 255, 0).astype(np.uint8)
     return Rendered(image=out, labels=labels, mask=mask, fov=field_of_view(cam))

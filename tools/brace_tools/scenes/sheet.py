@@ -1,4 +1,8 @@
-"""A contact sheet: every scene of a folder as a thumbnail beside its ground-truth labels."""
+"""A contact sheet: every scene of a folder as a thumbnail beside its ground-truth labels.
+
+It is a preview, not data: the thumbnails keep 5 bits per channel (32 levels), which makes the PNG
+about a third of its size with full 8-bit thumbnails (the noise of the downscaled frames does not
+compress)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,7 +12,8 @@ import numpy as np
 
 from .scene_io import read_png, scene_folders, write_png_atomic
 
-THUMB_W, THUMB_H = 192, 120
+THUMB_W, THUMB_H = 160, 100
+THUMB_BITS = 5
 COLUMNS = 4
 _PALETTE = np.array([[0, 0, 0], [150, 150, 150], [230, 60, 60], [60, 120, 230], [240, 200, 40],
                      [60, 200, 200], [200, 80, 200], [250, 140, 40], [140, 90, 40], [255, 255, 255]],
@@ -33,6 +38,8 @@ def contact_sheet(root: Path) -> np.ndarray:
         img = read_png(f / "image.png", colour=True)
         lab = _labels_rgb(read_png(f / "labels.png", colour=False), read_png(f / "fov.png", colour=False))
         a = cv2.resize(img, (THUMB_W, THUMB_H), interpolation=cv2.INTER_AREA)
+        drop = 8 - THUMB_BITS
+        a = ((a >> drop) << drop) | (1 << (drop - 1))      # the middle of each of the 32 levels
         b = cv2.resize(lab, (THUMB_W, THUMB_H), interpolation=cv2.INTER_NEAREST)
         y, x = 4 + (k // COLUMNS) * cell_h, 4 + (k % COLUMNS) * cell_w
         sheet[y:y + THUMB_H, x:x + THUMB_W] = a
