@@ -91,39 +91,45 @@ static void count_rejected(ax12_bus *bus, ax12_servo_stats *servo, brace_err why
     }
 }
 
-/* Wait until the deadline for the status of t->id. Returns BRACE_OK with *st filled, or the last
- * failure seen (BRACE_ERR_TIMEOUT when nothing usable came). */
-static brace_err wait_status(ax12_bus *bus, const transaction *t, ax12_servo_stats *servo, ax12_status *st) {
-    uint64_t deadline = hal_micros() + ax12_bus_reply_timeout_us(bus, (size_t)t->expect_params + AX12_STATUS_OVERHEAD);
-    brace_err failure = BRACE_ERR_TIMEOUT;
-    bool first_packet = true;
-    bool echo_seen = false;
-    for (;;) {
-        uint64_t now = hal_micros();
-        if (now >= deadline) {
-            break;
-        }
+/* Where a wait for one status stands. */
+typedef struct {
+    bool first_packet;
+    bool echo_seen;
+    brace_err failure; /* last rejected packet, BRACE_ERR_TIMEOUT while none */
+} wait_state;
+
+static void wait_begin(wait_state *w) {
+    w->first_packet = true;
+    w->echo_seen = false;
+    w->failure = BRACE_ERR_TIMEOUT;
+}
+
+/* Feed the bytes that have arrived (never waits). BRACE_OK with *st filled when the status of t->id
+ * is complete, BRACE_ERR_EMPTY when it is not (yet). Rejected packets are counted and remembered
+ * in w->failure; other IDs, noise and the echo are skipped. */
+static brace_err take_arrived(ax12_bus *bus, const transaction *t, ax12_servo_stats *servo, ax12_status *st,
+                              wait_state *w) {
+    /* bounded: the longest packet plus echo and noise fits in a few chunks; more waits for the next call */
+    for (uint32_t chunk = 0; chunk < 2u * AX12_MAX_PACKET / RX_CHUNK + 2u; chunk++) {
         uint8_t buf[RX_CHUNK];
         size_t n = hal_bus_read(buf, sizeof buf);
         if (n == 0) {
-            uint64_t left = deadline - now;
-            hal_wait(left > UINT32_MAX ? UINT32_MAX : (uint32_t)left);
-            continue;
+            return BRACE_ERR_EMPTY;
         }
         for (size_t i = 0; i < n; i++) {
             brace_err r = ax12_parser_feed(&bus->parser, buf[i], st);
             if (r == BRACE_ERR_EMPTY) {
                 continue;
             }
-            bool was_first = first_packet;
-            first_packet = false;
+            bool was_first = w->first_packet;
+            w->first_packet = false;
             if (r != BRACE_OK) {
                 count_rejected(bus, servo, r);
-                failure = r;
+                w->failure = r;
                 continue;
             }
             if (was_first && is_echo(st, t)) {
-                echo_seen = true; /* skipped: the HAL should have discarded it */
+                w->echo_seen = true; /* skipped: the HAL should have discarded it */
                 continue;
             }
             if (st->id != t->id) {
@@ -131,13 +137,18 @@ static brace_err wait_status(ax12_bus *bus, const transaction *t, ax12_servo_sta
             }
             if (st->n_params != t->expect_params) {
                 count_rejected(bus, servo, BRACE_ERR_BAD_PACKET);
-                failure = BRACE_ERR_BAD_PACKET;
+                w->failure = BRACE_ERR_BAD_PACKET;
                 continue;
             }
             return BRACE_OK;
         }
     }
-    if (echo_seen && failure == BRACE_ERR_TIMEOUT && t->tx[4] == AX12_INST_PING) {
+    return BRACE_ERR_EMPTY;
+}
+
+/* The deadline passed without our status: the failure to report. */
+static brace_err wait_end(const transaction *t, const wait_state *w, ax12_status *st) {
+    if (w->echo_seen && w->failure == BRACE_ERR_TIMEOUT && t->tx[4] == AX12_INST_PING) {
         /* Nothing followed the copy. A HAL that keeps its promise never leaves an echo, so the copy
          * was the servo's answer: PING answered with only the input-voltage bit (FF FF id 02 01 ..)
          * is byte for byte the PING itself. */
@@ -146,7 +157,27 @@ static brace_err wait_status(ax12_bus *bus, const transaction *t, ax12_servo_sta
         st->n_params = 0;
         return BRACE_OK;
     }
-    return failure;
+    return w->failure;
+}
+
+/* Wait until the deadline for the status of t->id. Returns BRACE_OK with *st filled, or the last
+ * failure seen (BRACE_ERR_TIMEOUT when nothing usable came). */
+static brace_err wait_status(ax12_bus *bus, const transaction *t, ax12_servo_stats *servo, ax12_status *st) {
+    uint64_t deadline = hal_micros() + ax12_bus_reply_timeout_us(bus, (size_t)t->expect_params + AX12_STATUS_OVERHEAD);
+    wait_state w;
+    wait_begin(&w);
+    for (;;) {
+        if (take_arrived(bus, t, servo, st, &w) == BRACE_OK) {
+            return BRACE_OK;
+        }
+        uint64_t now = hal_micros();
+        if (now >= deadline) {
+            break;
+        }
+        uint64_t left = deadline - now;
+        hal_wait(left > UINT32_MAX ? UINT32_MAX : (uint32_t)left);
+    }
+    return wait_end(t, &w, st);
 }
 
 static void record_status(ax12_bus *bus, ax12_servo_stats *servo, const ax12_status *st) {
@@ -160,6 +191,31 @@ static void record_status(ax12_bus *bus, ax12_servo_stats *servo, const ax12_sta
     }
 }
 
+/* One attempt sent at sent_us ended without a valid status (why: TIMEOUT or the rejection). */
+static void record_failure(ax12_bus *bus, ax12_servo_stats *servo, brace_err why, uint64_t sent_us) {
+    if (why == BRACE_ERR_TIMEOUT) {
+        bus->counters.timeouts++;
+    }
+    if (servo == NULL) {
+        return;
+    }
+    if (why == BRACE_ERR_TIMEOUT) {
+        servo->timeouts++;
+        servo->consecutive_timeouts++;
+    }
+    if (servo->consecutive_failures == 0u) {
+        servo->failing_since_us = sent_us;
+    }
+    servo->consecutive_failures++;
+}
+
+/* The bus leaves the stale bytes behind and starts a new exchange. */
+static void begin_exchange(ax12_bus *bus) {
+    (void)ax12_bus_read_abandon(bus);
+    hal_bus_flush();
+    ax12_parser_reset(&bus->parser);
+}
+
 static brace_err transact(ax12_bus *bus, const transaction *t, ax12_status *st) {
     ax12_servo_stats *servo = ax12_bus_servo(bus, t->id);
     brace_err last = BRACE_ERR_TIMEOUT;
@@ -167,11 +223,11 @@ static brace_err transact(ax12_bus *bus, const transaction *t, ax12_status *st) 
         if (attempt > 0) {
             bus->counters.retries++;
         }
-        hal_bus_flush();
-        ax12_parser_reset(&bus->parser);
+        begin_exchange(bus);
         if (hal_bus_write(t->tx, t->tx_len) != BRACE_OK) {
             return BRACE_ERR_IO;
         }
+        uint64_t sent_us = hal_micros();
         bus->counters.packets++;
         if (t->mode == WAIT_NONE) {
             return BRACE_OK;
@@ -181,19 +237,10 @@ static brace_err transact(ax12_bus *bus, const transaction *t, ax12_status *st) 
             record_status(bus, servo, st);
             return BRACE_OK;
         }
-        if (last == BRACE_ERR_TIMEOUT) {
-            if (t->mode == WAIT_DRAIN) {
-                return BRACE_OK; /* no answer was allowed too */
-            }
-            bus->counters.timeouts++;
-            if (servo != NULL) {
-                servo->timeouts++;
-                servo->consecutive_timeouts++;
-            }
+        if (last == BRACE_ERR_TIMEOUT && t->mode == WAIT_DRAIN) {
+            return BRACE_OK; /* no answer was allowed too */
         }
-        if (servo != NULL) {
-            servo->consecutive_failures++;
-        }
+        record_failure(bus, servo, last, sent_us);
     }
     return last;
 }
@@ -303,6 +350,81 @@ brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, con
     transaction t = {tx, len, AX12_BROADCAST_ID, 0, WAIT_NONE};
     ax12_status st;
     return run(bus, &t, &st, NULL);
+}
+
+/* ---- non-blocking READ ------------------------------------------------------------------------ */
+
+bool ax12_bus_read_pending(const ax12_bus *bus) { return bus->pending.active; }
+
+brace_err ax12_bus_read_start(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len) {
+    if (bus->pending.active || bus->status_return_level < AX12_SRL_READ) {
+        return BRACE_ERR_STATE;
+    }
+    ax12_pending_read *p = &bus->pending;
+    if (id > AX12_MAX_ID || len == 0u || len > AX12_READ_PACKET_LEN ||
+        ax12_build_read(id, addr, len, p->tx, sizeof p->tx) != AX12_READ_PACKET_LEN) {
+        return BRACE_ERR_BAD_ARG;
+    }
+    begin_exchange(bus);
+    if (hal_bus_write(p->tx, AX12_READ_PACKET_LEN) != BRACE_OK) {
+        return BRACE_ERR_IO;
+    }
+    bus->counters.packets++;
+    p->id = id;
+    p->len = len;
+    p->first_packet = true;
+    p->failure = BRACE_ERR_TIMEOUT;
+    p->sent_us = hal_micros();
+    p->deadline_us = p->sent_us + ax12_bus_reply_timeout_us(bus, (size_t)len + AX12_STATUS_OVERHEAD);
+    p->active = true;
+    return BRACE_OK;
+}
+
+brace_err ax12_bus_read_poll(ax12_bus *bus, uint8_t *data, uint8_t *error_out) {
+    ax12_pending_read *p = &bus->pending;
+    if (!p->active) {
+        return BRACE_ERR_EMPTY;
+    }
+    transaction t = {p->tx, AX12_READ_PACKET_LEN, p->id, p->len, WAIT_REPLY};
+    ax12_servo_stats *servo = ax12_bus_servo(bus, p->id);
+    wait_state w = {p->first_packet, false, p->failure};
+    ax12_status st;
+    brace_err r = take_arrived(bus, &t, servo, &st, &w);
+    p->first_packet = w.first_packet;
+    p->failure = w.failure;
+    if (r == BRACE_OK) {
+        p->active = false;
+        record_status(bus, servo, &st);
+        memcpy(data, st.params, p->len);
+        if (error_out != NULL) {
+            *error_out = st.error;
+        }
+        return BRACE_OK;
+    }
+    if (p->failure != BRACE_ERR_TIMEOUT || hal_micros() >= p->deadline_us) {
+        /* a rejected answer ends the READ at once: nothing else will come for it */
+        p->active = false;
+        record_failure(bus, servo, p->failure, p->sent_us);
+        return p->failure;
+    }
+    return BRACE_ERR_EMPTY;
+}
+
+uint8_t ax12_bus_read_abandon(ax12_bus *bus) {
+    ax12_pending_read *p = &bus->pending;
+    if (!p->active) {
+        return AX12_BROADCAST_ID;
+    }
+    p->active = false;
+    ax12_servo_stats *servo = ax12_bus_servo(bus, p->id);
+    if (p->failure == BRACE_ERR_TIMEOUT) {
+        bus->counters.missed++;
+        if (servo != NULL) {
+            servo->missed++;
+        }
+    }
+    record_failure(bus, servo, p->failure, p->sent_us);
+    return p->id;
 }
 
 /* The servo's present Status Return Level: READ it; a servo that answers PING but not READ is at 0. */

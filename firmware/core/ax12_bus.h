@@ -1,6 +1,10 @@
 /* AX-12 bus transactions over the half-duplex HAL: send an instruction, wait for the status packet
  * with a timeout computed from the byte time and the servo's return delay (real microseconds, never
- * loop counts), bounded retries, error counters per servo. */
+ * loop counts), bounded retries, error counters per servo.
+ * Two ways to wait: the blocking calls (boot, configuration, commands) wait inside the call; the
+ * control tick's feedback READ is non-blocking (ax12_bus_read_start / _poll / _abandon): it is
+ * started, polled from the main loop, and given up when the tick needs the bus again, so a slow
+ * reply costs feedback, never tick time. */
 #ifndef AX12_BUS_H
 #define AX12_BUS_H
 #include <stdbool.h>
@@ -27,6 +31,7 @@ typedef struct {
     uint32_t bad_packets;
     uint32_t retries;
     uint32_t servo_errors;     /* status packets with error bits */
+    uint32_t missed;           /* non-blocking READs given up before their deadline (also in timeouts) */
 } ax12_bus_counters;
 
 typedef struct {
@@ -38,7 +43,24 @@ typedef struct {
     uint32_t consecutive_failures; /* attempts in a row without a valid status: timeouts, bad checksums,
                                       wrong lengths (a servo that answers only garbage is as unusable
                                       as a silent one) */
+    uint32_t missed;           /* non-blocking READs given up before their deadline (also in timeouts) */
+    uint64_t failing_since_us; /* hal_micros when the first attempt of the current run of failures
+                                  was sent; meaningful while consecutive_failures > 0 */
 } ax12_servo_stats;
+
+#define AX12_READ_PACKET_LEN 8u   /* FF FF ID 04 02 ADDR LEN CHK */
+
+/* The non-blocking READ in flight (at most one: the bus is half duplex). */
+typedef struct {
+    bool active;
+    uint8_t id;
+    uint8_t len;               /* data bytes expected */
+    uint8_t tx[AX12_READ_PACKET_LEN];
+    bool first_packet;         /* nothing parsed yet (an echo can only be the first packet) */
+    brace_err failure;         /* BRACE_ERR_TIMEOUT until a rejected packet says otherwise */
+    uint64_t sent_us;          /* hal_micros after the packet left the wire */
+    uint64_t deadline_us;      /* sent_us + ax12_bus_reply_timeout_us */
+} ax12_pending_read;
 
 typedef struct {
     uint32_t baud;             /* bits per second on the bus */
@@ -50,6 +72,7 @@ typedef struct {
     ax12_servo_stats servo[AX12_BUS_MAX_SERVOS];
     ax12_bus_counters counters;
     ax12_parser parser;
+    ax12_pending_read pending;
 } ax12_bus;
 
 /* ids: the configured servos (for per-servo statistics, at most AX12_BUS_MAX_SERVOS kept).
@@ -88,6 +111,25 @@ brace_err ax12_bus_action(ax12_bus *bus);
 /* SYNC_WRITE never has a reply. */
 brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, const uint8_t *ids,
                               const uint8_t *data, uint8_t n);
+
+/* Non-blocking READ of len bytes (1..8): one attempt, no retries (the next round is the retry).
+ * Start: flushes stale rx, sends, returns at once. BRACE_ERR_STATE if a READ is already in flight or
+ * status_return_level is 0; BRACE_ERR_BAD_ARG for broadcast or a bad length; BRACE_ERR_IO (HAL).
+ * The blocking calls abandon a READ in flight (ax12_bus_read_abandon) before they send. */
+brace_err ax12_bus_read_start(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len);
+/* Poll the READ in flight, never waits: takes the bytes that have arrived. BRACE_ERR_EMPTY: no
+ * answer yet and the deadline has not passed (also when nothing is in flight: check
+ * ax12_bus_read_pending). BRACE_OK: data (len bytes) and *error_out filled. BRACE_ERR_CHECKSUM /
+ * _BAD_PACKET: the answer was rejected (a servo sends one status per instruction, so the READ is
+ * over). BRACE_ERR_TIMEOUT: the deadline passed. Every outcome but EMPTY ends the READ and is
+ * counted like a blocking attempt (timeouts, consecutive_*, failing_since_us). */
+brace_err ax12_bus_read_poll(ax12_bus *bus, uint8_t *data, uint8_t *error_out);
+bool ax12_bus_read_pending(const ax12_bus *bus);
+/* Give up the READ in flight before its deadline (the bus is needed): a missed reply, counted as a
+ * timeout and in missed (as a failure only, if a rejected packet already came). Its late bytes, if
+ * any, are flushed by the next transaction or skipped as another servo's. No-op when idle.
+ * Returns the servo ID it gave up on, or AX12_BROADCAST_ID when nothing was in flight. */
+uint8_t ax12_bus_read_abandon(ax12_bus *bus);
 
 /* Boot configuration of one servo: Return Delay Time (register units of 2 us, 0..254), angle limits
  * (raw, cw <= ccw <= 1023, not both 0 = wheel mode), Status Return Level (0..2). Order: read the

@@ -1,7 +1,14 @@
 /* The control tick: advance the motion, one SYNC_WRITE of goal position and moving speed for all
  * joints, round-robin READs of present position/speed/load (temperature and voltage every
- * TEMP_EVERY-th round), safety checks, telemetry. Bus time per tick is bounded by
- * CONTROLLER_BUS_BUDGET_PERCENT of the period; a tick that starts late is counted as an overrun. */
+ * TEMP_EVERY-th round), safety checks, telemetry. A tick that starts late is counted as an overrun.
+ *
+ * The feedback READs never block: the tick starts the first one and returns; the main loop
+ * (controller_bus_service) takes each answer as it arrives and starts the next READ while one still
+ * fits in the tick's bus budget (CONTROLLER_BUS_BUDGET_PERCENT of the period). A READ whose answer
+ * has not come when the next tick needs the bus is given up and counted as a missed reply (a
+ * timeout), so a slow reply costs that servo one feedback sample, never tick time. A servo is
+ * declared missing only after SAFETY_MISSING_AFTER_TIMEOUTS misses in a row spanning
+ * controller_missing_after_us (the reply deadlines the bus latency allowance permits). */
 #include <math.h>
 #include <string.h>
 
@@ -71,28 +78,39 @@ static void build_goals(const controller *c, goal_packet *g) {
     }
 }
 
-/* One READ of joint i; returns false if it timed out. */
-static bool read_feedback(controller *c, uint8_t i, bool with_temperature) {
-    uint8_t d[8];
-    uint8_t err = 0;
-    uint8_t len = with_temperature ? 8u : 6u;
-    c->reads++;
-    brace_err e = ax12_bus_read(&c->bus, c->cfg.id[i], AX12_ADDR_PRESENT_POSITION, len, d, &err);
-    if (e != BRACE_OK) {
-        ax12_servo_stats *st = ax12_bus_servo(&c->bus, c->cfg.id[i]);
-        if (st != NULL && st->consecutive_timeouts >= SAFETY_MISSING_AFTER_TIMEOUTS) {
-            c->servo_ok[i] = 0;
-            controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING, (int8_t)i, 0,
-                                   (int32_t)st->consecutive_timeouts);
-        } else if (st != NULL && st->consecutive_failures >= SAFETY_MISSING_AFTER_TIMEOUTS) {
-            /* it answers, but never with a valid status (corrupted checksums): its feedback is
-             * frozen, so stop as for a missing servo (found by tests/test_reliability_bus.py) */
-            c->servo_ok[i] = 0;
-            controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT, (int8_t)i, 0,
-                                   (int32_t)st->consecutive_failures);
-        }
-        return false;
+#define FEEDBACK_REPLY_LEN (AX12_STATUS_OVERHEAD + 8u) /* the longest feedback READ's status */
+#define FEEDBACK_READ_LEN AX12_READ_PACKET_LEN
+
+uint32_t controller_missing_after_us(const controller *c) {
+    return SAFETY_MISSING_AFTER_TIMEOUTS * ax12_bus_reply_timeout_us(&c->bus, FEEDBACK_REPLY_LEN);
+}
+
+/* The READ of joint i ended without a valid answer: declare the servo missing (silent) or its bus
+ * broken (answers only garbage) once the run of failures is long enough. Silence must also have
+ * lasted controller_missing_after_us, so a servo is never declared missing faster than the blocking
+ * schedule's full deadlines allowed it to answer, although each READ is given up when the tick needs
+ * the bus (emulated bus latency allowance: tens of ms; a real bus: well under a tick). */
+static void feedback_failed(controller *c, uint8_t i) {
+    ax12_servo_stats *st = ax12_bus_servo(&c->bus, c->cfg.id[i]);
+    if (st == NULL || st->consecutive_failures < SAFETY_MISSING_AFTER_TIMEOUTS) {
+        return;
     }
+    bool long_enough = hal_micros() - st->failing_since_us >= controller_missing_after_us(c);
+    if (st->consecutive_timeouts >= SAFETY_MISSING_AFTER_TIMEOUTS && long_enough) {
+        c->servo_ok[i] = 0;
+        controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING, (int8_t)i, 0,
+                               (int32_t)st->consecutive_timeouts);
+    } else if (st->consecutive_timeouts == 0u || long_enough) {
+        /* it answers, but never with a valid status (corrupted checksums): its feedback is
+         * frozen, so stop as for a missing servo (found by tests/test_reliability_bus.py) */
+        c->servo_ok[i] = 0;
+        controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT, (int8_t)i, 0,
+                               (int32_t)st->consecutive_failures);
+    }
+}
+
+/* The valid answer to the READ of joint i. */
+static void feedback_store(controller *c, uint8_t i, const uint8_t *d, uint8_t err, bool with_temperature) {
     int8_t dir = c->cfg.direction[i];
     c->position[i] = ax12_position_to_rad((uint16_t)(d[0] | (d[1] << 8)), c->cfg.center[i], dir);
     c->velocity[i] = ax12_speed_to_rad_s((uint16_t)(d[2] | (d[3] << 8)), dir);
@@ -106,25 +124,92 @@ static bool read_feedback(controller *c, uint8_t i, bool with_temperature) {
     if (fault != 0) {
         controller_raise_fault(c, fault, (int8_t)i, err, 0);
     }
-    return true;
 }
 
-static void read_schedule(controller *c, uint64_t tick_start_us) {
-    uint64_t budget_us = (uint64_t)c->tick_period_us * CONTROLLER_BUS_BUDGET_PERCENT / 100u;
-    uint32_t read_us = ax12_bus_transaction_us(&c->bus, 8u, 6u + 8u);
+/* The READ in flight: BRACE_ERR_EMPTY while it waits, else it is over (stored or failed). */
+static brace_err feedback_poll(controller *c) {
+    uint8_t d[8];
+    uint8_t err = 0;
+    brace_err r = ax12_bus_read_poll(&c->bus, d, &err);
+    if (r == BRACE_OK) {
+        feedback_store(c, c->reading, d, err, c->reading_temperature);
+    } else if (r != BRACE_ERR_EMPTY) {
+        feedback_failed(c, c->reading);
+    }
+    return r;
+}
+
+/* Start the next READ of the round-robin if this tick has a slot and the budget fits it. */
+static bool feedback_start_next(controller *c) {
+    uint32_t read_us = ax12_bus_transaction_us(&c->bus, FEEDBACK_READ_LEN, FEEDBACK_REPLY_LEN);
     uint8_t n = c->cfg.n;
-    uint32_t max_reads = c->feedback == FEEDBACK_FILL ? 8u * n : n;
-    for (uint32_t k = 0; k < max_reads; k++) {
-        if (hal_micros() + read_us > tick_start_us + budget_us) {
-            break;  /* never overrun the tick */
+    while (c->reads_left > 0u && n > 0u) {
+        if (hal_micros() + read_us > c->read_window_end_us) {
+            c->reads_left = 0; /* never run into the next tick */
+            return false;
         }
+        c->reads_left--;
         uint8_t i = c->rr_next;
         c->rr_next = (uint8_t)((c->rr_next + 1u) % n);
         if (!c->servo_ok[i]) {
             continue;
         }
-        (void)read_feedback(c, i, (c->reads / n) % TEMP_EVERY == 0u);
+        bool with_temperature = (c->reads / n) % TEMP_EVERY == 0u;
+        c->reads++;
+        brace_err e = ax12_bus_read_start(&c->bus, c->cfg.id[i], AX12_ADDR_PRESENT_POSITION,
+                                          with_temperature ? 8u : 6u);
+        if (e != BRACE_OK) {
+            c->reads_left = 0; /* level 0 or a HAL error: no feedback this tick */
+            return false;
+        }
+        c->reading = i;
+        c->reading_temperature = with_temperature;
+        return true;
     }
+    return false;
+}
+
+void controller_bus_service(controller *c) {
+    /* bounded: each pass ends a READ or returns; a tick has at most 8 x JOINTS_MAX slots */
+    for (uint32_t k = 0; k <= 8u * JOINTS_MAX; k++) {
+        if (ax12_bus_read_pending(&c->bus) && feedback_poll(c) == BRACE_ERR_EMPTY) {
+            return; /* its answer is not here yet: come back on the next main-loop iteration */
+        }
+        if (!feedback_start_next(c)) {
+            return;
+        }
+    }
+}
+
+uint32_t controller_bus_wait_us(const controller *c, uint32_t max_us) {
+    if (!ax12_bus_read_pending(&c->bus)) {
+        return max_us;
+    }
+    uint64_t now = hal_micros();
+    uint64_t deadline = c->bus.pending.deadline_us;
+    if (deadline <= now) {
+        return 0;
+    }
+    return deadline - now < max_us ? (uint32_t)(deadline - now) : max_us;
+}
+
+/* A new tick needs the bus: an answer that came after the last tick's budget is still taken (carried
+ * over), a READ still waiting is given up (a missed reply, counted as a timeout). */
+static void feedback_end_round(controller *c) {
+    if (!ax12_bus_read_pending(&c->bus)) {
+        return;
+    }
+    if (feedback_poll(c) != BRACE_ERR_EMPTY) {
+        return;
+    }
+    (void)ax12_bus_read_abandon(&c->bus);
+    feedback_failed(c, c->reading);
+}
+
+static void feedback_begin_round(controller *c, uint64_t tick_start_us) {
+    c->read_window_end_us = tick_start_us + (uint64_t)c->tick_period_us * CONTROLLER_BUS_BUDGET_PERCENT / 100u;
+    c->reads_left = c->feedback == FEEDBACK_FILL ? 8u * c->cfg.n : c->cfg.n;
+    controller_bus_service(c);
 }
 
 void controller_send_status(controller *c) {
@@ -191,10 +276,11 @@ void controller_tick(controller *c, uint32_t missed) {
     goal_packet g;
     build_goals(c, &g);
     uint32_t cyc1 = hal_cycles();
+    feedback_end_round(c);
     if (c->torque_on && g.n > 0) {
         (void)ax12_bus_sync_write(&c->bus, AX12_ADDR_GOAL_POSITION, 4, g.ids, g.data, g.n);
     }
-    read_schedule(c, start_us);
+    feedback_begin_round(c, start_us);
     uint32_t cyc2 = hal_cycles();
     if (c->session && !c->watchdog_tripped &&
         safety_watchdog_expired(hal_micros(), c->link.last_rx_us, c->cfg.watchdog_ms)) {

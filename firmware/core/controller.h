@@ -57,8 +57,13 @@ typedef struct {
     uint8_t temperature[JOINTS_MAX], voltage[JOINTS_MAX], error_bits[JOINTS_MAX];
     uint8_t servo_ok[JOINTS_MAX], servo_found[JOINTS_MAX];
     uint8_t rr_next;
-    uint32_t reads;               /* feedback READs done since boot */
+    uint32_t reads;               /* feedback READs started since boot */
     feedback_mode feedback;
+    /* this tick's feedback READs (control_tick.c): non-blocking, polled from the main loop */
+    uint64_t read_window_end_us;  /* hal_micros after which no READ may end: the tick's bus budget */
+    uint32_t reads_left;          /* READ slots this tick still has */
+    uint8_t reading;              /* joint of the READ in flight (c->bus.pending) */
+    bool reading_temperature;     /* that READ includes voltage and temperature */
     /* segment bookkeeping */
     int32_t segments_done, last_done_segment, last_accepted_segment;
     bool any_accepted;
@@ -86,6 +91,16 @@ void controller_tick(controller *c, uint32_t missed);
 void controller_raise_fault(controller *c, int32_t fault, int8_t joint, uint8_t bits, int32_t detail);
 void controller_start_stop(controller *c, int8_t next_state);
 void controller_send_status(controller *c);
+/* The feedback READs, non-blocking (control_tick.c): take an answer that has arrived, end a READ
+ * whose deadline passed, start the next READ while the tick's bus budget lasts. Never waits; call
+ * it from every main-loop iteration (controller_tick calls it too). */
+void controller_bus_service(controller *c);
+/* How long the main loop may sleep (at most max_us) without missing a READ's deadline, us. */
+uint32_t controller_bus_wait_us(const controller *c, uint32_t max_us);
+/* How long a servo must stay without a valid answer, over at least SAFETY_MISSING_AFTER_TIMEOUTS
+ * missed READs in a row, before it is declared missing: that many full reply deadlines (each with
+ * the bus latency allowance), us. A silent servo is reported within this plus two tick periods. */
+uint32_t controller_missing_after_us(const controller *c);
 void controller_apply_config(controller *c);
 /* Start the next segment (or re-plan the paused one) when nothing moves and the state is RUNNING. */
 void controller_next_segment(controller *c);

@@ -7,7 +7,12 @@
 #include "test_servos.h"
 
 void test_rig_start(controller *ctl, link_session *host, uint32_t boot_id) {
+    test_rig_start_bus(ctl, host, boot_id, 0u);
+}
+
+void test_rig_start_bus(controller *ctl, link_session *host, uint32_t boot_id, uint32_t bus_latency_us) {
     fake_hal_reset();
+    fake_hal_set_bus_latency_us(bus_latency_us);
     memset(&bench, 0, sizeof bench);
     bench.n = 5;
     for (uint8_t i = 0; i < 5u; i++) {

@@ -10,6 +10,8 @@
 /* Reset the fake HAL and the servos, boot the controller, and send the host's hello (the caller
  * steps until the answer arrives). */
 void test_rig_start(controller *ctl, link_session *host, uint32_t boot_id);
+/* The same on a bus whose HAL reports bus_latency_us of reply latency (an emulated bus). */
+void test_rig_start_bus(controller *ctl, link_session *host, uint32_t boot_id, uint32_t bus_latency_us);
 
 /* One controller main-loop iteration, then move the bytes both ways: controller -> host session
  * (events to fn), host session -> controller. */

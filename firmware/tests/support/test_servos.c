@@ -18,7 +18,7 @@ static uint8_t sum_checksum(const uint8_t *from_id, size_t n) {
     return (uint8_t)(~s & 0xFFu);
 }
 
-static void send_status(test_servo *s, uint8_t id, const uint8_t *params, uint8_t n, bool corrupt) {
+static void send_status(test_servo *s, uint8_t id, const uint8_t *params, uint8_t n, bool corrupt, uint32_t delay_us) {
     uint8_t pkt[80];
     pkt[0] = 0xFF;
     pkt[1] = 0xFF;
@@ -30,7 +30,7 @@ static void send_status(test_servo *s, uint8_t id, const uint8_t *params, uint8_
     if (corrupt) {
         pkt[5 + n] ^= 0x5Au;
     }
-    fake_hal_bus_reply(pkt, (size_t)n + 6u);
+    fake_hal_bus_reply_after(pkt, (size_t)n + 6u, delay_us);
 }
 
 static void servo_write(test_servo *s, uint8_t addr, const uint8_t *data, size_t n) {
@@ -110,8 +110,15 @@ static void servo_handle(test_servo *s, const uint8_t *tx, size_t len) {
         const uint8_t noise[] = {0x00, 0xFF, 0x13, 0x7E};
         fake_hal_bus_reply(noise, sizeof noise);
     }
+    uint32_t delay_us = 0;
+    if (s->late_next != 0) {
+        delay_us = s->late_us;
+        if (s->late_next > 0) {
+            s->late_next--;
+        }
+    }
     if (s->wrong_id_first || s->wrong_id_only) {
-        send_status(s, (uint8_t)(s->id + 1u), reply, nreply, false);
+        send_status(s, (uint8_t)(s->id + 1u), reply, nreply, false, delay_us);
     }
     if (s->wrong_id_only) {
         return;
@@ -120,7 +127,7 @@ static void servo_handle(test_servo *s, const uint8_t *tx, size_t len) {
     if (corrupt) {
         s->corrupt_next--;
     }
-    send_status(s, s->id, reply, nreply, corrupt);
+    send_status(s, s->id, reply, nreply, corrupt, delay_us);
 }
 
 void test_bench_responder(void *ctx, const uint8_t *tx, size_t len) {

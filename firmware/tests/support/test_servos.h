@@ -23,6 +23,8 @@ typedef struct {
     bool wrong_id_only;       /* answer with another ID only */
     bool echo;                /* our own bytes come back first (a HAL that keeps the echo) */
     bool noise_first;         /* a few noise bytes before the status */
+    int late_next;            /* the next n statuses arrive late_us after the instruction (-1: all) */
+    uint32_t late_us;
     uint8_t reg_addr, reg_len, reg_data[8];
     bool registered;
     int instructions;         /* valid instruction packets addressed to it (or broadcast) */
