@@ -401,8 +401,8 @@ brace_err ax12_bus_read_poll(ax12_bus *bus, uint8_t *data, uint8_t *error_out) {
         }
         return BRACE_OK;
     }
-    if (p->failure != BRACE_ERR_TIMEOUT || hal_micros() >= p->deadline_us) {
-        /* a rejected answer ends the READ at once: nothing else will come for it */
+    if (hal_micros() >= p->deadline_us) {
+        /* a rejected packet does not end the wait early: it may be a late answer to an earlier READ */
         p->active = false;
         record_failure(bus, servo, p->failure, p->sent_us);
         return p->failure;

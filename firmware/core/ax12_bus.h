@@ -119,10 +119,12 @@ brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, con
 brace_err ax12_bus_read_start(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len);
 /* Poll the READ in flight, never waits: takes the bytes that have arrived. BRACE_ERR_EMPTY: no
  * answer yet and the deadline has not passed (also when nothing is in flight: check
- * ax12_bus_read_pending). BRACE_OK: data (len bytes) and *error_out filled. BRACE_ERR_CHECKSUM /
- * _BAD_PACKET: the answer was rejected (a servo sends one status per instruction, so the READ is
- * over). BRACE_ERR_TIMEOUT: the deadline passed. Every outcome but EMPTY ends the READ and is
- * counted like a blocking attempt (timeouts, consecutive_*, failing_since_us). */
+ * ax12_bus_read_pending). BRACE_OK: data (len bytes) and *error_out filled. At the deadline:
+ * BRACE_ERR_CHECKSUM / _BAD_PACKET if a packet was rejected, else BRACE_ERR_TIMEOUT. Every outcome
+ * but EMPTY ends the READ and is counted like a blocking attempt (timeouts, consecutive_*,
+ * failing_since_us). Protocol 1.0 statuses carry no sequence number: the late answer to an
+ * abandoned READ that arrives while the same servo's next READ of the same length waits is taken
+ * as that READ's answer (it is real, at most the reply deadline old, and proves the servo alive). */
 brace_err ax12_bus_read_poll(ax12_bus *bus, uint8_t *data, uint8_t *error_out);
 bool ax12_bus_read_pending(const ax12_bus *bus);
 /* Give up the READ in flight before its deadline (the bus is needed): a missed reply, counted as a

@@ -446,6 +446,134 @@ static void test_configure_waits_for_a_servo_still_at_500_us_return_delay(void *
     assert_int_equal(bus.return_delay_us, 0);
 }
 
+/* ---- non-blocking READ (the control tick's feedback) ----------------------------------------- */
+
+static void test_nonblocking_read_returns_at_once_and_takes_the_answer_when_it_arrives(void **state) {
+    (void)state;
+    bus.margin_us = 1000; /* an emulated bus's latency allowance */
+    bench.servo[0].late_next = 1;
+    bench.servo[0].late_us = 500;
+    bench.servo[0].mem[AX12_ADDR_PRESENT_POSITION] = 0x21;
+    bench.servo[0].mem[AX12_ADDR_PRESENT_POSITION + 1] = 0x01;
+    uint64_t t0 = hal_micros();
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 2), BRACE_OK);
+    assert_true(hal_micros() - t0 < 10u); /* sent, not awaited */
+    /* READ address 36, 2 bytes; checksum ~(01 + 04 + 02 + 24 + 02) per the e-Manual */
+    const uint8_t want[] = {0xFF, 0xFF, 0x01, 0x04, 0x02, 0x24, 0x02, 0xD2};
+    const uint8_t *b;
+    assert_int_equal(written(&b), sizeof want);
+    assert_memory_equal(b, want, sizeof want);
+    assert_true(ax12_bus_read_pending(&bus));
+    uint8_t d[2] = {0, 0}, err = 0xAA;
+    assert_int_equal(ax12_bus_read_poll(&bus, d, &err), BRACE_ERR_EMPTY);
+    fake_hal_advance_us(400);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, &err), BRACE_ERR_EMPTY);
+    fake_hal_advance_us(100);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, &err), BRACE_OK);
+    assert_int_equal(d[0] | (d[1] << 8), 0x121);
+    assert_int_equal(err, 0);
+    assert_false(ax12_bus_read_pending(&bus));
+    assert_int_equal(bus.counters.packets, 1);
+    assert_int_equal(bus.counters.timeouts, 0);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, &err), BRACE_ERR_EMPTY); /* nothing in flight */
+}
+
+static void test_nonblocking_read_times_out_at_its_deadline_and_is_counted(void **state) {
+    (void)state;
+    bench.servo[0].present = false;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 6), BRACE_OK);
+    uint64_t sent = bus.pending.sent_us;
+    assert_int_equal(bus.pending.deadline_us, sent + ax12_bus_reply_timeout_us(&bus, 12));
+    uint8_t d[6];
+    fake_hal_set_time_us(bus.pending.deadline_us - 5u);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_ERR_EMPTY);
+    fake_hal_set_time_us(bus.pending.deadline_us);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_ERR_TIMEOUT);
+    assert_false(ax12_bus_read_pending(&bus));
+    ax12_servo_stats *s = ax12_bus_servo(&bus, 1);
+    assert_int_equal(bus.counters.timeouts, 1);
+    assert_int_equal(bus.counters.retries, 0); /* one attempt: the next round is the retry */
+    assert_int_equal(s->consecutive_timeouts, 1);
+    assert_int_equal(s->failing_since_us, sent);
+    assert_int_equal(s->missed, 0);
+    /* a second failure keeps the start of the run; an answer ends it */
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 6), BRACE_OK);
+    fake_hal_advance_us(ax12_bus_reply_timeout_us(&bus, 12));
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_ERR_TIMEOUT);
+    assert_int_equal(s->consecutive_failures, 2);
+    assert_int_equal(s->failing_since_us, sent);
+    bench.servo[0].present = true;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 6), BRACE_OK);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_OK);
+    assert_int_equal(s->consecutive_failures, 0);
+    assert_int_equal(s->consecutive_timeouts, 0);
+}
+
+static void test_abandoned_read_is_a_missed_reply_and_its_late_answer_is_not_taken_for_the_next(void **state) {
+    (void)state;
+    bus.margin_us = 1000;
+    bench.servo[0].late_next = 1;
+    bench.servo[0].late_us = 300;
+    bench.servo[0].mem[AX12_ADDR_PRESENT_POSITION] = 0x11;
+    bench.servo[1].late_next = 1;
+    bench.servo[1].late_us = 600;
+    bench.servo[1].mem[AX12_ADDR_PRESENT_POSITION] = 0x22;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 2), BRACE_OK);
+    assert_int_equal(ax12_bus_read_abandon(&bus), 1);
+    assert_int_equal(ax12_bus_read_abandon(&bus), AX12_BROADCAST_ID); /* nothing left */
+    ax12_servo_stats *s1 = ax12_bus_servo(&bus, 1);
+    assert_int_equal(s1->missed, 1);
+    assert_int_equal(bus.counters.missed, 1);
+    assert_int_equal(s1->timeouts, 1); /* a missed reply is a timeout for the statistics */
+    assert_int_equal(s1->consecutive_timeouts, 1);
+    /* servo 1's status arrives at +300 us, in the middle of the READ of servo 2 */
+    assert_int_equal(ax12_bus_read_start(&bus, 2, AX12_ADDR_PRESENT_POSITION, 2), BRACE_OK);
+    uint8_t d[2] = {0, 0};
+    fake_hal_advance_us(350);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_ERR_EMPTY);
+    fake_hal_advance_us(300);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_OK);
+    assert_int_equal(d[0], 0x22);
+    assert_int_equal(s1->consecutive_timeouts, 1); /* a late answer proves nothing for the next READ */
+}
+
+static void test_blocking_call_gives_up_a_read_in_flight_first(void **state) {
+    (void)state;
+    bench.servo[0].present = false;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 6), BRACE_OK);
+    assert_int_equal(ax12_bus_read_start(&bus, 2, AX12_ADDR_PRESENT_POSITION, 6), BRACE_ERR_STATE);
+    assert_int_equal(bus.counters.packets, 1); /* the refused one was not sent */
+    assert_int_equal(ax12_bus_ping(&bus, 2, NULL), BRACE_OK);
+    assert_false(ax12_bus_read_pending(&bus));
+    assert_int_equal(ax12_bus_servo(&bus, 1)->missed, 1);
+}
+
+static void test_corrupt_answer_is_what_a_nonblocking_read_reports_at_its_deadline(void **state) {
+    (void)state;
+    bench.servo[0].corrupt_next = 1;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 6), BRACE_OK);
+    uint8_t d[6];
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_ERR_EMPTY); /* a valid one may follow */
+    fake_hal_set_time_us(bus.pending.deadline_us);
+    assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_ERR_CHECKSUM);
+    assert_false(ax12_bus_read_pending(&bus));
+    ax12_servo_stats *s = ax12_bus_servo(&bus, 1);
+    assert_int_equal(s->checksum_errors, 1);
+    assert_int_equal(s->consecutive_failures, 1);
+    assert_int_equal(s->consecutive_timeouts, 0);
+    assert_int_equal(bus.counters.timeouts, 0);
+}
+
+static void test_nonblocking_read_refuses_bad_arguments_and_level_0(void **state) {
+    (void)state;
+    assert_int_equal(ax12_bus_read_start(&bus, AX12_BROADCAST_ID, 36, 6), BRACE_ERR_BAD_ARG);
+    assert_int_equal(ax12_bus_read_start(&bus, 1, 36, 0), BRACE_ERR_BAD_ARG);
+    assert_int_equal(ax12_bus_read_start(&bus, 1, 36, 9), BRACE_ERR_BAD_ARG);
+    bus.status_return_level = AX12_SRL_PING_ONLY;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, 36, 6), BRACE_ERR_STATE);
+    assert_int_equal(bus.counters.packets, 0);
+}
+
 #define T(f) cmocka_unit_test_setup(f, setup)
 
 int main(void) {
@@ -477,6 +605,12 @@ int main(void) {
         T(test_configure_reports_a_missing_servo),
         T(test_configure_rejects_out_of_range_arguments),
         T(test_configure_waits_for_a_servo_still_at_500_us_return_delay),
+        T(test_nonblocking_read_returns_at_once_and_takes_the_answer_when_it_arrives),
+        T(test_nonblocking_read_times_out_at_its_deadline_and_is_counted),
+        T(test_abandoned_read_is_a_missed_reply_and_its_late_answer_is_not_taken_for_the_next),
+        T(test_blocking_call_gives_up_a_read_in_flight_first),
+        T(test_corrupt_answer_is_what_a_nonblocking_read_reports_at_its_deadline),
+        T(test_nonblocking_read_refuses_bad_arguments_and_level_0),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,199 @@
+/* The control tick's bus schedule against late and silent servos, on the fake clock with real tick
+ * timing (fake_hal clock mode: a tick taken more than a period late counts as missed, exactly as the
+ * posix and STM32 HALs count tick_overruns). The bus is an emulated one: its HAL reports 20 ms of
+ * reply latency allowance, as the native emulator's does. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+#include <string.h>
+
+#include "ax12_units.h"
+#include "brace_controller_status_t.h"
+#include "controller.h"
+#include "link_session.h"
+#include "safety.h"
+#include "support/fake_hal.h"
+#include "support/test_rig.h"
+#include "support/test_servos.h"
+
+#define EMU_LATENCY_US 20000u
+
+static controller ctl;
+static link_session host;
+static int acks;
+static brace_controller_fault_t last_fault;
+static int faults;
+
+static void on_host_event(void *ctx, const link_event *ev) {
+    (void)ctx;
+    if (ev->kind != LINK_EVENT_MESSAGE) {
+        return;
+    }
+    if (ev->type == LINK_TYPE_LINK_ACK) {
+        acks++;
+    } else if (ev->type == LINK_TYPE_FAULT) {
+        last_fault = ev->msg->fault;
+        faults++;
+    }
+}
+
+static void step(void) { test_rig_step(&ctl, &host, on_host_event, NULL); }
+
+static void torque_on(void) {
+    link_message m;
+    memset(&m, 0, sizeof m);
+    m.command.op = BRACE_COMMAND_T_TORQUE_ON;
+    int before = acks;
+    assert_int_equal(link_session_send(&host, LINK_TYPE_COMMAND, &m, hal_micros(), NULL), BRACE_OK);
+    for (int i = 0; i < 20 && acks == before; i++) {
+        step();
+    }
+    assert_int_equal(acks, before + 1);
+    assert_true(ctl.torque_on);
+}
+
+/* Boot on a bus with the given latency allowance, handshake, torque on, then real tick timing. */
+static void start(uint32_t bus_latency_us) {
+    acks = faults = 0;
+    test_rig_start_bus(&ctl, &host, 42u, bus_latency_us);
+    for (int i = 0; i < 4; i++) {
+        step();
+    }
+    ctl.cfg.watchdog_ms = 0; /* the host of these tests sends nothing while the clock runs */
+    torque_on();
+    fake_hal_set_tick_clock(true);
+}
+
+static int setup_emulated(void **state) {
+    (void)state;
+    start(EMU_LATENCY_US);
+    return 0;
+}
+
+static int setup_real_bus(void **state) {
+    (void)state;
+    start(0u);
+    return 0;
+}
+
+/* Run the main loop until the fake clock has advanced by us (or stop() says so). */
+static void run_for(uint64_t us, bool (*stop)(void)) {
+    uint64_t end = hal_micros() + us;
+    for (uint32_t guard = 0; hal_micros() < end && guard < 1000000u; guard++) {
+        step();
+        if (stop != NULL && stop()) {
+            return;
+        }
+    }
+}
+
+static bool servo_missing(void) { return (ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING) != 0; }
+
+static void test_late_replies_cost_feedback_never_tick_time(void **state) {
+    (void)state;
+    uint32_t ticks0 = ctl.ticks;
+    /* servo 3: three replies 12 ms late (within the 20 ms allowance, over two ticks); servo 1: one
+     * reply 4.5 ms late (past the tick's 3.5 ms bus budget) */
+    bench.servo[2].late_next = 3;
+    bench.servo[2].late_us = 12000;
+    bench.servo[0].late_next = 1;
+    bench.servo[0].late_us = 4500;
+    run_for(1000000u, NULL);
+    assert_int_equal(ctl.overruns, 0);
+    assert_true(ctl.ticks - ticks0 >= 199u);
+    /* a late reply is given up when the next tick needs the bus (one that arrives while servo 3's
+     * next READ waits is taken as its answer: protocol 1.0 has no sequence numbers) */
+    ax12_servo_stats *s3 = ax12_bus_servo(&ctl.bus, 3);
+    assert_true(s3->missed >= 1u && s3->missed <= 3u);
+    assert_int_equal(ctl.bus.counters.missed, s3->missed);
+    assert_int_equal(ax12_bus_servo(&ctl.bus, 1)->missed, 0); /* carried over: it came before the next tick */
+    assert_int_equal(ctl.faults, 0);
+    for (int i = 0; i < 5; i++) {
+        assert_int_equal(ctl.servo_ok[i], 1);
+    }
+}
+
+static void test_reply_after_the_bus_budget_is_still_taken_before_the_next_tick(void **state) {
+    (void)state;
+    run_for(20000u, NULL);
+    bench.servo[0].late_next = 1;
+    bench.servo[0].late_us = 4000; /* the budget ends 3.5 ms into the tick, the next tick at 5 ms */
+    bench.servo[0].mem[AX12_ADDR_PRESENT_POSITION] = 0x00;
+    bench.servo[0].mem[AX12_ADDR_PRESENT_POSITION + 1] = 0x03; /* 768 */
+    run_for(12000u, NULL);
+    float want = ax12_position_to_rad(768, ctl.cfg.center[0], ctl.cfg.direction[0]);
+    assert_true(ctl.position[0] == want);
+    ax12_servo_stats *s1 = ax12_bus_servo(&ctl.bus, 1);
+    assert_int_equal(s1->missed, 0);
+    assert_int_equal(s1->timeouts, 0);
+    assert_int_equal(ctl.overruns, 0);
+}
+
+static void test_silent_servo_on_an_emulated_bus_is_faulted_within_the_bound(void **state) {
+    (void)state;
+    run_for(20000u, NULL);
+    uint32_t bound_lo = controller_missing_after_us(&ctl);
+    assert_int_equal(bound_lo, SAFETY_MISSING_AFTER_TIMEOUTS * ax12_bus_reply_timeout_us(&ctl.bus, 14));
+    assert_true(bound_lo >= SAFETY_MISSING_AFTER_TIMEOUTS * EMU_LATENCY_US);
+    uint64_t bound_hi = bound_lo + 2u * ctl.tick_period_us;
+    uint64_t t0 = hal_micros();
+    bench.servo[4].present = false;
+    run_for(1000000u, servo_missing);
+    uint64_t elapsed = hal_micros() - t0;
+    assert_true(servo_missing());
+    assert_true(elapsed >= bound_lo);   /* not before the latency allowance says so */
+    assert_true(elapsed <= bound_hi);   /* and not later than the documented bound */
+    assert_int_equal(ctl.fault_joint, 4);
+    assert_int_equal(ctl.servo_ok[4], 0);
+    assert_int_equal(ctl.overruns, 0);  /* ten-odd missed replies of 20 ms allowance: no late tick */
+    for (int i = 0; i < 4; i++) {
+        assert_int_equal(ctl.servo_ok[i], 1);
+    }
+    run_for(20000u, NULL);
+    assert_int_equal(faults, 1);
+    assert_int_equal(last_fault.fault, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING);
+    assert_int_equal(last_fault.servo_id, 5);
+}
+
+static void test_silent_servo_on_a_real_bus_is_faulted_after_three_missed_reads(void **state) {
+    (void)state;
+    run_for(20000u, NULL);
+    uint64_t t0 = hal_micros();
+    bench.servo[1].present = false;
+    run_for(1000000u, servo_missing);
+    uint64_t elapsed = hal_micros() - t0;
+    assert_true(servo_missing());
+    assert_int_equal(ctl.fault_joint, 1);
+    /* one READ per tick: the third miss comes within three ticks of the first */
+    assert_true(elapsed <= 4u * ctl.tick_period_us);
+    assert_int_equal(ax12_bus_servo(&ctl.bus, 2)->consecutive_timeouts, SAFETY_MISSING_AFTER_TIMEOUTS);
+    assert_int_equal(ctl.overruns, 0);
+}
+
+static bool bus_fault(void) { return (ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT) != 0; }
+
+static void test_garbage_fault_comes_after_three_answers_not_the_allowance(void **state) {
+    (void)state;
+    run_for(20000u, NULL);
+    uint64_t t0 = hal_micros();
+    bench.servo[1].corrupt_next = 1000;
+    run_for(1000000u, bus_fault);
+    assert_true(bus_fault());
+    assert_true(hal_micros() - t0 <= 4u * ctl.tick_period_us);
+    assert_false(servo_missing());
+    assert_int_equal(ctl.fault_joint, 1);
+    assert_int_equal(ctl.overruns, 0);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_late_replies_cost_feedback_never_tick_time, setup_emulated),
+        cmocka_unit_test_setup(test_reply_after_the_bus_budget_is_still_taken_before_the_next_tick, setup_emulated),
+        cmocka_unit_test_setup(test_silent_servo_on_an_emulated_bus_is_faulted_within_the_bound, setup_emulated),
+        cmocka_unit_test_setup(test_silent_servo_on_a_real_bus_is_faulted_after_three_missed_reads, setup_real_bus),
+        cmocka_unit_test_setup(test_garbage_fault_comes_after_three_answers_not_the_allowance, setup_emulated),
+    };
+    return cmocka_run_group_tests_name("control_tick", tests, NULL, NULL);
+}
