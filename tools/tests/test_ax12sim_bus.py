@@ -213,3 +213,20 @@ def test_paced_wire_schedules_the_first_status_byte_after_return_delay():
     bus = make_bus(wire_timing=True, paced_wire=True)
     outs = bus.feed(h("FF FF 01 02 01 FB"), 10.0)
     assert outs[0].at - 10.0 == __import__("pytest").approx(500e-6, abs=1e-9)
+
+
+def test_read_brings_only_the_addressed_servo_model_up_to_date():
+    # Per-packet work stays small so a status leaves on time: a READ of servo 2 runs servo 2's
+    # model to `now`; servo 1 (not addressed) keeps its own clock and catches up exactly when it is
+    # addressed or broadcast to (its physics integrates from its own last time).
+    bus = make_bus(ids=(1, 2))
+    s1, s2 = bus.servo(1), bus.servo(2)
+    send(bus, packet(0xFE, 0x83, bytes([30, 2, 1]) + (700).to_bytes(2, "little")
+                     + bytes([2]) + (512).to_bytes(2, "little")), now=0.0)   # SYNC_WRITE: servo 1 to 700
+    send(bus, packet(1, 3, bytes([24, 1])), now=0.0)                           # torque on
+    send(bus, packet(2, 2, bytes([36, 2])), now=0.5)
+    assert s2.last_t == 0.5 and s1.last_t == 0.0
+    out = send(bus, packet(1, 2, bytes([36, 2])), now=0.5)
+    assert s1.last_t == 0.5
+    position = int.from_bytes(out[5:7], "little")
+    assert 512 < position <= 700                                               # it moved meanwhile

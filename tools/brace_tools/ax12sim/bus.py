@@ -97,6 +97,7 @@ class Bus:
         }
         self._sync_write = i["SYNC_WRITE"]
         self._broadcast = self.table.iconst("BROADCAST_ID")
+        self._debug = log.isEnabledFor(logging.DEBUG)
 
     # ---- time -------------------------------------------------------------------------------
     def advance(self, now: float) -> None:
@@ -178,10 +179,15 @@ class Bus:
     def _dispatch(self, pkt: bytes, now: float, rx_end: float) -> list[Outgoing]:
         self.stats.packets += 1
         ident, inst, params = pkt[2], pkt[4], pkt[5:-1]
-        log.debug("rx %s", pkt.hex(" "))
-        self.advance(now)
+        if self._debug:
+            log.debug("rx %s", pkt.hex(" "))
         targets = [s for s in self.servos
                    if (ident == self._broadcast or s.id == ident) and self._hears(s)]
+        # Only the servos that execute the packet need their model brought up to `now` (each
+        # integrates from its own last time; the runner's timer advances the others): advancing all
+        # of them for every READ was most of the simulator's time per packet and delayed replies.
+        for s in targets:
+            s.advance(now)
         if checksum(pkt[2:-1]) != pkt[-1]:
             self.stats.bad_checksum += 1
             err = self.table.errors["CHECKSUM"]
@@ -235,7 +241,8 @@ class Bus:
             else:
                 at = rx_end + fate.delay_s
             self.stats.replies += 1
-            log.debug("tx %s", bytes(pkt).hex(" "))
+            if self._debug:
+                log.debug("tx %s", bytes(pkt).hex(" "))
             out.append(Outgoing(at, bytes(pkt), f"status {ident}"))
         return out
 

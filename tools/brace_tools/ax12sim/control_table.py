@@ -44,18 +44,22 @@ class ControlTable:
     errors: dict[str, int]      # INPUT_VOLTAGE -> 0x01, ...
     constants: dict[str, float]  # every other numeric AX12_* define (units, IDs, ...)
 
-    def field(self, name: str) -> Field:
+    def __post_init__(self) -> None:
+        # Lookups by name and by address are on every packet's path (the servo model reads a few
+        # dozen fields per update): index them once instead of scanning the rows each time.
+        object.__setattr__(self, "_by_name", {f.name: f for f in self.fields})
+        by_addr: dict[int, Field] = {}
         for f in self.fields:
-            if f.name == name:
-                return f
-        raise KeyError(name)
+            for a in range(f.addr, f.end):
+                by_addr.setdefault(a, f)
+        object.__setattr__(self, "_by_addr", by_addr)
+
+    def field(self, name: str) -> Field:
+        return self._by_name[name]  # type: ignore[attr-defined]
 
     def field_at(self, addr: int) -> Field | None:
         """The field that covers byte `addr`, or None for a reserved / unlisted address."""
-        for f in self.fields:
-            if f.addr <= addr < f.end:
-                return f
-        return None
+        return self._by_addr.get(addr)  # type: ignore[attr-defined]
 
     def addr(self, name: str) -> int:
         return self.field(name).addr
