@@ -104,6 +104,23 @@ static void wait_begin(wait_state *w) {
     w->failure = BRACE_ERR_TIMEOUT;
 }
 
+static void record_status(ax12_bus *bus, ax12_servo_stats *servo, const ax12_status *st);
+
+/* A valid status from a servo we are not waiting for: the answer to its given-up READ, if it came
+ * within that READ's deadline (then the servo is alive), else stale. */
+static void note_late(ax12_bus *bus, const ax12_status *st) {
+    ax12_servo_stats *servo = ax12_bus_servo(bus, st->id);
+    if (servo == NULL || servo->late_until_us == 0u || servo->late_len != st->n_params) {
+        return;
+    }
+    if (hal_micros() <= servo->late_until_us) {
+        servo->late_answers++;
+        bus->counters.late_answers++;
+        record_status(bus, servo, st);
+    }
+    servo->late_until_us = 0;
+}
+
 /* Feed the bytes that have arrived (never waits). BRACE_OK with *st filled when the status of t->id
  * is complete, BRACE_ERR_EMPTY when it is not (yet). Rejected packets are counted and remembered
  * in w->failure; other IDs, noise and the echo are skipped. */
@@ -133,9 +150,14 @@ static brace_err take_arrived(ax12_bus *bus, const transaction *t, ax12_servo_st
                 continue;
             }
             if (st->id != t->id) {
-                continue; /* someone else's (late) status: not ours */
+                note_late(bus, st); /* someone else's (late) status: not ours */
+                continue;
             }
             if (st->n_params != t->expect_params) {
+                if (servo != NULL && servo->late_until_us != 0u && servo->late_len == st->n_params) {
+                    note_late(bus, st); /* its answer to the READ we gave up, not to this one */
+                    continue;
+                }
                 count_rejected(bus, servo, BRACE_ERR_BAD_PACKET);
                 w->failure = BRACE_ERR_BAD_PACKET;
                 continue;
@@ -209,9 +231,34 @@ static void record_failure(ax12_bus *bus, ax12_servo_stats *servo, brace_err why
     servo->consecutive_failures++;
 }
 
-/* The bus leaves the stale bytes behind and starts a new exchange. */
+/* Parse what has arrived while nobody waits: late answers count, the rest is dropped. */
+static void take_late(ax12_bus *bus) {
+    for (uint32_t chunk = 0; chunk < 2u * AX12_MAX_PACKET / RX_CHUNK + 2u; chunk++) {
+        uint8_t buf[RX_CHUNK];
+        size_t n = hal_bus_read(buf, sizeof buf);
+        if (n == 0) {
+            return;
+        }
+        for (size_t i = 0; i < n; i++) {
+            ax12_status st;
+            if (ax12_parser_feed(&bus->parser, buf[i], &st) == BRACE_OK) {
+                note_late(bus, &st);
+            }
+        }
+    }
+    hal_bus_flush(); /* more than any late answer: noise */
+}
+
+void ax12_bus_idle(ax12_bus *bus) {
+    if (!bus->pending.active) {
+        take_late(bus);
+    }
+}
+
+/* The bus leaves the stale bytes behind (late answers noted) and starts a new exchange. */
 static void begin_exchange(ax12_bus *bus) {
     (void)ax12_bus_read_abandon(bus);
+    take_late(bus);
     hal_bus_flush();
     ax12_parser_reset(&bus->parser);
 }
@@ -424,6 +471,10 @@ uint8_t ax12_bus_read_abandon(ax12_bus *bus) {
         }
     }
     record_failure(bus, servo, p->failure, p->sent_us);
+    if (servo != NULL) {
+        servo->late_until_us = p->deadline_us;
+        servo->late_len = p->len;
+    }
     return p->id;
 }
 

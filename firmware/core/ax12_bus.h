@@ -32,6 +32,7 @@ typedef struct {
     uint32_t retries;
     uint32_t servo_errors;     /* status packets with error bits */
     uint32_t missed;           /* non-blocking READs given up before their deadline (also in timeouts) */
+    uint32_t late_answers;     /* answers to given-up READs that still came within their deadline */
 } ax12_bus_counters;
 
 typedef struct {
@@ -46,6 +47,9 @@ typedef struct {
     uint32_t missed;           /* non-blocking READs given up before their deadline (also in timeouts) */
     uint64_t failing_since_us; /* hal_micros when the first attempt of the current run of failures
                                   was sent; meaningful while consecutive_failures > 0 */
+    uint32_t late_answers;     /* valid answers to a given-up READ that came within its deadline */
+    uint64_t late_until_us;    /* a given-up READ's answer still counts until then (0: none) */
+    uint8_t late_len;          /* its data length */
 } ax12_servo_stats;
 
 #define AX12_READ_PACKET_LEN 8u   /* FF FF ID 04 02 ADDR LEN CHK */
@@ -128,10 +132,14 @@ brace_err ax12_bus_read_start(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t l
 brace_err ax12_bus_read_poll(ax12_bus *bus, uint8_t *data, uint8_t *error_out);
 bool ax12_bus_read_pending(const ax12_bus *bus);
 /* Give up the READ in flight before its deadline (the bus is needed): a missed reply, counted as a
- * timeout and in missed (as a failure only, if a rejected packet already came). Its late bytes, if
- * any, are flushed by the next transaction or skipped as another servo's. No-op when idle.
- * Returns the servo ID it gave up on, or AX12_BROADCAST_ID when nothing was in flight. */
+ * timeout and in missed (as a failure only, if a rejected packet already came). No-op when idle.
+ * Returns the servo ID it gave up on, or AX12_BROADCAST_ID when nothing was in flight.
+ * Its answer may still come: if it arrives valid before the READ's deadline (during another
+ * transaction, or when the bus is idle, see ax12_bus_idle), it proves the servo alive: it ends the
+ * servo's run of failures (consecutive_* = 0) and counts in late_answers. Its data is not used. */
 uint8_t ax12_bus_read_abandon(ax12_bus *bus);
+/* Nothing in flight: take what arrived (late answers), drop the rest. Never waits. */
+void ax12_bus_idle(ax12_bus *bus);
 
 /* Boot configuration of one servo: Return Delay Time (register units of 2 us, 0..254), angle limits
  * (raw, cw <= ccw <= 1023, not both 0 = wheel mode), Status Return Level (0..2). Order: read the

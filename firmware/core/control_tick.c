@@ -176,9 +176,7 @@ void controller_bus_service(controller *c) {
             return; /* its answer is not here yet: come back on the next main-loop iteration */
         }
         if (!feedback_start_next(c)) {
-            if (!ax12_bus_read_pending(&c->bus)) {
-                hal_bus_flush(); /* idle: whatever arrives now is a late answer nobody waits for */
-            }
+            ax12_bus_idle(&c->bus); /* late answers to given-up READs still prove a servo alive */
             return;
         }
     }

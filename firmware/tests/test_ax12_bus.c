@@ -534,7 +534,35 @@ static void test_abandoned_read_is_a_missed_reply_and_its_late_answer_is_not_tak
     fake_hal_advance_us(300);
     assert_int_equal(ax12_bus_read_poll(&bus, d, NULL), BRACE_OK);
     assert_int_equal(d[0], 0x22);
-    assert_int_equal(s1->consecutive_timeouts, 1); /* a late answer proves nothing for the next READ */
+    /* servo 1's answer came within its READ's deadline: not servo 2's data, but servo 1 is alive */
+    assert_int_equal(s1->late_answers, 1);
+    assert_int_equal(s1->consecutive_timeouts, 0);
+    assert_int_equal(s1->consecutive_failures, 0);
+}
+
+static void test_answer_after_the_given_up_reads_deadline_proves_nothing(void **state) {
+    (void)state;
+    bus.margin_us = 1000;
+    uint32_t deadline = ax12_bus_reply_timeout_us(&bus, 8);
+    bench.servo[0].late_next = 1;
+    bench.servo[0].late_us = deadline + 50u;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 2), BRACE_OK);
+    assert_int_equal(ax12_bus_read_abandon(&bus), 1);
+    fake_hal_advance_us(deadline + 100u);
+    ax12_bus_idle(&bus); /* the late answer is read now: too late */
+    ax12_servo_stats *s1 = ax12_bus_servo(&bus, 1);
+    assert_int_equal(s1->late_answers, 0);
+    assert_int_equal(s1->consecutive_timeouts, 1);
+    /* the same answer within the deadline, read while the bus is idle, counts */
+    bench.servo[0].late_next = 1;
+    bench.servo[0].late_us = deadline - 50u;
+    assert_int_equal(ax12_bus_read_start(&bus, 1, AX12_ADDR_PRESENT_POSITION, 2), BRACE_OK);
+    assert_int_equal(ax12_bus_read_abandon(&bus), 1);
+    assert_int_equal(s1->consecutive_timeouts, 2);
+    fake_hal_advance_us(deadline - 40u);
+    ax12_bus_idle(&bus);
+    assert_int_equal(s1->late_answers, 1);
+    assert_int_equal(s1->consecutive_timeouts, 0);
 }
 
 static void test_blocking_call_gives_up_a_read_in_flight_first(void **state) {
@@ -608,6 +636,7 @@ int main(void) {
         T(test_nonblocking_read_returns_at_once_and_takes_the_answer_when_it_arrives),
         T(test_nonblocking_read_times_out_at_its_deadline_and_is_counted),
         T(test_abandoned_read_is_a_missed_reply_and_its_late_answer_is_not_taken_for_the_next),
+        T(test_answer_after_the_given_up_reads_deadline_proves_nothing),
         T(test_blocking_call_gives_up_a_read_in_flight_first),
         T(test_corrupt_answer_is_what_a_nonblocking_read_reports_at_its_deadline),
         T(test_nonblocking_read_refuses_bad_arguments_and_level_0),

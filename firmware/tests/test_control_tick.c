@@ -115,6 +115,28 @@ static void test_late_replies_cost_feedback_never_tick_time(void **state) {
     }
 }
 
+static void test_servo_always_late_within_the_allowance_is_not_declared_missing(void **state) {
+    (void)state;
+    /* every answer of servo 3 comes 12 ms late: each READ is given up when the next tick needs the
+     * bus, but the answers still come within the 20 ms allowance, so it is alive */
+    bench.servo[2].late_next = -1;
+    bench.servo[2].late_us = 12000;
+    run_for(1000000u, NULL);
+    assert_int_equal(ctl.overruns, 0);
+    assert_int_equal(ctl.faults, 0);
+    assert_int_equal(ctl.servo_ok[2], 1);
+    ax12_servo_stats *s3 = ax12_bus_servo(&ctl.bus, 3);
+    assert_true(s3->missed >= 20u);
+    assert_true(s3->late_answers >= 10u);
+    /* once it stops answering at all, it is missing within the bound */
+    bench.servo[2].present = false;
+    uint64_t t0 = hal_micros();
+    run_for(1000000u, servo_missing);
+    assert_true(servo_missing());
+    assert_int_equal(ctl.fault_joint, 2);
+    assert_true(hal_micros() - t0 <= controller_missing_after_us(&ctl) + 5u * ctl.tick_period_us);
+}
+
 static void test_reply_after_the_bus_budget_is_still_taken_before_the_next_tick(void **state) {
     (void)state;
     run_for(20000u, NULL);
@@ -190,6 +212,7 @@ static void test_garbage_fault_comes_after_three_answers_not_the_allowance(void 
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_late_replies_cost_feedback_never_tick_time, setup_emulated),
+        cmocka_unit_test_setup(test_servo_always_late_within_the_allowance_is_not_declared_missing, setup_emulated),
         cmocka_unit_test_setup(test_reply_after_the_bus_budget_is_still_taken_before_the_next_tick, setup_emulated),
         cmocka_unit_test_setup(test_silent_servo_on_an_emulated_bus_is_faulted_within_the_bound, setup_emulated),
         cmocka_unit_test_setup(test_silent_servo_on_a_real_bus_is_faulted_after_three_missed_reads, setup_real_bus),
