@@ -5,10 +5,18 @@ The simulator (--wire-timing) holds every byte for its 1 Mbps byte time and hono
 Delay Time, so the controller cannot read faster than the wire allows. The wire limit for reading
 position, speed and load: a READ is 8 bytes out + 12 bytes back = 20 bytes = 200 us at 1 Mbps (Return
 Delay Time 0), and one SYNC_WRITE of goal position + speed (8 + 5 x 5 = 33 bytes = 330 us) per tick.
+
+Feedback counts the answers the controller could use: the simulator's replies minus the controller's
+bus timeouts (a READ given up when the next tick needed the bus is a timeout; its late reply was
+sent but not used). Tick overruns are only as good as the machine: the same window also runs a
+do-nothing 200 Hz sleeper in its own process, and its missed periods and the load average are
+printed as the "os" rows (on a loaded machine the OS alone makes ticks late).
 """
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
 import sys
 import time
 
@@ -23,6 +31,23 @@ HEADER = ("bus schedule (5 servos, 1 Mbps wire timing)", "achieved", "limit", "r
 BYTE_US = 10.0
 READ_US = 20 * BYTE_US
 SYNC_WRITE_US = (8 + 5 * 5) * BYTE_US
+
+
+# A process that only sleeps to a 200 Hz schedule and counts the periods it woke up too late for,
+# like hal_tick_take counts tick overruns: what the OS alone does to a 200 Hz loop right now.
+SLEEPER = """
+import sys, time
+period, end = 0.005, time.monotonic() + float(sys.argv[1])
+nxt, missed, worst = time.monotonic() + period, 0, 0.0
+while nxt < end:
+    time.sleep(max(0.0, nxt - time.monotonic()))
+    late = time.monotonic() - nxt
+    worst = max(worst, late)
+    k = int(late // period)
+    missed += k
+    nxt += period * (k + 1)
+print(missed, worst)
+"""
 
 
 def _sim_stats(emu: Emulator) -> dict:
@@ -40,19 +65,27 @@ def measure(feedback: str, seconds: float) -> dict[str, float]:
                 c.pump(0.02)
             s0 = c.wait_status(1.0)
             st0 = _sim_stats(emu)
+            load = os.getloadavg()[0]
+            sleeper = subprocess.Popen([sys.executable, "-c", SLEEPER, str(seconds)], stdout=subprocess.PIPE,
+                                       text=True)
             end = time.monotonic() + seconds
             while time.monotonic() < end:
                 c.pump(0.02)
             s1 = c.wait_status(1.0)
             st1 = _sim_stats(emu)
+            os_missed, os_worst = sleeper.communicate(timeout=30)[0].split()
     dt = (s1.utime - s0.utime) / 1e6
-    replies = st1["replies"] - st0["replies"]
+    timeouts = s1.bus_timeouts - s0.bus_timeouts
+    used = st1["replies"] - st0["replies"] - timeouts
     return {
         "tick_hz": (s1.ticks - s0.ticks) / dt,
         "control_hz": float(s1.control_hz),
         "overruns": float(s1.tick_overruns - s0.tick_overruns),
-        "feedback_hz": replies / 5.0 / dt,
-        "timeouts": float(s1.bus_timeouts - s0.bus_timeouts),
+        "feedback_hz": used / 5.0 / dt,
+        "timeouts": float(timeouts),
+        "load": load,
+        "os_missed": float(os_missed),
+        "os_worst_ms": float(os_worst) * 1e3,
     }
 
 
@@ -76,7 +109,9 @@ def run(seconds: float = 5.0) -> list[tuple[str, ...]]:
                      ">= 0.90" + (" ok" if m["feedback_hz"] >= 0.9 * schedule_limit else " MISSED")))
         rows.append((f"[{feedback}] feedback per servo (Hz) vs the wire", f"{m['feedback_hz']:.1f}",
                      f"{wire_limit:.0f}", f"{m['feedback_hz'] / wire_limit:.3f}", ""))
-        rows.append((f"[{feedback}] bus timeouts", f"{m['timeouts']:.0f}", "", "", ""))
+        rows.append((f"[{feedback}] bus timeouts (missed replies)", f"{m['timeouts']:.0f}", "", "", ""))
+        rows.append((f"[{feedback}] os: 200 Hz sleeper, periods missed in {seconds:g} s", f"{m['os_missed']:.0f}",
+                     "0", "", f"worst {m['os_worst_ms']:.1f} ms late, load average {m['load']:.2f}"))
     return rows
 
 
