@@ -23,7 +23,8 @@ import time
 from brace import command_t
 
 from ..ax12sim.control_client import SimControl
-from ..emu import Emulator
+from .. import paths
+from ..emu import Emulator, qemu_available
 from ..link.client import ControllerClient
 from . import format_table
 
@@ -55,8 +56,10 @@ def _sim_stats(emu: Emulator) -> dict:
         return sim(cmd="stats")["stats"]
 
 
-def measure(feedback: str, seconds: float) -> dict[str, float]:
-    with Emulator("native", sim_args=["--wire-timing"], fw_args=[f"--feedback={feedback}"]) as emu:
+def measure(feedback: str, seconds: float, mode: str = "native") -> dict[str, float]:
+    """mode native: brace-fw-emu with --feedback; qemu: the STM32 ELF (its schedule is the default, tick)."""
+    fw_args = [f"--feedback={feedback}"] if mode == "native" else []
+    with Emulator(mode, sim_args=["--wire-timing"], fw_args=fw_args) as emu:
         with ControllerClient.open(emu.link_path) as c:
             c.hello()
             c.command(command_t.TORQUE_ON)
@@ -89,29 +92,41 @@ def measure(feedback: str, seconds: float) -> dict[str, float]:
     }
 
 
+def _rows(label: str, m: dict[str, float], feedback: str, seconds: float) -> list[tuple[str, ...]]:
+    wire_limit = 1e6 / (5 * READ_US)  # the bus doing nothing but READs
+    period_us = 1e6 / m["control_hz"]
+    if feedback == "tick":
+        schedule_limit = m["control_hz"]          # one READ per servo per tick
+    else:                                      # READs fill 70% of the tick after the SYNC_WRITE
+        reads = int((0.70 * period_us - SYNC_WRITE_US) // READ_US)
+        schedule_limit = reads * m["control_hz"] / 5
+    return [
+        (f"[{label}] control tick rate (Hz)", f"{m['tick_hz']:.1f}", f"{m['control_hz']:.0f}",
+         f"{m['tick_hz'] / m['control_hz']:.3f}", ">= 0.99"),
+        (f"[{label}] tick overruns in {seconds:g} s", f"{m['overruns']:.0f}", "0", "",
+         "0" + (" ok" if m["overruns"] == 0 else " MISSED")),
+        (f"[{label}] feedback per servo (Hz) vs this schedule", f"{m['feedback_hz']:.1f}",
+         f"{schedule_limit:.0f}", f"{m['feedback_hz'] / schedule_limit:.3f}",
+         ">= 0.90" + (" ok" if m["feedback_hz"] >= 0.9 * schedule_limit else " MISSED")),
+        (f"[{label}] feedback per servo (Hz) vs the wire", f"{m['feedback_hz']:.1f}",
+         f"{wire_limit:.0f}", f"{m['feedback_hz'] / wire_limit:.3f}", ""),
+        (f"[{label}] bus timeouts (missed replies)", f"{m['timeouts']:.0f}", "", "", ""),
+        (f"[{label}] os: 200 Hz sleeper, periods missed in {seconds:g} s", f"{m['os_missed']:.0f}",
+         "0", "", f"worst {m['os_worst_ms']:.1f} ms late, load average {m['load']:.2f}"),
+    ]
+
+
 def run(seconds: float = 5.0) -> list[tuple[str, ...]]:
     rows: list[tuple[str, ...]] = []
-    wire_limit = 1e6 / (5 * READ_US)  # the bus doing nothing but READs
     for feedback in ("tick", "fill"):
-        m = measure(feedback, seconds)
-        period_us = 1e6 / m["control_hz"]
-        if feedback == "tick":
-            schedule_limit = m["control_hz"]          # one READ per servo per tick
-        else:                                      # READs fill 70% of the tick after the SYNC_WRITE
-            reads = int((0.70 * period_us - SYNC_WRITE_US) // READ_US)
-            schedule_limit = reads * m["control_hz"] / 5
-        rows.append((f"[{feedback}] control tick rate (Hz)", f"{m['tick_hz']:.1f}", f"{m['control_hz']:.0f}",
-                     f"{m['tick_hz'] / m['control_hz']:.3f}", ">= 0.99"))
-        rows.append((f"[{feedback}] tick overruns in {seconds:g} s", f"{m['overruns']:.0f}", "0", "",
-                     "0" + (" ok" if m["overruns"] == 0 else " MISSED")))
-        rows.append((f"[{feedback}] feedback per servo (Hz) vs this schedule", f"{m['feedback_hz']:.1f}",
-                     f"{schedule_limit:.0f}", f"{m['feedback_hz'] / schedule_limit:.3f}",
-                     ">= 0.90" + (" ok" if m["feedback_hz"] >= 0.9 * schedule_limit else " MISSED")))
-        rows.append((f"[{feedback}] feedback per servo (Hz) vs the wire", f"{m['feedback_hz']:.1f}",
-                     f"{wire_limit:.0f}", f"{m['feedback_hz'] / wire_limit:.3f}", ""))
-        rows.append((f"[{feedback}] bus timeouts (missed replies)", f"{m['timeouts']:.0f}", "", "", ""))
-        rows.append((f"[{feedback}] os: 200 Hz sleeper, periods missed in {seconds:g} s", f"{m['os_missed']:.0f}",
-                     "0", "", f"worst {m['os_worst_ms']:.1f} ms late, load average {m['load']:.2f}"))
+        rows += _rows(feedback, measure(feedback, seconds), feedback, seconds)
+    # the real ELF under QEMU (default schedule); said so, not skipped silently, where it cannot run
+    if qemu_available() and paths.FIRMWARE_ELF.exists():
+        rows += _rows("tick, qemu", measure("tick", seconds, mode="qemu"), "tick", seconds)
+    else:
+        why = "qemu-system-arm missing (make setup)" if not qemu_available() else \
+            f"{paths.FIRMWARE_ELF} missing (make build)"
+        rows.append(("[tick, qemu] not measured", "", "", "", why))
     return rows
 
 
