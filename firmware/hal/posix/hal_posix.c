@@ -19,7 +19,8 @@ static posix_port link_port = {-1, -1, ""};
 static posix_port bus_port = {-1, -1, ""};
 static struct timespec t0;
 static uint32_t bus_baud = 1000000u;
-static uint32_t bus_latency_us = 20000u; /* the simulator is a process the OS schedules */
+static uint32_t bus_latency_us = 20000u; /* the simulator is a process the OS schedules: how late a
+                                            reply may be and still count (the tick never waits for it) */
 static int bus_echo;              /* the bus echoes our own bytes (single-wire UART): discard them */
 static uint64_t tick_period_us;
 static uint64_t next_tick_us;
@@ -41,8 +42,11 @@ static void usage(FILE *out) {
             "                 a tty or pty device path, or unix:/path (connect to a listening socket)\n"
             "  --bus PORT     AX-12 bus, same forms (e.g. the BUS= path printed by brace-ax12sim --pty)\n"
             "  --bus-baud N   bus bit rate used for reply timeouts (default 1000000)\n"
-            "  --bus-latency-us N  extra time a reply may take beyond the wire (default 20000: the\n"
-            "                 simulator is a process; a real bus needs 0)\n"
+            "  --bus-latency-us N  extra time a reply may take beyond the wire and still count (default\n"
+            "                 20000: the simulator is a process; a real bus needs 0). The control tick\n"
+            "                 never waits for it: a READ still unanswered when the next tick needs the\n"
+            "                 bus is a missed reply; a servo is missing after 3 misses in a row spanning\n"
+            "                 3 reply deadlines (each including this allowance)\n"
             "  --bus-echo     the bus echoes what we send (single-wire half duplex): discard it\n"
             "  --feedback=M   tick: one READ per servo per control tick (default);\n"
             "                 fill: READ round-robin while the tick's bus budget lasts\n"
