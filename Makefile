@@ -25,7 +25,7 @@ export LCM_INCLUDE := $(SITE)/include
 export LCM_CMAKE_DIR := $(SITE)/lib/lcm/cmake
 export PROTOCOL_GEN := $(GEN)
 
-.PHONY: help setup build firmware host protocol test demo bench fuzz flash clean distclean
+.PHONY: help setup build firmware host protocol test demo bench fuzz fuzz-host flash clean distclean
 
 help:            ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -77,7 +77,19 @@ bench: build            ## benchmarks, each printed as a table beside its compar
 	$(PY) -m brace_tools.bench
 
 fuzz: build             ## libFuzzer runs of every decoder and parser (FUZZ_SECONDS=60 each)
-	$(MAKE) -C firmware fuzz FUZZ_SECONDS=$${FUZZ_SECONDS:-60}
+	@rc=0; $(MAKE) -C firmware fuzz FUZZ_SECONDS=$${FUZZ_SECONDS:-60} $(if $(FUZZ_JUNIT),FUZZ_JUNIT=$(FUZZ_JUNIT)) || rc=1; \
+	$(MAKE) fuzz-host FUZZ_SECONDS=$${FUZZ_SECONDS:-60} || rc=1; exit $$rc
+
+# The host's file parsers (host/fuzz/): clang build in host/build-fuzz, then the firmware's runner.
+HOST_FUZZ_BUILD   := host/build-fuzz
+HOST_FUZZ_TARGETS := bg_model,calib,spec,scene,components,arm_model,arm_file,plan,libsvm_dataset,svm_range,svm_model
+fuzz-host: $(GEN_STAMP) ## libFuzzer runs of the host's file parsers only (FUZZ_SECONDS=60 each, HOST_FUZZ_JUNIT=file.xml)
+	@test -f $(HOST_FUZZ_BUILD)/build.ninja || CC=clang CXX=clang++ cmake -S host -B $(HOST_FUZZ_BUILD) -G Ninja \
+	    -DBRACE_FUZZ=ON -DPROTOCOL_GEN=$(GEN) -DLCM_INCLUDE=$(LCM_INCLUDE) >/dev/null
+	nice -n 10 ninja -C $(HOST_FUZZ_BUILD) -j2 brace_fuzz
+	$(PY) firmware/fuzz/run_fuzz.py --build $(HOST_FUZZ_BUILD) --regressions host/fuzz/regressions \
+	    --targets $(HOST_FUZZ_TARGETS) --seconds $${FUZZ_SECONDS:-60} --suite "host fuzz smoke (libFuzzer)" \
+	    $(if $(HOST_FUZZ_JUNIT),--junit $(HOST_FUZZ_JUNIT))
 
 flash: firmware         ## flash firmware/build/stm32f405/brace-fw.elf (FLASHER=openocd|stlink|dfu, DRY_RUN=1)
 	$(PY) -m brace_tools.flash --flasher $${FLASHER:-openocd} $${DRY_RUN:+--dry-run} firmware/build/stm32f405/brace-fw.elf

@@ -19,6 +19,14 @@ if(BRACE_SANITIZE)
 endif()
 add_compile_options(-Wall -Wextra)
 
+# libFuzzer targets of the file parsers (host/fuzz/; clang, its own build dir host/build-fuzz): only
+# those are configured, none of the modules, the CLI or the tests.
+option(BRACE_FUZZ "build the host fuzz targets instead of brace (needs clang)" OFF)
+if(BRACE_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 find_package(lcm REQUIRED)
 find_package(GTest REQUIRED)
 enable_testing()

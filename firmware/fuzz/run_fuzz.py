@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-TARGETS = ("link_rx", "link_frame", "link_message", "ax12_parser", "controller")
+TARGETS = ("link_rx", "link_frame", "link_message", "link_session", "ax12_parser", "controller")
 log = logging.getLogger("run_fuzz")
 
 
@@ -43,12 +43,12 @@ def _stat(text: str, name: str) -> int:
     return int(m[-1]) if m else 0
 
 
-def run_target(build: Path, target: str, seconds: float) -> Result:
+def run_target(build: Path, target: str, seconds: float, regressions: Path = HERE / "regressions") -> Result:
     exe = build / f"fuzz_{target}"
     res = Result(target, seconds)
-    regress = sorted(p for p in (HERE / "regressions" / target).glob("*") if p.is_file())
+    regress = sorted(p for p in (regressions / target).glob("*") if p.is_file())
     if regress:
-        proc = subprocess.run([str(exe), *map(str, regress)], capture_output=True, text=True)
+        proc = subprocess.run([str(exe), *map(str, regress)], capture_output=True, text=True, errors="replace")
         res.regressions = len(regress)
         if proc.returncode != 0:
             res.crashes += 1
@@ -62,8 +62,11 @@ def run_target(build: Path, target: str, seconds: float) -> Result:
     before = set(artifacts.glob(f"{target}-*"))
     argv = [str(exe), f"-max_total_time={seconds:g}", "-print_final_stats=1", "-timeout=10",
             "-rss_limit_mb=2048", f"-artifact_prefix={artifacts}/{target}-", str(corpus), str(seeds)]
+    dictionary = build / "dicts" / f"{target}.dict"
+    if dictionary.is_file():
+        argv.insert(1, f"-dict={dictionary}")
     log.info("%s", " ".join(argv))
-    proc = subprocess.run(argv, capture_output=True, text=True)
+    proc = subprocess.run(argv, capture_output=True, text=True, errors="replace")
     res.executions = _stat(proc.stderr, "number_of_executed_units")
     res.corpus = sum(1 for _ in corpus.iterdir())
     res.artifacts = sorted(str(p) for p in set(artifacts.glob(f"{target}-*")) - before)
@@ -74,8 +77,8 @@ def run_target(build: Path, target: str, seconds: float) -> Result:
     return res
 
 
-def write_junit(results: list[Result], path: Path) -> None:
-    suite = ET.Element("testsuite", name="fuzz smoke (libFuzzer)", tests=str(len(results)),
+def write_junit(results: list[Result], path: Path, name: str = "fuzz smoke (libFuzzer)") -> None:
+    suite = ET.Element("testsuite", name=name, tests=str(len(results)),
                        failures=str(sum(1 for r in results if r.crashes)))
     for r in results:
         case = ET.SubElement(suite, "testcase", classname="fuzz", name=f"fuzz_{r.target}_no_crash",
@@ -94,12 +97,16 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--build", type=Path, required=True, help="directory with fuzz_<target> and seeds/")
     p.add_argument("--seconds", type=float, default=60.0, help="fuzzing time per target (default 60)")
-    p.add_argument("--targets", default=",".join(TARGETS), help="comma-separated subset")
+    p.add_argument("--targets", default=",".join(TARGETS),
+                   help="comma-separated subset, or other targets whose fuzz_<target> is in --build")
+    p.add_argument("--regressions", type=Path, default=HERE / "regressions",
+                   help="committed crash inputs, <dir>/<target>/* (default: the firmware's)")
     p.add_argument("--junit", type=Path, help="write JUnit XML here")
+    p.add_argument("--suite", default="fuzz smoke (libFuzzer)", help="JUnit testsuite name")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     targets = [t for t in args.targets.split(",") if t]
-    unknown = set(targets) - set(TARGETS)
+    unknown = {t for t in targets if t not in TARGETS and not (args.build / f"fuzz_{t}").is_file()}
     if unknown or args.seconds <= 0:
         print(f"brace: error: bad arguments ({', '.join(sorted(unknown)) or 'seconds <= 0'}); "
               f"targets are {', '.join(TARGETS)}", file=sys.stderr)
@@ -107,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for t in targets:
         start = time.monotonic()
-        r = run_target(args.build, t, args.seconds)
+        r = run_target(args.build, t, args.seconds, args.regressions)
         r.seconds = round(time.monotonic() - start, 1)
         results.append(r)
         print(f"fuzz_{t:14s} executions {r.executions:9d}  crashes {r.crashes}  regressions replayed "
@@ -120,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     tmp.write_text(json.dumps(summary, indent=1))
     os.replace(tmp, args.build / "summary.json")
     if args.junit:
-        write_junit(results, args.junit)
+        write_junit(results, args.junit, args.suite)
     return 1 if any(r.crashes for r in results) else 0
 
 

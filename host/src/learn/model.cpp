@@ -2,12 +2,16 @@
 // and the dense decision function the grasp search evaluates.
 #include <libsvm/svm.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 #include <unistd.h>
 
 #include "brace/atomic_file.hpp"
@@ -33,6 +37,117 @@ void append_nodes(const std::vector<double> &row, std::vector<svm_node> &out) {
         if (row[i] != 0.0) out.push_back(svm_node{static_cast<int>(i + 1), row[i]});
     }
     out.push_back(svm_node{-1, 0.0});
+}
+
+constexpr long kMaxSupportVectors = 10000000;
+constexpr long kMaxFeatureIndex = 100000;  // as parse_libsvm and parse_range accept
+
+bool whole_double(const std::string &tok, double *v) {
+    char *end = nullptr;
+    errno = 0;
+    *v = std::strtod(tok.c_str(), &end);
+    return !tok.empty() && *end == '\0' && errno == 0 && std::isfinite(*v);
+}
+
+bool whole_long(const std::string &tok, long lo, long hi, long *v) {
+    char *end = nullptr;
+    errno = 0;
+    *v = std::strtol(tok.c_str(), &end, 10);
+    return !tok.empty() && *end == '\0' && errno == 0 && *v >= lo && *v <= hi;
+}
+
+// Why libsvm's reader must not be given this model text, or "". svm_load_model (libsvm 3.24) trusts
+// its input: a repeated `nr_class` after `label` sizes arrays for one class count and reads another
+// (a NULL dereference in strtod), a repeated `label` or `rho` leaks the first array, and fewer SV
+// lines than total_sv read past the end (found by host/fuzz fuzz_svm_model). So the text must be
+// exactly what Model::save writes for a two-class RBF C-SVC: each header key once, nr_class (2)
+// before the per-class keys, total_sv = the sum of nr_sv, then "SV" and total_sv lines of one
+// coefficient and index:value pairs with increasing indices.
+std::string model_text_problem(const std::string &text) {
+    std::istringstream in(text);
+    std::string line;
+    std::set<std::string> seen;
+    long total_sv = -1, nr_class = 0, nr_sv_sum = -1;
+    bool sv = false;
+    while (std::getline(in, line)) {
+        std::istringstream ls(line);
+        std::string key, tok;
+        std::vector<std::string> vals;
+        ls >> key;
+        while (ls >> tok) vals.push_back(tok);
+        if (key == "SV" && vals.empty()) {
+            sv = true;
+            break;
+        }
+        if (!seen.insert(key).second) return "header key '" + key + "' appears twice";
+        double d;
+        long n;
+        if (key == "svm_type" || key == "kernel_type") {
+            const char *want = key == "svm_type" ? "c_svc" : "rbf";
+            if (vals.size() != 1 || vals[0] != want) return key + " is not " + want;
+        } else if (key == "gamma" || key == "coef0" || key == "degree") {
+            if (vals.size() != 1 || !whole_double(vals[0], &d)) return key + " is not one finite number";
+        } else if (key == "nr_class") {
+            if (vals.size() != 1 || !whole_long(vals[0], 2, 2, &nr_class)) return "nr_class is not 2";
+        } else if (key == "total_sv") {
+            if (vals.size() != 1 || !whole_long(vals[0], 1, kMaxSupportVectors, &total_sv)) {
+                return "total_sv is not a count of 1.." + std::to_string(kMaxSupportVectors);
+            }
+        } else if (key == "rho" || key == "label" || key == "nr_sv" || key == "probA" || key == "probB") {
+            if (nr_class != 2) return key + " before nr_class 2";
+            const std::size_t want = key == "label" || key == "nr_sv" ? 2 : 1;
+            if (vals.size() != want) return key + " does not hold " + std::to_string(want) + " value(s)";
+            long sum = 0;
+            for (const auto &v : vals) {
+                if (key == "label" || key == "nr_sv") {
+                    if (!whole_long(v, key == "nr_sv" ? 0 : -1000000, key == "nr_sv" ? kMaxSupportVectors : 1000000, &n)) {
+                        return key + " holds '" + v + "', not an integer in range";
+                    }
+                    sum += n;
+                } else if (!whole_double(v, &d)) {
+                    return key + " is not a finite number";
+                }
+            }
+            if (key == "nr_sv") nr_sv_sum = sum;
+        } else {
+            return "unknown header line '" + line.substr(0, 40) + "'";
+        }
+    }
+    if (!sv) return "no 'SV' line (truncated?)";
+    for (const char *k : {"svm_type", "kernel_type", "gamma", "nr_class", "total_sv", "rho", "label", "nr_sv"}) {
+        if (!seen.count(k)) return std::string("no ") + k + " line";
+    }
+    if (nr_sv_sum != total_sv) return "nr_sv does not add up to total_sv";
+    long rows = 0;
+    while (std::getline(in, line)) {
+        std::istringstream ls(line);
+        std::string tok;
+        if (!(ls >> tok)) continue;  // blank
+        const std::string at = "support vector " + std::to_string(rows + 1);
+        if (++rows > total_sv) return "more support vectors than total_sv";
+        double d;
+        if (!whole_double(tok, &d)) return at + ": coefficient '" + tok.substr(0, 40) + "' is not a finite number";
+        long last = 0;
+        while (ls >> tok) {
+            const auto colon = tok.find(':');
+            long idx;
+            if (colon == std::string::npos || !whole_long(tok.substr(0, colon), last + 1, kMaxFeatureIndex, &idx) ||
+                !whole_double(tok.substr(colon + 1), &d)) {
+                return at + ": '" + tok.substr(0, 40) + "' is not index:value with increasing indices";
+            }
+            last = idx;
+        }
+    }
+    if (rows != total_sv) return "fewer support vectors than total_sv (truncated?)";
+    return "";
+}
+
+// The model's feature count from MODEL.json "dim": an integer 1..kMaxFeatureIndex, else nullopt.
+std::optional<int> meta_dim(const nlohmann::json &v) {
+    if (!v.is_number_integer()) return std::nullopt;
+    const auto n = v.get<long long>();
+    if (n < 1 || n > kMaxFeatureIndex) return std::nullopt;
+    return static_cast<int>(n);
 }
 
 }  // namespace
@@ -167,6 +282,11 @@ Expected<Model> Model::load(const std::string &path) {
     if (!ok) return Expected<Model>::fail("cannot read " + path + ".range (the scaling saved with the model is missing)");
     auto sc = Scaling::parse_range(range, path + ".range");
     if (!sc) return Expected<Model>::fail(sc.error);
+    const std::string text = read_text(path, &ok);
+    if (!ok) return Expected<Model>::fail("cannot read model " + path + " (missing or unreadable)");
+    if (const std::string why = model_text_problem(text); !why.empty()) {
+        return Expected<Model>::fail("model " + path + " is not a two-class RBF C-SVC saved by brace (" + why + ")");
+    }
     Model m;
     m.model_ = svm_load_model(path.c_str());
     if (!m.model_) return Expected<Model>::fail("cannot read model " + path + " (missing or not a libsvm model)");
@@ -180,11 +300,19 @@ Expected<Model> Model::load(const std::string &path) {
     if (ok) {
         try {
             const auto meta = nlohmann::json::parse(meta_text);
-            if (meta.value("version", 0) != kModelMetaVersion) {
+            if (!meta.is_object() || !meta.contains("version") || meta["version"] != kModelMetaVersion) {
                 return Expected<Model>::fail(path + ".json: unknown version (this reader knows 1)");
             }
             m.feature_set_ = meta.value("features", std::string("base"));
-            const int dim = meta.value("dim", m.dim());
+            int dim = m.dim();
+            if (meta.contains("dim")) {
+                const auto d = meta_dim(meta["dim"]);
+                if (!d) {
+                    return Expected<Model>::fail(path + ".json: dim is not a feature count 1.." +
+                                                 std::to_string(kMaxFeatureIndex));
+                }
+                dim = *d;
+            }
             m.scaling_.min.resize(static_cast<std::size_t>(dim), 0.0);
             m.scaling_.max.resize(static_cast<std::size_t>(dim), 0.0);
             m.params_.C = meta.value("C", m.params_.C);

@@ -10,7 +10,8 @@
   CLEAR_FAULTS.
 - Process: the host goes silent mid-plan (watchdog: time to the fault and to rest), and the
   controller is restarted mid-plan (how the host learns of it).
-- Fuzzing: executions per target of the last `make fuzz` (firmware/build/fuzz/summary.json).
+- Fuzzing: executions per target of the last `make fuzz` (firmware/build/fuzz/summary.json, and the
+  host's file parsers in host/build-fuzz/summary.json).
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable
 
 from brace import command_t, controller_status_t, joint_config_t
@@ -40,6 +42,7 @@ S = controller_status_t
 STEP_RAD = 0.005          # tiny moves: one or two AX-12 position units
 STILL_RAD_S = 0.05        # "motion stopped": every joint slower than this
 FUZZ_SUMMARY = paths.FIRMWARE / "build" / "fuzz" / "summary.json"
+HOST_FUZZ_SUMMARY = paths.ROOT / "host" / "build-fuzz" / "summary.json"
 # The link runs are about the link: give the simulated bus 30 ms (not 5 ms) before a reply counts as
 # lost, so a simulator process the OS descheduled on a busy machine is not taken for an unplugged
 # servo halfway through 2,000 segments. The bus-fault runs keep the default.
@@ -508,10 +511,10 @@ def link_rows(segments: int, seed: int) -> list[tuple[str, str, str]]:
     return rows
 
 
-def fuzz_rows() -> list[tuple[str, str, str]]:
-    if not FUZZ_SUMMARY.exists():
-        return [("fuzzing", "not run", "run make fuzz (FUZZ_SECONDS=60) first; make test runs 10 s per target")]
-    data = json.loads(FUZZ_SUMMARY.read_text())
+def fuzz_rows(summary: Path = FUZZ_SUMMARY, what: str = "fuzzing") -> list[tuple[str, str, str]]:
+    if not summary.exists():
+        return [(what, "not run", "run make fuzz (FUZZ_SECONDS=60) first; make test runs 10 s per target")]
+    data = json.loads(summary.read_text())
     when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(data["utime"] / 1e6))
     rows = []
     for t in data["targets"]:
@@ -519,6 +522,11 @@ def fuzz_rows() -> list[tuple[str, str, str]]:
                      f"{t['executions']:,} executions, {t['crashes']} crashes",
                      f"corpus {t['corpus']}, regression inputs replayed {t['regressions']}"))
     return rows
+
+
+def host_fuzz_rows() -> list[tuple[str, str, str]]:
+    """The host's file-parser targets (host/fuzz/) of the last `make fuzz` or `make fuzz-host`."""
+    return fuzz_rows(HOST_FUZZ_SUMMARY, "fuzzing the host's file parsers")
 
 
 def run(segments: int = 2000, seed: int = 1, parts: tuple[str, ...] = ("link", "bus", "process", "fuzz")
@@ -531,7 +539,7 @@ def run(segments: int = 2000, seed: int = 1, parts: tuple[str, ...] = ("link", "
     if "process" in parts:
         rows += process_rows()
     if "fuzz" in parts:
-        rows += fuzz_rows()
+        rows += fuzz_rows() + host_fuzz_rows()
     return rows
 
 
