@@ -135,7 +135,7 @@ clean:
 FB           := build/fuzz
 FCC          ?= clang
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS := link_rx link_frame link_message ax12_parser controller
+FUZZ_TARGETS := link_rx link_frame link_message link_session ax12_parser controller
 FSAN         := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
 FCFLAGS      := -std=c11 -O1 -g -D_DEFAULT_SOURCE -DBRACE_HOST=1 -fsanitize=fuzzer-no-link $(FSAN)
 FOBJ         := $(FB)/obj

@@ -68,13 +68,16 @@ void link_session_tx_consume(link_session *s, size_t n)
 
 /* ---- sending ------------------------------------------------------------------------------- */
 
-/* Queue a frame carrying ack = rx_expected (so any pending ack is now sent). */
+/* Queue a frame carrying ack = rx_expected (so any pending ack is now sent), as 0x00, frame, 0x00:
+ * the leading delimiter ends whatever a lost trailing one left open, so a dropped 0x00 costs one
+ * frame, not two (LINK.md v2 "Frame"). */
 static bool link_emit(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len)
 {
-    uint8_t wire[LINK_MAX_WIRE];
+    uint8_t wire[LINK_MAX_WIRE + 1u];
     const link_frame f = {seq, s->rx_expected, flags, payload, len};
-    const size_t n = link_frame_encode(&f, wire, sizeof(wire));
-    if (n == 0u || !link_tx_push(s, wire, n)) {
+    wire[0] = 0u;
+    const size_t n = link_frame_encode(&f, &wire[1], sizeof(wire) - 1u);
+    if (n == 0u || !link_tx_push(s, wire, n + 1u)) {
         return false;
     }
     s->counters.tx_frames++;
@@ -96,6 +99,21 @@ static void link_rx_clear(link_session *s)
     }
     s->reasm.active = false;
     s->nak_sent = false;
+}
+
+/* Keep a DATA frame that came after a gap (or before its hello's first fragment). */
+static bool link_hold(link_session *s, const link_frame *f)
+{
+    link_rx_slot *slot = &s->rx_slots[f->seq % LINK_WINDOW];
+    if (slot->full) {
+        return false;
+    }
+    memcpy(slot->payload, f->payload, f->payload_len);
+    slot->len = (uint16_t)f->payload_len;
+    slot->flags = f->flags;
+    slot->full = true;
+    slot->pre_session = !s->in_session;
+    return true;
 }
 
 static link_tx_slot *link_slot(link_session *s, uint8_t i)
@@ -124,6 +142,7 @@ static brace_err link_send_data(link_session *s, uint8_t first_flags, link_type 
     }
     if (s->win_count == 0u) {
         s->oldest_sent_us = now_us;
+        s->progress_us = now_us;
     }
     if (seq_out != NULL) {
         *seq_out = s->tx_seq;
@@ -159,7 +178,13 @@ brace_err link_session_send_datagram(link_session *s, link_type type, const link
     if (n == 0u) {
         return BRACE_ERR_SIZE;
     }
-    return link_emit(s, 0u, LINK_FLAG_DATAGRAM, s->enc, n) ? BRACE_OK : BRACE_ERR_FULL;
+    /* A datagram carries the ack too, but it does not replace a pending pure ack: telemetry (291
+     * bytes in one frame) is the frame least likely to cross a bad line (found by the line
+     * simulation: acks rode on datagrams that never arrived, and senders resent for seconds). */
+    const bool pending = s->ack_pending;
+    const bool ok = link_emit(s, 0u, LINK_FLAG_DATAGRAM, s->enc, n);
+    s->ack_pending = pending;
+    return ok ? BRACE_OK : BRACE_ERR_FULL;
 }
 
 brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, uint64_t now_us)
@@ -167,7 +192,6 @@ brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, u
     /* A union may be addressed through any member (C11 6.7.2.1p16); only .hello is read. */
     const link_message *msg = (const link_message *)(const void *)hello;
     if (s->is_host) {
-        static const uint8_t resync = 0u;
         link_window_clear(s);
         link_rx_clear(s);
         s->tx_seq = 0;
@@ -176,7 +200,6 @@ brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, u
         s->rx_open = true;       /* the controller's answer may come in any order */
         s->hello_start_len = 0;
         s->ack_pending = false;
-        (void)link_tx_push(s, &resync, 1u);
     } else {
         if (!s->in_session) {
             return BRACE_ERR_STATE;   /* the controller only answers a host hello */
@@ -213,6 +236,7 @@ static void link_apply_ack(link_session *s, uint8_t ack, uint64_t now_us)
     s->win_count = (uint8_t)(s->win_count - released);
     s->timeouts = 0;
     s->oldest_sent_us = now_us;
+    s->progress_us = now_us;
 }
 
 static void link_schedule_ack(link_session *s, uint64_t now_us)
@@ -293,6 +317,15 @@ static void link_complete_hello(link_session *s, brace_err err, link_type type, 
         return;
     }
     s->in_session = true;
+    /* Frames held before the hello started that were not its fragments belong to no session (a
+     * previous one's resends): never delivered (found by the Python tests: a rebooted controller
+     * held the host's stale command and ran it after the next handshake). */
+    for (uint32_t i = 0; i < LINK_WINDOW; i++) {
+        if (s->rx_slots[i].pre_session) {
+            s->rx_slots[i].full = false;
+            s->rx_slots[i].pre_session = false;
+        }
+    }
     link_deliver(s, r->seq, r->flags, r->buf, r->len, BRACE_OK, type, fn, ctx);
 }
 
@@ -366,16 +399,11 @@ static void link_handle_data(link_session *s, const link_frame *f, uint64_t now_
         link_schedule_ack(s, now_us);
     } else {
         s->counters.rx_out_of_order++;   /* a frame before it was lost */
-        link_rx_slot *slot = &s->rx_slots[f->seq % LINK_WINDOW];
         if (ahead < LINK_WINDOW) {
-            if (slot->full) {
-                s->counters.rx_duplicates++;
-            } else {
-                memcpy(slot->payload, f->payload, f->payload_len);
-                slot->len = (uint16_t)f->payload_len;
-                slot->flags = f->flags;
-                slot->full = true;
+            if (link_hold(s, f)) {
                 s->counters.rx_buffered++;
+            } else {
+                s->counters.rx_duplicates++;
             }
         }
         link_nak(s);
@@ -404,8 +432,13 @@ static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_
         link_window_clear(s);
         s->tx_seq = 0;
         s->in_session = false;
+        if (s->rx_open) {
+            link_rx_clear(s);          /* the old session's frames */
+        } else {
+            s->reasm.active = false;   /* no session: later fragments of this hello may be held already */
+            s->nak_sent = false;
+        }
         s->rx_open = true;
-        link_rx_clear(s);
         s->rx_expected = 0;
     } else {
         /* The controller's answer starts here (whatever came before it since our hello was stale);
@@ -444,9 +477,13 @@ static void link_handle_frame(link_session *s, const link_frame *f, uint64_t now
         return;
     }
     if (!s->rx_open) {
-        /* Controller: tell the host there is no session. Host: no handshake under way, ignored. */
+        /* Controller: tell the host there is no session, and keep a frame that may be a fragment of a
+         * hello whose first fragment was lost. Host: no handshake under way, ignored. */
         if (!s->is_host && data) {
             (void)link_emit(s, 0u, LINK_FLAG_RESET, NULL, 0u);
+            if (f->seq > 0u && f->seq < LINK_WINDOW) {
+                (void)link_hold(s, f);
+            }
         }
         return;
     }
@@ -484,15 +521,14 @@ void link_session_receive(link_session *s, const uint8_t *bytes, size_t n, uint6
 
 uint32_t link_session_current_rto_us(const link_session *s)
 {
-    uint32_t shift = s->timeouts < LINK_RTO_BACKOFF_MAX_SHIFT ? s->timeouts : LINK_RTO_BACKOFF_MAX_SHIFT;
-    return s->rto_us << shift;
+    return s->rto_us;
 }
 
 void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void *ctx)
 {
     if (s->win_count > 0u && now_us - s->oldest_sent_us >= link_session_current_rto_us(s)) {
         s->timeouts++;
-        if (s->timeouts >= LINK_MAX_TIMEOUTS) {
+        if (now_us - s->progress_us >= LINK_DOWN_US) {
             link_window_clear(s);
             s->in_session = false;
             s->rx_open = false;

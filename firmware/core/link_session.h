@@ -19,8 +19,11 @@
 /* The smallest fragment size a sender may use: the largest message must fit the window. */
 #define LINK_FRAGMENT_MIN  ((LINK_MAX_PAYLOAD + LINK_WINDOW - 1u) / LINK_WINDOW)
 #define LINK_TX_BUFFER     2048u
-#define LINK_MAX_TIMEOUTS  25u
-#define LINK_RTO_BACKOFF_MAX_SHIFT 3u   /* consecutive timeouts double the RTO, up to 8 x */
+/* v2: the RTO does not back off (v1 doubled it up to 8 x): at 2% bad bytes about half of the frames
+ * are lost, and doubling after each lost resend tripled the time to repair a frame (LINK.md "Timing").
+ * The link is down when the oldest unacknowledged frame saw no progress for LINK_DOWN_US, however
+ * many resends that took (a controller busy configuring servos is not declared gone). */
+#define LINK_DOWN_US       5000000u
 #define LINK_ACK_DELAY_US  2000u   /* a pure ack leaves at most this long after the DATA frame it answers */
 #define LINK_RTO_CONTROLLER_US 20000u
 #define LINK_RTO_HOST_US       30000u
@@ -41,7 +44,7 @@ typedef struct {
 typedef enum {
     LINK_EVENT_MESSAGE,        /* a message was delivered (in order, once) */
     LINK_EVENT_PEER_RESET,     /* host: the controller has no session (pure RESET frame) */
-    LINK_EVENT_LINK_DOWN,      /* LINK_MAX_TIMEOUTS retransmit timeouts without progress */
+    LINK_EVENT_LINK_DOWN,      /* no acknowledgement progress for LINK_DOWN_US while frames wait */
     LINK_EVENT_BAD_MESSAGE     /* a reassembled DATA message (or a datagram) that did not decode:
                                   acknowledged (resending cannot fix it), not acted upon; error says
                                   why (BRACE_ERR_UNKNOWN_TYPE, BRACE_ERR_DECODE, or BRACE_ERR_SIZE:
@@ -75,6 +78,7 @@ typedef struct {
     uint16_t len;
     uint8_t flags;
     bool full;
+    bool pre_session;          /* held before the session's hello completed: only a hello fragment may use it */
 } link_rx_slot;
 
 /* The message being put together from in-order fragments. */
@@ -104,6 +108,7 @@ typedef struct {
     uint64_t oldest_sent_us;
     uint32_t rto_us;
     uint32_t timeouts;         /* consecutive, reset by progress */
+    uint64_t progress_us;      /* last ack that released a frame (or the first send into an empty window) */
     uint64_t last_rx_us;       /* time of the last valid frame (watchdog) */
     link_rx_slot rx_slots[LINK_WINDOW];
     link_reassembly reasm;
@@ -143,7 +148,7 @@ brace_err link_session_send_datagram(link_session *s, link_type type, const link
  * (resets the tx side and sends hello as DATA|RESET seq 0). */
 brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, uint64_t now_us);
 
-/* The retransmit timeout now in force: rto_us doubled per consecutive timeout, at most 8 x. */
+/* The retransmit timeout in force: rto_us (v2 has no backoff). */
 uint32_t link_session_current_rto_us(const link_session *s);
 
 /* Timers: retransmission, delayed acks. Call often (every loop iteration). */

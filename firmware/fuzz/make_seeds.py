@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-TARGETS = ("link_rx", "link_frame", "link_message", "ax12_parser", "controller")
+TARGETS = ("link_rx", "link_frame", "link_message", "link_session", "ax12_parser", "controller")
 
 
 def ax12_status(servo_id: int, error: int, params: bytes) -> bytes:
@@ -43,7 +43,14 @@ def seeds(vectors: dict) -> dict[str, dict[str, bytes]]:
         out["link_frame"]["reject_" + r["name"]] = b"\x00" + stuffed
     out["link_rx"]["all_frames"] = b"".join(wires)
     for s in vectors["sessions"]:
-        out["link_rx"]["session_" + s["name"]] = b"".join(bytes.fromhex(st["wire"]) for st in s["steps"])
+        stream = b"".join(bytes.fromhex(st["wire"]) for st in s["steps"])
+        out["link_rx"]["session_" + s["name"]] = stream
+        out["link_session"]["session_" + s["name"]] = b"\x3f" + stream    # one chunk of up to 505 bytes
+    for c in vectors.get("fragmented", []):     # v2: whole fragmented messages as a sender emits them
+        sent = bytes.fromhex(c["sent"])
+        out["link_rx"]["fragmented_" + c["name"]] = sent
+        out["link_session"]["fragmented_" + c["name"]] = b"".join(
+            b"\x48" + sent[k:k + 65] for k in range(0, len(sent), 65))   # 65-byte chunks, 8 ms apart
     for p in vectors.get("host_payloads", []):
         out["link_message"]["host_" + p["type"]] = b"\xff" + bytes.fromhex(p["payload"])
     # AX-12: a PING answer, READ answers of 2 and 8 bytes, an alarm, a bad checksum, noise before a packet

@@ -114,6 +114,9 @@ static uint32_t transfer(end *from, end *to, channel *ch, fate_fn fn, void *ctx)
         uint8_t *frame = &bytes[start];
         const size_t len = i + 1u - start;
         start = i + 1u;
+        if (len == 1u) {
+            continue;   /* the 0x00 a sender puts before each frame */
+        }
         const fate f = fn != NULL ? fn(ctx, ch->frames) : FATE_DELIVER;
         ch->frames++;
         moved++;
@@ -569,7 +572,7 @@ static void ignore_event(void *ctx, const link_event *ev) {
     (void)ev;
 }
 
-static void test_retransmit_timeout_doubles_up_to_eight_times_rto(void **state)
+static void test_retransmit_timeout_does_not_back_off(void **state)
 {
     (void)state;
     link_session h;
@@ -577,31 +580,34 @@ static void test_retransmit_timeout_doubles_up_to_eight_times_rto(void **state)
     brace_hello_t hello;
     memset(&hello, 0, sizeof hello);
     assert_int_equal(link_session_send_hello(&h, &hello, 0u), BRACE_OK);
-    /* no answer: resends at 1, 1+2, 1+2+4, then every 8 RTOs */
-    const uint64_t expect[] = {1000u, 3000u, 7000u, 15000u, 23000u};
+    /* no answer: the oldest frame is resent every RTO (v2: no doubling) */
     uint32_t seen = 0;
-    for (uint64_t t = 0; t <= 23000u; t += 100u) {
+    for (uint64_t t = 0; t <= 5000u; t += 100u) {
         uint32_t before = h.counters.retransmits;
         link_session_poll(&h, t, ignore_event, NULL);
         if (h.counters.retransmits != before) {
-            assert_true(seen < 5u);
-            assert_int_equal(t, expect[seen]);
             seen++;
+            assert_int_equal(t, 1000u * seen);
         }
     }
     assert_int_equal(seen, 5u);
-    assert_int_equal(link_session_current_rto_us(&h), 8000u);
+    assert_int_equal(link_session_current_rto_us(&h), 1000u);
 }
 
-static void test_link_down_after_max_timeouts_without_progress(void **state)
+static void test_link_down_after_link_down_us_without_progress(void **state)
 {
     (void)state;
     handshake();
     assert_int_equal(send_command(1), BRACE_OK);
-    /* RTO backoff: 1 + 2 + 4 + 8 x 22 RTOs until the 25th timeout */
-    run((uint64_t)LINK_RTO_HOST_US * (1u + 2u + 4u + 8u * (LINK_MAX_TIMEOUTS - 3u) + 8u), 1000, drop_all, drop_all, NULL);
+    const uint64_t sent = now_us;
+    uint64_t down_at = 0;
+    while (host_end.events[LINK_EVENT_LINK_DOWN] == 0u && now_us < sent + 2u * LINK_DOWN_US) {
+        run(1000, 1000, drop_all, drop_all, NULL);
+        down_at = now_us;
+    }
     assert_int_equal(host_end.events[LINK_EVENT_LINK_DOWN], 1);
-    assert_int_equal(host_end.s.counters.retransmits, LINK_MAX_TIMEOUTS - 1u);
+    assert_true(down_at - sent >= LINK_DOWN_US && down_at - sent < LINK_DOWN_US + LINK_RTO_HOST_US + 1000u);
+    assert_int_equal(host_end.s.counters.retransmits, LINK_DOWN_US / LINK_RTO_HOST_US);   /* one per RTO */
     assert_false(host_end.s.in_session);
     assert_true(link_session_idle(&host_end.s));
 }
@@ -711,15 +717,9 @@ static void test_sender_fragments_every_vector_message_byte_exact(void **state)
             n += k;
             link_session_tx_consume(s, k);
         }
-        size_t at = 0;
-        for (size_t i = 0; i < v->n_frames; i++) {
-            const lv_fragment *fr = &v->frames[i];
-            if (at + fr->wire_len > n || memcmp(&got[at], fr->wire, fr->wire_len) != 0) {
-                fail_msg("%s: frame %zu differs from the vector", v->name, i);
-            }
-            at += fr->wire_len;
+        if (n != v->sent_len || memcmp(got, v->sent, n) != 0) {
+            fail_msg("%s: %zu bytes sent differ from the vector's %zu", v->name, n, v->sent_len);
         }
-        assert_int_equal(at, n);
         assert_int_equal(s->win_count, v->n_frames);
     }
 }
@@ -825,8 +825,8 @@ int main(void)
         cmocka_unit_test_setup(test_answer_in_the_callback_carries_the_ack_and_no_pure_ack_follows, setup),
         cmocka_unit_test_setup(test_datagram_is_delivered_without_ack_or_sequence, setup),
         cmocka_unit_test_setup(test_host_reports_peer_reset_when_the_controller_rebooted, setup),
-        cmocka_unit_test_setup(test_link_down_after_max_timeouts_without_progress, setup),
-        cmocka_unit_test(test_retransmit_timeout_doubles_up_to_eight_times_rto),
+        cmocka_unit_test_setup(test_link_down_after_link_down_us_without_progress, setup),
+        cmocka_unit_test(test_retransmit_timeout_does_not_back_off),
         cmocka_unit_test_setup(test_undecodable_in_order_frame_is_acked_and_reported_not_delivered, setup),
         cmocka_unit_test_setup(test_stale_ack_outside_the_window_releases_nothing, setup),
         cmocka_unit_test_setup(test_tx_ring_wraps_and_counts_overflow, setup),

@@ -358,7 +358,8 @@ def fragmented_case(name: str, note: str, first_seq: int, ack: int, fragment: in
                            "wire": wire_of(seq, ack, flags, part).hex()})
     return {"name": name, "note": note, "fragment": fragment, "first_seq": first_seq, "ack": ack,
             "first_flags": first_flags, "type": type(msg).__name__, "fields": fields_of(msg),
-            "payload": payload.hex(), "frames": frames_out}
+            "payload": payload.hex(), "frames": frames_out,
+            "sent": "".join("00" + fr["wire"] for fr in frames_out)}   # what a sender emits: 0x00 before each
 
 
 def fragmented(m: dict[str, Any]) -> list[dict[str, Any]]:

@@ -5,7 +5,7 @@ import random
 
 import pytest
 
-from brace_tools.link import (FLAG_DATA, FLAG_DATAGRAM, Frame, FrameDecoder, cobs_decode, cobs_encode,
+from brace_tools.link import (FLAG_DATA, FLAG_DATAGRAM, FLAG_MORE, Frame, FrameDecoder, cobs_decode, cobs_encode,
                               encode_frame)
 from brace_tools.link.frame import MAX_PAYLOAD, MAX_WIRE
 
@@ -60,7 +60,9 @@ def test_no_single_bit_error_is_accepted() -> None:
         assert dec.feed(b"\x00" + bytes(bad) + b"\x00") == [], bit
 
 
-@pytest.mark.parametrize("frame", [Frame(0, 0, 0x10), Frame(0, 0, FLAG_DATA), Frame(0, 0, 0, b"x" * 8),
+@pytest.mark.parametrize("frame", [Frame(0, 0, 0x20), Frame(0, 0, FLAG_MORE), Frame(0, 0, FLAG_DATA),
+                                   Frame(0, 0, FLAG_DATAGRAM | FLAG_MORE, b"x" * 8),
+                                   Frame(0, 0, FLAG_DATAGRAM, b"x" * 7), Frame(0, 0, 0, b"x" * 8),
                                    Frame(0, 0, FLAG_DATA | FLAG_DATAGRAM, b"x" * 8),
                                    Frame(0, 0, FLAG_DATA, b"x" * (MAX_PAYLOAD + 1)), Frame(256, 0, 0)])
 def test_encoder_refuses_invalid_frames(frame: Frame) -> None:
@@ -75,3 +77,8 @@ def test_cobs_round_trips_every_length_up_to_700() -> None:
         enc = cobs_encode(data)
         assert 0 not in enc and len(enc) <= n + n // 254 + 1
         assert cobs_decode(enc) == data
+
+
+def test_a_data_fragment_may_be_one_byte() -> None:
+    wire = encode_frame(Frame(3, 1, FLAG_DATA | FLAG_MORE, b"x"))
+    assert FrameDecoder().feed(wire) == [Frame(3, 1, FLAG_DATA | FLAG_MORE, b"x")]

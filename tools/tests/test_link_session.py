@@ -9,12 +9,12 @@ from typing import Callable
 
 import pytest
 
-from brace import command_t, controller_status_t, hello_t, link_ack_t
+from brace import command_t, controller_status_t, hello_t, link_ack_t, segment_t
 from brace_tools import paths
-from brace_tools.link import (FLAG_DATAGRAM, FLAG_NAK, FLAG_RESET, EventKind, FrameDecoder, NoSession,
-                              PortLink, Session, WindowFull, fill_fingerprints, new_message)
-from brace_tools.link.session import (ACK_DELAY_US, MAX_TIMEOUTS, RTO_CONTROLLER_US, RTO_HOST_US,
-                                      HandshakeError, check_hello, schema_id)
+from brace_tools.link import (FLAG_DATAGRAM, FLAG_NAK, FLAG_RESET, TYPES, EventKind, FrameDecoder, NoSession,
+                              PortLink, Session, WindowFull, decode_message, fill_fingerprints, new_message)
+from brace_tools.link.session import (ACK_DELAY_US, FRAGMENT_MIN, LINK_DOWN_US, RTO_CONTROLLER_US, RTO_HOST_US,
+                                      WINDOW, HandshakeError, check_hello, schema_id)
 
 V = json.loads((paths.VECTORS / "frames.json").read_text())
 Fate = Callable[[int], str]   # frame number -> "deliver" | "drop" | "corrupt" | "dup" | "hold"
@@ -32,7 +32,7 @@ class Channel:
 
     def carry(self, data: bytes) -> list[bytes]:
         out: list[bytes] = []
-        frames = [p + b"\x00" for p in data.split(b"\x00")[:-1]]
+        frames = [p + b"\x00" for p in data.split(b"\x00")[:-1] if p]   # (senders put 0x00 before a frame too)
         for fr in frames:
             what = self.fate(self.n)
             self.n += 1
@@ -79,7 +79,7 @@ class Pair:
                 self.ctl.send_hello(fill_fingerprints(_hello(hello_t.ROLE_CONTROLLER)), self.now)
             elif ev.kind is EventKind.MESSAGE and isinstance(ev.msg, command_t):
                 self.ctl_args.append(ev.msg.arg)
-                if self.answer_commands and not self.ctl.window_full:
+                if self.answer_commands and self.ctl.can_send(link_ack_t()):
                     ack = new_message(link_ack_t)
                     ack.request_seq = ev.seq - 256 if ev.seq > 127 else ev.seq
                     self.ctl.send(ack, self.now)
@@ -111,7 +111,7 @@ class Pair:
         sent = 0
         end = self.now + max_us
         while (sent < n or not self.host.idle) and self.now < end:
-            while sent < n and not self.host.window_full:
+            while sent < n and self.host.can_send(command_t()):
                 self.host.send(_command(sent), self.now)
                 sent += 1
             self.run(200)
@@ -141,18 +141,83 @@ def _random(p: float, seed: int, kinds: tuple[str, ...]) -> Fate:
 def test_handshake_puts_both_ends_in_session_and_releases_both_hellos() -> None:
     p = Pair()
     p.handshake()
-    assert (p.host.tx_seq, p.host.rx_expected, p.ctl.tx_seq, p.ctl.rx_expected) == (1, 1, 1, 1)
+    k = p.host.fragments_of(TYPES[0].size)          # each hello: 177 bytes in 24-byte fragments
+    assert k == 8
+    assert (p.host.tx_seq, p.host.rx_expected, p.ctl.tx_seq, p.ctl.rx_expected) == (k, k, k, k)
     assert p.host.idle and p.ctl.idle
     hellos = [e for e in p.host_events if e.is_hello_reset]
     assert len(hellos) == 1 and hellos[0].msg.role == hello_t.ROLE_CONTROLLER
     check_hello(hellos[0].msg)
 
 
-def test_repeated_host_hello_is_answered_again() -> None:
-    p = Pair(c2h=lambda i: "drop" if i in (0, 1) else "deliver")
+def test_lost_host_hello_fragments_are_resent_one_by_one() -> None:
+    p = Pair(h2c=lambda i: "drop" if i < 8 else "deliver")   # the whole first hello is lost
     p.host.send_hello(_hello(hello_t.ROLE_HOST), p.now)
-    p.run(3 * RTO_HOST_US, 500)
-    assert p.host.in_session and p.ctl_hellos == 2 and p.host.counters["retransmits"] >= 1
+    p.run(12 * RTO_HOST_US, 500)
+    assert p.host.in_session and p.ctl.in_session and p.ctl_hellos == 1
+    assert p.host.counters["retransmits"] == 8 and p.host.idle and p.ctl.idle
+
+
+def test_controller_answer_fragments_that_come_first_are_kept_and_the_first_is_naked() -> None:
+    p = Pair(c2h=lambda i: "drop" if i == 0 else "deliver")
+    p.host.send_hello(_hello(hello_t.ROLE_HOST), p.now)
+    p.run(2 * RTO_CONTROLLER_US)
+    assert p.host.in_session and p.ctl.counters["retransmits"] == 1
+    assert p.host.counters["rx_buffered"] >= 7 and p.host.counters["tx_naks"] >= 1 and p.ctl.idle
+
+
+def test_fragmented_status_messages_cross_a_lossy_link_once_in_order() -> None:
+    p = Pair(_random(0.25, 21, ("drop",)), _random(0.25, 22, ("drop", "corrupt", "hold")))
+    p.handshake()
+    sent = 0
+    end = p.now + 60_000_000
+    while (sent < 40 or not p.ctl.idle) and p.now < end:
+        if sent < 40 and p.ctl.can_send(controller_status_t()):
+            st = new_message(controller_status_t)
+            st.utime = sent
+            p.ctl.send(st, p.now)
+            sent += 1
+        p.run(1000)
+    got = [e.msg.utime for e in p.host_events if isinstance(e.msg, controller_status_t)]
+    assert got == list(range(40))
+    assert p.host.counters["rx_buffered"] > 0 and p.ctl.counters["retransmits"] > 0
+
+
+@pytest.mark.parametrize("case", V["fragmented"], ids=[c["name"] for c in V["fragmented"]])
+def test_sender_fragments_every_vector_message_byte_exact(case: dict) -> None:
+    s = Session(is_host=False, fragment=case["fragment"])
+    s.in_session = s.rx_open = True
+    s.tx_seq, s.rx_expected = case["first_seq"], case["ack"]
+    _, msg = decode_message(bytes.fromhex(case["payload"]))
+    if case["first_flags"] & FLAG_RESET:
+        s.send_hello(msg, 0)
+    else:
+        s.send(msg, 0)
+    assert s.take_tx().hex() == case["sent"]
+    assert len(s.unacked) == len(case["frames"])
+
+
+def test_message_whose_fragments_do_not_fit_is_refused_whole() -> None:
+    p = Pair()
+    p.handshake()
+    for i in range(WINDOW - 6):                    # 6 slots left, a segment_t needs 7
+        p.host.send(_command(i), p.now)
+    tx_seq = p.host.tx_seq
+    assert not p.host.can_send(segment_t()) and p.host.can_send(command_t())
+    with pytest.raises(WindowFull):
+        p.host.send(new_message(segment_t), p.now)
+    assert p.host.tx_seq == tx_seq
+    p.run(3000)
+    assert p.host.can_send(segment_t())
+
+
+def test_fragment_size_is_bounded_by_the_window_and_the_payload() -> None:
+    assert FRAGMENT_MIN == 10
+    for bad in (9, 321):
+        with pytest.raises(ValueError):
+            Session(fragment=bad)
+    assert Session(fragment=10).fragments_of(TYPES[5].size) == 30
+    assert Session(fragment=320).fragments_of(TYPES[5].size) == 1
 
 
 @pytest.mark.parametrize("name,h2c,c2h", [
@@ -167,7 +232,9 @@ def test_commands_arrive_exactly_once_in_order_over_a_bad_channel(name: str, h2c
     p = Pair(h2c, c2h, answer_commands=True)
     p.handshake()
     p.stream(120)
-    p.run(10 * RTO_CONTROLLER_US, 500)
+    end = p.now + 10_000_000                       # the answers still in flight (RTOs back off)
+    while not p.ctl.idle and p.now < end:
+        p.run(10 * RTO_CONTROLLER_US, 500)
     assert p.ctl_args == list(range(120)), name
     acks = [e for e in p.host_events if e.kind is EventKind.MESSAGE and isinstance(e.msg, link_ack_t)]
     assert len(acks) == p.answers and p.ctl.idle
@@ -181,15 +248,17 @@ def test_corruption_is_counted_by_reason_at_the_receiver() -> None:
     assert c["rx_crc_errors"] + c["rx_cobs_errors"] + c["rx_size_errors"] + c["rx_flags_errors"] > 0
 
 
-def test_window_of_four_refuses_a_fifth_until_acknowledged() -> None:
+def test_window_of_32_frames_refuses_more_until_acknowledged() -> None:
     p = Pair()
     p.handshake()
-    for i in range(4):
+    first = p.host.tx_seq
+    for i in range(WINDOW):                        # a command_t is one frame
         p.host.send(_command(i), p.now)
+    assert p.host.window_full
     with pytest.raises(WindowFull):
-        p.host.send(_command(4), p.now)
+        p.host.send(_command(99), p.now)
     p.run(3000)
-    assert p.host.send(_command(4), p.now) == 5
+    assert p.host.send(_command(99), p.now) == (first + WINDOW) & 0xFF
 
 
 def test_lost_frame_is_resent_unchanged_at_the_rto_and_not_before() -> None:
@@ -204,21 +273,37 @@ def test_lost_frame_is_resent_unchanged_at_the_rto_and_not_before() -> None:
     assert p.host.take_tx() == first and p.host.counters["retransmits"] == 1
 
 
-def test_nak_makes_the_sender_go_back_n_at_once() -> None:
+def test_nak_makes_the_sender_resend_exactly_the_missing_frame() -> None:
     p = Pair()
     p.handshake()
     for i in range(3):
         p.host.send(_command(i), p.now)
-    frames = [f + b"\x00" for f in p.host.take_tx().split(b"\x00")[:-1]]
+    frames = [f + b"\x00" for f in p.host.take_tx().split(b"\x00")[:-1] if f]
     for fr in frames[1:]:                         # the first is lost
         p._ctl_events(p.ctl.receive(fr, p.now))
     reply = p.ctl.take_tx()
     nak = FrameDecoder().feed(reply)
-    assert [(f.flags, f.ack) for f in nak] == [(FLAG_NAK, 1)]   # seq 1 is the one missing
+    first = frames and FrameDecoder().feed(frames[0])[0].seq
+    assert [(f.flags, f.ack) for f in nak] == [(FLAG_NAK, first)]   # the missing one
+    assert p.ctl.counters["rx_buffered"] == 2
     p.host.receive(reply, p.now)
-    assert p.host.counters["retransmits"] == 3
-    p._ctl_events(p.ctl.receive(p.host.take_tx(), p.now))
+    assert p.host.counters["retransmits"] == 1
+    resent = p.host.take_tx()
+    assert [f.seq for f in FrameDecoder().feed(resent)] == [first]
+    p._ctl_events(p.ctl.receive(resent, p.now))
     assert p.ctl_args == [0, 1, 2]
+
+
+def test_timeout_resends_only_the_oldest_frame() -> None:
+    p = Pair()
+    p.handshake()
+    for i in range(3):
+        p.host.send(_command(i), p.now)
+    oldest = p.host.unacked[0]
+    p.host.take_tx()                               # all three lost
+    p.host.poll(p.now + RTO_HOST_US)
+    assert [f.seq for f in FrameDecoder().feed(p.host.take_tx())] == [oldest]
+    assert p.host.counters["retransmits"] == 1
 
 
 def test_pure_ack_leaves_before_the_two_millisecond_deadline() -> None:
@@ -235,7 +320,7 @@ def test_pure_ack_leaves_before_the_two_millisecond_deadline() -> None:
         if out:
             break
     assert t - p.now < ACK_DELAY_US
-    assert [(f.flags, f.ack, f.payload) for f in FrameDecoder().feed(out)] == [(0, 2, b"")]
+    assert [(f.flags, f.ack, f.payload) for f in FrameDecoder().feed(out)] == [(0, p.ctl.rx_expected, b"")]
 
 
 def test_datagram_is_delivered_without_acknowledgement() -> None:
@@ -248,7 +333,7 @@ def test_datagram_is_delivered_without_acknowledgement() -> None:
     p.run(5000)
     got = [e for e in p.host_events if isinstance(e.msg, controller_status_t)]
     assert len(got) == 1 and got[0].flags == FLAG_DATAGRAM and got[0].msg.utime == 5
-    assert p.host.counters["tx_frames"] == tx_before and p.host.rx_expected == 1
+    assert p.host.counters["tx_frames"] == tx_before and p.host.rx_expected == 8
 
 
 def test_host_reports_peer_reset_and_never_resends_to_a_rebooted_controller() -> None:
@@ -267,13 +352,16 @@ def test_host_reports_peer_reset_and_never_resends_to_a_rebooted_controller() ->
     assert p.ctl_args == [0, 1, 2]
 
 
-def test_link_down_after_25_timeouts_without_progress() -> None:
+def test_link_down_after_link_down_us_without_progress() -> None:
     p = Pair(h2c=lambda _: "drop", c2h=lambda _: "drop")
-    p.host.in_session = True                      # a session whose peer went silent
+    p.host.in_session = p.host.rx_open = True     # a session whose peer went silent
     p.host.send(_command(1), p.now)
-    p.run(RTO_HOST_US * (1 + 2 + 4 + 8 * (MAX_TIMEOUTS - 3) + 8), 1000)  # RTO backoff up to 8 x
+    sent = p.now
+    while not any(e.kind is EventKind.LINK_DOWN for e in p.host_events) and p.now < sent + 2 * LINK_DOWN_US:
+        p.step(1000)
     downs = [e for e in p.host_events if e.kind is EventKind.LINK_DOWN]
-    assert len(downs) == 1 and p.host.counters["retransmits"] == MAX_TIMEOUTS - 1
+    assert len(downs) == 1 and LINK_DOWN_US <= p.now - sent < LINK_DOWN_US + RTO_HOST_US + 1000
+    assert p.host.counters["retransmits"] == LINK_DOWN_US // RTO_HOST_US     # one per RTO, no backoff
     assert not p.host.in_session and p.host.idle
 
 
@@ -281,35 +369,38 @@ def test_undecodable_in_order_frame_is_acknowledged_and_reported() -> None:
     from brace_tools.link import Frame, encode_frame
     p = Pair()
     p.handshake()
-    events = p.ctl.receive(encode_frame(Frame(1, 1, 1, bytes.fromhex("0123456789abcdef") + b"12345678")), p.now)
+    seq = p.ctl.rx_expected
+    events = p.ctl.receive(encode_frame(Frame(seq, 1, 1, bytes.fromhex("0123456789abcdef") + b"12345678")), p.now)
     assert [(e.kind, e.error) for e in events] == [(EventKind.BAD_MESSAGE, "unknown_type")]
-    assert p.ctl.rx_expected == 2 and p.ctl.counters["rx_unknown_type"] == 1
+    assert p.ctl.rx_expected == seq + 1 and p.ctl.counters["rx_unknown_type"] == 1
 
 
 def test_check_hello_names_both_versions_and_schemas_on_mismatch() -> None:
     theirs = fill_fingerprints(_hello(hello_t.ROLE_CONTROLLER))
     check_hello(theirs)
-    theirs.protocol_version = 2
+    theirs.protocol_version = 3
     theirs.type_fingerprint = list(theirs.type_fingerprint)
     theirs.type_fingerprint[2] ^= 1
     with pytest.raises(HandshakeError) as err:
         check_hello(theirs)
     msg = str(err.value)
     ours = schema_id(fill_fingerprints(_hello(0)).type_fingerprint[:7])
-    assert "link protocol 2" in msg and "this host speaks 1" in msg and f"schema {ours}" in msg
+    assert "link protocol 3" in msg and "this host speaks 2" in msg and f"schema {ours}" in msg
     assert len(ours) == 4 and schema_id(theirs.type_fingerprint[:7]) != ours
 
 
 @pytest.mark.parametrize("case", V["sessions"], ids=[c["name"] for c in V["sessions"]])
 def test_session_vector_outcomes_replies_and_counters(case: dict) -> None:
     s = Session(is_host=case["role"] == "host")
-    s.in_session = case["in_session"]
+    s.in_session = s.rx_open = case["in_session"]
     s.rx_expected = case["rx_expected"]
     for st in case["steps"]:
         before = dict(s.counters)
         events = s.receive(bytes.fromhex(st["wire"]), 0)
         kinds = [e.kind for e in events]
-        outcome = {"deliver": kinds == [EventKind.MESSAGE],
+        outcome = {"deliver": kinds == [EventKind.MESSAGE] * st["messages"],
+                   "fragment": not kinds,
+                   "bad_message": kinds == [EventKind.BAD_MESSAGE],
                    "duplicate": s.counters["rx_duplicates"] == before["rx_duplicates"] + 1 and not kinds,
                    "order": s.counters["rx_out_of_order"] == before["rx_out_of_order"] + 1 and not kinds,
                    "no_session": not kinds,
@@ -357,17 +448,14 @@ def test_port_link_handshakes_with_a_controller_over_a_pty() -> None:
         os.close(slave)
 
 
-def test_retransmit_timeout_doubles_up_to_eight_times_rto() -> None:
-    from brace import hello_t
-    from brace_tools.link.session import Session
-    from brace_tools.link.types import new_message
+def test_retransmit_timeout_does_not_back_off() -> None:
     h = Session(is_host=True, rto_us=1000)
     h.send_hello(new_message(hello_t), 0)
     resent = []
-    for t in range(0, 23001, 100):
+    for t in range(0, 5001, 100):
         before = h.counters["retransmits"]
         h.poll(t)
         if h.counters["retransmits"] != before:
             resent.append(t)
-    assert resent == [1000, 3000, 7000, 15000, 23000]
-    assert h.current_rto_us == 8000
+    assert resent == [1000, 2000, 3000, 4000, 5000]
+    assert h.current_rto_us == 1000

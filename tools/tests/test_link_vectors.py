@@ -89,7 +89,7 @@ def _reject_reason(stuffed: bytes) -> str | None:
         try:
             decode_message(f.payload)
         except MessageError as err:
-            return err.reason
+            return "message_size" if err.reason == "size" else err.reason   # a whole message too short
     return None
 
 
@@ -103,7 +103,7 @@ def test_corrupt_frame_is_rejected_for_its_reason(case: dict) -> None:
 def test_streaming_decoder_counts_frame_rejections_by_reason(case: dict) -> None:
     dec = FrameDecoder()
     frames = dec.feed(bytes.fromhex(case["stuffed"]) + b"\x00")
-    if case["reason"] in ("size", "cobs", "crc", "flags"):
+    if case["level"] == "frame":
         assert frames == [] and dec.counters[case["reason"]] == 1
         assert sum(dec.counters[r] for r in ("size", "cobs", "crc", "flags")) == 1
     else:
@@ -118,3 +118,15 @@ def test_host_side_payloads_decode_with_lcm_and_are_not_link_types(case: dict) -
     with pytest.raises(MessageError) as err:
         decode_message(payload)
     assert err.value.reason == "unknown_type"
+
+
+@pytest.mark.parametrize("case", V["fragmented"], ids=_ids(V["fragmented"]))
+def test_fragment_frames_encode_to_vector_wire_bytes_and_rejoin_to_the_message(case: dict) -> None:
+    joined = b""
+    for fr in case["frames"]:
+        wire = encode_frame(Frame(fr["seq"], fr["ack"], fr["flags"], bytes.fromhex(fr["payload"])))
+        assert wire.hex() == fr["wire"]
+        joined += decode_frame(bytes.fromhex(fr["wire"])[:-1]).payload
+    assert joined.hex() == case["payload"]
+    ltype, msg = decode_message(joined)
+    assert ltype.name == case["type"] and _fields(msg) == case["fields"]

@@ -53,7 +53,7 @@ def header(v: dict[str, Any], source: str) -> str:
            "                 const uint8_t *wire; size_t wire_len; } lv_fragment;",
            "typedef struct { const char *name; uint16_t fragment; uint8_t first_seq, ack, first_flags; int type;",
            "                 const uint8_t *payload; size_t payload_len; const lv_fragment *frames; size_t n_frames;",
-           "               } lv_fragmented;",
+           "                 const uint8_t *sent; size_t sent_len; } lv_fragmented;",
            "typedef struct { const char *name; int is_host; int in_session; uint8_t rx_expected;",
            "                 const lv_step *steps; size_t n_steps; const lv_hdr *tx_after; size_t n_tx_after;",
            "                 uint32_t rx_duplicates, rx_out_of_order; } lv_session;", ""]
@@ -88,7 +88,7 @@ def header(v: dict[str, Any], source: str) -> str:
                        for fr in c["frames"])
         rows.append(f"{{{c_str(c['name'])}, {c['fragment']}u, {c['first_seq']}u, {c['ack']}u, {c['first_flags']}u, "
                     f"{type_index[c['type']]}, {c_bytes(c['payload'])}, (const lv_fragment[]){{{frs}}}, "
-                    f"{len(c['frames'])}u}}")
+                    f"{len(c['frames'])}u, {c_bytes(c['sent'])}}}")
     array("lv_fragmented", "lv_fragmented_cases", rows)
 
     def hdrs(lst: list[dict[str, int]]) -> str:

@@ -13,22 +13,18 @@ import serial
 from brace import (command_t, controller_fault_t, controller_status_t, hello_t, joint_config_t,
                    link_ack_t, segment_t)
 
-from .session import (MAX_TIMEOUTS, RTO_BACKOFF_MAX_SHIFT, RTO_CONTROLLER_US, RTO_HOST_US, Event, EventKind,
-                      HandshakeError, LinkError, PortLink)
+from .frame import FLAG_DATA
+from .session import (LINK_DOWN_US, Event, EventKind, HandshakeError, LinkError, PortLink, Session)
 from .types import fill_fingerprints
 
 KEEPALIVE_S = 0.05           # LINK.md: the host sends something at least every 50 ms
+STATUS_POLL_S = 0.25         # wait_done asks for a status (STATUS, answered reliably) when telemetry is this old
 
 
-def _give_up_s(rto_us: int) -> float:
-    """How long a sender keeps resending a frame before it declares the link down (backed-off RTOs)."""
-    return sum(rto_us << min(k, RTO_BACKOFF_MAX_SHIFT) for k in range(MAX_TIMEOUTS)) / 1e6
-
-
-# A request is unanswered only after both its frame and its answer's frame could have been resent
-# until their senders gave up (~5.5 s + ~3.7 s): a shorter wait reports a request lost while the link
-# is still repairing it (the old 2 s did, for 1 segment in ~500 at 0.4% byte loss).
-REQUEST_TIMEOUT_S = _give_up_s(RTO_HOST_US) + _give_up_s(RTO_CONTROLLER_US) + 0.5
+# A request is unanswered only after both its frames and its answer's frames could have been resent
+# until their senders gave up (LINK_DOWN_US each): a shorter wait reports a request lost while the
+# link is still repairing it (v1's 2 s did, for 1 segment in ~500 at 0.4% byte loss).
+REQUEST_TIMEOUT_S = 2 * LINK_DOWN_US / 1e6 + 0.5
 POSITION_UNIT_RAD = math.radians(300.0 / 1024.0)   # one AX-12 position unit
 DEFAULT_TOLERANCE_RAD = 2 * POSITION_UNIT_RAD
 
@@ -96,14 +92,17 @@ class ControllerClient:
     _last_tx: float = 0.0
     on_status: Callable[[controller_status_t], None] | None = None
     _keepalive_seqs: set[int] = field(default_factory=set)   # keepalives pump() sent, ack not yet seen
+    reliable_status: controller_status_t | None = None       # the last status that came as DATA (STATUS)
+    _status_at: float = 0.0                                   # when self.status last changed
 
     @classmethod
-    def open(cls, path: str) -> "ControllerClient":
+    def open(cls, path: str, fragment: int | None = None) -> "ControllerClient":
+        """fragment: payload bytes per DATA frame this host sends (default session.FRAGMENT_HOST)."""
         try:
             port = serial.Serial(path, baudrate=1_000_000, timeout=0, exclusive=False)
         except (serial.SerialException, OSError) as e:
             raise LinkError(f"cannot open {path} ({e}); check --port (brace-emu prints LINK=<path>)") from e
-        return cls(port=port, link=PortLink(port.fileno()))
+        return cls(port=port, link=PortLink(port.fileno(), Session(is_host=True, fragment=fragment)))
 
     def close(self) -> None:
         self.port.close()
@@ -128,6 +127,9 @@ class ControllerClient:
             elif ev.kind is EventKind.MESSAGE and isinstance(ev.msg, controller_status_t):
                 self.status = ev.msg
                 self.statuses += 1
+                self._status_at = time.monotonic()
+                if ev.flags & FLAG_DATA:
+                    self.reliable_status = ev.msg
                 if self.on_status:
                     self.on_status(ev.msg)
             elif ev.kind is EventKind.MESSAGE and isinstance(ev.msg, controller_fault_t):
@@ -136,7 +138,7 @@ class ControllerClient:
     def pump(self, timeout_s: float = 0.01) -> list[Event]:
         """Process link input for up to timeout_s, keeping the link alive."""
         if self.hello_reply is not None and time.monotonic() - self._last_tx > KEEPALIVE_S \
-                and not self.link.session.window_full:
+                and self.link.session.can_send(command_t()):
             self._keepalive_seqs.add(self._send(self._command_msg(command_t.KEEPALIVE)))
         events = self.link.pump(timeout_s)
         self._absorb(events)
@@ -222,6 +224,16 @@ class ControllerClient:
     def configure(self, cfg: joint_config_t) -> link_ack_t:
         return self.request(cfg, "joint configuration")
 
+    def read_status(self) -> controller_status_t:
+        """The controller's status now, over the reliable stream: STATUS is answered by a
+        controller_status_t as DATA ahead of its link_ack_t (LINK.md v2), so this works on a line that
+        telemetry datagrams (291 bytes in one frame) rarely cross intact."""
+        self.reliable_status = None
+        self.command(command_t.STATUS)
+        if self.reliable_status is None:
+            raise LinkError("STATUS was answered without a status (firmware older than link protocol 2?)")
+        return self.reliable_status
+
     def wait_status(self, timeout_s: float = 1.0,
                     predicate: Callable[[controller_status_t], bool] | None = None) -> controller_status_t:
         """The next telemetry frame (matching predicate, if given)."""
@@ -303,6 +315,8 @@ class ControllerClient:
         target = list(last.position[:n])
         while time.monotonic() - start < timeout_s:
             self.pump(0.02)
+            if time.monotonic() - self._status_at > STATUS_POLL_S:
+                self.read_status()       # telemetry is not getting through: ask
             st = self.status
             if st is None:
                 continue

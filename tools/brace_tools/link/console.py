@@ -17,7 +17,19 @@ from brace import command_t, controller_status_t
 
 from .client import (DEFAULT_TOLERANCE_RAD, POSITION_UNIT_RAD, ControllerClient, RequestRefused,
                      default_timeout_for, fault_names, servo_error_names, STATE_NAMES)
-from .session import LinkError
+from .frame import MAX_PAYLOAD
+from .session import FRAGMENT_HOST, FRAGMENT_MIN, LinkError
+
+
+def _fragment(text: str) -> int:
+    """argparse type: a fragment size in FRAGMENT_MIN..MAX_PAYLOAD."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not FRAGMENT_MIN <= v <= MAX_PAYLOAD:
+        raise argparse.ArgumentTypeError(f"{v} is not in {FRAGMENT_MIN}..{MAX_PAYLOAD}")
+    return v
 
 log = logging.getLogger("brace-link")
 
@@ -36,6 +48,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     "link session, which stops whatever the controller was doing.")
     p.add_argument("--port", required=True, help="serial device or pty of the controller's link")
     p.add_argument("--timeout", type=float, default=None, help="seconds to wait for a move (default: generous)")
+    p.add_argument("--fragment", type=_fragment, default=FRAGMENT_HOST, metavar="N",
+                   help=f"payload bytes per link frame this host sends, {FRAGMENT_MIN}..{MAX_PAYLOAD} "
+                        f"(default {FRAGMENT_HOST}; protocol/LINK.md 'Fragments')")
     p.add_argument("-v", "--verbose", action="store_true")
     sub = p.add_subparsers(dest="cmd", required=True, metavar="command")
     sub.add_parser("hello", help="handshake and print the controller's versions and servos")
@@ -109,7 +124,7 @@ def load_waypoints(path: Path, client: ControllerClient, n: int) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
-    with ControllerClient.open(args.port) as c:
+    with ControllerClient.open(args.port, fragment=args.fragment) as c:
         hello = c.hello()
         n = hello.num_joints
         if args.cmd == "hello":
@@ -121,17 +136,18 @@ def run(args: argparse.Namespace) -> int:
                 print(f"joint {i}: servo {hello.servo_id[i]} {'found' if hello.servo_found[i] else 'NOT FOUND'}")
             return 0 if all(hello.servo_found[:n]) else 1
         if args.cmd == "status":
+            if not args.watch:
+                print_status(c.read_status(), args.json)   # reliable: works on a bad line too
+                return 0
             while True:
                 print_status(c.wait_status(2.0), args.json)
-                if not args.watch:
-                    return 0
         if args.cmd == "torque":
             c.command(command_t.TORQUE_ON if args.state == "on" else command_t.TORQUE_OFF)
             return 0
         if args.cmd in ("stop", "estop", "clear"):
             op = {"stop": command_t.STOP, "estop": command_t.ESTOP, "clear": command_t.CLEAR_FAULTS}[args.cmd]
             c.command(op)
-            st = c.wait_status(2.0)
+            st = c.read_status()
             print(f"state {STATE_NAMES.get(st.state, st.state)}, faults {fault_names(st.faults)}")
             return 0
         if args.cmd == "move":

@@ -15,7 +15,8 @@ FLAG_DATA = 0x01
 FLAG_NAK = 0x02
 FLAG_RESET = 0x04
 FLAG_DATAGRAM = 0x08
-FLAGS_RESERVED = 0xF0
+FLAG_MORE = 0x10              # v2: the DATA message continues in the next seq (a fragment)
+FLAGS_RESERVED = 0xE0
 
 HEADER_SIZE = 3
 CRC_SIZE = 2
@@ -50,15 +51,17 @@ class FrameError(ValueError):
 
 
 def flags_valid(flags: int, payload_len: int) -> bool:
-    """LINK.md flag rules: reserved bits clear, DATA and DATAGRAM exclusive, a payload (of at least a
-    fingerprint) exactly when DATA or DATAGRAM is set."""
-    if flags & FLAGS_RESERVED:
+    """LINK.md flag rules: reserved bits clear, DATA and DATAGRAM exclusive, MORE only with DATA, a
+    payload exactly with DATA or DATAGRAM: a datagram is a whole message (at least a fingerprint), a
+    DATA frame one fragment of one (at least a byte; the 8-byte minimum applies to the message)."""
+    data, datagram = bool(flags & FLAG_DATA), bool(flags & FLAG_DATAGRAM)
+    if flags & FLAGS_RESERVED or (data and datagram) or (flags & FLAG_MORE and not data):
         return False
-    if flags & FLAG_DATA and flags & FLAG_DATAGRAM:
-        return False
-    if not flags & (FLAG_DATA | FLAG_DATAGRAM):
-        return payload_len == 0
-    return payload_len >= FINGERPRINT_SIZE
+    if data:
+        return payload_len >= 1
+    if datagram:
+        return payload_len >= FINGERPRINT_SIZE
+    return payload_len == 0
 
 
 def encode_frame(frame: Frame) -> bytes:

@@ -1,9 +1,12 @@
-"""The reliable link session for the host side (protocol/LINK.md "Reliable delivery", "Handshake").
+"""The reliable link session for the host side (protocol/LINK.md v2 "Fragments", "Reliable delivery",
+"Handshake").
 
 Session is thread-free and clock-free: the caller passes now_us into every call, feeds received
 bytes to receive(), calls poll() often, and writes what take_tx() returns to the port. It behaves
-like firmware/core/link_session.c (window of 4, go-back-N, cumulative acks, one NAK per expected
-seq, delayed pure acks) and can play either role (the tests run a controller-role Session too).
+like firmware/core/link_session.c (messages fragmented over consecutive DATA frames with MORE and
+reassembled, selective repeat with a window of 32 frames, cumulative acks, a NAK asking for exactly
+one frame, one NAK per expected seq, a timeout resending only the oldest frame, delayed pure acks)
+and can play either role (the tests run a controller-role Session too).
 
 PortLink wraps a Session around a file descriptor (a pty, a serial device, pyserial's fileno())
 with blocking helpers: handshake(), send() that waits for window room, pump() and wait_for().
@@ -22,46 +25,44 @@ from typing import Any, Callable
 from brace import hello_t
 
 from .crc import crc16
-from .frame import (FLAG_DATA, FLAG_DATAGRAM, FLAG_NAK, FLAG_RESET, Frame, FrameDecoder,
-                    encode_frame)
-from .types import LinkType, MessageError, decode_message, encode_message, fingerprints
+from .frame import (FLAG_DATA, FLAG_DATAGRAM, FLAG_MORE, FLAG_NAK, FLAG_RESET, MAX_PAYLOAD, Frame,
+                    FrameDecoder, encode_frame)
+from .types import (LinkType, MessageError, decode_message, encode_message, fingerprints, type_of)
 
 log = logging.getLogger(__name__)
 
-WINDOW = 4
-MAX_TIMEOUTS = 25
+WINDOW = 32                         # unacknowledged DATA frames (fragments) per sender
+FRAGMENT_MIN = -(-MAX_PAYLOAD // WINDOW)   # 10: the largest message must fit the window
+FRAGMENT_CONTROLLER = 24            # firmware/core/link_config.h LINK_FRAGMENT_CONTROLLER
+FRAGMENT_HOST = 24                  # ... LINK_FRAGMENT_HOST: the host's default
+LINK_DOWN_US = 5_000_000           # no acknowledgement progress this long while frames wait: link down
 ACK_DELAY_US = 2000                 # LINK.md: a receiver answers an accepted DATA frame within 2 ms
 ACK_HOLD_US = ACK_DELAY_US // 2     # a pending pure ack leaves after this unless a frame carries it
 RTO_CONTROLLER_US = 20_000
 RTO_HOST_US = 30_000
-RTO_BACKOFF_MAX_SHIFT = 3             # consecutive timeouts double the RTO, up to 8 x
 
 
 class EventKind(enum.Enum):
     MESSAGE = "message"             # delivered in order, once (or a datagram)
     PEER_RESET = "peer_reset"       # host: the controller has no session (a pure RESET frame)
-    LINK_DOWN = "link_down"         # MAX_TIMEOUTS retransmit timeouts without progress
-    BAD_MESSAGE = "bad_message"     # an in-order DATA frame / datagram whose payload did not decode
+    LINK_DOWN = "link_down"         # no acknowledgement progress for LINK_DOWN_US while frames wait
+    BAD_MESSAGE = "bad_message"     # a reassembled DATA message / datagram that did not decode
 
 
 @dataclass
 class Event:
     kind: EventKind
-    seq: int = 0
-    flags: int = 0
+    seq: int = 0                    # the message's first fragment's seq
+    flags: int = 0                  # ... and flags
     type: LinkType | None = None
     msg: Any = None
     fingerprint: bytes = b""
-    error: str = ""                 # BAD_MESSAGE: "unknown_type" or "decode"
+    error: str = ""                 # BAD_MESSAGE: "unknown_type", "decode" or "size"
 
     @property
     def is_hello_reset(self) -> bool:
         """A hello that (re)started the session (DATA | RESET)."""
         return self.kind is EventKind.MESSAGE and bool(self.flags & FLAG_RESET) and isinstance(self.msg, hello_t)
-
-
-# _hello's answer for a frame it handled that produces no event (a resent controller hello)
-_CONSUMED = Event(EventKind.BAD_MESSAGE, error="consumed")
 
 
 class LinkError(RuntimeError):
@@ -73,7 +74,7 @@ class NoSession(LinkError):
 
 
 class WindowFull(LinkError):
-    """WINDOW frames are unacknowledged: wait for acks (poll/receive) and try again."""
+    """The window has no room for all the message's fragments: wait for acks (poll/receive), try again."""
 
 
 class HandshakeError(LinkError):
@@ -83,16 +84,31 @@ class HandshakeError(LinkError):
 @dataclass
 class _Slot:
     seq: int
-    wire: bytes
+    flags: int
+    payload: bytes
+
+
+@dataclass
+class _Reassembly:
+    seq: int
+    flags: int
+    data: bytearray
+    oversize: bool = False
+
+
+def _fragments(payload: bytes, fragment: int) -> list[bytes]:
+    return [payload[i:i + fragment] for i in range(0, len(payload), fragment)]
 
 
 @dataclass
 class Session:
-    """One end of the link. is_host selects the role; rto_us defaults to the role's LINK.md value."""
+    """One end of the link. is_host selects the role; rto_us and fragment default to the role's values."""
 
     is_host: bool = True
     rto_us: int | None = None
+    fragment: int | None = None
     in_session: bool = False
+    rx_open: bool = False           # DATA frames are taken in (in session, handshaking, receiving a hello)
     tx_seq: int = 0
     rx_expected: int = 0
     counters: Counter[str] = field(default_factory=Counter)
@@ -101,19 +117,42 @@ class Session:
     def __post_init__(self) -> None:
         if self.rto_us is None:
             self.rto_us = RTO_HOST_US if self.is_host else RTO_CONTROLLER_US
+        self.set_fragment(self.fragment if self.fragment is not None else
+                          (FRAGMENT_HOST if self.is_host else FRAGMENT_CONTROLLER))
         self._window: list[_Slot] = []
         self._oldest_sent_us = 0
+        self._progress_us = 0
         self._timeouts = 0
         self._ack_pending = False
         self._ack_due_us = 0
         self._nak_sent = False
+        self._held: dict[int, Frame] = {}          # frames after a gap, by seq
+        self._held_pre: set[int] = set()           # ... of those, held before the session's hello completed
+        self._reasm: _Reassembly | None = None
+        self._hello_start = b""                    # first fragment of the last hello taken
         self._tx = bytearray()
         self.last_rx_us = 0
         for name in ("rx_frames", "tx_frames", "rx_duplicates", "rx_out_of_order", "rx_unknown_type",
-                     "rx_decode_errors", "retransmits"):
+                     "rx_decode_errors", "rx_size_errors", "retransmits", "rx_buffered", "tx_naks"):
             self.counters[name] = 0
 
     # ---- state ---------------------------------------------------------------------------------
+    def set_fragment(self, fragment: int) -> None:
+        """Payload bytes per DATA frame from now on (FRAGMENT_MIN .. MAX_PAYLOAD)."""
+        if not FRAGMENT_MIN <= fragment <= MAX_PAYLOAD:
+            raise ValueError(f"fragment size {fragment} is not in {FRAGMENT_MIN}..{MAX_PAYLOAD}")
+        self.fragment = fragment
+
+    def fragments_of(self, size: int) -> int:
+        """Frames a message of size encoded bytes takes."""
+        assert self.fragment is not None
+        return -(-size // self.fragment)
+
+    def can_send(self, msg_or_type: Any) -> bool:
+        """A message (or a LinkType) fits the window now."""
+        size = msg_or_type.size if isinstance(msg_or_type, LinkType) else type_of(msg_or_type).size
+        return len(self._window) + self.fragments_of(size) <= WINDOW
+
     @property
     def window_full(self) -> bool:
         return len(self._window) >= WINDOW
@@ -133,7 +172,8 @@ class Session:
         out = dict(self.counters)
         for reason, n in self.decoder.counters.items():
             if reason != "frames":
-                out[f"rx_{reason}_errors"] = n
+                key = f"rx_{reason}_errors"
+                out[key] = out.get(key, 0) + n
         return out
 
     def take_tx(self) -> bytes:
@@ -144,60 +184,83 @@ class Session:
 
     # ---- sending -------------------------------------------------------------------------------
     def _emit(self, seq: int, flags: int, payload: bytes = b"") -> None:
-        self._tx += encode_frame(Frame(seq, self.rx_expected, flags, payload))
+        # LINK.md v2: every frame goes out as 0x00, frame, 0x00: a lost delimiter costs one frame, not two
+        self._tx += b"\x00" + encode_frame(Frame(seq, self.rx_expected, flags, payload))
         self.counters["tx_frames"] += 1
         self._ack_pending = False
 
-    def _send_data(self, flags: int, msg: Any, now_us: int) -> int:
-        payload = encode_message(msg)
-        seq = self.tx_seq
-        wire = encode_frame(Frame(seq, self.rx_expected, flags, payload))
+    def _send_data(self, first_flags: int, msg: Any, now_us: int) -> int:
+        assert self.fragment is not None
+        parts = _fragments(encode_message(msg), self.fragment)
+        if len(self._window) + len(parts) > WINDOW:
+            raise WindowFull(f"{len(self._window)} of {WINDOW} frames unacknowledged, "
+                             f"{type(msg).__name__} needs {len(parts)}")
         if not self._window:
             self._oldest_sent_us = now_us
-        self._window.append(_Slot(seq, wire))
-        self.tx_seq = (seq + 1) & 0xFF
-        self._tx += wire
-        self.counters["tx_frames"] += 1
-        self._ack_pending = False
-        return seq
+            self._progress_us = now_us
+        first = self.tx_seq
+        for i, part in enumerate(parts):
+            flags = FLAG_DATA | (first_flags if i == 0 else 0) | (FLAG_MORE if i < len(parts) - 1 else 0)
+            slot = _Slot(self.tx_seq, flags, part)
+            self._window.append(slot)
+            self.tx_seq = (self.tx_seq + 1) & 0xFF
+            self._emit(slot.seq, slot.flags, slot.payload)
+        return first
 
     def send(self, msg: Any, now_us: int) -> int:
-        """Send msg reliably (DATA); returns its frame seq. Raises NoSession or WindowFull."""
+        """Send msg reliably (DATA, fragmented); returns its first frame's seq. Raises NoSession or
+        WindowFull (nothing of it sent)."""
         if not self.in_session:
             raise NoSession("no session: handshake first")
-        if self.window_full:
-            raise WindowFull(f"{WINDOW} frames unacknowledged")
-        return self._send_data(FLAG_DATA, msg, now_us)
+        return self._send_data(0, msg, now_us)
 
     def send_datagram(self, msg: Any) -> None:
-        """Send msg unreliably (DATAGRAM, seq 0)."""
+        """Send msg unreliably (DATAGRAM, seq 0, never fragmented). It carries the ack but does not
+        replace a pending pure ack (a long datagram is the frame least likely to cross a bad line)."""
+        pending = self._ack_pending
         self._emit(0, FLAG_DATAGRAM, encode_message(msg))
+        self._ack_pending = pending
+
+    def _hold(self, f: Frame) -> bool:
+        if f.seq in self._held:
+            return False
+        self._held[f.seq] = f
+        if not self.in_session:
+            self._held_pre.add(f.seq)
+        return True
+
+    def _clear_rx(self) -> None:
+        self._held.clear()
+        self._held_pre.clear()
+        self._reasm = None
+        self._nak_sent = False
 
     def send_hello(self, hello: hello_t, now_us: int) -> None:
-        """Host: reset and send hello as DATA|RESET seq 0 (after a resync 0x00). Controller: answer the
-        host hello just received (resets the tx side)."""
+        """Host: reset and send hello as DATA|RESET from seq 0 (after a resync 0x00). Controller: answer
+        the host hello just received (resets the tx side)."""
         if self.is_host:
             self._window.clear()
             self._timeouts = 0
+            self._clear_rx()
             self.tx_seq = 0
             self.rx_expected = 0
             self.in_session = False
-            self._nak_sent = False
+            self.rx_open = True
+            self._hello_start = b""
             self._ack_pending = False
-            self._tx += b"\x00"
         else:
             if not self.in_session:
                 raise NoSession("the controller answers a host hello only")
             self._window.clear()
             self._timeouts = 0
             self.tx_seq = 0
-        self._send_data(FLAG_DATA | FLAG_RESET, hello, now_us)
+        self._send_data(FLAG_RESET, hello, now_us)
 
-    def _retransmit(self, now_us: int) -> None:
-        for slot in self._window:
-            self._tx += slot.wire
-            self.counters["tx_frames"] += 1
-            self.counters["retransmits"] += 1
+    def _resend_oldest(self, now_us: int) -> None:
+        """Selective repeat: the only frame a NAK or a timeout can name, re-encoded with the current ack."""
+        slot = self._window[0]
+        self._emit(slot.seq, slot.flags, slot.payload)
+        self.counters["retransmits"] += 1
         self._oldest_sent_us = now_us
 
     # ---- receiving -----------------------------------------------------------------------------
@@ -210,122 +273,188 @@ class Session:
         del self._window[:released]
         self._timeouts = 0
         self._oldest_sent_us = now_us
+        self._progress_us = now_us
 
     def _schedule_ack(self, now_us: int) -> None:
         if not self._ack_pending:
             self._ack_pending = True
             self._ack_due_us = now_us + ACK_HOLD_US
 
-    def _deliver(self, f: Frame) -> Event:
-        try:
-            ltype, msg = decode_message(f.payload)
-        except MessageError as exc:
-            self.counters["rx_unknown_type" if exc.reason == "unknown_type" else "rx_decode_errors"] += 1
-            return Event(EventKind.BAD_MESSAGE, f.seq, f.flags, fingerprint=f.payload[:8],
-                         error="unknown_type" if exc.reason == "unknown_type" else "decode")
-        return Event(EventKind.MESSAGE, f.seq, f.flags, ltype, msg, ltype.packed)
+    def _nak(self) -> None:
+        if not self._nak_sent:
+            self._emit(0, FLAG_NAK)
+            self._nak_sent = True
+            self.counters["tx_naks"] += 1
 
-    def _hello(self, f: Frame, now_us: int) -> Event | None:
-        if f.flags & (FLAG_DATA | FLAG_RESET) != FLAG_DATA | FLAG_RESET or f.seq != 0:
-            return None
-        ev = self._deliver(f)
-        if ev.kind is not EventKind.MESSAGE or not isinstance(ev.msg, hello_t):
-            return None
-        if self.is_host and self.in_session:
-            # the controller resent its answer (our ack was late or lost): a duplicate of its seq 0;
-            # restarting here would deliver its later frames twice. Acknowledge again, deliver nothing.
-            self.counters["rx_duplicates"] += 1
-            self._schedule_ack(now_us)
-            return _CONSUMED
-        if self.is_host:
-            self._apply_ack(f.ack, now_us)
+    def _decode(self, seq: int, flags: int, payload: bytes, oversize: bool = False) -> Event:
+        if oversize:
+            self.counters["rx_size_errors"] += 1
+            return Event(EventKind.BAD_MESSAGE, seq, flags, fingerprint=payload[:8], error="size")
+        try:
+            ltype, msg = decode_message(payload)
+        except MessageError as exc:
+            reason = exc.reason if exc.reason in ("unknown_type", "size") else "decode"
+            self.counters[{"unknown_type": "rx_unknown_type", "size": "rx_size_errors"}.get(
+                reason, "rx_decode_errors")] += 1
+            return Event(EventKind.BAD_MESSAGE, seq, flags, fingerprint=payload[:8], error=reason)
+        return Event(EventKind.MESSAGE, seq, flags, ltype, msg, ltype.packed)
+
+    def _take_fragment(self, seq: int, flags: int, payload: bytes) -> Event | None:
+        """Append one in-order fragment; the event when it ends a message."""
+        r = self._reasm
+        if r is None:
+            r = self._reasm = _Reassembly(seq, flags, bytearray())
+        if r.oversize or len(r.data) + len(payload) > MAX_PAYLOAD:
+            r.oversize = True
         else:
-            self._window.clear()
-            self._timeouts = 0
-            self.tx_seq = 0
-        self.rx_expected = 1
-        self.in_session = True
+            r.data += payload
+        if flags & FLAG_MORE:
+            return None
+        self._reasm = None
+        ev = self._decode(r.seq, r.flags, bytes(r.data), r.oversize)
+        if r.flags & FLAG_RESET and r.seq == 0:
+            if ev.kind is EventKind.MESSAGE and isinstance(ev.msg, hello_t):
+                self.in_session = True
+                # frames held before the hello that were not its fragments belong to no session (a
+                # rebooted controller held the host's stale command and ran it after the handshake)
+                for seq in self._held_pre:
+                    self._held.pop(seq, None)
+                self._held_pre.clear()
+                return ev
+            if not self.in_session:
+                if ev.kind is EventKind.MESSAGE:
+                    self.counters["rx_decode_errors"] += 1   # a broken hello: no session
+                return None
+            if ev.kind is EventKind.MESSAGE:
+                ev = Event(EventKind.BAD_MESSAGE, ev.seq, ev.flags, fingerprint=ev.fingerprint, error="decode")
+                self.counters["rx_decode_errors"] += 1
+            return ev
+        return ev if self.in_session else None      # pre-session frames of no handshake: consumed
+
+    def _deliver_run(self, f: Frame, now_us: int) -> list[Event]:
+        """f has seq == rx_expected: take it and every held frame that now follows without a gap."""
+        events: list[Event] = []
+        self.rx_expected = (self.rx_expected + 1) & 0xFF
         self._nak_sent = False
         self._schedule_ack(now_us)
-        return ev
-
-    def _data(self, f: Frame, now_us: int) -> Event | None:
-        behind = (self.rx_expected - f.seq) & 0xFF
-        if behind == 0:
+        ev = self._take_fragment(f.seq, f.flags, f.payload)
+        events += [ev] if ev else []
+        while self.rx_expected in self._held:
+            g = self._held.pop(self.rx_expected)
+            self._held_pre.discard(g.seq)
             self.rx_expected = (self.rx_expected + 1) & 0xFF
-            self._nak_sent = False
-            self._schedule_ack(now_us)
-            return self._deliver(f)
+            ev = self._take_fragment(g.seq, g.flags, g.payload)
+            events += [ev] if ev else []
+        if self._held:
+            self._nak()      # another gap before frames we hold: ask for it now
+        return events
+
+    def _data(self, f: Frame, now_us: int) -> list[Event]:
+        behind = (self.rx_expected - f.seq) & 0xFF
+        ahead = (f.seq - self.rx_expected) & 0xFF
+        if behind == 0:
+            return self._deliver_run(f, now_us)
         if behind <= 128:
             self.counters["rx_duplicates"] += 1
             self._schedule_ack(now_us)
-        else:
-            self.counters["rx_out_of_order"] += 1
-            if not self._nak_sent:
-                self._emit(0, FLAG_NAK)
-                self._nak_sent = True
-        return None
+            return []
+        self.counters["rx_out_of_order"] += 1
+        if ahead < WINDOW:
+            if self._hold(f):
+                self.counters["rx_buffered"] += 1
+            else:
+                self.counters["rx_duplicates"] += 1
+        self._nak()
+        return []
 
-    def _frame(self, f: Frame, now_us: int) -> Event | None:
+    def _hello_start_is_new(self, f: Frame, now_us: int) -> bool:
+        """DATA|RESET seq 0: a resend of the hello start already taken (or any controller hello while
+        the host is in session) is a duplicate; a new one restarts the receiver."""
+        if f.payload == self._hello_start or (self.is_host and self.in_session):
+            self.counters["rx_duplicates"] += 1
+            self._schedule_ack(now_us)
+            return False
+        self._hello_start = f.payload
+        if not self.is_host:
+            self._window.clear()
+            self._timeouts = 0
+            self.tx_seq = 0
+            self.in_session = False
+            if self.rx_open:
+                self._clear_rx()        # the old session's frames
+            else:
+                self._reasm = None      # no session: later fragments of this hello may be held already
+                self._nak_sent = False
+            self.rx_open = True
+        else:
+            self._reasm = None          # the answer starts here; its later fragments may be held already
+            self._nak_sent = False
+        self.rx_expected = 0
+        return True
+
+    def _frame(self, f: Frame, now_us: int) -> list[Event]:
         self.counters["rx_frames"] += 1
         self.last_rx_us = now_us
         if f.flags & FLAG_DATAGRAM:
             if self.in_session:
                 self._apply_ack(f.ack, now_us)
-            return self._deliver(f)
-        ev = self._hello(f, now_us)
-        if ev is _CONSUMED:
-            return None
-        if ev is not None:
-            return ev
-        if not self.in_session:
-            if not self.is_host and f.flags & FLAG_DATA:
+            return [self._decode(f.seq, f.flags, f.payload)]
+        data = bool(f.flags & FLAG_DATA)
+        hello_start = data and bool(f.flags & FLAG_RESET) and f.seq == 0
+        if hello_start and (self.rx_open or not self.is_host) and not self._hello_start_is_new(f, now_us):
+            if self.rx_open:
+                self._apply_ack(f.ack, now_us)
+            return []
+        if not self.rx_open:
+            if not self.is_host and data:
                 self._emit(0, FLAG_RESET)
-            return None
+                if 0 < f.seq < WINDOW:
+                    self._hold(f)           # perhaps a hello fragment that overtook its first one
+            return []
         self._apply_ack(f.ack, now_us)
-        if f.flags & FLAG_NAK:
-            self._retransmit(now_us)
-        if self.is_host and f.flags == FLAG_RESET and not f.payload:
-            self.in_session = False
-            self._window.clear()
-            self._timeouts = 0
-            self._ack_pending = False
-            return Event(EventKind.PEER_RESET, f.seq, f.flags)
-        if f.flags & FLAG_DATA:
-            return self._data(f, now_us)
-        return None
+        if f.flags & FLAG_NAK and self._window and self._window[0].seq == f.ack:
+            self._resend_oldest(now_us)
+        if f.flags == FLAG_RESET and not f.payload:
+            if self.is_host and self.in_session:
+                self.in_session = False
+                self.rx_open = False
+                self._window.clear()
+                self._timeouts = 0
+                self._ack_pending = False
+                return [Event(EventKind.PEER_RESET, f.seq, f.flags)]
+            return []
+        return self._data(f, now_us) if data else []
 
     def receive(self, data: bytes, now_us: int) -> list[Event]:
         """Process received bytes; returns the events in order."""
-        events = []
+        events: list[Event] = []
         for f in self.decoder.feed(data):
-            ev = self._frame(f, now_us)
-            if ev is not None:
-                events.append(ev)
+            events += self._frame(f, now_us)
         return events
 
     # ---- timers --------------------------------------------------------------------------------
     def poll(self, now_us: int) -> list[Event]:
-        """Retransmission timeout and delayed acks. Call often."""
+        """Retransmission timeout (the oldest frame only) and delayed acks. Call often."""
         events = []
         if self._window and now_us - self._oldest_sent_us >= self.current_rto_us:
             self._timeouts += 1
-            if self._timeouts >= MAX_TIMEOUTS:
+            if now_us - self._progress_us >= LINK_DOWN_US:
                 self._window.clear()
                 self._timeouts = 0
                 self.in_session = False
+                self.rx_open = False
                 self._ack_pending = False
                 return [Event(EventKind.LINK_DOWN)]
-            self._retransmit(now_us)
+            self._resend_oldest(now_us)
         if self._ack_pending and now_us >= self._ack_due_us:
             self._emit(0, 0)
         return events
 
     @property
     def current_rto_us(self) -> int:
-        """The retransmit timeout in force: rto_us doubled per consecutive timeout, at most 8 x."""
+        """The retransmit timeout in force: rto_us (v2 has no backoff; LINK.md "Timing budget")."""
         assert self.rto_us is not None
-        return self.rto_us << min(self._timeouts, RTO_BACKOFF_MAX_SHIFT)
+        return self.rto_us
 
     def next_deadline_us(self) -> int | None:
         """The earliest time poll() has something to do (for sleeping), or None."""
@@ -431,9 +560,9 @@ class PortLink:
     def send(self, msg: Any, timeout_s: float = 1.0) -> int:
         """Send reliably, waiting up to timeout_s for window room; returns the frame seq."""
         end = time.monotonic() + timeout_s
-        while self.session.window_full:
+        while not self.session.can_send(msg):
             if time.monotonic() >= end:
-                raise WindowFull(f"window still full after {timeout_s:g} s")
+                raise WindowFull(f"no window room for {type(msg).__name__} after {timeout_s:g} s")
             self.pump(0.01)
         seq = self.session.send(msg, self.clock())
         self._flush()
