@@ -29,11 +29,12 @@ const char *kHelp = R"(usage: brace-bench-vision [--scenes DIR] [--repeat N]
 
 Benchmarks brace's vision on the scenes in DIR (default data/scenes: background/[0-9]*.png with
 background/fov.png for training, s*/ with image.png, fov.png, mask.png and scene.json):
-  * mask F1 (inside each scene's field of view; mean and worst) for brace, OpenCV MOG2 and KNN, all
+  * mask F1 (inside each scene's field of view; mean and worst) for brace (with its boundary
+    refinement, the default, and without it: the per-pixel lookup alone), OpenCV MOG2 and KNN, all
     trained on the same background frames, MOG2/KNN then applied with learning rate 0
     (shadow pixels, 127, count as background);
-  * time per frame on one core (cv::setNumThreads(1)) for each, in the same run; brace's is the
-    median of N repeats per scene (default 20);
+  * time per frame on one core (cv::setNumThreads(1)) for each, in the same run; brace's lookup is
+    the median of N repeats per scene (default 20), its refinement is timed on its own;
   * components + contours + normals per frame;
   * bytes touched per frame by brace's lookup / its time, beside a memcpy of the same bytes;
   * calibration: both methods fitted to the 4 sheet corners of each scene, their error against the
@@ -152,8 +153,8 @@ int main(int argc, char **argv) {
         knn->apply(f, scratch, -1);
     }
 
-    Stats sb, sm, sk;
-    std::vector<double> comp_ms, brace_all;
+    Stats sb, sr, sm, sk;
+    std::vector<double> comp_ms, brace_all, refine_all;
     std::size_t comps_total = 0;
     for (const auto &s : scenes) {
         cv::Mat out(s.image.size(), CV_8UC1);
@@ -166,8 +167,19 @@ int main(int argc, char **argv) {
         sb.ms.push_back(median(times));
         brace_all.insert(brace_all.end(), times.begin(), times.end());
         sb.f1.push_back(vision::score_mask(out, s.truth, s.fov).f1());
+        cv::Mat refined;
+        times.clear();
+        for (int r = 0; r < std::max(1, repeat / 4); ++r) {
+            refined = out.clone();
+            t0 = Clock::now();
+            vision::refine_mask(s.image, s.fov, refined, seg.refine());
+            times.push_back(ms_since(t0));
+        }
+        sr.ms.push_back(median(times));
+        refine_all.insert(refine_all.end(), times.begin(), times.end());
+        sr.f1.push_back(vision::score_mask(refined, s.truth, s.fov).f1());
         t0 = Clock::now();
-        auto comps = vision::find_components(out, vision::ComponentOptions{});
+        auto comps = vision::find_components(refined, vision::ComponentOptions{});
         comp_ms.push_back(ms_since(t0));
         comps_total += comps ? comps->size() : 0;
 
@@ -227,10 +239,15 @@ int main(int argc, char **argv) {
                 scenes.size(), sz.width, sz.height, bg.size(), model.bins, model.threshold,
                 vision::BgModel::distance_of(model.threshold), brace_train_ms);
     std::printf("| metric | brace | MOG2 | KNN | target |\n|---|---|---|---|---|\n");
-    std::printf("| mask F1, mean | %.4f | %.4f | %.4f | brace >= 0.99 |\n", sb.mean_f1(), sm.mean_f1(), sk.mean_f1());
-    std::printf("| mask F1, worst scene | %.4f | %.4f | %.4f | |\n", sb.worst_f1(), sm.worst_f1(), sk.worst_f1());
-    std::printf("| time per frame (median), ms | %.3f | %.2f | %.2f | brace <= 1 ms |\n", brace_ms, mog2_ms, knn_ms);
-    std::printf("| speed-up of brace | 1 | %.0fx | %.0fx | >= 10x vs MOG2 |\n", mog2_ms / brace_ms, knn_ms / brace_ms);
+    std::printf("| mask F1, mean | %.4f (lookup alone, --no-refine: %.4f) | %.4f | %.4f | brace >= 0.99 |\n",
+                sr.mean_f1(), sb.mean_f1(), sm.mean_f1(), sk.mean_f1());
+    std::printf("| mask F1, worst scene | %.4f (lookup alone: %.4f) | %.4f | %.4f | |\n", sr.worst_f1(), sb.worst_f1(),
+                sm.worst_f1(), sk.worst_f1());
+    std::printf("| time per frame (median), ms | lookup %.3f + refinement %.2f | %.2f | %.2f | brace lookup <= 1 ms |\n",
+                brace_ms, median(refine_all), mog2_ms, knn_ms);
+    const double brace_total = brace_ms + median(refine_all);
+    std::printf("| speed-up of brace (lookup; lookup + refinement) | 1 | %.0fx; %.0fx | %.0fx; %.0fx | >= 10x vs MOG2 |\n",
+                mog2_ms / brace_ms, mog2_ms / brace_total, knn_ms / brace_ms, knn_ms / brace_total);
     std::printf("| components + contours + normals per frame (median), ms | %.2f (%.1f components/scene) | | | |\n",
                 median(comp_ms), static_cast<double>(comps_total) / static_cast<double>(scenes.size()));
     std::printf("| bytes touched per frame / time | %.2f MB / %.3f ms = %.1f GB/s | | | memcpy of the same bytes: %.3f ms = %.1f GB/s |\n",

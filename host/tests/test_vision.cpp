@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -101,9 +103,11 @@ TEST(BgModel, masked_pixels_are_the_only_ones_counted_and_empty_inputs_fail) {
 }
 
 TEST(Segmenter, table_lookup_equals_the_gaussian_value_test_for_every_colour_and_bin_count) {
+    RefineOptions lookup_only;
+    lookup_only.enabled = false;
     for (int bins : {32, 20, 7}) {
         const BgModel m = trained(bins, 0.02);
-        const Segmenter s(m);
+        const Segmenter s(m, m.threshold, lookup_only);
         cv::Mat img(64, 1024, CV_8UC3);
         cv::randu(img, 0, 256);
         auto out = s.segment(img, cv::Mat());
@@ -147,6 +151,141 @@ TEST(Segmenter, outside_the_field_of_view_is_background_and_bad_fov_fails) {
     cv::Mat bgra;
     cv::cvtColor(img, bgra, cv::COLOR_BGR2BGRA);
     EXPECT_FALSE(Segmenter(m).segment(bgra, cv::Mat()));
+}
+
+namespace {
+
+// A tilted rectangle (convex: four half-planes n.p <= d) on a green sheet with a lighting gradient,
+// drawn with its exact area coverage (16 x 16 samples per pixel), a soft shadow on the sheet beside
+// its lower edge, then blurred (sigma 1.1 px, the renderer's optics + ISP), noise, 8 bits.
+struct EdgeScene {
+    cv::Mat image;                                  // BGR
+    std::array<Eigen::Vector3d, 4> planes;           // (nx, ny, d): inside when nx u + ny v <= d
+    std::array<Eigen::Vector2d, 4> corners;
+    // Signed distance of a pixel centre from the outline: > 0 inside (exact for a convex polygon);
+    // outside, a lower bound of the distance (the largest violated plane).
+    double signed_distance(double u, double v) const {
+        double inside = 1e9, outside = -1e9;
+        for (const auto &p : planes) {
+            const double m = p[2] - (p[0] * u + p[1] * v);
+            inside = std::min(inside, m);
+            outside = std::max(outside, -m);
+        }
+        return inside >= 0 ? inside : -outside;
+    }
+};
+
+cv::Vec3d sheet_colour(double u, double brightness) { return cv::Vec3d(60, 135, 55) * brightness * (0.9 + 0.2 * u / 200.0); }
+
+EdgeScene edge_scene(std::uint64_t seed) {
+    EdgeScene s;
+    const double a = 0.3, cu = 100.3, cv_ = 80.6, hw = 45.0, hh = 22.0;
+    const Eigen::Vector2d ax(std::cos(a), std::sin(a)), ay(-std::sin(a), std::cos(a)), c(cu, cv_);
+    s.planes = {Eigen::Vector3d(ax.x(), ax.y(), ax.dot(c) + hw), Eigen::Vector3d(-ax.x(), -ax.y(), -ax.dot(c) + hw),
+                Eigen::Vector3d(ay.x(), ay.y(), ay.dot(c) + hh), Eigen::Vector3d(-ay.x(), -ay.y(), -ay.dot(c) + hh)};
+    s.corners = {c + hw * ax + hh * ay, c + hw * ax - hh * ay, c - hw * ax + hh * ay, c - hw * ax - hh * ay};
+    const cv::Vec3d object(40, 40, 200);
+    cv::Mat f(160, 200, CV_64FC3);
+    const int n = 16;
+    for (int v = 0; v < f.rows; ++v) {
+        for (int u = 0; u < f.cols; ++u) {
+            int in = 0;
+            for (int j = 0; j < n; ++j) {
+                for (int i = 0; i < n; ++i) {
+                    in += s.signed_distance(u - 0.5 + (i + 0.5) / n, v - 0.5 + (j + 0.5) / n) > 0 ? 1 : 0;
+                }
+            }
+            const double alpha = static_cast<double>(in) / (n * n);
+            // the shadow: the sheet 35 % darker 1..6 px beyond the lower edge (ay side), soft
+            const double below = (ay.dot(Eigen::Vector2d(u, v) - c) - hh);
+            const double along = std::abs(ax.dot(Eigen::Vector2d(u, v) - c));
+            const double shadow = below > 0 && along < hw ? 0.35 * std::exp(-0.5 * std::pow((below - 3.0) / 2.0, 2)) : 0.0;
+            f.at<cv::Vec3d>(v, u) = alpha * object + (1 - alpha) * sheet_colour(u, 1.0 - shadow);
+        }
+    }
+    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.1);
+    cv::Mat noise(f.size(), CV_64FC3);
+    cv::RNG rng(seed);
+    rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(1.0));
+    cv::Mat(f + noise).convertTo(s.image, CV_8UC3);
+    return s;
+}
+
+// A model trained on the empty sheet under lighting from 60 % to 110 % (as the bundled background
+// frames vary), so a 35 % shadow is still background to the per-pixel test.
+BgModel sheet_model() {
+    BgHistogram h;
+    cv::RNG rng(3);
+    for (double b = 0.6; b <= 1.1001; b += 0.1) {
+        cv::Mat f(160, 200, CV_8UC3);
+        for (int v = 0; v < f.rows; ++v) {
+            for (int u = 0; u < f.cols; ++u) {
+                const cv::Vec3d c = sheet_colour(u, b);
+                f.at<cv::Vec3b>(v, u) = cv::Vec3b(cv::saturate_cast<std::uint8_t>(c[0] + rng.gaussian(1.0)),
+                                                  cv::saturate_cast<std::uint8_t>(c[1] + rng.gaussian(1.0)),
+                                                  cv::saturate_cast<std::uint8_t>(c[2] + rng.gaussian(1.0)));
+            }
+        }
+        EXPECT_TRUE(h.add(f, cv::Mat()));
+    }
+    return *fit_bg_model(h, 0);
+}
+
+// Pixels (away from the corners and the image border) that lie more than 0.5 px on the wrong side of
+// the true edge: foreground centres outside, background centres inside.
+int pixels_beyond_half_a_pixel(const EdgeScene &s, const cv::Mat &mask) {
+    int bad = 0;
+    for (int v = 3; v < mask.rows - 3; ++v) {
+        for (int u = 3; u < mask.cols - 3; ++u) {
+            bool near_corner = false;
+            for (const auto &c : s.corners) near_corner = near_corner || (c - Eigen::Vector2d(u, v)).norm() < 4.0;
+            if (near_corner) continue;
+            const double d = s.signed_distance(u, v);
+            const bool fg = mask.at<std::uint8_t>(v, u) != 0;
+            if ((d > 0.5 && !fg) || (d < -0.5 && fg)) ++bad;
+        }
+    }
+    return bad;
+}
+
+}  // namespace
+
+TEST(Refine, refined_edge_of_a_blurred_object_lies_within_half_a_pixel_of_the_true_edge) {
+    const BgModel m = sheet_model();
+    RefineOptions off;
+    off.enabled = false;
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+        const EdgeScene s = edge_scene(seed);
+        const cv::Mat raw = *Segmenter(m, m.threshold, off).segment(s.image, cv::Mat());
+        const cv::Mat refined = *Segmenter(m).segment(s.image, cv::Mat());
+        // The per-pixel test alone flags the partly covered pixels outside the edge ...
+        EXPECT_GT(pixels_beyond_half_a_pixel(s, raw), 40) << seed;
+        // ... the refinement puts the edge where the object covers half of a pixel, and the shadow
+        // beside the lower edge stays background.
+        EXPECT_EQ(pixels_beyond_half_a_pixel(s, refined), 0) << seed;
+    }
+}
+
+TEST(Refine, keeps_the_raw_decision_without_references_and_never_leaves_the_field_of_view) {
+    const BgModel m = sheet_model();
+    const EdgeScene s = edge_scene(4);
+    RefineOptions off;
+    off.enabled = false;
+    const cv::Mat raw = *Segmenter(m, m.threshold, off).segment(s.image, cv::Mat());
+    // An object filling the window: no background reference anywhere, nothing changes.
+    cv::Mat full = cv::Mat(s.image.size(), CV_8UC1, cv::Scalar(255));
+    EXPECT_EQ(refine_mask(s.image, cv::Mat(), full), 0);
+    EXPECT_EQ(cv::countNonZero(full), full.rows * full.cols);
+    // A field of view that cuts the object: outside it everything stays 0.
+    cv::Mat fov = cv::Mat::zeros(s.image.size(), CV_8UC1);
+    fov(cv::Rect(0, 0, 100, 160)).setTo(255);
+    const cv::Mat refined = *Segmenter(m).segment(s.image, fov);
+    EXPECT_EQ(cv::countNonZero(refined(cv::Rect(100, 0, 100, 160))), 0);
+    EXPECT_GT(cv::countNonZero(refined(cv::Rect(0, 0, 100, 160))), 1000);
+    // Disabled options change nothing.
+    cv::Mat same = raw.clone();
+    EXPECT_EQ(refine_mask(s.image, cv::Mat(), same, off), 0);
+    EXPECT_EQ(cv::countNonZero(same != raw), 0);
 }
 
 TEST(BgModelFile, round_trips_exactly_and_refuses_corrupt_truncated_and_wrong_version_files) {
@@ -337,7 +476,8 @@ TEST(Scenes, background_model_segments_the_bundled_scenes) {
         ++n;
     }
     ASSERT_GT(n, 0);
-    // Measured: mean 0.97, worst 0.96 (edge pixels blurred by optics and demosaicing dominate).
-    EXPECT_GT(sum / n, 0.95);
-    EXPECT_GT(worst, 0.9);
+    // The target for the bundled scenes: mean F1 >= 0.99 (with the boundary refinement, the
+    // default). The worst scene is a regression floor (measured 0.980 when the refinement came in).
+    EXPECT_GT(sum / n, 0.99);
+    EXPECT_GT(worst, 0.97);
 }

@@ -108,6 +108,26 @@ TEST_F(Cli, bg_train_segment_and_components_produce_the_documented_files) {
     EXPECT_TRUE(fs::exists(at("ov.png")));
 }
 
+TEST_F(Cli, segment_refines_blurred_edges_by_default_and_no_refine_gives_the_per_pixel_test) {
+    write_images();
+    ASSERT_EQ(run("bg train --images '" + at("bg*.png").string() + "' -o " + at("model.yml").string()).code, 0);
+    cv::Mat soft = cv::imread(at("scene.png").string());
+    cv::GaussianBlur(soft, soft, cv::Size(0, 0), 1.2);
+    cv::imwrite(at("soft.png").string(), soft);
+    const std::string base = "segment --model " + at("model.yml").string() + " " + at("soft.png").string() + " -o ";
+    ASSERT_EQ(run(base + at("refined.png").string()).code, 0);
+    ASSERT_EQ(run(base + at("raw.png").string() + " --no-refine").code, 0);
+    const cv::Mat refined = cv::imread(at("refined.png").string(), cv::IMREAD_UNCHANGED);
+    const cv::Mat raw = cv::imread(at("raw.png").string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(refined.size(), raw.size());
+    // The disc (r 20) and the 30 x 60 rectangle cover 1257 + 1800 px; the per-pixel test takes in the
+    // blurred rim, the refinement keeps the pixels at least half covered.
+    const double truth = 3.14159265 * 20 * 20 + 30 * 60;
+    EXPECT_GT(cv::countNonZero(raw), truth + 150);
+    EXPECT_NEAR(cv::countNonZero(refined), truth, 60);
+    EXPECT_NE(run("segment --help").out.find("--no-refine"), std::string::npos);
+}
+
 TEST_F(Cli, bad_images_masks_and_models_fail_clearly_without_output) {
     write_images();
     const std::string out = at("model.yml").string();

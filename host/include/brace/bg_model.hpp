@@ -29,9 +29,11 @@ inline constexpr int kDefaultBins = 32;
 // pixels ...
 inline constexpr double kAutoThresholdQuantile = 1e-4;
 // ... times this factor (a scene's background is never quite the training background: shadows,
-// another sheet tint); the threshold is exp(-(factor d_q)^2 / 2). 2.5 maximised the mean F1 on the
-// bundled scenes (factor 2: 0.960, 2.5: 0.970, 3: 0.961).
-inline constexpr double kAutoDistanceFactor = 2.5;
+// another sheet tint); the threshold is exp(-(factor d_q)^2 / 2). Chosen on a generated tuning set
+// that is not the bundled one (brace-scenes generate --seed 77 --count 16 --backgrounds 8), with the
+// boundary refinement on: mean mask F1 1.5: 0.9885, 1.75: 0.9925, 2: 0.9930, 2.25: 0.9928,
+// 2.5: 0.9911, 3: 0.931 (dark objects under vignetting fall inside the Gaussian beyond ~2.5).
+inline constexpr double kAutoDistanceFactor = 2.0;
 
 struct BgModel {
     int bins = kDefaultBins;
@@ -74,19 +76,52 @@ Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold);
 // Validates bins (1..256) and a user threshold (0 < t < 1) for a CLI: "" when fine, else the reason.
 std::string bg_params_problem(int bins, std::optional<double> threshold);
 
-// The model's foreground table at a threshold, and the per-pixel lookup.
+// Boundary refinement of a thresholded mask. The per-pixel test flags a pixel as soon as its colour
+// leaves the background's Gaussian, so a pixel that is only partly object (blurred by the optics and
+// the ISP) is foreground: the raw mask is about 0.4 px too wide all round. Refinement re-decides the
+// pixels within `band_px` of the mask's boundary by their object fraction: with O the mean colour of
+// the mask pixels at least `sure_px` inside the boundary and B the mean of the background pixels at
+// least `sure_px` outside it (inside the field of view), both within `window_px` of the pixel (all
+// distances Chebyshev, in pixels of the raw mask), the
+// pixel's colour c is taken as a mix of the two and its fraction is the projection of c - B on the
+// line from B to O: alpha = (c - B).(O - B) / |O - B|^2; foreground iff alpha >= `fraction`. Local
+// references follow the lighting gradient, vignetting and colour cast, which move the sheet's colour
+// by more than the edge's contrast across the image; a shadow darkens the sheet along the sheet's
+// own colour, and the shadowed sheet a few pixels out is part of B. Where a window has no object or
+// no background reference, or |O - B| < min_contrast (8-bit units), the raw decision stays.
+// sure_px and window_px were chosen on the tuning set named at kAutoDistanceFactor (sure 3: mean F1
+// 0.9896, 2: 0.9911; window 3: 0.9898, 4 and 5: 0.9911, 7: 0.9907, at factor 2.5); the fraction is
+// 1/2 by the ground truth's definition, not tuned.
+struct RefineOptions {
+    bool enabled = true;
+    int band_px = 2;
+    int sure_px = 2;
+    int window_px = 4;
+    double min_contrast = 10.0;
+    double fraction = 0.5;
+};
+
+// Refines `mask` (CV_8UC1, 255/0, the image's size) in place; fov as for Segmenter::segment (empty:
+// everywhere); pixels outside the fov stay 0. Returns the number of pixels changed.
+int refine_mask(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &mask, const RefineOptions &opt = {});
+
+// The model's foreground table at a threshold, the per-pixel lookup and the boundary refinement.
 class Segmenter {
 public:
-    Segmenter(const BgModel &model, double threshold);
+    Segmenter(const BgModel &model, double threshold, RefineOptions refine = {});
     explicit Segmenter(const BgModel &model) : Segmenter(model, model.threshold) {}
-    // out = 255 where the pixel is foreground and inside fov (fov empty: the whole image), else 0.
+    // out = 255 where the pixel is foreground and inside fov (fov empty: the whole image), else 0:
+    // the per-pixel lookup, then refine_mask when refine.enabled (the default).
     // Fails on a non-CV_8UC3 image or a fov of another size or type than CV_8UC1.
     Expected<cv::Mat> segment(const cv::Mat &bgr, const cv::Mat &fov) const;
-    // The same into a preallocated CV_8UC1 `out` of the image's size (no checks: the benchmark loop).
+    // The per-pixel lookup alone into a preallocated CV_8UC1 `out` of the image's size (no checks,
+    // no refinement: the benchmark loop).
     void segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &out) const;
     const std::vector<std::uint8_t> &table() const { return table_; }
+    const RefineOptions &refine() const { return refine_; }
 
 private:
+    RefineOptions refine_;
     int bins_;
     int shift_ = -1;  // >= 0 when bins is a power of two: bin = value >> shift
     std::array<std::uint32_t, 256> lut_b_{}, lut_g_{}, lut_r_{};

@@ -16,11 +16,15 @@ const char *kHelp = R"(usage: brace segment --model model.yml IMAGE -o mask.png 
 
 Writes the foreground mask of IMAGE (255 foreground, 0 background; before any component filtering;
 outside the field of view 0), and optionally its connected components with contours and normals.
+The mask is the background model's per-pixel test, then a boundary refinement: the pixels within
+2 px of the mask's edge are foreground when their colour is at least half way from the local
+background colour to the local object colour (their object fraction >= 0.5).
 
   --model F              background model (brace bg train)
   -o, --output F         mask PNG to write
   --fov F                field-of-view mask (255 = look here), the image's size; default: everywhere
   --threshold T          override the model's threshold, 0 < T < 1
+  --no-refine            the per-pixel test alone (the original method), no boundary refinement
   --components F         write components JSON: id, area, bbox, centroid, contour, normals,
                          smoothed normals (+ table mm with --calib); "version": 1
   --overlay F            write a PNG of the image with mask, contours, normals and ids
@@ -41,7 +45,7 @@ int segment(const std::vector<std::string> &args) {
               {"--model", "--output", "--fov", "--threshold", "--components", "--overlay", "--min-area", "--max-area",
                "--calib", "--min-area-mm2", "--max-area-mm2", "--obstacle-id", "--obstacle-table", "--gradient-sigma",
                "--smoothing-scale"},
-              {}, {{"-o", "--output"}});
+              {"--no-refine"}, {{"-o", "--output"}});
     if (o.help()) {
         std::fputs(kHelp, stdout);
         return 0;
@@ -78,7 +82,9 @@ int segment(const std::vector<std::string> &args) {
     if (auto c = o.get("--calib")) cal = must(calib::load_calibration(*c));
     if (cal) copt.calibration = &*cal;
 
-    const cv::Mat mask = must(Segmenter(model, threshold.value_or(model.threshold)).segment(image, fov));
+    RefineOptions refine;
+    refine.enabled = !o.flag("--no-refine");
+    const cv::Mat mask = must(Segmenter(model, threshold.value_or(model.threshold), refine).segment(image, fov));
     std::vector<Component> comps;
     if (want_components) comps = must(find_components(mask, copt));
 

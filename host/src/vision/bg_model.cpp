@@ -116,8 +116,8 @@ Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
     return R::ok(m);
 }
 
-Segmenter::Segmenter(const BgModel &model, double threshold)
-    : bins_(model.bins), table_(static_cast<std::size_t>(model.bins) * model.bins * model.bins) {
+Segmenter::Segmenter(const BgModel &model, double threshold, RefineOptions refine)
+    : refine_(refine), bins_(model.bins), table_(static_cast<std::size_t>(model.bins) * model.bins * model.bins) {
     const int n = bins_;
     for (int k = 0; k <= 8; ++k) {
         if ((1 << k) == n) shift_ = 8 - k;
@@ -150,6 +150,7 @@ Expected<cv::Mat> Segmenter::segment(const cv::Mat &bgr, const cv::Mat &fov) con
     }
     cv::Mat out(bgr.size(), CV_8UC1);
     segment_into(bgr, fov, out);
+    if (refine_.enabled) refine_mask(bgr, fov, out, refine_);
     return R::ok(out);
 }
 
