@@ -82,7 +82,7 @@ fuzz: build             ## libFuzzer runs of every decoder and parser (FUZZ_SECO
 
 # The host's file parsers (host/fuzz/): clang build in host/build-fuzz, then the firmware's runner.
 HOST_FUZZ_BUILD   := host/build-fuzz
-HOST_FUZZ_TARGETS := bg_model,calib,spec,scene,components,arm_model,arm_file,plan,libsvm_dataset,svm_range,svm_model
+HOST_FUZZ_TARGETS := bg_model,calib,calib_pairs,spec,scene,components,arm_model,arm_file,plan,libsvm_dataset,svm_range,svm_model
 fuzz-host: $(GEN_STAMP) ## libFuzzer runs of the host's file parsers only (FUZZ_SECONDS=60 each, HOST_FUZZ_JUNIT=file.xml)
 	@test -f $(HOST_FUZZ_BUILD)/build.ninja || CC=clang CXX=clang++ cmake -S host -B $(HOST_FUZZ_BUILD) -G Ninja \
 	    -DBRACE_FUZZ=ON -DPROTOCOL_GEN=$(GEN) -DLCM_INCLUDE=$(LCM_INCLUDE) >/dev/null

@@ -45,7 +45,7 @@ def suites() -> list[Suite]:
 
 
 SANITIZERS = "address,undefined"
-HOST_FUZZ_SMOKE_SECONDS = 5   # per host fuzz target in make test (11 targets; make fuzz runs 60 s)
+HOST_FUZZ_SMOKE_SECONDS = 5   # per host fuzz target in make test (12 targets; make fuzz runs 60 s)
 # Sanitizer reports are failures: UBSan stops at the first finding, ASan reports leaks too.
 SAN_ENV = {"UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1", "ASAN_OPTIONS": "detect_leaks=1"}
 
@@ -75,7 +75,7 @@ def sanitized_and_fuzz_suites() -> list[Suite]:
                f"SANITIZE=-fsanitize={SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer"],
               str(ROOT / "firmware" / "build" / "host-asan" / "results" / "*.xml"), SAN_ENV),
         Suite("host ASan+UBSan (ctest)", ["bash", "-c", host_cmd], str(RESULTS / "ctest-asan.xml"), SAN_ENV),
-        # Firmware: 5 targets x 10 s; host file parsers: 11 targets x HOST_FUZZ_SMOKE_SECONDS (build
+        # Firmware: 5 targets x 10 s; host file parsers: 12 targets x HOST_FUZZ_SMOKE_SECONDS (build
         # of host/build-fuzz ~2 min from clean). Both run even if one crashes; fuzz.xml + fuzz-host.xml.
         Suite("fuzz smoke (libFuzzer)",
               ["bash", "-c",

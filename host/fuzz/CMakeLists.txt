@@ -45,7 +45,7 @@ target_link_libraries(parse_daemon PUBLIC yaml-cpp)
 add_library(fuzz_common STATIC fuzz_common.cpp)
 
 # target name -> the parser library it fuzzes
-set(FUZZ_TARGETS bg_model:parse_vision calib:parse_calib spec:parse_assembly scene:parse_assembly
+set(FUZZ_TARGETS bg_model:parse_vision calib:parse_calib calib_pairs:parse_calib spec:parse_assembly scene:parse_assembly
     components:parse_assembly arm_model:parse_arm arm_file:parse_daemon plan:parse_daemon
     libsvm_dataset:parse_learn svm_range:parse_learn svm_model:parse_learn)
 set(FUZZ_BINS "")

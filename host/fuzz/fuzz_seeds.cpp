@@ -70,6 +70,15 @@ void calibrations() {
     const double img[4][2] = {{145.2, 674.7}, {1112.9, 690.3}, {1098.4, 108.6}, {160.1, 95.2}};
     const double tab[4][2] = {{0, 0}, {520, 0}, {520, 310}, {0, 310}};
     for (int i = 0; i < 4; ++i) corners[i] = {{img[i][0], img[i][1]}, {tab[i][0], tab[i][1]}};
+    std::string pairs = R"({"version": 1, "pairs": [)";
+    for (int i = 0; i < 5; ++i) {
+        const int k = i % 4;  // the quad, then one held-out pair inside it
+        const double u = i < 4 ? img[k][0] : 620.5, v = i < 4 ? img[k][1] : 390.25;
+        const double x = i < 4 ? tab[k][0] : 260.0, y = i < 4 ? tab[k][1] : 155.0;
+        pairs += std::string(i ? ", " : "") + R"({"image_px": [)" + std::to_string(u) + ", " + std::to_string(v) +
+                 R"(], "table_mm": [)" + std::to_string(x) + ", " + std::to_string(y) + "]}";
+    }
+    put("calib_pairs", "five_pairs.json", pairs + "]}\n");
     for (auto method : {calib::Method::Homography, calib::Method::Bilinear}) {
         auto c = calib::Calibration::fit(corners, method);
         if (!c) throw std::runtime_error("calibration fit: " + c.error);

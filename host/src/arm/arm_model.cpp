@@ -1,6 +1,7 @@
 // The arm model file (data/arm/*.yaml): reading and validating it.
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -23,8 +24,11 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
         m.upper_arm = l["upper_arm"].as<double>();
         m.forearm = l["forearm"].as<double>();
         m.hand = l["hand"].as<double>();
-        if (m.base_height < 0 || m.upper_arm <= 0 || m.forearm <= 0 || m.hand <= 0) {
-            return E::fail(what + ": link lengths must be positive (metres)");
+        // Written so NaN fails too (NaN <= 0 is false: a `vmax: .nan` was accepted; found with host/fuzz)
+        auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+        if (!(m.base_height >= 0 && std::isfinite(m.base_height)) || !positive(m.upper_arm) || !positive(m.forearm) ||
+            !positive(m.hand)) {
+            return E::fail(what + ": link lengths must be positive finite numbers (metres)");
         }
         for (const auto &j : y["joints"]) {
             Joint J;
@@ -37,8 +41,9 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
             J.vmax = j["vmax"].as<double>();
             J.amax = j["amax"].as<double>();
             J.jmax = j["jmax"].as<double>();
-            if (!(J.min < J.max) || J.vmax <= 0 || J.amax <= 0 || J.jmax <= 0 || (J.direction != 1 && J.direction != -1)) {
-                return E::fail(what + ": joint " + J.name + " has bad limits (min < max, positive vmax/amax/jmax, direction +-1)");
+            if (!(J.min < J.max) || !std::isfinite(J.min) || !std::isfinite(J.max) || !positive(J.vmax) ||
+                !positive(J.amax) || !positive(J.jmax) || (J.direction != 1 && J.direction != -1)) {
+                return E::fail(what + ": joint " + J.name + " has bad limits (finite min < max, positive finite vmax/amax/jmax, direction +-1)");
             }
             m.joints.push_back(J);
         }
@@ -49,8 +54,9 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
         m.gripper.opening_per_rad = g["opening_per_rad"].as<double>();
         m.gripper.max_opening = g["max_opening"].as<double>();
         m.gripper.finger_width = g["finger_width"].as<double>();
-        if (m.gripper.opening_per_rad <= 0 || m.gripper.max_opening <= 0 || m.gripper.finger_width <= 0) {
-            return E::fail(what + ": gripper opening_per_rad, max_opening and finger_width must be positive");
+        if (!std::isfinite(m.gripper.closed_at) || !positive(m.gripper.opening_per_rad) ||
+            !positive(m.gripper.max_opening) || !positive(m.gripper.finger_width)) {
+            return E::fail(what + ": gripper opening_per_rad, max_opening and finger_width must be positive (closed_at finite)");
         }
         auto find = [&](const std::string &name, int *idx) {
             for (std::size_t i = 0; i < m.joints.size(); ++i) {

@@ -2,10 +2,13 @@
 // and the assembly spec file (JSON or YAML).
 #include <yaml-cpp/yaml.h>
 
+#include <climits>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <stdexcept>
 
 #include "brace/assembly.hpp"
 
@@ -29,6 +32,23 @@ std::string read_all(const std::string &path, bool *ok) {
     ss << f.rdbuf();
     return ss.str();
 }
+
+// A bad field that nlohmann does not refuse itself (reported like its type errors).
+struct BadField : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+// An id from JSON: an integer that fits an int. nlohmann's get<int>() casts a float such as 1e300 to
+// int, which is undefined behaviour (found with host/fuzz, fuzz_scene and fuzz_components).
+int json_int(const nlohmann::json &v, const char *what) {
+    if (!v.is_number_integer() || (v.is_number_unsigned() && v.get<std::uint64_t>() > INT_MAX) ||
+        (!v.is_number_unsigned() && (v.get<std::int64_t>() < INT_MIN || v.get<std::int64_t>() > INT_MAX))) {
+        throw BadField(std::string(what) + " is not an integer id (" + v.dump().substr(0, 40) + ")");
+    }
+    return static_cast<int>(v.get<std::int64_t>());
+}
+
+bool version_is_1(const nlohmann::json &d) { return d.is_object() && d.contains("version") && d["version"] == 1; }
 
 Eigen::Vector2d mm_to_m(const nlohmann::json &xy) { return Eigen::Vector2d(xy.at(0).get<double>(), xy.at(1).get<double>()) / 1000.0; }
 
@@ -65,12 +85,12 @@ Expected<Scene> load_scene_folder(const std::string &folder, double spacing, dou
     if (!ok) return E::fail("cannot read " + path + " (not a scene folder)");
     try {
         const auto d = nlohmann::json::parse(text);
-        if (d.value("version", 0) != 1) return E::fail(path + ": version is not 1 (unknown scene format)");
+        if (!version_is_1(d)) return E::fail(path + ": version is not 1 (unknown scene format)");
         Scene s;
         s.id = d.value("id", fs::path(folder).filename().string());
         for (const auto &o : d.at("objects")) {
             Object ob;
-            ob.id = o.at("id").get<int>();
+            ob.id = json_int(o.at("id"), "object id");
             ob.name = o.value("name", "object");
             if (!o.contains("outline_mm")) return E::fail(path + ": object " + std::to_string(ob.id) + " has no outline_mm (use --components)");
             for (const auto &p : o.at("outline_mm")) ob.polygon.push_back(mm_to_m(p));
@@ -78,12 +98,12 @@ Expected<Scene> load_scene_folder(const std::string &folder, double spacing, dou
             s.objects.push_back(std::move(ob));
         }
         if (!d.contains("obstacle")) return E::fail(path + ": no obstacle (the planner needs the support obstacle)");
-        s.obstacle = d.at("obstacle").at("id").get<int>();
+        s.obstacle = json_int(d.at("obstacle").at("id"), "obstacle id");
         s.spec.obstacle = s.obstacle;
         if (d.contains("assemblies") && index < static_cast<int>(d["assemblies"].size())) {
             const auto &a = d["assemblies"][static_cast<std::size_t>(index)];
-            s.spec.inserted = a.at("inserted").at("id").get<int>();
-            s.spec.receiving = a.at("receiving").at("id").get<int>();
+            s.spec.inserted = json_int(a.at("inserted").at("id"), "inserted id");
+            s.spec.receiving = json_int(a.at("receiving").at("id"), "receiving id");
             for (const auto &pp : a.value("point_pairs", nlohmann::json::array())) {
                 s.spec.pairs.push_back({mm_to_m(pp.at("inserted_table_mm")), mm_to_m(pp.at("receiving_table_mm"))});
             }
@@ -100,6 +120,8 @@ Expected<Scene> load_scene_folder(const std::string &folder, double spacing, dou
         return E::ok(std::move(s));
     } catch (const nlohmann::json::exception &e) {
         return E::fail(path + ": does not follow the scene.json schema (" + std::string(e.what()) + ")");
+    } catch (const BadField &e) {
+        return E::fail(path + ": does not follow the scene.json schema (" + std::string(e.what()) + ")");
     }
 }
 
@@ -110,11 +132,11 @@ Expected<std::vector<Object>> load_components(const std::string &path, double sp
     if (!ok) return E::fail("cannot read components " + path + " (missing or unreadable)");
     try {
         const auto d = nlohmann::json::parse(text);
-        if (d.value("version", 0) != 1) return E::fail(path + ": version is not 1 (unknown components format)");
+        if (!version_is_1(d)) return E::fail(path + ": version is not 1 (unknown components format)");
         std::vector<Object> out;
         for (const auto &c : d.at("components")) {
             Object ob;
-            ob.id = c.at("id").get<int>();
+            ob.id = json_int(c.at("id"), "component id");
             ob.name = c.value("obstacle", false) ? "obstacle" : "component " + std::to_string(ob.id);
             if (!c.contains("contour_table_mm")) return E::fail(path + ": component " + std::to_string(ob.id) + " has no contour_table_mm (run brace segment with a calibration)");
             for (const auto &p : c.at("contour_table_mm")) ob.polygon.push_back(mm_to_m(p));
@@ -124,6 +146,8 @@ Expected<std::vector<Object>> load_components(const std::string &path, double sp
         }
         return E::ok(std::move(out));
     } catch (const nlohmann::json::exception &e) {
+        return E::fail(path + ": does not follow the components schema (" + std::string(e.what()) + ")");
+    } catch (const BadField &e) {
         return E::fail(path + ": does not follow the components schema (" + std::string(e.what()) + ")");
     }
 }

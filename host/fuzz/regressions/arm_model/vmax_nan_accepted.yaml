@@ -1,0 +1,32 @@
+# The arm model: the one place the arm's geometry, servos and limits live. Read by braced (joint
+# configuration uploaded to the controller) and the planner (kinematics, finger constraints).
+# Units: m, rad, rad/s, rad/s^2, rad/s^3. Table frame: x right, y away from the arm, z up, origin at
+# the table point under the waist axis.
+version: 1
+name: phantomx-pincher
+description: 4-DOF AX-12 arm with a parallel gripper (PhantomX Pincher dimensions)
+links:
+  base_height: 0.0445   # table to shoulder axis
+  upper_arm: 0.1059     # shoulder axis to elbow axis
+  forearm: 0.1059       # elbow axis to wrist axis
+  hand: 0.0862          # wrist axis to fingertip centre
+joints:
+  # name, AX-12 ID, raw position at 0 rad, direction (+1/-1), limits
+  - {name: waist,    id: 1, center: 512, direction: 1, min: -2.60, max: 2.60, vmax: .nan, amax: 20.0, jmax: 200.0}
+  - {name: shoulder, id: 2, center: 512, direction: 1, min: -1.80, max: 1.80, vmax: 3.0, amax: 15.0, jmax: 150.0}
+  - {name: elbow,    id: 3, center: 512, direction: 1, min: -2.30, max: 2.30, vmax: 3.0, amax: 15.0, jmax: 150.0}
+  - {name: wrist,    id: 4, center: 512, direction: 1, min: -1.90, max: 1.90, vmax: .nan, amax: 20.0, jmax: 200.0}
+  - {name: gripper,  id: 5, center: 512, direction: 1, min: -0.50, max: 1.00, vmax: .nan, amax: 20.0, jmax: 200.0}
+gripper:
+  joint: gripper
+  closed_at: 0.0          # gripper joint angle with the fingers touching, rad
+  opening_per_rad: 0.030  # finger separation per rad of the gripper joint, m/rad
+  max_opening: 0.030      # m
+  finger_width: 0.010     # m, each finger's contact width
+control:
+  control_hz: 200
+  telemetry_hz: 100
+  watchdog_ms: 200
+  estop: hold             # hold | torque_off
+  return_delay: 0         # AX-12 Return Delay Time register
+  status_return_level: 1
