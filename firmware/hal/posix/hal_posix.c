@@ -14,6 +14,7 @@
 #include "posix_port.h"
 
 #define ECHO_GRACE_US 2000u
+#define BUS_WRITE_SLACK_US 2000u
 
 static posix_port link_port = {-1, -1, ""};
 static posix_port bus_port = {-1, -1, ""};
@@ -162,7 +163,9 @@ static void discard_echo(const uint8_t *sent, size_t len) {
 
 brace_err hal_bus_write(const uint8_t *buf, size_t len) {
     size_t done = 0;
-    uint64_t deadline = now_us() + 50000u;
+    /* the wire time and a little: a peer that has not drained the pty by then is not reading, and
+     * waiting longer (this was 50 ms) would only stall the control tick */
+    uint64_t deadline = now_us() + (uint64_t)len * 10000000u / bus_baud + BUS_WRITE_SLACK_US;
     while (done < len) {
         ssize_t n = write(bus_port.fd, buf + done, len - done);
         if (n > 0) {
