@@ -181,7 +181,10 @@ def test_c_echo_drops_corrupt_frames_and_counts_each_reason(codec: Path) -> None
     assert out.returncode == 0
     stats = json.loads(out.stderr)
     for reason in ("size", "cobs", "crc", "flags", "unknown_type", "decode"):
-        assert stats[reason] == sum(c["reason"] == reason for c in cases), reason
+        # brace-link-codec counts a whole message shorter than a fingerprint (v2's message_size: a
+        # valid one-fragment DATA frame) with the other undecodable messages
+        want = {reason, "message_size"} if reason == "decode" else {reason}
+        assert stats[reason] == sum(c["reason"] in want for c in cases), reason
     assert out.stdout == good * len(cases)         # only the pure acks between them came back
     for f in FrameDecoder().feed(out.stdout):
         assert decode_frame(encode_frame(f)[:-1]) == f

@@ -89,6 +89,8 @@ static void link_window_clear(link_session *s)
 {
     s->win_head = 0;
     s->win_count = 0;
+    s->msg_head = 0;
+    s->msg_count = 0;
     s->timeouts = 0;
 }
 
@@ -105,7 +107,7 @@ static void link_rx_clear(link_session *s)
 static bool link_hold(link_session *s, const link_frame *f)
 {
     link_rx_slot *slot = &s->rx_slots[f->seq % LINK_WINDOW];
-    if (slot->full) {
+    if (slot->full || f->payload_len > LINK_HOLD_MAX) {
         return false;
     }
     memcpy(slot->payload, f->payload, f->payload_len);
@@ -123,8 +125,8 @@ static link_tx_slot *link_slot(link_session *s, uint8_t i)
 
 bool link_session_can_send(const link_session *s, link_type type)
 {
-    const size_t k = link_session_fragments(s, link_type_size(type));
-    return k > 0u && s->win_count + k <= LINK_WINDOW;
+    const size_t k = link_session_fragments(s, link_type_size(type) + LINK_MSG_CHECK_SIZE);
+    return k > 0u && s->win_count + k <= LINK_WINDOW && s->msg_count < LINK_TX_MESSAGES;
 }
 
 /* Encode msg and send it as consecutive DATA frames from tx_seq, each kept in the window. first_flags
@@ -132,14 +134,24 @@ bool link_session_can_send(const link_session *s, link_type type)
 static brace_err link_send_data(link_session *s, uint8_t first_flags, link_type type, const link_message *msg,
                                 uint64_t now_us, uint8_t *seq_out)
 {
-    const size_t n = link_message_encode(type, msg, s->enc, sizeof(s->enc));
+    if (s->msg_count >= LINK_TX_MESSAGES) {
+        return BRACE_ERR_FULL;
+    }
+    const uint8_t m = (uint8_t)((s->msg_head + s->msg_count) % LINK_TX_MESSAGES);
+    uint8_t *buf = s->tx_msgs[m];
+    size_t n = link_message_encode(type, msg, buf, LINK_MAX_PAYLOAD - LINK_MSG_CHECK_SIZE);
     if (n == 0u) {
         return BRACE_ERR_SIZE;
+    }
+    const uint32_t check = link_crc32(buf, n);
+    for (uint32_t i = 0; i < LINK_MSG_CHECK_SIZE; i++) {
+        buf[n++] = (uint8_t)(check >> (24u - 8u * i));
     }
     const size_t k = link_session_fragments(s, n);
     if (s->win_count + k > LINK_WINDOW) {
         return BRACE_ERR_FULL;
     }
+    s->msg_count++;
     if (s->win_count == 0u) {
         s->oldest_sent_us = now_us;
         s->progress_us = now_us;
@@ -151,14 +163,16 @@ static brace_err link_send_data(link_session *s, uint8_t first_flags, link_type 
         const size_t at = i * s->fragment;
         const size_t len = n - at < s->fragment ? n - at : s->fragment;
         link_tx_slot *slot = link_slot(s, s->win_count);
-        memcpy(slot->payload, &s->enc[at], len);
+        slot->off = (uint16_t)at;
         slot->len = (uint16_t)len;
+        slot->msg = m;
+        slot->last = i + 1u == k;
         slot->seq = s->tx_seq;
         slot->flags = (uint8_t)(LINK_FLAG_DATA | (i == 0u ? first_flags : 0u) | (i + 1u < k ? LINK_FLAG_MORE : 0u));
         s->win_count++;
         s->tx_seq++;
         /* a frame that did not fit the tx buffer is resent on timeout */
-        (void)link_emit(s, slot->seq, slot->flags, slot->payload, slot->len);
+        (void)link_emit(s, slot->seq, slot->flags, &buf[at], len);
     }
     return BRACE_OK;
 }
@@ -215,7 +229,7 @@ brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, u
 static void link_resend_oldest(link_session *s, uint64_t now_us)
 {
     const link_tx_slot *slot = link_slot(s, 0u);
-    if (link_emit(s, slot->seq, slot->flags, slot->payload, slot->len)) {
+    if (link_emit(s, slot->seq, slot->flags, &s->tx_msgs[slot->msg][slot->off], slot->len)) {
         s->counters.retransmits++;
     }
     s->oldest_sent_us = now_us;
@@ -231,6 +245,12 @@ static void link_apply_ack(link_session *s, uint8_t ack, uint64_t now_us)
     const uint8_t released = (uint8_t)(ack - link_slot(s, 0u)->seq);
     if (released == 0u || released > s->win_count) {
         return;   /* nothing new, or not within the window (stale) */
+    }
+    for (uint8_t i = 0; i < released; i++) {
+        if (link_slot(s, i)->last) {   /* its message is acknowledged whole: free its buffer */
+            s->msg_head = (uint8_t)((s->msg_head + 1u) % LINK_TX_MESSAGES);
+            s->msg_count--;
+        }
     }
     s->win_head = (uint8_t)((s->win_head + released) % LINK_WINDOW);
     s->win_count = (uint8_t)(s->win_count - released);
@@ -287,6 +307,8 @@ static void link_deliver(link_session *s, uint8_t seq, uint8_t flags, const uint
     } else {
         if (err == BRACE_ERR_UNKNOWN_TYPE) {
             s->counters.rx_unknown_type++;
+        } else if (err == BRACE_ERR_CRC) {
+            s->rx.counters.crc_errors++;    /* counted with the frames' (controller_status_t.rx_crc_errors) */
         } else if (err == BRACE_ERR_SIZE) {
             s->rx.counters.size_errors++;   /* LINK.md reason size: too short, or reassembled too long */
         } else {
@@ -352,7 +374,20 @@ static void link_take_fragment(link_session *s, uint8_t seq, uint8_t flags, cons
     }
     r->active = false;
     link_type type = LINK_TYPE_COUNT;
-    const brace_err err = r->oversize ? BRACE_ERR_SIZE : link_message_decode(r->buf, r->len, &type, &s->scratch);
+    brace_err err = r->oversize || r->len < LINK_MSG_CHECK_SIZE ? BRACE_ERR_SIZE : BRACE_OK;
+    if (err == BRACE_OK) {
+        r->len = (uint16_t)(r->len - LINK_MSG_CHECK_SIZE);
+        const uint8_t *c = &r->buf[r->len];
+        const uint32_t got = ((uint32_t)c[0] << 24) | ((uint32_t)c[1] << 16) | ((uint32_t)c[2] << 8) | c[3];
+        if (got != link_crc32(r->buf, r->len)) {
+            /* frames whose CRC-16 passed by chance (about 1 in 65536 broken ones; a bad line breaks
+             * thousands an hour) put together a wrong message: never acted upon */
+            err = BRACE_ERR_CRC;
+            s->counters.rx_msg_check_errors++;
+        } else {
+            err = link_message_decode(r->buf, r->len, &type, &s->scratch);
+        }
+    }
     if ((r->flags & LINK_FLAG_RESET) != 0u && r->seq == 0u) {
         link_complete_hello(s, err, type, fn, ctx);
     } else if (s->in_session) {
@@ -415,8 +450,8 @@ static void link_handle_data(link_session *s, const link_frame *f, uint64_t now_
  * it is a duplicate (acknowledged again, nothing else). */
 static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_us)
 {
-    const bool same = s->hello_start_len == f->payload_len &&
-                      memcmp(s->hello_start, f->payload, f->payload_len) == 0;
+    const size_t keep = f->payload_len < LINK_HOLD_MAX ? f->payload_len : LINK_HOLD_MAX;
+    const bool same = s->hello_start_len == f->payload_len && memcmp(s->hello_start, f->payload, keep) == 0;
     if (same || (s->is_host && s->in_session)) {
         /* The peer resent it (our acknowledgement was late or lost). On the host in session, any
          * controller hello is one: restarting would deliver its later frames twice (found by
@@ -425,7 +460,7 @@ static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_
         link_schedule_ack(s, now_us);
         return false;
     }
-    memcpy(s->hello_start, f->payload, f->payload_len);
+    memcpy(s->hello_start, f->payload, keep);
     s->hello_start_len = (uint16_t)f->payload_len;
     if (!s->is_host) {
         /* A host (re)starts the session: forget what we had in flight. */

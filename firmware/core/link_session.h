@@ -18,6 +18,12 @@
 #define LINK_WINDOW        32u     /* unacknowledged DATA frames (fragments) per sender; <= 127, divides 256 */
 /* The smallest fragment size a sender may use: the largest message must fit the window. */
 #define LINK_FRAGMENT_MIN  ((LINK_MAX_PAYLOAD + LINK_WINDOW - 1u) / LINK_WINDOW)
+/* Messages in flight per sender (each kept encoded until its last fragment is acknowledged). */
+#define LINK_TX_MESSAGES   8u
+/* A frame after a gap is held for later delivery only if its payload is at most this long (a larger
+ * one is dropped and comes again): keeps the receiver's buffers at LINK_WINDOW x 48 bytes, which
+ * the controller's 32 KB RAM budget allows (LINK_WINDOW x LINK_MAX_PAYLOAD would not). */
+#define LINK_HOLD_MAX      48u
 #define LINK_TX_BUFFER     2048u
 /* v2: the RTO does not back off (v1 doubled it up to 8 x): at 2% bad bytes about half of the frames
  * are lost, and doubling after each lost resend tripled the time to repair a frame (LINK.md "Timing").
@@ -39,6 +45,7 @@ typedef struct {
     uint32_t tx_overflows;     /* frames that did not fit the tx buffer (dropped; retransmission recovers) */
     uint32_t rx_buffered;      /* DATA frames after a gap kept for later delivery (selective repeat) */
     uint32_t tx_naks;          /* NAKs sent (each asks for one frame) */
+    uint32_t rx_msg_check_errors;   /* reassembled messages whose CRC-32 did not match (also in rx.crc_errors) */
 } link_counters;
 
 typedef enum {
@@ -47,8 +54,9 @@ typedef enum {
     LINK_EVENT_LINK_DOWN,      /* no acknowledgement progress for LINK_DOWN_US while frames wait */
     LINK_EVENT_BAD_MESSAGE     /* a reassembled DATA message (or a datagram) that did not decode:
                                   acknowledged (resending cannot fix it), not acted upon; error says
-                                  why (BRACE_ERR_UNKNOWN_TYPE, BRACE_ERR_DECODE, or BRACE_ERR_SIZE:
-                                  shorter than a fingerprint or reassembled beyond LINK_MAX_PAYLOAD),
+                                  why (BRACE_ERR_UNKNOWN_TYPE, BRACE_ERR_DECODE, BRACE_ERR_CRC: the
+                                  message check failed, or BRACE_ERR_SIZE: too short or reassembled
+                                  beyond LINK_MAX_PAYLOAD),
                                   msg is NULL */
 } link_event_kind;
 
@@ -64,17 +72,20 @@ typedef struct {
 
 typedef void (*link_event_fn)(void *ctx, const link_event *ev);
 
-/* A sent, unacknowledged DATA frame (re-encoded with the current ack when resent). */
+/* A sent, unacknowledged DATA frame: bytes off .. off+len of tx_msgs[msg] (re-encoded with the
+ * current ack when resent). */
 typedef struct {
-    uint8_t payload[LINK_MAX_PAYLOAD];
+    uint16_t off;
     uint16_t len;
+    uint8_t msg;
     uint8_t seq;
     uint8_t flags;
+    bool last;                 /* its message's last fragment: releasing it frees the message */
 } link_tx_slot;
 
 /* A DATA frame received after a gap, kept until the gap fills (index: seq mod LINK_WINDOW). */
 typedef struct {
-    uint8_t payload[LINK_MAX_PAYLOAD];
+    uint8_t payload[LINK_HOLD_MAX];
     uint16_t len;
     uint8_t flags;
     bool full;
@@ -105,6 +116,8 @@ typedef struct {
     link_tx_slot window[LINK_WINDOW];
     uint8_t win_head;          /* index of the oldest unacknowledged slot */
     uint8_t win_count;
+    uint8_t tx_msgs[LINK_TX_MESSAGES][LINK_MAX_PAYLOAD];   /* encoded messages in flight, a ring */
+    uint8_t msg_head, msg_count;
     uint64_t oldest_sent_us;
     uint32_t rto_us;
     uint32_t timeouts;         /* consecutive, reset by progress */
@@ -112,8 +125,9 @@ typedef struct {
     uint64_t last_rx_us;       /* time of the last valid frame (watchdog) */
     link_rx_slot rx_slots[LINK_WINDOW];
     link_reassembly reasm;
-    uint8_t hello_start[LINK_MAX_PAYLOAD];   /* first fragment of the last hello taken (a resend of it */
-    uint16_t hello_start_len;                /* is a duplicate, not a new handshake) */
+    uint8_t hello_start[LINK_HOLD_MAX];      /* first fragment of the last hello taken (its first bytes, */
+    uint16_t hello_start_len;                /* utime included, and its length): a resend of it is a
+                                                duplicate, not a new handshake */
     uint8_t txbuf[LINK_TX_BUFFER];
     size_t tx_head, tx_len;    /* ring buffer of bytes waiting for the UART */
     link_rx rx;

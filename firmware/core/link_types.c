@@ -83,6 +83,18 @@ static int link_decode_body(link_type type, const uint8_t *p, int len, link_mess
     return -1;
 }
 
+uint32_t link_crc32(const uint8_t *data, size_t len)
+{
+    uint32_t crc = 0xFFFFFFFFu;
+    for (size_t i = 0; i < len; i++) {
+        crc ^= data[i];
+        for (uint32_t bit = 0; bit < 8u; bit++) {
+            crc = (crc & 1u) != 0u ? (crc >> 1) ^ 0xEDB88320u : crc >> 1;
+        }
+    }
+    return crc ^ 0xFFFFFFFFu;
+}
+
 int64_t link_payload_fingerprint(const uint8_t *payload, size_t len)
 {
     uint64_t fp = 0;

@@ -48,6 +48,12 @@ size_t link_message_encode(link_type type, const link_message *msg, uint8_t *out
  * does not decode, or trailing bytes). *msg is zeroed before decoding. */
 brace_err link_message_decode(const uint8_t *payload, size_t len, link_type *type, link_message *msg);
 
+/* v2 message check: CRC-32 (IEEE 802.3: poly 0x04C11DB7 reflected, init and final xor 0xFFFFFFFF;
+ * check value of ASCII "123456789" = 0xCBF43926). A DATA message is its LCM encoding followed by this
+ * CRC of it, big-endian (LINK.md "Fragments"). */
+#define LINK_MSG_CHECK_SIZE 4u
+uint32_t link_crc32(const uint8_t *data, size_t len);
+
 /* The big-endian fingerprint a payload starts with (0 if len < 8), e.g. for link_ack_t.request_type. */
 int64_t link_payload_fingerprint(const uint8_t *payload, size_t len);
 

@@ -364,29 +364,37 @@ static void test_mixed_faults_both_ways_with_answers_still_deliver_exactly_once(
     assert_int_equal(host_end.events[LINK_EVENT_MESSAGE], 1u + ctl_end.answers_sent);
 }
 
-static void test_window_of_32_frames_refuses_more_until_acked(void **state)
+static void test_window_takes_32_frames_of_at_most_8_messages_until_acked(void **state)
 {
     (void)state;
     handshake();
-    for (int32_t i = 0; i < (int32_t)LINK_WINDOW; i++) {   /* a command_t is one frame */
+    for (int32_t i = 0; i < (int32_t)LINK_TX_MESSAGES; i++) {   /* a command_t is one frame */
         assert_int_equal(send_command(i), BRACE_OK);
     }
-    assert_true(link_session_window_full(&host_end.s));
-    assert_int_equal(send_command(99), BRACE_ERR_FULL);
-    run(3000, 100, NULL, NULL, NULL);
     assert_false(link_session_window_full(&host_end.s));
-    assert_int_equal(send_command(99), BRACE_OK);
+    assert_int_equal(send_command(99), BRACE_ERR_FULL);           /* 8 messages in flight */
+    run(3000, 100, NULL, NULL, NULL);
+    link_message m;
+    memset(&m, 0, sizeof(m));
+    for (int i = 0; i < 4; i++) {                                  /* 4 x 7 fragments */
+        assert_int_equal(link_session_send(&host_end.s, LINK_TYPE_SEGMENT, &m, now_us, NULL), BRACE_OK);
+    }
+    assert_int_equal(link_session_send(&host_end.s, LINK_TYPE_SEGMENT, &m, now_us, NULL), BRACE_ERR_FULL);
+    assert_int_equal(send_command(100), BRACE_OK);                 /* 29 frames */
+    run(3000, 100, NULL, NULL, NULL);
+    assert_true(link_session_idle(&host_end.s));
+    assert_int_equal(ctl_end.n_delivered, LINK_TX_MESSAGES + 1u);
 }
 
 static void test_a_message_is_refused_whole_when_its_fragments_do_not_fit(void **state)
 {
     (void)state;
     handshake();
-    for (int32_t i = 0; i < (int32_t)LINK_WINDOW - 6; i++) {   /* 6 slots left; a segment_t needs 7 */
-        assert_int_equal(send_command(i), BRACE_OK);
-    }
     link_message m;
     memset(&m, 0, sizeof(m));
+    for (int i = 0; i < 2; i++) {   /* 2 x 13 fragments: 6 slots left; a segment_t needs 7 */
+        assert_int_equal(link_session_send(&host_end.s, LINK_TYPE_STATUS, &m, now_us, NULL), BRACE_OK);
+    }
     const uint8_t tx_seq = host_end.s.tx_seq;
     assert_false(link_session_can_send(&host_end.s, LINK_TYPE_SEGMENT));
     assert_true(link_session_can_send(&host_end.s, LINK_TYPE_COMMAND));
@@ -412,6 +420,7 @@ static void test_lost_frame_is_resent_unchanged_after_the_rto(void **state)
 {
     (void)state;
     handshake();
+    assert_int_equal(link_session_set_fragment(&host_end.s, 32), BRACE_OK);   /* a command in one frame */
     assert_int_equal(send_command(7), BRACE_OK);
     const uint8_t *p;
     static uint8_t first[LINK_MAX_WIRE];
@@ -435,6 +444,7 @@ static void test_nak_resends_exactly_the_missing_frame_before_the_rto(void **sta
 {
     (void)state;
     handshake();
+    assert_int_equal(link_session_set_fragment(&host_end.s, 32), BRACE_OK);   /* a command in one frame */
     const uint32_t drop[] = {to_ctl.frames, UINT32_MAX};   /* the first of three commands is lost */
     for (int32_t i = 0; i < 3; i++) {
         assert_int_equal(send_command(i), BRACE_OK);
@@ -456,6 +466,7 @@ static void test_timeout_resends_only_the_oldest_frame(void **state)
 {
     (void)state;
     handshake();
+    assert_int_equal(link_session_set_fragment(&host_end.s, 32), BRACE_OK);   /* a command in one frame */
     for (int32_t i = 0; i < 3; i++) {
         assert_int_equal(send_command(i), BRACE_OK);
     }
@@ -616,8 +627,12 @@ static void test_undecodable_in_order_frame_is_acked_and_reported_not_delivered(
 {
     (void)state;
     handshake();
-    /* a frame with a valid CRC whose fingerprint is not a link type */
-    uint8_t payload[16] = {0x01, 0x23, 0x45, 0x67, 0x89, 0xab, 0xcd, 0xef, 1, 2, 3, 4, 5, 6, 7, 8};
+    /* a frame with a valid CRC and message check whose fingerprint is not a link type */
+    uint8_t payload[20] = {0x01, 0x23, 0x45, 0x67, 0x89, 0xab, 0xcd, 0xef, 1, 2, 3, 4, 5, 6, 7, 8};
+    const uint32_t check = link_crc32(payload, 16);
+    for (uint32_t i = 0; i < 4u; i++) {
+        payload[16u + i] = (uint8_t)(check >> (24u - 8u * i));
+    }
     uint8_t wire[LINK_MAX_WIRE];
     const uint8_t seq = ctl_end.s.rx_expected;
     const link_frame f = {seq, 1, LINK_FLAG_DATA, payload, sizeof(payload)};
@@ -628,6 +643,13 @@ static void test_undecodable_in_order_frame_is_acked_and_reported_not_delivered(
     assert_int_equal(ctl_end.s.counters.rx_unknown_type, 1);
     assert_int_equal(ctl_end.s.rx_expected, (uint8_t)(seq + 1u));
     assert_int_equal(ctl_end.n_delivered, 0);
+    payload[19] ^= 0x01u;   /* the same with a wrong message check: rejected before decoding */
+    const link_frame g = {(uint8_t)(seq + 1u), 1, LINK_FLAG_DATA, payload, sizeof(payload)};
+    deliver(&ctl_end, wire, link_frame_encode(&g, wire, sizeof(wire)));
+    assert_int_equal(ctl_end.events[LINK_EVENT_BAD_MESSAGE], 2);
+    assert_int_equal(ctl_end.last_error, BRACE_ERR_CRC);
+    assert_int_equal(ctl_end.s.counters.rx_msg_check_errors, 1);
+    assert_int_equal(ctl_end.s.counters.rx_unknown_type, 1);
 }
 
 static void test_stale_ack_outside_the_window_releases_nothing(void **state)
@@ -818,7 +840,7 @@ int main(void)
         cmocka_unit_test_setup(test_duplicated_frames_are_delivered_once_and_counted, setup),
         cmocka_unit_test_setup(test_reordered_frames_are_naked_and_delivered_in_order, setup),
         cmocka_unit_test_setup(test_mixed_faults_both_ways_with_answers_still_deliver_exactly_once, setup),
-        cmocka_unit_test_setup(test_window_of_32_frames_refuses_more_until_acked, setup),
+        cmocka_unit_test_setup(test_window_takes_32_frames_of_at_most_8_messages_until_acked, setup),
         cmocka_unit_test_setup(test_lost_frame_is_resent_unchanged_after_the_rto, setup),
         cmocka_unit_test_setup(test_nak_resends_exactly_the_missing_frame_before_the_rto, setup),
         cmocka_unit_test_setup(test_pure_ack_leaves_within_the_ack_delay, setup),

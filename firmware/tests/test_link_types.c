@@ -83,6 +83,17 @@ static void test_message_level_rejects_of_the_vectors_give_their_reason(void **s
     assert_true(checked >= 4u);
 }
 
+static void test_message_check_is_crc32_and_matches_every_vector(void **state)
+{
+    (void)state;
+    assert_true(link_crc32((const uint8_t *)"123456789", 9) == 0xCBF43926u);   /* the published check value */
+    for (size_t i = 0; i < LV_CRC32S_COUNT; i++) {
+        if (link_crc32(lv_crc32s[i].data, lv_crc32s[i].len) != lv_crc32s[i].crc) {
+            fail_msg("%s: crc32 differs from the vector", lv_crc32s[i].name);
+        }
+    }
+}
+
 static void test_decode_rejects_short_and_oversized_payloads(void **state)
 {
     (void)state;
@@ -131,6 +142,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_link_type_fingerprints_match_vector_table_in_link_md_order),
         cmocka_unit_test(test_every_vector_payload_decodes_to_its_type_and_reencodes_byte_exact),
+        cmocka_unit_test(test_message_check_is_crc32_and_matches_every_vector),
         cmocka_unit_test(test_message_level_rejects_of_the_vectors_give_their_reason),
         cmocka_unit_test(test_decode_rejects_short_and_oversized_payloads),
         cmocka_unit_test(test_encode_returns_zero_when_the_buffer_is_too_small),

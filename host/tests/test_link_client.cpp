@@ -25,7 +25,7 @@ TEST(HelloCheck, OtherProtocolIsRefusedNamingBothVersions) {
     const auto err = check_hello(h);
     ASSERT_TRUE(err);
     const std::string ours = schema_id(h.type_fingerprint, h.num_types);
-    EXPECT_EQ(*err, "controller speaks link protocol 7 with schema " + ours + ", this host speaks 1 with schema " +
+    EXPECT_EQ(*err, "controller speaks link protocol 7 with schema " + ours + ", this host speaks " + std::to_string(BRACE_HELLO_T_PROTOCOL_VERSION) + " with schema " +
                         ours + " (firmware and host built from different protocol/ revisions); "
                         "flash firmware built from this tree (make flash)");
 }

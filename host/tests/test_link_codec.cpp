@@ -52,6 +52,7 @@ brace_err reason_code(const std::string &r)
     if (r == "crc") return BRACE_ERR_CRC;
     if (r == "flags") return BRACE_ERR_BAD_ARG;
     if (r == "unknown_type") return BRACE_ERR_UNKNOWN_TYPE;
+    if (r == "message_size") return BRACE_ERR_SIZE;   // v2: a valid fragment, a too-short message
     return BRACE_ERR_DECODE;
 }
 
@@ -194,8 +195,7 @@ TEST(LinkCodec, StreamingReceiverCountsEachStreamableRejectOnce)
         }
         bytes s = hex(c["stuffed"]);
         s.push_back(0);
-        const std::string r = c["reason"];
-        frame_level += (r == "size" || r == "cobs" || r == "crc" || r == "flags") ? 1u : 0u;
+        frame_level += c["level"] == "frame" ? 1u : 0u;
         for (uint8_t b : s) {
             link_frame f;
             (void)link_rx_feed(&rx, b, &f);

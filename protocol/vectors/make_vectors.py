@@ -48,6 +48,21 @@ def crc_bitwise(data: bytes) -> int:
     return reg
 
 
+def crc32_bitwise(data: bytes) -> int:
+    """CRC-32 (IEEE 802.3) one bit at a time, reflected: poly 0xEDB88320, init and final xor 0xFFFFFFFF."""
+    reg = 0xFFFFFFFF
+    for byte in data:
+        reg ^= byte
+        for _ in range(8):
+            reg = (reg >> 1) ^ 0xEDB88320 if reg & 1 else reg >> 1
+    return reg ^ 0xFFFFFFFF
+
+
+def checked(message: bytes) -> bytes:
+    """LINK.md v2: a DATA message is its LCM encoding followed by the CRC-32 of it, big-endian."""
+    return message + crc32_bitwise(message).to_bytes(4, "big")
+
+
 def cobs_stuff(data: bytes) -> bytes:
     """COBS by its definition: the data plus a phantom trailing zero is cut at every zero; each piece
     becomes (len+1, piece), pieces over 254 bytes go out as 0xFF blocks of 254 (no implied zero).
@@ -343,13 +358,23 @@ def crc_cases() -> list[dict[str, Any]]:
     return out
 
 
+def crc32_cases() -> list[dict[str, Any]]:
+    """The message check (CRC-32, IEEE 802.3)."""
+    cases = [("check_123456789", b"123456789"), ("empty", b""), ("a", b"a"), ("256_zero_bytes", bytes(256))]
+    out = [{"name": n, "data": d.hex(), "crc": f"{crc32_bitwise(d):08x}"} for n, d in cases]
+    assert out[0]["crc"] == "cbf43926" and out[1]["crc"] == "00000000"   # the published check value
+    assert out[2]["crc"] == "e8b7be43"   # CRC-32 of "a", as published in CRC catalogues
+    return out
+
+
 def fragmented_case(name: str, note: str, first_seq: int, ack: int, fragment: int, msg: Any,
                     first_flags: int = 0) -> dict[str, Any]:
     """LINK.md "Fragments": the message's encoding cut into `fragment`-byte pieces (the last one shorter),
     one DATA frame each with consecutive seq (mod 256); first_flags on the first only, MORE on all but
     the last."""
     payload = msg.encode()
-    parts = [payload[i:i + fragment] for i in range(0, len(payload), fragment)]
+    sent = checked(payload)
+    parts = [sent[i:i + fragment] for i in range(0, len(sent), fragment)]
     frames_out = []
     for i, part in enumerate(parts):
         flags = DATA | (first_flags if i == 0 else 0) | (MORE if i < len(parts) - 1 else 0)
@@ -364,20 +389,20 @@ def fragmented_case(name: str, note: str, first_seq: int, ack: int, fragment: in
 
 def fragmented(m: dict[str, Any]) -> list[dict[str, Any]]:
     cases = [
-        fragmented_case("segment_24", "segment_t (157 bytes) in 24-byte fragments: 6 x 24 + 13", 2, 1, 24,
+        fragmented_case("segment_24", "segment_t (157 bytes + 4 check bytes) in 24-byte fragments: 6 x 24 + 17", 2, 1, 24,
                         m["segment"]),
         fragmented_case("hello_controller_24", "the controller's hello answer: DATA|RESET|MORE on seq 0 only",
                         0, 8, 24, m["hello_controller"], RESET),
-        fragmented_case("status_24_seq_wraps", "controller_status_t (291 bytes) in 13 fragments, seq 250 .. 6",
+        fragmented_case("status_24_seq_wraps", "controller_status_t (291 + 4 bytes) in 13 fragments, seq 250 .. 6",
                         250, 9, 24, m["status"]),
-        fragmented_case("link_ack_10", "the smallest fragment size (ceil(320 / 32) = 10): 37 bytes in 4 frames",
+        fragmented_case("link_ack_10", "the smallest fragment size (ceil(320 / 32) = 10): 37 + 4 bytes in 5 frames",
                         1, 3, 10, m["link_ack_joint_limit"]),
         fragmented_case("joint_config_320", "a fragment size at least the message's: one frame, no MORE (as v1)",
                         1, 1, 320, m["joint_config"]),
     ]
     for c in cases:
-        assert bytes.fromhex("".join(fr["payload"] for fr in c["frames"])) == bytes.fromhex(c["payload"])
-        assert len(c["frames"]) <= WINDOW and (len(c["frames"]) == 1) == (c["fragment"] >= len(c["payload"]) // 2)
+        assert bytes.fromhex("".join(fr["payload"] for fr in c["frames"])) == checked(bytes.fromhex(c["payload"]))
+        assert len(c["frames"]) <= WINDOW and (len(c["frames"]) == 1) == (c["fragment"] >= len(c["payload"]) // 2 + 4)
     return cases
 
 
@@ -385,7 +410,7 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
     """Receiver behaviour as sequences: feed each step's wire bytes at t = 0; after a step, tx_now lists
     the frames the receiver queued at once (seq, ack, flags); after the last step, poll at
     t = 2000 us (LINK.md's ack deadline) and compare with tx_after_ack_delay."""
-    cmd = m["command_keepalive"].encode()
+    cmd = checked(m["command_keepalive"].encode())     # a whole DATA message: LCM bytes + CRC-32
 
     def data(seq: int, ack: int = 0) -> str:
         return wire_of(seq, ack, DATA, cmd).hex()
@@ -401,7 +426,7 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
                 "messages": messages}
 
     seg = {fr["seq"]: fr["wire"] for fr in fragmented_case(
-        "", "", 2, 1, 24, m["segment"])["frames"]}                  # seq 2..8, the last one 13 bytes
+        "", "", 2, 1, 24, m["segment"])["frames"]}                  # seq 2..8, the last one 17 bytes
     hello = [fr["wire"] for fr in fragmented_case("", "", 0, 0, 24, m["hello_host"], RESET)["frames"]]
     wrap = [fr["wire"] for fr in fragmented_case("", "", 250, 9, 24, m["status"])["frames"]]
     filler = bytes((i % 251) + 1 for i in range(24))
@@ -434,7 +459,7 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
          "tx_after_ack_delay": [], "counters": {"rx_duplicates": 0, "rx_out_of_order": 0}},
         {"name": "host_hello_starts_session", "role": "controller", "in_session": False, "rx_expected": 0,
          "note": "the hello is delivered with RESET set and rx_expected becomes 1",
-         "steps": [step(wire_of(0, 0, DATA | RESET, m["hello_host"].encode()).hex(), "deliver", 1)],
+         "steps": [step(wire_of(0, 0, DATA | RESET, checked(m["hello_host"].encode())).hex(), "deliver", 1)],
          "tx_after_ack_delay": [f(0, 1, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 0}},
         {"name": "fragments_reassemble_in_order", "role": "controller", "in_session": True, "rx_expected": 2,
          "note": "segment_t in 24-byte fragments (seq 2..8): nothing is delivered until the fragment without "
@@ -472,6 +497,12 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
                   [step(w, "fragment", 3 + i) for i, w in enumerate(hello[2:-1])] +
                   [step(hello[-1], "deliver", len(hello))],
          "tx_after_ack_delay": [f(0, len(hello), 0)], "counters": {"rx_duplicates": 1, "rx_out_of_order": 0}},
+        {"name": "message_check_mismatch_is_not_delivered", "role": "controller", "in_session": True,
+         "rx_expected": 5,
+         "note": "a frame whose CRC-16 checks but whose message CRC-32 does not (one bit of the check flipped): "
+                 "consumed and acknowledged, reported as a bad message, never acted upon",
+         "steps": [step(wire_of(5, 0, DATA, cmd[:-1] + bytes([cmd[-1] ^ 0x01])).hex(), "bad_message", 6)],
+         "tx_after_ack_delay": [f(0, 6, 0)], "counters": {"rx_duplicates": 0, "rx_out_of_order": 0}},
         {"name": "host_sees_peer_reset", "role": "host", "in_session": True, "rx_expected": 3,
          "note": "a pure RESET frame tells the host the controller lost its session",
          "steps": [step(wire_of(0, 0, RESET, b"").hex(), "peer_reset", 3)],
@@ -500,6 +531,7 @@ def build() -> dict[str, Any]:
         "generator": "protocol/vectors/make_vectors.py (independent of the codecs; see README.md)",
         "format": "hex strings are lowercase bytes; 'wire' includes the 0x00 delimiter, 'stuffed' does not",
         "crc16": crc_cases(),
+        "crc32": crc32_cases(),
         "cobs": cobs_cases(),
         "cobs_decode_only": cobs_decode_only(),
         "cobs_invalid": cobs_invalid(),

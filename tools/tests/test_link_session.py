@@ -14,7 +14,7 @@ from brace_tools import paths
 from brace_tools.link import (FLAG_DATAGRAM, FLAG_NAK, FLAG_RESET, TYPES, EventKind, FrameDecoder, NoSession,
                               PortLink, Session, WindowFull, decode_message, fill_fingerprints, new_message)
 from brace_tools.link.session import (ACK_DELAY_US, FRAGMENT_MIN, LINK_DOWN_US, RTO_CONTROLLER_US, RTO_HOST_US,
-                                      WINDOW, HandshakeError, check_hello, schema_id)
+                                      TX_MESSAGES, HandshakeError, check_hello, schema_id, with_check)
 
 V = json.loads((paths.VECTORS / "frames.json").read_text())
 Fate = Callable[[int], str]   # frame number -> "deliver" | "drop" | "corrupt" | "dup" | "hold"
@@ -200,8 +200,8 @@ def test_sender_fragments_every_vector_message_byte_exact(case: dict) -> None:
 def test_message_whose_fragments_do_not_fit_is_refused_whole() -> None:
     p = Pair()
     p.handshake()
-    for i in range(WINDOW - 6):                    # 6 slots left, a segment_t needs 7
-        p.host.send(_command(i), p.now)
+    for _ in range(2):                             # 2 x 13 fragments: 6 slots left, a segment_t needs 7
+        p.host.send(new_message(controller_status_t), p.now)
     tx_seq = p.host.tx_seq
     assert not p.host.can_send(segment_t()) and p.host.can_send(command_t())
     with pytest.raises(WindowFull):
@@ -248,22 +248,28 @@ def test_corruption_is_counted_by_reason_at_the_receiver() -> None:
     assert c["rx_crc_errors"] + c["rx_cobs_errors"] + c["rx_size_errors"] + c["rx_flags_errors"] > 0
 
 
-def test_window_of_32_frames_refuses_more_until_acknowledged() -> None:
+def test_window_takes_32_frames_of_at_most_8_messages_until_acknowledged() -> None:
     p = Pair()
     p.handshake()
-    first = p.host.tx_seq
-    for i in range(WINDOW):                        # a command_t is one frame
+    for i in range(TX_MESSAGES):                   # a command_t is one frame
         p.host.send(_command(i), p.now)
-    assert p.host.window_full
     with pytest.raises(WindowFull):
         p.host.send(_command(99), p.now)
     p.run(3000)
-    assert p.host.send(_command(99), p.now) == (first + WINDOW) & 0xFF
+    for _ in range(4):                             # 4 x 7 fragments
+        p.host.send(new_message(segment_t), p.now)
+    with pytest.raises(WindowFull):
+        p.host.send(new_message(segment_t), p.now)
+    p.host.send(_command(100), p.now)              # 28 frames + a command's (25 bytes: 2 at 24)
+    assert len(p.host.unacked) == 28 + p.host.fragments_of(TYPES[3].size + 4)
+    p.run(3000)
+    assert p.host.idle and p.ctl_args == list(range(TX_MESSAGES)) + [100]
 
 
 def test_lost_frame_is_resent_unchanged_at_the_rto_and_not_before() -> None:
     p = Pair()
     p.handshake()
+    p.host.set_fragment(32)                       # a command in one frame
     p.host.send(_command(9), p.now)
     first = p.host.take_tx()                      # lost
     t0 = p.now
@@ -276,6 +282,7 @@ def test_lost_frame_is_resent_unchanged_at_the_rto_and_not_before() -> None:
 def test_nak_makes_the_sender_resend_exactly_the_missing_frame() -> None:
     p = Pair()
     p.handshake()
+    p.host.set_fragment(32)                       # a command in one frame
     for i in range(3):
         p.host.send(_command(i), p.now)
     frames = [f + b"\x00" for f in p.host.take_tx().split(b"\x00")[:-1] if f]
@@ -297,6 +304,7 @@ def test_nak_makes_the_sender_resend_exactly_the_missing_frame() -> None:
 def test_timeout_resends_only_the_oldest_frame() -> None:
     p = Pair()
     p.handshake()
+    p.host.set_fragment(32)                       # a command in one frame
     for i in range(3):
         p.host.send(_command(i), p.now)
     oldest = p.host.unacked[0]
@@ -370,9 +378,14 @@ def test_undecodable_in_order_frame_is_acknowledged_and_reported() -> None:
     p = Pair()
     p.handshake()
     seq = p.ctl.rx_expected
-    events = p.ctl.receive(encode_frame(Frame(seq, 1, 1, bytes.fromhex("0123456789abcdef") + b"12345678")), p.now)
+    message = with_check(bytes.fromhex("0123456789abcdef") + b"12345678")
+    events = p.ctl.receive(encode_frame(Frame(seq, 1, 1, message)), p.now)
     assert [(e.kind, e.error) for e in events] == [(EventKind.BAD_MESSAGE, "unknown_type")]
     assert p.ctl.rx_expected == seq + 1 and p.ctl.counters["rx_unknown_type"] == 1
+    broken = message[:-1] + bytes([message[-1] ^ 1])      # a wrong message check: not even decoded
+    events = p.ctl.receive(encode_frame(Frame(seq + 1, 1, 1, broken)), p.now)
+    assert [(e.kind, e.error) for e in events] == [(EventKind.BAD_MESSAGE, "crc")]
+    assert p.ctl.counters["rx_msg_check_errors"] == 1 and p.ctl.counters["rx_unknown_type"] == 1
 
 
 def test_check_hello_names_both_versions_and_schemas_on_mismatch() -> None:

@@ -7,6 +7,7 @@ import pytest
 
 import brace
 from brace_tools import paths
+from brace_tools.link.session import with_check
 from brace_tools.link import (CobsError, Frame, FrameDecoder, FrameError, MessageError, TYPES,
                               cobs_decode, cobs_encode, crc16, decode_frame, decode_message,
                               encode_frame, encode_message)
@@ -24,6 +25,11 @@ def _fields(msg: object) -> dict:
         v = getattr(msg, name)
         out[name] = list(v) if isinstance(v, (bytes, bytearray, tuple, list)) else v
     return out
+
+
+@pytest.mark.parametrize("case", V["crc32"], ids=_ids(V["crc32"]))
+def test_message_check_is_the_vector_crc32(case: dict) -> None:
+    assert with_check(bytes.fromhex(case["data"]))[-4:].hex() == case["crc"]
 
 
 @pytest.mark.parametrize("case", V["crc16"], ids=_ids(V["crc16"]))
@@ -127,6 +133,6 @@ def test_fragment_frames_encode_to_vector_wire_bytes_and_rejoin_to_the_message(c
         wire = encode_frame(Frame(fr["seq"], fr["ack"], fr["flags"], bytes.fromhex(fr["payload"])))
         assert wire.hex() == fr["wire"]
         joined += decode_frame(bytes.fromhex(fr["wire"])[:-1]).payload
-    assert joined.hex() == case["payload"]
-    ltype, msg = decode_message(joined)
+    assert joined == with_check(bytes.fromhex(case["payload"]))      # the message, then its CRC-32
+    ltype, msg = decode_message(joined[:-4])
     assert ltype.name == case["type"] and _fields(msg) == case["fields"]

@@ -37,6 +37,7 @@ def header(v: dict[str, Any], source: str) -> str:
            "#ifndef LINK_VECTORS_H", "#define LINK_VECTORS_H", "#include <stddef.h>", "#include <stdint.h>",
            '#include "brace_err.h"', "",
            "typedef struct { const char *name; const uint8_t *data; size_t len; uint16_t crc; } lv_crc;",
+           "typedef struct { const char *name; const uint8_t *data; size_t len; uint32_t crc; } lv_crc32;",
            "typedef struct { const char *name; const uint8_t *dec; size_t dec_len; const uint8_t *enc; size_t enc_len; } lv_cobs;",
            "typedef struct { const char *name; const uint8_t *enc; size_t enc_len; } lv_cobs_bad;",
            "typedef struct { const char *name; uint8_t seq, ack, flags; const uint8_t *payload; size_t payload_len;",
@@ -65,6 +66,7 @@ def header(v: dict[str, Any], source: str) -> str:
         out.append(f"#define {name.upper()}_COUNT (sizeof({name}) / sizeof({name}[0]))")
 
     array("lv_crc", "lv_crcs", [f"{{{c_str(c['name'])}, {c_bytes(c['data'])}, 0x{c['crc']}u}}" for c in v["crc16"]])
+    array("lv_crc32", "lv_crc32s", [f"{{{c_str(c['name'])}, {c_bytes(c['data'])}, 0x{c['crc']}u}}" for c in v["crc32"]])
     array("lv_cobs", "lv_cobs_cases",
           [f"{{{c_str(c['name'])}, {c_bytes(c['decoded'])}, {c_bytes(c['encoded'])}}}" for c in v["cobs"]])
     array("lv_cobs", "lv_cobs_decode_only",

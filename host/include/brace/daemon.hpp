@@ -216,6 +216,7 @@ struct Options {
     double state_hz = 100.0;
     double connect_timeout_s = 5.0;   // first connection only
     std::string ledger_path;          // accepted plan ids kept across restarts; empty: in memory only
+    size_t link_fragment = 0;         // payload bytes per link frame braced sends; 0: LINK_FRAGMENT_HOST
 };
 
 // Runs until stop_flag becomes nonzero (SIGINT/SIGTERM). Returns the exit code; on a fatal error

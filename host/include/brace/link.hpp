@@ -30,10 +30,15 @@ struct Event {
     link_message msg{};
 };
 
-// Owns one link_session (heap-allocated: it holds the tx ring and the window, about 4 KB).
+// Owns one link_session (heap-allocated: it holds the tx ring, the window and the held frames, ~25 KB).
 class Session {
 public:
     explicit Session(bool is_host = true, uint32_t rto_us = 0);
+    // Payload bytes per DATA frame (LINK_FRAGMENT_MIN .. LINK_MAX_PAYLOAD); false when out of range.
+    bool set_fragment(size_t fragment);
+    size_t fragment() const;
+    // A message of this type fits the window now (all its fragments).
+    bool can_send(link_type type) const;
     brace_err send(link_type type, const link_message &msg, uint64_t now_us, uint8_t *seq_out);
     brace_err send_hello(const brace_hello_t &hello, uint64_t now_us);
     std::vector<Event> receive(const uint8_t *bytes, size_t n, uint64_t now_us);
@@ -72,12 +77,13 @@ constexpr uint64_t kKeepaliveUs = 40000;  // LINK.md: something at least every 5
 // A host-side client of the controller, single-threaded and non-blocking: call pump() often.
 class ControllerClient {
 public:
-    explicit ControllerClient(SerialPort port, uint32_t rto_us = 0);
+    // fragment: payload bytes per DATA frame this host sends (0: LINK_FRAGMENT_HOST).
+    explicit ControllerClient(SerialPort port, uint32_t rto_us = 0, size_t fragment = 0);
 
     // Reset the session and send the host hello (answered by a MESSAGE event of type HELLO).
     void start_handshake();
-    // Send a request reliably; returns its frame seq, nullopt when the window is full or there is no
-    // session. Its answer is a LINK_ACK event whose request_seq is that seq.
+    // Send a request reliably; returns its first frame's seq, nullopt when the window has no room for
+    // its fragments or there is no session. Its answer is a LINK_ACK event whose request_seq is that seq.
     std::optional<uint8_t> send(link_type type, const link_message &msg);
     // Wait up to timeout_ms for input, process it, run the session timers, send a keepalive when
     // nothing was sent for kKeepaliveUs (in session only) and flush. Returns the events in order.
@@ -85,7 +91,9 @@ public:
 
     bool hung_up() const { return hung_up_; }
     bool in_session() const { return session_.in_session(); }
-    bool window_full() const { return session_.window_full(); }
+    // No room for a segment_t (the largest message sent while others are in flight).
+    bool window_full() const { return !session_.can_send(LINK_TYPE_SEGMENT); }
+    bool can_send(link_type type) const { return session_.can_send(type); }
     const Session &session() const { return session_; }
     const std::string &path() const { return port_.path(); }
     int fd() const { return port_.fd(); }

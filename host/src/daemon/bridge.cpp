@@ -40,7 +40,7 @@ public:
     Bridge(const Options &opt, lcm::LCM &lcm)
         : opt_(opt), lcm_(lcm),
           conn_(opt.port, opt.arm ? std::optional<brace_joint_config_t>(to_joint_config(*opt.arm)) : std::nullopt,
-                opt.arm_path) {
+                opt.arm_path, opt.link_fragment) {
         lcm_.subscribe("BRACE_PLAN", &Bridge::on_plan, this);
         lcm_.subscribe("BRACE_COMMAND", &Bridge::on_command, this);
     }

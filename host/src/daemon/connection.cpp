@@ -13,11 +13,28 @@ constexpr uint64_t kHelloRepeatUs = 1000000;   // the answer may be lost: say he
 constexpr uint64_t kLateHelloUs = 2500000;     // a hello answer this soon after ours may be a repeat's
 constexpr uint64_t kHandshakeTimeoutUs = 3000000;
 constexpr uint64_t kPhaseTimeoutUs = 2000000;  // config answer, first telemetry
+// LINK.md v2: telemetry datagrams (291 bytes in one frame) rarely cross a bad line; when none came
+// for this long, ask with STATUS, which the controller also answers with a reliable status.
+constexpr uint64_t kStatusPollUs = 250000;
 
 }  // namespace
 
-Connection::Connection(std::string path, std::optional<brace_joint_config_t> config, std::string config_name)
-    : path_(std::move(path)), config_(config), config_name_(std::move(config_name)) {}
+Connection::Connection(std::string path, std::optional<brace_joint_config_t> config, std::string config_name,
+                       size_t link_fragment)
+    : path_(std::move(path)), config_(config), config_name_(std::move(config_name)), link_fragment_(link_fragment) {}
+
+void Connection::poll_status(uint64_t now) {
+    if (now - status_at_us_ < kStatusPollUs || !client_->can_send(LINK_TYPE_COMMAND)) {
+        return;
+    }
+    link_message m;
+    std::memset(&m, 0, sizeof(m));
+    m.command.utime = static_cast<int64_t>(now);
+    m.command.op = BRACE_COMMAND_T_STATUS;
+    if (client_->send(LINK_TYPE_COMMAND, m)) {
+        status_at_us_ = now;   // its link_ack_t goes to the bridge like a keepalive's
+    }
+}
 
 LinkTotals Connection::totals() const {
     LinkTotals t = closed_totals_;
@@ -77,7 +94,7 @@ void Connection::try_open(uint64_t now, Update &up) {
         return;
     }
     (void)up;
-    client_ = std::make_unique<link::ControllerClient>(std::move(*port));
+    client_ = std::make_unique<link::ControllerClient>(std::move(*port), 0, link_fragment_);
     state_ = State::handshaking;
     phase_start_us_ = hello_sent_us_ = now;
     client_->start_handshake();
@@ -130,7 +147,7 @@ Connection::Update Connection::step(int timeout_ms) {
             return up;
         }
         if (ev.kind == LINK_EVENT_LINK_DOWN) {
-            lose("the link is down (no acknowledgement after 25 retransmissions)", up, true);
+            lose("the link is down (no acknowledgement for 5 s while frames waited)", up, true);
             return up;
         }
         if (ev.kind != LINK_EVENT_MESSAGE) {
@@ -156,6 +173,7 @@ Connection::Update Connection::step(int timeout_ms) {
         }
         if (ev.type == LINK_TYPE_STATUS && state_ != State::handshaking) {
             last_status_ = ev.msg.status;
+            status_at_us_ = now;
             if (state_ == State::syncing) {
                 status_ = ev.msg.status;
                 state_ = State::ready;
@@ -202,6 +220,8 @@ Connection::Update Connection::step(int timeout_ms) {
         lose(state_ == State::configuring ? "no answer to the joint configuration within 2 s"
                                           : "no controller telemetry within 2 s",
              up, true);
+    } else if (state_ == State::syncing || state_ == State::ready) {
+        poll_status(now);
     }
     return up;
 }

@@ -29,7 +29,9 @@ public:
         std::vector<std::string> notices;         // things operators should know (BRACE_FAULT, source link)
     };
 
-    Connection(std::string path, std::optional<brace_joint_config_t> config, std::string config_name);
+    // link_fragment: payload bytes per DATA frame braced sends (0: LINK_FRAGMENT_HOST).
+    Connection(std::string path, std::optional<brace_joint_config_t> config, std::string config_name,
+               size_t link_fragment = 0);
 
     Update step(int timeout_ms);
     State state() const { return state_; }
@@ -50,10 +52,13 @@ private:
     void lose(const std::string &why, Update &up, bool reopen);
     void try_open(uint64_t now, Update &up);
     void on_hello(const brace_hello_t &h, uint64_t now, Update &up);
+    void poll_status(uint64_t now);
 
     std::string path_;
     std::optional<brace_joint_config_t> config_;
     std::string config_name_;
+    size_t link_fragment_ = 0;
+    uint64_t status_at_us_ = 0;        // last status (telemetry or a STATUS answer) or STATUS request
     State state_ = State::down;
     std::unique_ptr<link::ControllerClient> client_;
     LinkTotals closed_totals_;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "brace/daemon.hpp"
+#include "brace/link.hpp"
 
 namespace {
 
@@ -20,7 +21,7 @@ void on_signal(int) {
 
 const char *const kUsage =
     "usage: braced --port PATH [--lcm-url URL] [--arm ARM.yaml] [--state-hz N] [--connect-timeout S]\n"
-    "              [--ledger FILE|none]\n"
+    "              [--ledger FILE|none] [--link-fragment N]\n"
     "\n"
     "Bridges LCM and the arm controller's serial link (protocol/LINK.md).\n"
     "  --port PATH          controller link: a tty, USB-serial adapter (/dev/brace-controller) or pty\n"
@@ -30,6 +31,8 @@ const char *const kUsage =
     "  --connect-timeout S  how long to wait for the controller at start-up (default 5)\n"
     "  --ledger FILE|none   accepted plan ids, kept so a restarted braced never runs a plan id twice\n"
     "                       (default: $STATE_DIRECTORY/plan_ledger under systemd, else none: memory)\n"
+    "  --link-fragment N    payload bytes per link frame braced sends, 10..320 (default 24; LINK.md\n"
+    "                       'Fragments': small frames survive a noisy line, large ones cost less framing)\n"
     "\n"
     "Subscribes BRACE_PLAN (plan_t) and BRACE_COMMAND (command_t); publishes BRACE_ARM_STATE,\n"
     "BRACE_PLAN_STATUS, BRACE_FAULT and BRACE_LINK_STATS. SIGINT/SIGTERM stop the arm and exit 0.\n";
@@ -81,6 +84,13 @@ int main(int argc, char **argv) {
             if (!parse_number(value, 0.1, 3600.0, &opt.connect_timeout_s)) {
                 return usage_error(std::string("--connect-timeout ") + value + " (must be seconds in 0.1..3600)");
             }
+        } else if (a == "--link-fragment") {
+            double n = 0.0;
+            if (!parse_number(value, LINK_FRAGMENT_MIN, LINK_MAX_PAYLOAD, &n) || n != static_cast<double>(static_cast<size_t>(n))) {
+                return usage_error(std::string("--link-fragment ") + value + " (must be an integer in " +
+                                   std::to_string(LINK_FRAGMENT_MIN) + ".." + std::to_string(LINK_MAX_PAYLOAD) + ")");
+            }
+            opt.link_fragment = static_cast<size_t>(n);
         } else {
             return usage_error("unknown option " + a);
         }

@@ -6,8 +6,12 @@
 
 namespace brace::link {
 
-ControllerClient::ControllerClient(SerialPort port, uint32_t rto_us)
-    : port_(std::move(port)), session_(true, rto_us) {}
+ControllerClient::ControllerClient(SerialPort port, uint32_t rto_us, size_t fragment)
+    : port_(std::move(port)), session_(true, rto_us) {
+    if (fragment != 0) {
+        (void)session_.set_fragment(fragment);   // the caller checked the range (braced --link-fragment)
+    }
+}
 
 void ControllerClient::start_handshake() {
     std::fill(std::begin(waiting_), std::end(waiting_), false);
@@ -62,7 +66,8 @@ std::vector<Event> ControllerClient::pump(int timeout_ms) {
             note_ack(ev, now);
         }
     }
-    if (!hung_up_ && session_.in_session() && !session_.window_full() && now - last_tx_us_ >= kKeepaliveUs) {
+    if (!hung_up_ && session_.in_session() && session_.can_send(LINK_TYPE_COMMAND) &&
+        now - last_tx_us_ >= kKeepaliveUs) {
         link_message m;
         std::memset(&m, 0, sizeof(m));
         m.command.utime = static_cast<int64_t>(now);

@@ -35,6 +35,14 @@ Session::Session(bool is_host, uint32_t rto_us) : s_(std::make_unique<link_sessi
     link_session_init(s_.get(), is_host, rto_us);
 }
 
+bool Session::set_fragment(size_t fragment) {
+    return link_session_set_fragment(s_.get(), fragment) == BRACE_OK;
+}
+
+size_t Session::fragment() const { return s_->fragment; }
+
+bool Session::can_send(link_type type) const { return link_session_can_send(s_.get(), type); }
+
 brace_err Session::send(link_type type, const link_message &msg, uint64_t now_us, uint8_t *seq_out) {
     return link_session_send(s_.get(), type, &msg, now_us, seq_out);
 }

@@ -33,7 +33,8 @@ class SimResult:
     fragment: int
     requests: int
     answered: int
-    seconds: float
+    handshake_s: float            # until the host was in session
+    seconds: float                # from the first request to the last answer
     mean_rtt_ms: float
     max_rtt_ms: float
     host_retransmits: int
@@ -86,6 +87,7 @@ def simulate(fragment: int, requests: int = 300, corrupt: float = 0.01, drop: fl
     waiting_seq: int | None = None
     next_telemetry = 0.0
     link_down = False
+    first_request: float | None = None
 
     def push(end: str, data: bytes) -> None:
         nonlocal order
@@ -136,11 +138,14 @@ def simulate(fragment: int, requests: int = 300, corrupt: float = 0.01, drop: fl
             if host.in_session and waiting_seq is None and host.can_send(segment_t()):
                 waiting_seq = host.send(new_message(segment_t), int(now))
                 sent_at = now
+                first_request = now if first_request is None else first_request
             if link_down:
                 break
         push("ctl", host.take_tx())
         push("host", ctl.take_tx())
-    return SimResult(fragment, requests, answered, now / 1e6, 1e-3 * sum(rtts) / max(1, len(rtts)),
+    start = first_request if first_request is not None else now
+    return SimResult(fragment, requests, answered, start / 1e6, (now - start) / 1e6,
+                     1e-3 * sum(rtts) / max(1, len(rtts)),
                      1e-3 * max(rtts, default=0.0), host.counters["retransmits"], ctl.counters["retransmits"],
                      link_down)
 
@@ -170,13 +175,14 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--fragments {args.fragments!r} is not a list of integers")
     if any(not FRAGMENT_MIN <= n <= MAX_PAYLOAD for n in sizes) or args.requests < 1:
         p.error(f"fragment sizes must be in {FRAGMENT_MIN}..{MAX_PAYLOAD}, --requests at least 1")
-    print("fragment  requests/s  mean RTT/ms  max RTT/ms  retransmits host/controller  link down")
+    print("fragment  handshake/s  requests/s  mean RTT/ms  max RTT/ms  retransmits host/controller  link down")
     for n in tqdm(sizes, desc="fragment sizes", disable=not sys.stderr.isatty()):
         runs = [simulate(n, args.requests, args.corrupt, args.drop, args.baud, seed=s) for s in range(1, args.seeds + 1)]
         rate = sum(r.per_second for r in runs) / len(runs)
         mean = sum(r.mean_rtt_ms for r in runs) / len(runs)
         worst = max(r.max_rtt_ms for r in runs)
-        print(f"{n:8d}  {rate:10.1f}  {mean:11.1f}  {worst:10.1f}  "
+        hs = sum(r.handshake_s for r in runs) / len(runs)
+        print(f"{n:8d}  {hs:11.2f}  {rate:10.1f}  {mean:11.1f}  {worst:10.1f}  "
               f"{sum(r.host_retransmits for r in runs) // len(runs):14d} / {sum(r.controller_retransmits for r in runs) // len(runs):<10d}"
               f"  {sum(r.link_down for r in runs)} of {len(runs)}", flush=True)
     return 0

@@ -18,6 +18,7 @@ import logging
 import os
 import select
 import time
+import zlib
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -33,6 +34,14 @@ log = logging.getLogger(__name__)
 
 WINDOW = 32                         # unacknowledged DATA frames (fragments) per sender
 FRAGMENT_MIN = -(-MAX_PAYLOAD // WINDOW)   # 10: the largest message must fit the window
+TX_MESSAGES = 8                     # messages in flight per sender (link_session.h LINK_TX_MESSAGES)
+HOLD_MAX = 48                       # a frame after a gap is held only up to this payload (LINK_HOLD_MAX)
+MSG_CHECK_SIZE = 4                  # a DATA message ends with the CRC-32 of its LCM bytes, big-endian
+
+
+def with_check(message: bytes) -> bytes:
+    """A DATA message as v2 sends it: the LCM bytes and their CRC-32 (IEEE), big-endian."""
+    return message + zlib.crc32(message).to_bytes(MSG_CHECK_SIZE, "big")
 FRAGMENT_CONTROLLER = 24            # firmware/core/link_config.h LINK_FRAGMENT_CONTROLLER
 FRAGMENT_HOST = 24                  # ... LINK_FRAGMENT_HOST: the host's default
 LINK_DOWN_US = 5_000_000           # no acknowledgement progress this long while frames wait: link down
@@ -57,7 +66,7 @@ class Event:
     type: LinkType | None = None
     msg: Any = None
     fingerprint: bytes = b""
-    error: str = ""                 # BAD_MESSAGE: "unknown_type", "decode" or "size"
+    error: str = ""                 # BAD_MESSAGE: "unknown_type", "decode", "size" or "crc" (message check)
 
     @property
     def is_hello_reset(self) -> bool:
@@ -129,11 +138,12 @@ class Session:
         self._held: dict[int, Frame] = {}          # frames after a gap, by seq
         self._held_pre: set[int] = set()           # ... of those, held before the session's hello completed
         self._reasm: _Reassembly | None = None
-        self._hello_start = b""                    # first fragment of the last hello taken
+        self._hello_start: tuple[int, bytes] = (0, b"")   # length and first bytes of the last hello start
         self._tx = bytearray()
         self.last_rx_us = 0
         for name in ("rx_frames", "tx_frames", "rx_duplicates", "rx_out_of_order", "rx_unknown_type",
-                     "rx_decode_errors", "rx_size_errors", "retransmits", "rx_buffered", "tx_naks"):
+                     "rx_decode_errors", "rx_size_errors", "rx_crc_errors", "rx_msg_check_errors", "retransmits",
+                     "rx_buffered", "tx_naks"):
             self.counters[name] = 0
 
     # ---- state ---------------------------------------------------------------------------------
@@ -150,8 +160,11 @@ class Session:
 
     def can_send(self, msg_or_type: Any) -> bool:
         """A message (or a LinkType) fits the window now."""
-        size = msg_or_type.size if isinstance(msg_or_type, LinkType) else type_of(msg_or_type).size
-        return len(self._window) + self.fragments_of(size) <= WINDOW
+        size = MSG_CHECK_SIZE + (msg_or_type.size if isinstance(msg_or_type, LinkType) else type_of(msg_or_type).size)
+        return len(self._window) + self.fragments_of(size) <= WINDOW and self._messages_in_flight() < TX_MESSAGES
+
+    def _messages_in_flight(self) -> int:
+        return sum(1 for slot in self._window if not slot.flags & FLAG_MORE)
 
     @property
     def window_full(self) -> bool:
@@ -191,8 +204,8 @@ class Session:
 
     def _send_data(self, first_flags: int, msg: Any, now_us: int) -> int:
         assert self.fragment is not None
-        parts = _fragments(encode_message(msg), self.fragment)
-        if len(self._window) + len(parts) > WINDOW:
+        parts = _fragments(with_check(encode_message(msg)), self.fragment)
+        if len(self._window) + len(parts) > WINDOW or self._messages_in_flight() >= TX_MESSAGES:
             raise WindowFull(f"{len(self._window)} of {WINDOW} frames unacknowledged, "
                              f"{type(msg).__name__} needs {len(parts)}")
         if not self._window:
@@ -222,7 +235,7 @@ class Session:
         self._ack_pending = pending
 
     def _hold(self, f: Frame) -> bool:
-        if f.seq in self._held:
+        if f.seq in self._held or len(f.payload) > HOLD_MAX:
             return False
         self._held[f.seq] = f
         if not self.in_session:
@@ -246,7 +259,7 @@ class Session:
             self.rx_expected = 0
             self.in_session = False
             self.rx_open = True
-            self._hello_start = b""
+            self._hello_start = (0, b"")
             self._ack_pending = False
         else:
             if not self.in_session:
@@ -286,10 +299,18 @@ class Session:
             self._nak_sent = True
             self.counters["tx_naks"] += 1
 
-    def _decode(self, seq: int, flags: int, payload: bytes, oversize: bool = False) -> Event:
-        if oversize:
+    def _decode(self, seq: int, flags: int, payload: bytes, oversize: bool = False, checked: bool = False) -> Event:
+        """A whole message's event; checked: a DATA message, ending with its CRC-32."""
+        if oversize or (checked and len(payload) < MSG_CHECK_SIZE):
             self.counters["rx_size_errors"] += 1
             return Event(EventKind.BAD_MESSAGE, seq, flags, fingerprint=payload[:8], error="size")
+        if checked:
+            payload, check = payload[:-MSG_CHECK_SIZE], payload[-MSG_CHECK_SIZE:]
+            if zlib.crc32(payload).to_bytes(MSG_CHECK_SIZE, "big") != check:
+                # frames whose CRC-16 passed by chance (about 1 in 65536 broken ones) made a wrong message
+                self.counters["rx_msg_check_errors"] += 1
+                self.counters["rx_crc_errors"] += 1
+                return Event(EventKind.BAD_MESSAGE, seq, flags, fingerprint=payload[:8], error="crc")
         try:
             ltype, msg = decode_message(payload)
         except MessageError as exc:
@@ -311,7 +332,7 @@ class Session:
         if flags & FLAG_MORE:
             return None
         self._reasm = None
-        ev = self._decode(r.seq, r.flags, bytes(r.data), r.oversize)
+        ev = self._decode(r.seq, r.flags, bytes(r.data), r.oversize, checked=True)
         if r.flags & FLAG_RESET and r.seq == 0:
             if ev.kind is EventKind.MESSAGE and isinstance(ev.msg, hello_t):
                 self.in_session = True
@@ -370,11 +391,12 @@ class Session:
     def _hello_start_is_new(self, f: Frame, now_us: int) -> bool:
         """DATA|RESET seq 0: a resend of the hello start already taken (or any controller hello while
         the host is in session) is a duplicate; a new one restarts the receiver."""
-        if f.payload == self._hello_start or (self.is_host and self.in_session):
+        start = (len(f.payload), f.payload[:HOLD_MAX])        # what link_session.c keeps of it
+        if start == self._hello_start or (self.is_host and self.in_session):
             self.counters["rx_duplicates"] += 1
             self._schedule_ack(now_us)
             return False
-        self._hello_start = f.payload
+        self._hello_start = start
         if not self.is_host:
             self._window.clear()
             self._timeouts = 0
