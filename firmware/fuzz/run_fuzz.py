@@ -48,7 +48,7 @@ def run_target(build: Path, target: str, seconds: float, regressions: Path = HER
     res = Result(target, seconds)
     regress = sorted(p for p in (regressions / target).glob("*") if p.is_file())
     if regress:
-        proc = subprocess.run([str(exe), *map(str, regress)], capture_output=True, text=True, errors="replace")
+        proc = subprocess.run([str(exe), "-timeout=10", *map(str, regress)], capture_output=True, text=True, errors="replace")
         res.regressions = len(regress)
         if proc.returncode != 0:
             res.crashes += 1

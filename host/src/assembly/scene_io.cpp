@@ -48,6 +48,29 @@ int json_int(const nlohmann::json &v, const char *what) {
     return static_cast<int>(v.get<std::int64_t>());
 }
 
+// An outline in table mm, as metres. Points must lie within +-kMaxTableMm and the closed outline be at
+// most kMaxPerimeterMm long: a 43 km coordinate made contour_from_polygon place 43 million points at
+// 1 mm spacing (minutes; 1e300 overflowed its int count), found with host/fuzz.
+constexpr double kMaxTableMm = 10000.0, kMaxPerimeterMm = 20000.0;
+std::vector<Eigen::Vector2d> outline_m(const nlohmann::json &pts, const std::string &what) {
+    std::vector<Eigen::Vector2d> out;
+    double perimeter = 0;
+    for (const auto &p : pts) {
+        const Eigen::Vector2d mm(p.at(0).get<double>(), p.at(1).get<double>());
+        if (!mm.allFinite() || mm.cwiseAbs().maxCoeff() > kMaxTableMm) {
+            throw BadField(what + " has a point off the table (|x|, |y| <= " + std::to_string(static_cast<int>(kMaxTableMm)) + " mm)");
+        }
+        if (!out.empty()) perimeter += (mm / 1000.0 - out.back()).norm() * 1000.0;
+        out.push_back(mm / 1000.0);
+    }
+    if (out.size() > 1) perimeter += (out.front() - out.back()).norm() * 1000.0;
+    if (perimeter > kMaxPerimeterMm) {
+        throw BadField(what + " is " + std::to_string(static_cast<long>(perimeter)) + " mm around (at most " +
+                       std::to_string(static_cast<int>(kMaxPerimeterMm)) + " mm: table mm expected)");
+    }
+    return out;
+}
+
 bool version_is_1(const nlohmann::json &d) { return d.is_object() && d.contains("version") && d["version"] == 1; }
 
 Eigen::Vector2d mm_to_m(const nlohmann::json &xy) { return Eigen::Vector2d(xy.at(0).get<double>(), xy.at(1).get<double>()) / 1000.0; }
@@ -93,7 +116,7 @@ Expected<Scene> load_scene_folder(const std::string &folder, double spacing, dou
             ob.id = json_int(o.at("id"), "object id");
             ob.name = o.value("name", "object");
             if (!o.contains("outline_mm")) return E::fail(path + ": object " + std::to_string(ob.id) + " has no outline_mm (use --components)");
-            for (const auto &p : o.at("outline_mm")) ob.polygon.push_back(mm_to_m(p));
+            ob.polygon = outline_m(o.at("outline_mm"), "object " + std::to_string(ob.id) + " outline_mm");
             ob.contour = grasp::contour_from_polygon(ob.polygon, spacing, finger_width);
             s.objects.push_back(std::move(ob));
         }
@@ -139,7 +162,7 @@ Expected<std::vector<Object>> load_components(const std::string &path, double sp
             ob.id = json_int(c.at("id"), "component id");
             ob.name = c.value("obstacle", false) ? "obstacle" : "component " + std::to_string(ob.id);
             if (!c.contains("contour_table_mm")) return E::fail(path + ": component " + std::to_string(ob.id) + " has no contour_table_mm (run brace segment with a calibration)");
-            for (const auto &p : c.at("contour_table_mm")) ob.polygon.push_back(mm_to_m(p));
+            ob.polygon = outline_m(c.at("contour_table_mm"), "component " + std::to_string(ob.id) + " contour_table_mm");
             if (ob.polygon.size() < 8) continue;
             ob.contour = contour_from_samples(ob.polygon, spacing, finger_width);
             out.push_back(std::move(ob));
