@@ -1,6 +1,7 @@
 """Link reliability: the native emulated controller behind brace-linkproxy (1% byte corruption and 1%
-byte drops), a long run of segments, every one executed exactly once and in order according to the
-firmware's own counters; and the client bugs such runs found (regression tests)."""
+byte drops, from the first byte: handshake included), a run of segments, every one executed exactly
+once and in order according to the firmware's own counters (read over the same faulty line); and the
+client bugs such runs found (regression tests)."""
 from __future__ import annotations
 
 import threading
@@ -48,10 +49,10 @@ def test_keepalive_acks_never_answer_a_later_request_after_seq_wraps(native: Emu
 
 
 def test_request_outlives_a_3_s_blackout_shorter_than_the_links_give_up_time(native: Emulator) -> None:
-    """Regression: requests waited 2 s for their answer, but since the RTO backs off (up to 8 x) the
-    link keeps resending for ~5.5 s before it gives up; at 0.4% byte loss about one segment in 500
-    needed longer than 2 s, and the client reported 'no answer' for a request the link then delivered
-    (seen in the 2,000-segment runs: 'no answer to segment 1980 within 2 s')."""
+    """Regression: requests waited 2 s for their answer, but the link keeps resending for longer
+    before it gives up (v2: 5 s without progress); at 0.4% byte loss about one segment in 500 needed
+    longer than 2 s, and the client reported 'no answer' for a request the link then delivered (seen
+    in the 2,000-segment runs: 'no answer to segment 1980 within 2 s')."""
     with LinkProxy(native.link_path) as proxy, ControllerClient.open(proxy.path) as c:
         c.hello()
         proxy.set_faults(LinkFaults(drop=1.0))                  # nothing gets through, either way
@@ -64,9 +65,10 @@ def test_request_outlives_a_3_s_blackout_shorter_than_the_links_give_up_time(nat
 
 def test_resent_controller_hello_is_a_duplicate_not_a_new_session() -> None:
     """Regression: when the host's acknowledgement of the controller's hello was late (a loaded
-    machine) or lost, the controller resent its hello (go-back-N from seq 0) and the host restarted
-    its session on it: rx_expected went back to 1 and the controller's next frames were delivered a
-    second time; the stale hello also answered the next handshake with the old boot_id."""
+    machine) or lost, the controller resent its hello (v1: go-back-N from seq 0; v2: its first
+    fragment) and the host restarted its session on it: rx_expected went back and the controller's
+    next frames were delivered a second time; the stale hello also answered the next handshake with
+    the old boot_id."""
     host, ctl = Session(is_host=True), Session(is_host=False)
     hello = fill_fingerprints(blank(hello_t))
     hello.role = hello_t.ROLE_HOST
@@ -82,11 +84,12 @@ def test_resent_controller_hello_is_a_duplicate_not_a_new_session() -> None:
     wire = ctl.take_tx()
     first = host.receive(wire, 10)
     assert [type(e.msg).__name__ for e in first] == ["hello_t", "link_ack_t"]
+    expected = host.rx_expected
     host.take_tx()                                      # the host's acknowledgement is lost
-    ctl.poll(25_000)                                    # RTO: the controller resends hello and seq 1
+    ctl.poll(25_000)                                    # RTO: the controller resends its oldest frame
     again = host.receive(ctl.take_tx(), 25_010)
     assert again == []                                  # nothing delivered twice, no new session
-    assert host.rx_expected == 2 and host.counters["rx_duplicates"] == 2
+    assert host.rx_expected == expected and host.counters["rx_duplicates"] == 1
 
 
 def check_exactly_once(run: LinkRun) -> None:
@@ -111,39 +114,20 @@ def test_150_segments_through_1pct_frame_corruption_and_drops_run_exactly_once_i
     print(f"\n150 segments, 1%/1% of frames: {run.summary()}")
 
 
-def test_150_segments_through_0p2pct_byte_corruption_and_drops_run_exactly_once_in_order(native: Emulator) -> None:
-    """0.2% of the bytes corrupted and 0.2% dropped, each direction: about a third of the segment
-    frames (164 bytes) arrive broken, and still every segment runs once, in order."""
-    run = run_segments_through_proxy(native, segments=150, faults=LinkFaults(corrupt=0.002, drop=0.002), seed=12)
+def test_150_segments_through_1pct_byte_corruption_and_1pct_byte_drops_run_exactly_once_in_order(
+        native: Emulator) -> None:
+    """Issue 9's rates read per byte, both directions, from the first byte: 2% of the bytes are bad,
+    so about half of the 24-byte fragments and nearly every telemetry datagram are lost. Link v2
+    (fragments, selective repeat, a reliable STATUS) still runs every segment once, in order, and the
+    firmware's own counters say so over the same line."""
+    run = run_segments_through_proxy(native, segments=150, faults=LinkFaults(corrupt=0.01, drop=0.01), seed=13)
     check_exactly_once(run)
-    assert run.proxy["to_controller"]["corrupted"] > 0 and run.proxy["to_controller"]["dropped"] > 0
-    assert run.status.rx_crc_errors + run.status.rx_cobs_errors > 0
-    print(f"\n150 segments, 0.2%/0.2% of bytes: {run.summary()}")
-
-
-def test_1pct_byte_faults_exceed_the_link_but_nothing_runs_twice_or_out_of_order(native: Emulator) -> None:
-    """At 1% byte corruption + 1% byte drops only ~3.6% of 164-byte segment frames arrive intact
-    (0.98^164), so 25 retransmit timeouts in a row (LINK.md: the link is down) are likely within a
-    few segments. The run fails, but safely: what ran, ran once and in order (the firmware's own
-    counters), and after a new hello on a clean line the controller runs segments again."""
-    run = run_segments_through_proxy(native, segments=150, faults=LinkFaults(corrupt=0.01, drop=0.01), seed=13,
-                                     timeout_s=60.0)
-    assert run.in_order, run.order_violations[:5]
-    with ControllerClient.open(native.link_path) as c:   # straight to the controller: a clean line
-        c.hello()
-        st = c.wait_status(2.0)
-        assert st.segments_done == max(0, st.last_done_segment), "a segment ran twice or one was skipped"
-        assert st.segments_done <= run.segments
-        print(f"\n1%/1% of bytes: {run.reason[:120]}; executed {st.segments_done} of {run.segments} "
-              f"before it, controller retransmits {st.retransmits}, rx crc {st.rx_crc_errors}")
-        if st.faults:
-            c.command(command_t.CLEAR_FAULTS)
-        c.command(command_t.TORQUE_ON)
-        done_before = st.segments_done
-        seg = c.segment([0.01, 0.0, 0.0, 0.0, 0.0], min_duration=0.05)
-        result = c.run_segments([seg], timeout_s=10.0, tolerance_rad=0.02)
-        assert result.ok, result.reason
-        assert result.status.segments_done == done_before + 1
+    p = run.proxy
+    assert p["to_controller"]["corrupted"] > 100 and p["to_controller"]["dropped"] > 100
+    assert p["to_host"]["corrupted"] > 100 and p["to_host"]["dropped"] > 100
+    assert run.host_retransmits > 0 and run.status.retransmits > 0
+    assert run.status.rx_out_of_order > 0                          # frames after gaps were held
+    print(f"\n150 segments, 1%/1% of bytes: {run.summary()}")
 
 
 def test_clean_line_runs_every_segment_once(native: Emulator) -> None:

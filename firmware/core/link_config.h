@@ -7,12 +7,12 @@
 /* Payload bytes per DATA frame the controller sends (compile-time: the firmware has no option parser).
  * Range LINK_FRAGMENT_MIN .. LINK_MAX_PAYLOAD. */
 #ifndef LINK_FRAGMENT_CONTROLLER
-#define LINK_FRAGMENT_CONTROLLER 24u
+#define LINK_FRAGMENT_CONTROLLER 16u
 #endif
 
 /* The host's default (braced --link-fragment, brace-link --fragment, Session(fragment=...)). */
 #ifndef LINK_FRAGMENT_HOST
-#define LINK_FRAGMENT_HOST 24u
+#define LINK_FRAGMENT_HOST 16u
 #endif
 
 #endif

@@ -266,9 +266,9 @@ static void test_handshake_sets_both_ends_in_session_and_acknowledges_both_hello
 {
     (void)state;
     handshake();
-    /* each hello (177 bytes) goes out in 24-byte fragments: seq 0 .. 7 */
-    const uint8_t k = (uint8_t)link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_HELLO));
-    assert_int_equal(k, 8);
+    /* each hello (177 bytes + its 4-byte check) goes out in 16-byte fragments: seq 0 .. 11 */
+    const uint8_t k = (uint8_t)link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_HELLO) + 4u);
+    assert_int_equal(k, 12);
     assert_int_equal(ctl_end.hellos, 1);
     assert_int_equal(host_end.hellos, 1);
     assert_int_equal(host_end.s.tx_seq, k);
@@ -284,15 +284,15 @@ static void test_host_hello_is_resent_until_the_controller_answer_arrives(void *
     (void)state;
     /* every fragment of the host's first hello is lost: the host's RTO resends the oldest, and each
      * fragment the controller then acknowledges makes the next one the oldest */
-    const uint32_t drop[] = {0, 1, 2, 3, 4, 5, 6, 7, UINT32_MAX};
+    const uint32_t drop[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, UINT32_MAX};   /* the hello's 12 frames */
     brace_hello_t h;
     memset(&h, 0, sizeof(h));
     assert_int_equal(link_session_send_hello(&host_end.s, &h, now_us), BRACE_OK);
-    run(LINK_RTO_HOST_US * 12u, 500, drop_listed, NULL, (void *)drop);
+    run(LINK_RTO_HOST_US * 16u, 500, drop_listed, NULL, (void *)drop);
     assert_true(host_end.s.in_session);
     assert_true(ctl_end.s.in_session);
     assert_int_equal(ctl_end.hellos, 1);
-    assert_int_equal(host_end.s.counters.retransmits, 8);      /* one resend per fragment, no more */
+    assert_int_equal(host_end.s.counters.retransmits, 12);     /* one resend per fragment, no more */
     assert_true(link_session_idle(&host_end.s));
     assert_true(link_session_idle(&ctl_end.s));
 }
@@ -310,7 +310,7 @@ static void test_fragments_of_the_controller_answer_that_come_first_are_kept(voi
     assert_true(host_end.s.in_session);
     assert_int_equal(host_end.hellos, 1);
     assert_int_equal(ctl_end.s.counters.retransmits, 1);
-    assert_true(host_end.s.counters.rx_buffered >= 7u);
+    assert_true(host_end.s.counters.rx_buffered >= 11u);
     assert_true(link_session_idle(&ctl_end.s));
 }
 
@@ -368,7 +368,8 @@ static void test_window_takes_32_frames_of_at_most_8_messages_until_acked(void *
 {
     (void)state;
     handshake();
-    for (int32_t i = 0; i < (int32_t)LINK_TX_MESSAGES; i++) {   /* a command_t is one frame */
+    assert_int_equal(link_session_set_fragment(&host_end.s, 24), BRACE_OK);   /* the numbers below */
+    for (int32_t i = 0; i < (int32_t)LINK_TX_MESSAGES; i++) {
         assert_int_equal(send_command(i), BRACE_OK);
     }
     assert_false(link_session_window_full(&host_end.s));
@@ -390,6 +391,7 @@ static void test_a_message_is_refused_whole_when_its_fragments_do_not_fit(void *
 {
     (void)state;
     handshake();
+    assert_int_equal(link_session_set_fragment(&host_end.s, 24), BRACE_OK);   /* the numbers below */
     link_message m;
     memset(&m, 0, sizeof(m));
     for (int i = 0; i < 2; i++) {   /* 2 x 13 fragments: 6 slots left; a segment_t needs 7 */

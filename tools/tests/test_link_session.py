@@ -141,8 +141,8 @@ def _random(p: float, seed: int, kinds: tuple[str, ...]) -> Fate:
 def test_handshake_puts_both_ends_in_session_and_releases_both_hellos() -> None:
     p = Pair()
     p.handshake()
-    k = p.host.fragments_of(TYPES[0].size)          # each hello: 177 bytes in 24-byte fragments
-    assert k == 8
+    k = p.host.fragments_of(TYPES[0].size + 4)      # each hello: 177 + 4 bytes in 16-byte fragments
+    assert k == 12
     assert (p.host.tx_seq, p.host.rx_expected, p.ctl.tx_seq, p.ctl.rx_expected) == (k, k, k, k)
     assert p.host.idle and p.ctl.idle
     hellos = [e for e in p.host_events if e.is_hello_reset]
@@ -151,11 +151,11 @@ def test_handshake_puts_both_ends_in_session_and_releases_both_hellos() -> None:
 
 
 def test_lost_host_hello_fragments_are_resent_one_by_one() -> None:
-    p = Pair(h2c=lambda i: "drop" if i < 8 else "deliver")   # the whole first hello is lost
+    p = Pair(h2c=lambda i: "drop" if i < 12 else "deliver")  # the whole first hello (12 frames) is lost
     p.host.send_hello(_hello(hello_t.ROLE_HOST), p.now)
-    p.run(12 * RTO_HOST_US, 500)
+    p.run(16 * RTO_HOST_US, 500)
     assert p.host.in_session and p.ctl.in_session and p.ctl_hellos == 1
-    assert p.host.counters["retransmits"] == 8 and p.host.idle and p.ctl.idle
+    assert p.host.counters["retransmits"] == 12 and p.host.idle and p.ctl.idle
 
 
 def test_controller_answer_fragments_that_come_first_are_kept_and_the_first_is_naked() -> None:
@@ -163,7 +163,7 @@ def test_controller_answer_fragments_that_come_first_are_kept_and_the_first_is_n
     p.host.send_hello(_hello(hello_t.ROLE_HOST), p.now)
     p.run(2 * RTO_CONTROLLER_US)
     assert p.host.in_session and p.ctl.counters["retransmits"] == 1
-    assert p.host.counters["rx_buffered"] >= 7 and p.host.counters["tx_naks"] >= 1 and p.ctl.idle
+    assert p.host.counters["rx_buffered"] >= 11 and p.host.counters["tx_naks"] >= 1 and p.ctl.idle
 
 
 def test_fragmented_status_messages_cross_a_lossy_link_once_in_order() -> None:
@@ -200,6 +200,7 @@ def test_sender_fragments_every_vector_message_byte_exact(case: dict) -> None:
 def test_message_whose_fragments_do_not_fit_is_refused_whole() -> None:
     p = Pair()
     p.handshake()
+    p.host.set_fragment(24)                        # the numbers below
     for _ in range(2):                             # 2 x 13 fragments: 6 slots left, a segment_t needs 7
         p.host.send(new_message(controller_status_t), p.now)
     tx_seq = p.host.tx_seq
@@ -251,7 +252,8 @@ def test_corruption_is_counted_by_reason_at_the_receiver() -> None:
 def test_window_takes_32_frames_of_at_most_8_messages_until_acknowledged() -> None:
     p = Pair()
     p.handshake()
-    for i in range(TX_MESSAGES):                   # a command_t is one frame
+    p.host.set_fragment(24)                        # the numbers below
+    for i in range(TX_MESSAGES):
         p.host.send(_command(i), p.now)
     with pytest.raises(WindowFull):
         p.host.send(_command(99), p.now)
@@ -341,7 +343,7 @@ def test_datagram_is_delivered_without_acknowledgement() -> None:
     p.run(5000)
     got = [e for e in p.host_events if isinstance(e.msg, controller_status_t)]
     assert len(got) == 1 and got[0].flags == FLAG_DATAGRAM and got[0].msg.utime == 5
-    assert p.host.counters["tx_frames"] == tx_before and p.host.rx_expected == 8
+    assert p.host.counters["tx_frames"] == tx_before and p.host.rx_expected == 12   # after the 12-frame hello
 
 
 def test_host_reports_peer_reset_and_never_resends_to_a_rebooted_controller() -> None:

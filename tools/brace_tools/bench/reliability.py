@@ -1,9 +1,11 @@
 """Reliability benchmark (`make bench`): what the emulated controller does under faults.
 
 - Link: the native emulated controller behind brace-linkproxy at 1% byte corruption and 1% byte
-  drops (both directions, seeded); a long run of tiny segments through ControllerClient.run_segments;
-  segments sent, executed (the firmware's segments_done / last_done_segment), duplicated, lost, and
-  the retransmissions and rejected frames on both ends.
+  drops (both directions, seeded, from the first byte: handshake included); a long run of tiny
+  segments through ControllerClient.run_segments, and the same as one BRACE_PLAN through braced;
+  segments sent, executed (the firmware's segments_done / last_done_segment, read at the end over the
+  same faulty line with STATUS, which link v2 answers reliably), duplicated, lost, and the
+  retransmissions and rejected frames on both ends.
 - Bus: the simulator's fault injection (lost replies, corrupted checksums, a servo unplugged
   mid-move, overload on one joint, low voltage): time from injection to the controller reporting the
   fault (controller_fault_t) and to motion stopped (every joint's velocity ~0), and recovery after
@@ -19,15 +21,20 @@ import argparse
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
+import tempfile
+import threading
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from brace import command_t, controller_status_t, joint_config_t
+from brace import (arm_state_t, command_t, controller_status_t, joint_config_t, link_stats_t, plan_status_t, plan_t,
+                   segment_t)
 from tqdm import tqdm
 
 from .. import paths
@@ -85,13 +92,25 @@ def stock_config(**overrides: Any) -> joint_config_t:
 
 def ready(c: ControllerClient) -> controller_status_t:
     """After hello: clear what the boot scan raised on a busy machine (a servo that answered late is
-    re-pinged by CLEAR_FAULTS), torque on; returns a fault-free status."""
-    st = c.wait_status(2.0)
+    re-pinged by CLEAR_FAULTS), torque on; returns a fault-free status. Reads the status reliably
+    (STATUS), so it works on a line that telemetry datagrams rarely cross."""
+    st = c.read_status()
     if st.faults:
         c.command(command_t.CLEAR_FAULTS)
-        st = c.wait_status(2.0, lambda s: s.faults == 0)
+        st = c.read_status()
     c.command(command_t.TORQUE_ON)
     return st
+
+
+def hello_through(c: ControllerClient, attempts: int = 5) -> None:
+    """Handshake, again if an attempt fails (on a bad line a hello can be broken by a stale frame)."""
+    for k in range(attempts):
+        try:
+            c.hello()
+            return
+        except LinkError:
+            if k == attempts - 1:
+                raise
 
 
 def tiny_segments(c: ControllerClient, n: int, first_id: int = 1) -> list:
@@ -141,29 +160,30 @@ class LinkRun:
 
 
 def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults, seed: int,
-                               timeout_s: float | None = None, progress: bool = False) -> LinkRun:
-    """Handshake on a clean line, then turn the faults on and run `segments` tiny segments."""
+                               timeout_s: float | None = None, progress: bool = False,
+                               fragment: int | None = None) -> LinkRun:
+    """Through the faulty line from the first byte: handshake, configuration, `segments` tiny segments,
+    and the firmware's counters read at the end over the same line (STATUS, answered reliably)."""
     run = LinkRun(segments)
-    with LinkProxy(emu.link_path, LinkFaults(), seed=seed) as proxy, ControllerClient.open(proxy.path) as c:
-        c.hello()
-        c.configure(stock_config(watchdog_ms=LINK_WATCHDOG_MS, **FAST))
-        ready(c)
-        segs = tiny_segments(c, segments)
+    with LinkProxy(emu.link_path, faults, seed=seed) as proxy, ControllerClient.open(proxy.path, fragment) as c:
+        start = time.monotonic()
         bar = tqdm(total=segments, desc="segments", disable=not progress, unit="seg")
 
         def watch(st: controller_status_t) -> None:
-            # every telemetry frame: executed so far == id of the last executed (ids 1..N, in order)
+            # every status: executed so far == id of the last executed (ids 1..N, in order)
             if st.segments_done > 0 and st.segments_done != st.last_done_segment:
                 run.in_order = False
                 run.order_violations.append((st.segments_done, st.last_done_segment))
             if st.segments_done > bar.n:
                 bar.update(st.segments_done - bar.n)
 
-        c.on_status = watch
-        proxy.set_faults(faults)
-        start = time.monotonic()
         try:
-            result = c.run_segments(segs, timeout_s=timeout_s or 60.0 + 0.5 * segments, tolerance_rad=0.02)
+            hello_through(c)
+            c.configure(stock_config(watchdog_ms=LINK_WATCHDOG_MS, **FAST))
+            ready(c)
+            c.on_status = watch
+            result = c.run_segments(tiny_segments(c, segments), timeout_s=timeout_s or 60.0 + 0.5 * segments,
+                                    tolerance_rad=0.02)
             run.ok, run.reason = result.ok, result.reason
         except LinkError as e:
             run.ok, run.reason = False, f"{type(e).__name__}: {e}"
@@ -171,10 +191,10 @@ def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults,
             run.reason += "; faults reported: " + ", ".join(
                 f"{fault_names(f.fault)} (joint {f.joint}, servo {f.servo_id}, detail {f.detail})" for f in c.faults)
         run.elapsed_s = time.monotonic() - start
-        proxy.set_faults(LinkFaults())
         bar.close()
         try:
-            run.status = c.wait_status(3.0)
+            run.status = c.read_status()          # still through the faults
+            watch(run.status)
         except LinkError as e:
             run.reason += f"; no status after the run ({e})"
         c.on_status = None
@@ -182,6 +202,156 @@ def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults,
         run.host_retransmits = run.host_counters.get("retransmits", 0)
         run.proxy = proxy.counters()
     return run
+
+
+@dataclass
+class BracedRun:
+    segments: int
+    outcome: str = ""                  # braced's final plan status (DONE / FAILED: reason)
+    ok: bool = False
+    elapsed_s: float = 0.0
+    status: controller_status_t | None = None
+    link: link_stats_t | None = None   # braced's last BRACE_LINK_STATS
+    proxy: dict[str, dict[str, int]] = field(default_factory=dict)
+    log: str = ""
+
+
+def _arm_file(dir: Path) -> Path:
+    """data/arm/pincher.yaml with the link runs' settings: a 1 s watchdog and fast tiny moves (as
+    LINK_WATCHDOG_MS and FAST for the Python client)."""
+    text = (paths.ROOT / "data" / "arm" / "pincher.yaml").read_text()
+    text = re.sub(r"amax: [0-9.]+", "amax: 100.0", text)
+    text = re.sub(r"jmax: [0-9.]+", "jmax: 2000.0", text)
+    text = re.sub(r"watchdog_ms: [0-9]+", f"watchdog_ms: {LINK_WATCHDOG_MS}", text)
+    out = dir / "arm.yaml"
+    out.write_text(text)
+    return out
+
+
+def _tiny_plan(plan_id: int, segments: int) -> plan_t:
+    p = plan_t()
+    p.utime = time.time_ns() // 1000
+    p.plan_id = plan_id
+    p.name = f"reliability {segments} tiny segments"
+    p.num_joints = 5
+    p.joint_names = ["waist", "shoulder", "elbow", "wrist", "gripper"]
+    p.segments = []
+    for k in range(segments):
+        s = segment_t()
+        s.segment_id = k
+        s.num_joints = 5
+        s.position = [STEP_RAD if k % 2 == 0 else -STEP_RAD] + [0.0] * 7
+        s.max_velocity, s.max_acceleration, s.max_jerk = [0.0] * 8, [0.0] * 8, [0.0] * 8
+        s.min_duration = 0.01
+        p.segments.append(s)
+    p.num_segments = segments
+    p.num_steps, p.step_names, p.step_first_segment = 1, ["tiny moves"], [0]
+    return p
+
+
+def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, seed: int,
+                            timeout_s: float | None = None, progress: bool = False) -> BracedRun:
+    """braced on brace-linkproxy (faults from the first byte) with the arm file's 1 s watchdog; one
+    BRACE_PLAN of `segments` tiny segments; then braced is stopped and the firmware's counters are read
+    over the same faulty line (a new session: STATUS, answered reliably)."""
+    import lcm   # only this run needs it
+    from ..lcm_env import ensure_multicast_route, unique_test_url
+    ensure_multicast_route()
+    url = unique_test_url()
+    braced = paths.HOST_BUILD / "braced"
+    run = BracedRun(segments)
+    if not braced.exists():
+        run.outcome = f"not run: {braced} is missing (make host)"
+        return run
+    done = threading.Event()
+    final: list[plan_status_t] = []
+    stats: list[link_stats_t] = []
+    ready = threading.Event()
+
+    def on_arm(_: str, data: bytes) -> None:
+        m = arm_state_t.decode(data)
+        if m.link_up and m.controller_state == controller_status_t.STATE_IDLE and m.faults == 0:
+            ready.set()
+
+    bar = tqdm(total=segments, desc="braced segments", disable=not progress, unit="seg")
+
+    def on_status(_: str, data: bytes) -> None:
+        m = plan_status_t.decode(data)
+        if m.plan_id == 9001:
+            bar.update(max(0, m.segments_done - bar.n))
+            if m.state in (plan_status_t.DONE, plan_status_t.FAILED, plan_status_t.REJECTED):
+                final.append(m)
+                done.set()
+
+    lc = lcm.LCM(url)
+    lc.subscribe("BRACE_PLAN_STATUS", on_status)
+    lc.subscribe("BRACE_LINK_STATS", lambda _, d: stats.append(link_stats_t.decode(d)))
+    lc.subscribe("BRACE_ARM_STATE", on_arm)
+    stop = threading.Event()
+    spin = threading.Thread(target=lambda: [lc.handle_timeout(20) for _ in iter(stop.is_set, True)], daemon=True)
+    spin.start()
+    with tempfile.TemporaryDirectory(prefix="brace-rel-") as tmp, \
+            LinkProxy(emu.link_path, faults, seed=seed) as proxy:
+        log = Path(tmp) / "braced.log"
+        with log.open("w") as fh:
+            proc = subprocess.Popen([str(braced), "--port", proxy.path, "--lcm-url", url, "--arm",
+                                     str(_arm_file(Path(tmp))), "--connect-timeout", "60", "--ledger", "none"],
+                                    stdout=fh, stderr=subprocess.STDOUT)
+        try:
+            start = time.monotonic()
+            ready.wait(60.0)                               # braced: link up, controller idle, no faults
+            lc.publish("BRACE_PLAN", _tiny_plan(9001, segments).encode())
+            done.wait(timeout_s or 120.0 + 0.5 * segments)
+            run.elapsed_s = time.monotonic() - start
+            if final:
+                f = final[-1]
+                run.ok = f.state == plan_status_t.DONE
+                run.outcome = "DONE" if run.ok else f"state {f.state}: {f.reason}"
+            else:
+                run.outcome = "no final plan status (timed out)"
+            run.link = stats[-1] if stats else None
+        finally:
+            proc.send_signal(signal.SIGTERM)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            stop.set()
+            spin.join(2)
+            bar.close()
+            run.log = log.read_text(errors="replace")[-2000:]
+        with ControllerClient.open(proxy.path) as c:   # the firmware's own counters, same line
+            try:
+                hello_through(c)
+                run.status = c.read_status()
+            except LinkError as e:
+                run.outcome += f"; no status after the run ({e})"
+        run.proxy = proxy.counters()
+    return run
+
+
+def braced_row(segments: int, seed: int) -> tuple[str, str, str]:
+    with Emulator("native", fw_args=LINK_FW_ARGS) as emu:
+        run = run_plan_through_braced(emu, segments, LinkFaults(corrupt=0.01, drop=0.01), seed, progress=True)
+    st, ls, p = run.status, run.link, run.proxy
+    what = f"link via braced: 1% of bytes corrupted + 1% dropped, both directions, {segments} segments (seed {seed})"
+    if st is None:
+        return what, f"FAILED ({run.outcome})", run.log[-300:]
+    exact = run.ok and st.segments_done == segments and st.last_done_segment == segments
+    once = st.segments_done == max(0, st.last_done_segment)
+    outcome = "every segment once, in order" if exact else \
+        f"FAILED ({run.outcome}); what ran ran {'once, in order' if once else 'OUT OF ORDER/TWICE'}"
+    host = (f"braced tx {ls.tx_frames} frames, retransmits {ls.retransmits}, rx crc {ls.rx_crc_errors} cobs "
+            f"{ls.rx_cobs_errors}" if ls is not None else "no BRACE_LINK_STATS")
+    detail = (f"sent {segments}, executed {st.segments_done}, last {st.last_done_segment}, duplicated "
+              f"{max(0, st.segments_done - max(0, st.last_done_segment))}, lost {max(0, segments - st.segments_done)}; "
+              f"retransmits braced {ls.retransmits if ls else '?'} / controller {st.retransmits}; {host}; controller "
+              f"rejected crc {st.rx_crc_errors}, cobs {st.rx_cobs_errors}, size {st.rx_size_errors}, out of order "
+              f"{st.rx_out_of_order}; {run.elapsed_s:.1f} s (start to DONE); line: corrupted "
+              f"{p['to_controller']['corrupted']} / {p['to_host']['corrupted']}, dropped {p['to_controller']['dropped']} / "
+              f"{p['to_host']['dropped']} (to controller / to host)")
+    return what, outcome, detail
 
 
 # ---- bus faults --------------------------------------------------------------------------------
@@ -483,9 +653,8 @@ def process_rows() -> list[tuple[str, str, str]]:
 
 # ---- the benchmark -----------------------------------------------------------------------------
 
-LINK_CASES = (  # (what, faults): the issue's rates read per frame and per byte, and the per-byte rate the link sustains
+LINK_CASES = (  # (what, faults): the issue's rates read per frame and per byte
     ("1% of frames corrupted + 1% dropped", LinkFaults(corrupt=0.01, drop=0.01, unit="frame")),
-    ("0.2% of bytes corrupted + 0.2% dropped", LinkFaults(corrupt=0.002, drop=0.002)),
     ("1% of bytes corrupted + 1% dropped", LinkFaults(corrupt=0.01, drop=0.01)),
 )
 
@@ -529,11 +698,13 @@ def host_fuzz_rows() -> list[tuple[str, str, str]]:
     return fuzz_rows(HOST_FUZZ_SUMMARY, "fuzzing the host's file parsers")
 
 
-def run(segments: int = 2000, seed: int = 1, parts: tuple[str, ...] = ("link", "bus", "process", "fuzz")
+def run(segments: int = 2000, seed: int = 1, parts: tuple[str, ...] = ("link", "braced", "bus", "process", "fuzz")
         ) -> list[tuple[str, str, str]]:
     rows: list[tuple[str, str, str]] = []
     if "link" in parts:
         rows += link_rows(segments, seed)
+    if "braced" in parts:
+        rows.append(braced_row(segments, seed))
     if "bus" in parts:
         rows += bus_rows()
     if "process" in parts:
@@ -548,7 +719,7 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--segments", type=int, default=2000, help="segments in the link run (default 2000)")
     p.add_argument("--seed", type=int, default=1, help="link proxy seed (default 1)")
-    p.add_argument("--parts", default="link,bus,process,fuzz", help="comma-separated subset")
+    p.add_argument("--parts", default="link,braced,bus,process,fuzz", help="comma-separated subset")
     args = p.parse_args(argv)
     if args.segments < 1:
         p.error("--segments must be at least 1")

@@ -102,7 +102,8 @@ def simulate(fragment: int, requests: int = 300, corrupt: float = 0.01, drop: fl
         for ev in events:
             if ev.is_hello_reset:
                 ctl.send_hello(fill_fingerprints(_hello(hello_t.ROLE_CONTROLLER)), int(now))
-            elif ev.kind is EventKind.MESSAGE and isinstance(ev.msg, (segment_t, command_t)):
+            elif (ev.kind is EventKind.MESSAGE and isinstance(ev.msg, (segment_t, command_t))) or \
+                    ev.kind is EventKind.BAD_MESSAGE:    # answered too (BAD_MESSAGE), like the controller
                 ack = new_message(link_ack_t)
                 ack.request_seq = ev.seq - 256 if ev.seq > 127 else ev.seq
                 if ctl.can_send(ack):

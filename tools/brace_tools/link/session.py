@@ -42,8 +42,8 @@ MSG_CHECK_SIZE = 4                  # a DATA message ends with the CRC-32 of its
 def with_check(message: bytes) -> bytes:
     """A DATA message as v2 sends it: the LCM bytes and their CRC-32 (IEEE), big-endian."""
     return message + zlib.crc32(message).to_bytes(MSG_CHECK_SIZE, "big")
-FRAGMENT_CONTROLLER = 24            # firmware/core/link_config.h LINK_FRAGMENT_CONTROLLER
-FRAGMENT_HOST = 24                  # ... LINK_FRAGMENT_HOST: the host's default
+FRAGMENT_CONTROLLER = 16            # firmware/core/link_config.h LINK_FRAGMENT_CONTROLLER
+FRAGMENT_HOST = 16                  # ... LINK_FRAGMENT_HOST: the host's default
 LINK_DOWN_US = 5_000_000           # no acknowledgement progress this long while frames wait: link down
 ACK_DELAY_US = 2000                 # LINK.md: a receiver answers an accepted DATA frame within 2 ms
 ACK_HOLD_US = ACK_DELAY_US // 2     # a pending pure ack leaves after this unless a frame carries it
