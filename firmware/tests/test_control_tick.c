@@ -22,41 +22,26 @@
 
 static controller ctl;
 static link_session host;
-static int acks;
-static brace_controller_fault_t last_fault;
-static int faults;
+static test_rig_heard heard;
 
-static void on_host_event(void *ctx, const link_event *ev) {
-    (void)ctx;
-    if (ev->kind != LINK_EVENT_MESSAGE) {
-        return;
-    }
-    if (ev->type == LINK_TYPE_LINK_ACK) {
-        acks++;
-    } else if (ev->type == LINK_TYPE_FAULT) {
-        last_fault = ev->msg->fault;
-        faults++;
-    }
-}
-
-static void step(void) { test_rig_step(&ctl, &host, on_host_event, NULL); }
+static void step(void) { test_rig_step(&ctl, &host, test_rig_record, &heard); }
 
 static void torque_on(void) {
     link_message m;
     memset(&m, 0, sizeof m);
     m.command.op = BRACE_COMMAND_T_TORQUE_ON;
-    int before = acks;
+    int before = heard.acks;
     assert_int_equal(link_session_send(&host, LINK_TYPE_COMMAND, &m, hal_micros(), NULL), BRACE_OK);
-    for (int i = 0; i < 20 && acks == before; i++) {
+    for (int i = 0; i < 20 && heard.acks == before; i++) {
         step();
     }
-    assert_int_equal(acks, before + 1);
+    assert_int_equal(heard.acks, before + 1);
     assert_true(ctl.torque_on);
 }
 
 /* Boot on a bus with the given latency allowance, handshake, torque on, then real tick timing. */
 static void start(uint32_t bus_latency_us) {
-    acks = faults = 0;
+    memset(&heard, 0, sizeof heard);
     test_rig_start_bus(&ctl, &host, 42u, bus_latency_us);
     for (int i = 0; i < 4; i++) {
         step();
@@ -174,9 +159,9 @@ static void test_silent_servo_on_an_emulated_bus_is_faulted_within_the_bound(voi
         assert_int_equal(ctl.servo_ok[i], 1);
     }
     run_for(20000u, NULL);
-    assert_int_equal(faults, 1);
-    assert_int_equal(last_fault.fault, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING);
-    assert_int_equal(last_fault.servo_id, 5);
+    assert_int_equal(heard.faults, 1);
+    assert_int_equal(heard.last_fault.fault, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING);
+    assert_int_equal(heard.last_fault.servo_id, 5);
 }
 
 static void test_silent_servo_on_a_real_bus_is_faulted_after_three_missed_reads(void **state) {

@@ -20,30 +20,9 @@
 
 static controller ctl;
 static link_session host;
-static brace_link_ack_t last_ack;
-static int acks;
-static brace_hello_t last_hello;
-static int hellos;
-static brace_controller_status_t last_status;
-static int statuses;
-static brace_controller_fault_t last_fault;
-static int faults;
+static test_rig_heard heard;
 
-static void on_host_event(void *ctx, const link_event *ev) {
-    (void)ctx;
-    if (ev->kind != LINK_EVENT_MESSAGE) {
-        return;
-    }
-    switch (ev->type) {
-    case LINK_TYPE_LINK_ACK: last_ack = ev->msg->link_ack; acks++; break;
-    case LINK_TYPE_HELLO: last_hello = ev->msg->hello; hellos++; break;
-    case LINK_TYPE_STATUS: last_status = ev->msg->status; statuses++; break;
-    case LINK_TYPE_FAULT: last_fault = ev->msg->fault; faults++; break;
-    default: break;
-    }
-}
-
-static void step(void) { test_rig_step(&ctl, &host, on_host_event, NULL); }
+static void step(void) { test_rig_step(&ctl, &host, test_rig_record, &heard); }
 
 static void steps(int k) {
     for (int i = 0; i < k; i++) {
@@ -60,21 +39,21 @@ static void ticks(int k) {
 
 static int setup(void **state) {
     (void)state;
-    acks = hellos = statuses = faults = 0;
+    memset(&heard, 0, sizeof heard);
     test_rig_start(&ctl, &host, 42u);
     steps(4);
-    assert_int_equal(hellos, 1);
+    assert_int_equal(heard.hellos, 1);
     return 0;
 }
 
 static int request(link_type type, const link_message *m) {
-    int before = acks;
+    int before = heard.acks;
     assert_int_equal(link_session_send(&host, type, m, hal_micros(), NULL), BRACE_OK);
-    for (int i = 0; i < 10 && acks == before; i++) {
+    for (int i = 0; i < 10 && heard.acks == before; i++) {
         step();
     }
-    assert_int_equal(acks, before + 1);
-    return last_ack.code;
+    assert_int_equal(heard.acks, before + 1);
+    return heard.last_ack.code;
 }
 
 static int command(int8_t op) {
@@ -97,13 +76,13 @@ static uint16_t mem16(const test_servo *s, uint8_t addr) { return (uint16_t)(s->
 
 static void test_boot_scan_configures_every_servo_and_hello_lists_them(void **state) {
     (void)state;
-    assert_int_equal(last_hello.role, BRACE_HELLO_T_ROLE_CONTROLLER);
-    assert_int_equal(last_hello.protocol_version, BRACE_HELLO_T_PROTOCOL_VERSION);
-    assert_int_equal(last_hello.boot_id, 42);
-    assert_int_equal(last_hello.num_joints, 5);
+    assert_int_equal(heard.last_hello.role, BRACE_HELLO_T_ROLE_CONTROLLER);
+    assert_int_equal(heard.last_hello.protocol_version, BRACE_HELLO_T_PROTOCOL_VERSION);
+    assert_int_equal(heard.last_hello.boot_id, 42);
+    assert_int_equal(heard.last_hello.num_joints, 5);
     for (int i = 0; i < 5; i++) {
-        assert_int_equal(last_hello.servo_id[i], i + 1);
-        assert_int_equal(last_hello.servo_found[i], 1);
+        assert_int_equal(heard.last_hello.servo_id[i], i + 1);
+        assert_int_equal(heard.last_hello.servo_found[i], 1);
         assert_int_equal(bench.servo[i].mem[AX12_ADDR_RETURN_DELAY_TIME], 0);
         assert_int_equal(bench.servo[i].mem[AX12_ADDR_STATUS_RETURN_LEVEL], 1);
         assert_int_equal(mem16(&bench.servo[i], AX12_ADDR_CW_ANGLE_LIMIT), 0);
@@ -117,16 +96,16 @@ static void test_segments_are_checked_and_acknowledged_with_reasons(void **state
     float ok[5] = {0.1f, 0.2f, 0.3f, 0.4f, 0.5f};
     float out[5] = {0.1f, 3.0f, 0.3f, 0.4f, 0.5f};
     assert_int_equal(segment(1, ok), BRACE_LINK_ACK_T_OK);
-    assert_int_equal(last_ack.queue_free, SEG_QUEUE_CAPACITY - 1);
+    assert_int_equal(heard.last_ack.queue_free, SEG_QUEUE_CAPACITY - 1);
     assert_int_equal(segment(1, ok), BRACE_LINK_ACK_T_DUPLICATE);
     assert_int_equal(segment(3, ok), BRACE_LINK_ACK_T_BAD_MESSAGE);
     assert_int_equal(segment(2, out), BRACE_LINK_ACK_T_JOINT_LIMIT);
-    assert_int_equal(last_ack.joint, 1);
-    assert_true(fabsf(last_ack.value - 3.0f) < 1e-6f);
+    assert_int_equal(heard.last_ack.joint, 1);
+    assert_true(fabsf(heard.last_ack.value - 3.0f) < 1e-6f);
     for (int32_t id = 2; id <= (int32_t)SEG_QUEUE_CAPACITY; id++) {
         assert_int_equal(segment(id, ok), BRACE_LINK_ACK_T_OK);
     }
-    assert_int_equal(last_ack.queue_free, 0);
+    assert_int_equal(heard.last_ack.queue_free, 0);
     assert_int_equal(segment((int32_t)SEG_QUEUE_CAPACITY + 1, ok), BRACE_LINK_ACK_T_QUEUE_FULL);
 }
 
@@ -149,8 +128,8 @@ static void test_start_needs_torque_then_runs_segment_to_its_target(void **state
         uint16_t want = ax12_position_from_rad(q[i], 512, 1);
         assert_int_equal(mem16(&bench.servo[i], AX12_ADDR_GOAL_POSITION), want);
     }
-    assert_true(statuses > 0);
-    assert_int_equal(last_status.segments_done, 1);
+    assert_true(heard.statuses > 0);
+    assert_int_equal(heard.last_status.segments_done, 1);
 }
 
 static void test_watchdog_raises_fault_when_host_is_silent(void **state) {
@@ -162,8 +141,8 @@ static void test_watchdog_raises_fault_when_host_is_silent(void **state) {
     assert_true(ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG);
     assert_int_equal(ctl.state, BRACE_CONTROLLER_STATUS_T_STATE_FAULT);
     steps(3);
-    assert_int_equal(faults, 1);
-    assert_int_equal(last_fault.fault, BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG);
+    assert_int_equal(heard.faults, 1);
+    assert_int_equal(heard.last_fault.fault, BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG);
     float q[5] = {0};
     assert_int_equal(segment(1, q), BRACE_LINK_ACK_T_FAULTED);
     assert_int_equal(command(BRACE_COMMAND_T_CLEAR_FAULTS), BRACE_LINK_ACK_T_OK);
@@ -182,8 +161,8 @@ static void test_servo_overload_faults_names_joint_and_clear_restores_torque_lim
     assert_int_equal(ctl.fault_joint, 2);
     assert_int_equal(ctl.fault_bits, AX12_ERR_OVERLOAD);
     steps(3);
-    assert_int_equal(last_fault.servo_id, 3);
-    assert_int_equal(last_fault.error_bits, AX12_ERR_OVERLOAD);
+    assert_int_equal(heard.last_fault.servo_id, 3);
+    assert_int_equal(heard.last_fault.error_bits, AX12_ERR_OVERLOAD);
     bench.servo[2].error = 0;
     assert_int_equal(command(BRACE_COMMAND_T_CLEAR_FAULTS), BRACE_LINK_ACK_T_OK);
     assert_int_equal(mem16(&bench.servo[2], AX12_ADDR_TORQUE_LIMIT), 1023);
@@ -219,7 +198,7 @@ static void test_new_hello_drops_queued_segments(void **state) {
     h.role = BRACE_HELLO_T_ROLE_HOST;
     link_session_send_hello(&host, &h, hal_micros());
     steps(4);
-    assert_int_equal(hellos, 2);
+    assert_int_equal(heard.hellos, 2);
     assert_int_equal(seg_queue_count(&ctl.queue), 0);
     assert_int_equal(segment(7, q), BRACE_LINK_ACK_T_OK); /* any id starts a new sequence */
 }

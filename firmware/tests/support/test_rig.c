@@ -45,3 +45,17 @@ void test_rig_step(controller *ctl, link_session *host, link_event_fn fn, void *
         link_session_tx_consume(host, len);
     }
 }
+
+void test_rig_record(void *heard, const link_event *ev) {
+    test_rig_heard *h = heard;
+    if (ev->kind != LINK_EVENT_MESSAGE) {
+        return;
+    }
+    switch (ev->type) {
+    case LINK_TYPE_LINK_ACK: h->last_ack = ev->msg->link_ack; h->acks++; break;
+    case LINK_TYPE_HELLO: h->last_hello = ev->msg->hello; h->hellos++; break;
+    case LINK_TYPE_STATUS: h->last_status = ev->msg->status; h->statuses++; break;
+    case LINK_TYPE_FAULT: h->last_fault = ev->msg->fault; h->faults++; break;
+    default: break;
+    }
+}

@@ -17,4 +17,16 @@ void test_rig_start_bus(controller *ctl, link_session *host, uint32_t boot_id, u
  * (events to fn), host session -> controller. */
 void test_rig_step(controller *ctl, link_session *host, link_event_fn fn, void *ctx);
 
+/* What the host session heard from the controller: pass test_rig_record as test_rig_step's fn and a
+ * test_rig_heard as its ctx. */
+typedef struct {
+    int acks, hellos, statuses, faults;
+    brace_link_ack_t last_ack;
+    brace_hello_t last_hello;
+    brace_controller_status_t last_status;
+    brace_controller_fault_t last_fault;
+} test_rig_heard;
+
+void test_rig_record(void *heard, const link_event *ev);
+
 #endif
