@@ -158,6 +158,7 @@ arm::ArmPlacement auto_placement(const assembly::Scene &scene, const arm::ArmMod
     const double l = arm.upper_arm + arm.forearm;
     const double r_max = std::sqrt(std::max(0.0, l * l - dz * dz)) * 1000 - 5;  // mm, 5 mm kept in reserve
     const double r_min = 90;                                                   // mm: the elbow limit and the base
+    const arm::Joint &waist = arm.joint(arm.waist);
     std::vector<Vector2d> keys;
     Vector2d lo(1e9, 1e9), hi(-1e9, -1e9);
     for (int id : {scene.spec.inserted, scene.spec.receiving}) {
@@ -186,8 +187,13 @@ arm::ArmPlacement auto_placement(const assembly::Scene &scene, const arm::ArmMod
         for (double y = lo.y() - 250; y <= hi.y() + 250; y += 10) {
             double m = 1e18;
             for (const auto &k : keys) {
-                const double r = (k - Vector2d(x, y)).norm();
-                m = std::min(m, std::min(r_max - r, r - r_min));
+                const Vector2d d = k - Vector2d(x, y);
+                const double r = d.norm();
+                // The waist must turn to the point: its bearing (0 along +y, the IK's atan2(-x, y)) inside
+                // the waist's limits; the margin is the arc (mm) to the nearer limit at that radius.
+                const double bearing = std::atan2(-d.x(), d.y());
+                const double turn = std::min(waist.max - bearing, bearing - waist.min) * r;
+                m = std::min({m, r_max - r, r - r_min, turn});
             }
             if (m > best_margin) {
                 best_margin = m;
