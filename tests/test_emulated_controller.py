@@ -195,7 +195,7 @@ def test_controller_announcing_another_protocol_is_refused_naming_both_versions(
     emu = start_emulator("native", fw_args=["--announce-protocol", "7"])
     try:
         with ControllerClient.open(emu.link_path) as c:
-            with pytest.raises(HandshakeError, match=r"controller speaks link protocol 7 .* this host speaks 1"):
+            with pytest.raises(HandshakeError, match=r"controller speaks link protocol 7 .* this host speaks 2"):
                 c.hello()
     finally:
         emu.stop()
