@@ -19,7 +19,8 @@ from brace_tools import paths
 from brace_tools.bench.reliability import stock_config
 from brace_tools.emu import Emulator
 from brace_tools.link.client import ACK_NAMES, ControllerClient, RequestRefused, blank
-from brace_tools.link.frame import FLAG_DATA, Frame, decode_frame, encode_frame
+from brace_tools.link.frame import FLAG_DATA, FLAG_MORE, Frame, decode_frame, encode_frame
+from brace_tools.link.session import with_check
 
 S = controller_status_t
 A = link_ack_t
@@ -77,12 +78,17 @@ def test_rejected_frame_is_counted_by_its_reason_and_not_acted_upon(c: Controlle
 
 
 def _send_in_order(c: ControllerClient, payload: bytes) -> int:
-    """A DATA frame with the next sequence number but a payload no encoder would make."""
+    """A DATA message with the next sequence numbers but a payload no encoder would make (with its
+    link v2 message check, in frames of at most 320 bytes)."""
     s = c.link.session
-    seq = s.tx_seq
-    os.write(c.fileno(), encode_frame(Frame(seq, s.rx_expected, FLAG_DATA, payload)))
-    s.tx_seq = (seq + 1) & 0xFF      # consumed by the controller's transport (LINK.md)
-    return seq
+    first = s.tx_seq
+    data = with_check(payload)
+    parts = [data[i:i + 320] for i in range(0, len(data), 320)]
+    for k, part in enumerate(parts):
+        flags = FLAG_DATA | (FLAG_MORE if k < len(parts) - 1 else 0)
+        os.write(c.fileno(), encode_frame(Frame(s.tx_seq, s.rx_expected, flags, part)))
+        s.tx_seq = (s.tx_seq + 1) & 0xFF      # consumed by the controller's transport (LINK.md)
+    return first
 
 
 @pytest.mark.parametrize("vec", [v for v in VECTORS["rejects"] if v["reason"] in ("unknown_type", "decode")],
@@ -93,9 +99,12 @@ def test_undecodable_in_order_message_is_acknowledged_counted_and_answered(c: Co
     seq = _send_in_order(c, payload)
     ev = c.link.wait_for(lambda e: isinstance(e.msg, link_ack_t) and (e.msg.request_seq & 0xFF) == seq, 2.0)
     assert ev is not None
-    want = A.UNKNOWN_TYPE if vec["reason"] == "unknown_type" else A.BAD_MESSAGE
+    # a 320-byte payload fits a frame, but with its 4-byte message check it is longer than a message
+    # may be (link v2): a size error before its type is looked at
+    oversize = len(payload) + 4 > 320
+    want = A.UNKNOWN_TYPE if vec["reason"] == "unknown_type" and not oversize else A.BAD_MESSAGE
     assert ev.msg.code == want, ACK_NAMES.get(ev.msg.code)
-    name = COUNTER[vec["reason"]]
+    name = COUNTER["size" if oversize else vec["reason"]]
     assert counters(c)[name] == before[name] + 1
     assert c.command(command_t.STATUS).code == A.OK
 
