@@ -43,7 +43,7 @@ const char *kHelp =
     "usage: brace run (--scene DIR | --camera N) --bg model.yml --calib calib.yml [--spec spec.json]\n"
     "                 [--fov fov.png] [--execute]\n"
     "                 [--out DIR] [--lcm-url URL] [--arm FILE] [--model MODEL] [--plan-id N]\n"
-    "                 [--timeout S] [--depth N] [--arm-base X,Y,TH]\n\n"
+    "                 [--timeout S] [--depth N] [--arm-base X,Y,TH] [--no-refine]\n\n"
     "The whole pipeline on one camera image: DIR/image.png (and DIR/fov.png, the field of view, if\n"
     "present) -> background model -> components with contours in table mm (calibration) -> the\n"
     "assembly spec resolved onto the components -> plan -> BRACE_PLAN on LCM. --camera N takes one\n"
@@ -64,6 +64,8 @@ const char *kHelp =
     "  --timeout S      seconds to wait for the execution (default 300)\n"
     "  --depth N        planner recursion depth (default 2)\n"
     "  --arm-base X,Y,TH  the arm's base on the table, mm and rad (default automatic)\n"
+    "  --no-refine      segment by the background model's per-pixel test alone (default: then the\n"
+    "                   boundary refinement of brace segment)\n"
     "Exit 0: planned (and with --execute, done on the arm); 1: runtime error or failed plan; 2: usage.\n";
 
 double ms_since(Clock::time_point t0) {
@@ -245,7 +247,7 @@ void progress_bar(const brace::plan_status_t &s) {
 int run(const std::vector<std::string> &args) {
     Options o(std::vector<std::string>(args.begin() + 1, args.end()), {"--scene", "--camera", "--fov", "--bg", "--calib", "--spec", "--out", "--lcm-url", "--arm", "--model", "--plan-id",
                      "--timeout", "--depth", "--arm-base"},
-              {"--execute"});
+              {"--execute", "--no-refine"});
     if (o.help()) {
         std::printf("%s", kHelp);
         return 0;
@@ -283,7 +285,9 @@ int run(const std::vector<std::string> &args) {
     timings["load inputs"] = ms_since(t);
 
     t = Clock::now();
-    const cv::Mat mask = must(vision::Segmenter(model).segment(image, fov));
+    vision::RefineOptions refine;
+    refine.enabled = !o.flag("--no-refine");
+    const cv::Mat mask = must(vision::Segmenter(model, model.threshold, refine).segment(image, fov));
     timings["background subtraction"] = ms_since(t);
 
     t = Clock::now();
