@@ -18,6 +18,7 @@ from .session import (LINK_DOWN_US, Event, EventKind, HandshakeError, LinkError,
 from .types import fill_fingerprints
 
 KEEPALIVE_S = 0.05           # LINK.md: the host sends something at least every 50 ms
+BAD_MESSAGE_RETRIES = 2      # request(): a BAD_MESSAGE answer is asked again this often
 STATUS_POLL_S = 0.25         # wait_done asks for a status (STATUS, answered reliably) when telemetry is this old
 
 
@@ -93,6 +94,7 @@ class ControllerClient:
     on_status: Callable[[controller_status_t], None] | None = None
     _keepalive_seqs: set[int] = field(default_factory=set)   # keepalives pump() sent, ack not yet seen
     reliable_status: controller_status_t | None = None       # the last status that came as DATA (STATUS)
+    bad_message_retries: int = 0                              # requests sent again after BAD_MESSAGE
     _status_at: float = 0.0                                   # when self.status last changed
 
     @classmethod
@@ -197,17 +199,28 @@ class ControllerClient:
 
     def request(self, msg: Any, what: str, timeout_s: float | None = None) -> link_ack_t:
         """Send msg and wait for its link_ack_t (default REQUEST_TIMEOUT_S; the link reports a dead
-        line sooner, as LINK_DOWN); RequestRefused if the code is not OK."""
+        line sooner, as LINK_DOWN); RequestRefused if the code is not OK.
+
+        BAD_MESSAGE is asked again, up to BAD_MESSAGE_RETRIES times: on a bad line a message can
+        arrive broken although every frame's CRC-16 checked (its CRC-32 message check then fails, the
+        controller answers BAD_MESSAGE, perhaps naming a garbled type, and nothing was acted upon);
+        a message that is really bad is refused again."""
         timeout_s = REQUEST_TIMEOUT_S if timeout_s is None else timeout_s
-        seq = self._send(msg)
         fingerprint = _fingerprint_of(type(msg))
-        ev = self._wait(lambda e: isinstance(e.msg, link_ack_t) and (e.msg.request_seq & 0xFF) == seq
-                        and e.msg.request_type == fingerprint, timeout_s)
-        if ev is None:
-            raise LinkError(f"no answer to {what} within {timeout_s:g} s")
-        if ev.msg.code != link_ack_t.OK:
-            raise RequestRefused(ev.msg, what)
-        return ev.msg
+        for attempt in range(BAD_MESSAGE_RETRIES + 1):
+            seq = self._send(msg)
+            ev = self._wait(lambda e: isinstance(e.msg, link_ack_t) and (e.msg.request_seq & 0xFF) == seq
+                            and (e.msg.request_type == fingerprint or e.msg.code == link_ack_t.BAD_MESSAGE),
+                            timeout_s)
+            if ev is None:
+                raise LinkError(f"no answer to {what} within {timeout_s:g} s")
+            if ev.msg.code == link_ack_t.BAD_MESSAGE and attempt < BAD_MESSAGE_RETRIES:
+                self.bad_message_retries += 1
+                continue
+            if ev.msg.code != link_ack_t.OK:
+                raise RequestRefused(ev.msg, what)
+            return ev.msg
+        raise AssertionError("unreachable")
 
     @staticmethod
     def _command_msg(op: int, arg: int = 0) -> command_t:
