@@ -32,15 +32,15 @@ target_link_libraries(parse_learn PUBLIC parse_calib svm)
 add_library(parse_assembly STATIC ${SRC}/assembly/scene_io.cpp ${SRC}/assembly/geometry.cpp ${SRC}/grasp/contour.cpp)
 target_link_libraries(parse_assembly PUBLIC parse_calib)
 
-add_library(parse_arm STATIC ${SRC}/arm/arm_model.cpp)
-target_include_directories(parse_arm PUBLIC "${CMAKE_SOURCE_DIR}/include")
+add_library(parse_arm STATIC ${SRC}/arm/arm_file.cpp ${SRC}/arm/arm_model.cpp)
+target_include_directories(parse_arm PUBLIC "${CMAKE_SOURCE_DIR}/include" "${PROTOCOL_GEN}/cpp" ${LCM_INCLUDE})
 target_link_libraries(parse_arm PUBLIC Eigen3::Eigen yaml-cpp)
 
-add_library(parse_daemon STATIC ${SRC}/daemon/arm_file.cpp ${SRC}/daemon/plan_check.cpp ${SRC}/daemon/plan_run.cpp
+add_library(parse_daemon STATIC ${SRC}/daemon/arm_config.cpp ${SRC}/daemon/plan_check.cpp ${SRC}/daemon/plan_run.cpp
             ${SRC}/daemon/fault_text.cpp)
 target_include_directories(parse_daemon PUBLIC "${CMAKE_SOURCE_DIR}/include" "${PROTOCOL_GEN}/cpp" "${PROTOCOL_GEN}/c"
                            "${FIRMWARE_CORE}" ${LCM_INCLUDE})
-target_link_libraries(parse_daemon PUBLIC yaml-cpp)
+target_link_libraries(parse_daemon PUBLIC parse_arm yaml-cpp)
 
 add_library(fuzz_common STATIC fuzz_common.cpp)
 

@@ -14,18 +14,17 @@ namespace {
 
 const daemon::PlanLimits &pincher_limits() {
     static const daemon::PlanLimits limits = [] {
-        std::string error;
-        const auto arm = daemon::load_arm_file(BRACE_ROOT "/data/arm/pincher.yaml", &error);
+        const auto arm = arm::load_arm_file(BRACE_ROOT "/data/arm/pincher.yaml");
         if (!arm) {
-            std::fprintf(stderr, "fuzz_plan: %s\n", error.c_str());
+            std::fprintf(stderr, "fuzz_plan: %s\n", arm.error.c_str());
             std::abort();
         }
         daemon::PlanLimits l;
         l.num_joints = static_cast<int>(arm->joints.size());
         for (const auto &j : arm->joints) {
             l.joint_names.push_back(j.name);
-            l.min_position.push_back(j.min_position);
-            l.max_position.push_back(j.max_position);
+            l.min_position.push_back(j.min);
+            l.max_position.push_back(j.max);
         }
         return l;
     }();

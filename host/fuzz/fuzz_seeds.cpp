@@ -114,9 +114,8 @@ std::string encoded(const brace::plan_t &p) {
 }
 
 void plans(const fs::path &root) {
-    std::string error;
-    const auto arm = daemon::load_arm_file((root / "data/arm/pincher.yaml").string(), &error);
-    if (!arm) throw std::runtime_error(error);
+    const auto arm = arm::load_arm_file((root / "data/arm/pincher.yaml").string());
+    if (!arm) throw std::runtime_error(arm.error);
     brace::plan_t p{};
     p.utime = 1700000000000000;
     p.plan_id = 17;

@@ -91,17 +91,16 @@ brace_controller_status_t status(int32_t last_done, int32_t segments_done, int d
 // ---- arm file -------------------------------------------------------------------------------------
 
 TEST(ArmFile, ParsesJointsGripperAndControllerRates) {
-    std::string error;
-    auto arm = parse_arm_yaml(kArm, &error);
-    ASSERT_TRUE(arm) << error;
+    auto arm = brace::arm::parse_arm_file(kArm, "arm.yaml");
+    ASSERT_TRUE(arm) << arm.error;
     ASSERT_EQ(arm->joints.size(), 2u);
     EXPECT_EQ(arm->joints[1].name, "grip");
     EXPECT_EQ(arm->joints[1].id, 7);
     EXPECT_EQ(arm->joints[1].direction, -1);
     ASSERT_TRUE(arm->gripper);
     EXPECT_EQ(arm->gripper->joint, 1);
-    EXPECT_EQ(arm->telemetry_hz, 50);
-    EXPECT_EQ(arm->control_hz, 200);
+    EXPECT_EQ(arm->control.telemetry_hz, 50);
+    EXPECT_EQ(arm->control.control_hz, 200);
     const brace_joint_config_t c = to_joint_config(*arm);
     EXPECT_EQ(c.num_joints, 2);
     EXPECT_EQ(c.servo_id[1], 7);
@@ -111,20 +110,29 @@ TEST(ArmFile, ParsesJointsGripperAndControllerRates) {
 }
 
 TEST(ArmFile, MissingLimitIsNamedWithItsJoint) {
-    std::string error;
-    EXPECT_FALSE(parse_arm_yaml("joints:\n  - {id: 1, min: -1, max: 1, vmax: 1, amax: 1}\n", &error));
-    EXPECT_EQ(error, "joints[0].jmax is missing or not a number");
+    const auto arm = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1, max: 1, vmax: 1, amax: 1}\n", "arm.yaml");
+    EXPECT_FALSE(arm);
+    EXPECT_EQ(arm.error, "arm.yaml: joints[0].jmax is missing or not a number");
+}
+
+TEST(ArmFile, LimitsBeyondOneTurnOrFloatRangeAreRefused) {
+    // -1e300 passed every check and became -inf in joint_config_t (noticed while fuzzing)
+    const auto far = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1e300, max: 1, vmax: 1, amax: 1, jmax: 1}\n", "a");
+    EXPECT_FALSE(far);
+    EXPECT_EQ(far.error, "a: joints[0].min must be within -6.2832..6.2832 rad (one turn)");
+    const auto fast = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1, max: 1, vmax: 1e39, amax: 1, jmax: 1}\n", "a");
+    EXPECT_FALSE(fast);
+    EXPECT_EQ(fast.error, "a: joints[0].vmax must be a positive number up to 1e+06");
 }
 
 TEST(ArmFile, TheBundledArmModelConfiguresTheController) {
-    std::string error;
-    const auto arm = load_arm_file(std::string(BRACE_ROOT) + "/data/arm/pincher.yaml", &error);
-    ASSERT_TRUE(arm) << error;
+    const auto arm = brace::arm::load_arm_file(std::string(BRACE_ROOT) + "/data/arm/pincher.yaml");
+    ASSERT_TRUE(arm) << arm.error;
     ASSERT_EQ(arm->joints.size(), 5u);
     EXPECT_EQ(arm->joints[4].name, "gripper");
     EXPECT_EQ(arm->joints[1].id, 2);
-    EXPECT_DOUBLE_EQ(arm->joints[1].max_position, 1.80);
-    EXPECT_DOUBLE_EQ(arm->joints[1].max_velocity, 3.0);
+    EXPECT_DOUBLE_EQ(arm->joints[1].max, 1.80);
+    EXPECT_DOUBLE_EQ(arm->joints[1].vmax, 3.0);
     ASSERT_TRUE(arm->gripper);
     EXPECT_EQ(arm->gripper->joint, 4);
     const brace_joint_config_t c = to_joint_config(*arm);
@@ -134,19 +142,20 @@ TEST(ArmFile, TheBundledArmModelConfiguresTheController) {
 }
 
 TEST(ArmFile, DuplicateServoIdIsRefused) {
-    std::string error;
     const std::string j = "{id: 3, min: -1, max: 1, vmax: 1, amax: 1, jmax: 1}";
-    EXPECT_FALSE(parse_arm_yaml("joints:\n  - " + j + "\n  - " + j + "\n", &error));
-    EXPECT_NE(error.find("joints[1].id 3 is used twice"), std::string::npos) << error;
+    const auto arm = brace::arm::parse_arm_file("joints:\n  - " + j + "\n  - " + j + "\n", "a");
+    EXPECT_FALSE(arm);
+    EXPECT_NE(arm.error.find("joints[1].id 3 is used twice"), std::string::npos) << arm.error;
 }
 
 TEST(ArmFile, InvertedLimitsAndBadYamlAreRefused) {
-    std::string error;
-    EXPECT_FALSE(parse_arm_yaml("joints:\n  - {id: 1, min: 1, max: -1, vmax: 1, amax: 1, jmax: 1}\n", &error));
-    EXPECT_EQ(error, "joints[0].min must be below max");
-    EXPECT_FALSE(parse_arm_yaml("joints: [", &error));
-    EXPECT_EQ(error.rfind("not valid YAML", 0), 0u) << error;
-    EXPECT_FALSE(parse_arm_yaml("joints: []\n", &error));
+    const auto inverted = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: 1, max: -1, vmax: 1, amax: 1, jmax: 1}\n", "a");
+    EXPECT_FALSE(inverted);
+    EXPECT_EQ(inverted.error, "a: joints[0].min must be below max");
+    const auto yaml = brace::arm::parse_arm_file("joints: [", "a");
+    EXPECT_FALSE(yaml);
+    EXPECT_EQ(yaml.error.rfind("a: not valid YAML", 0), 0u) << yaml.error;
+    EXPECT_FALSE(brace::arm::parse_arm_file("joints: []\n", "a"));
 }
 
 // ---- plan checks ----------------------------------------------------------------------------------
@@ -438,13 +447,12 @@ TEST(FaultText, WatchdogStatesTheTimeoutAndEstopSaysHowToClear) {
 }
 
 TEST(Messages, ArmStateCarriesTelemetryNamesAndGripperOpening) {
-    std::string error;
-    auto arm = parse_arm_yaml(kArm, &error);
-    ASSERT_TRUE(arm);
+    auto arm = brace::arm::parse_arm_file(kArm, "arm.yaml");
+    ASSERT_TRUE(arm) << arm.error;
     brace_controller_status_t st = status(-1, 0, 0, 0.5f, 1.0f);
     st.velocity[1] = 0.25f;
     st.faults = BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP;
-    const auto names = joint_names_for(arm, 2);
+    const auto names = joint_names_for(arm.value, 2);
     const brace::arm_state_t a = make_arm_state(&st, names, arm->gripper, true, 7);
     EXPECT_EQ(a.joint_names, (std::vector<std::string>{"base", "grip"}));
     EXPECT_DOUBLE_EQ(a.position[0], 0.5);

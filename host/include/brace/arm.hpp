@@ -42,6 +42,36 @@ struct Gripper {
     double finger_width = 0.01;       // m
 };
 
+// The gripper's joint and how its angle maps to finger separation (the part braced needs).
+struct GripperMapping {
+    int joint = -1;                   // index into the file's joints
+    double closed_at = 0;             // rad: fingers touching
+    double opening_per_rad = 0;       // m/rad
+    double opening(double q) const { return (q - closed_at) * opening_per_rad; }
+};
+
+// The controller's side of the file (`control:` section), with its defaults.
+struct ControlConfig {
+    int control_hz = 200, telemetry_hz = 100, watchdog_ms = 200;
+    bool estop_torque_off = false;    // estop: hold (false) | torque_off
+    int return_delay = 0;             // AX-12 Return Delay Time register
+    int status_return_level = 1;
+};
+
+// What every reader of data/arm/*.yaml shares: the joints (1..8, distinct ids and names, every field
+// checked and named in errors), the gripper mapping and the control section. braced uploads it; the
+// planner's ArmModel adds the links and the 4-DOF structure on top (one parser for the one file).
+struct ArmFile {
+    std::string name;
+    std::vector<Joint> joints;
+    std::optional<GripperMapping> gripper;
+    ControlConfig control;
+};
+
+// Errors name the field: "joints[2].vmax is missing or not a number" (prefixed by `what: `).
+Expected<ArmFile> parse_arm_file(const std::string &yaml_text, const std::string &what);
+Expected<ArmFile> load_arm_file(const std::string &path);
+
 struct ArmModel {
     std::string name;
     double base_height = 0, upper_arm = 0, forearm = 0, hand = 0;  // m
@@ -51,7 +81,8 @@ struct ArmModel {
     const Joint &joint(int i) const { return joints[static_cast<std::size_t>(i)]; }
 };
 
-// Reads and validates the YAML (version 1; the five joints by name; positive lengths; min < max).
+// Reads and validates the YAML through parse_arm_file, then the planner's part: version 1, the five
+// joints by name, positive link lengths, the gripper's max_opening and finger_width.
 Expected<ArmModel> load_arm_model(const std::string &path);
 Expected<ArmModel> parse_arm_model(const std::string &yaml_text, const std::string &what);
 

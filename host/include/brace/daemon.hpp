@@ -17,48 +17,16 @@ extern "C" {
 #include "link_types.h"
 }
 
+#include "brace/arm.hpp"
 #include "brace/arm_state_t.hpp"
 #include "brace/plan_status_t.hpp"
 #include "brace/plan_t.hpp"
 
 namespace brace::daemon {
 
-// ---- the arm file (data/arm/*.yaml): the joints the controller is configured with -------------
+// ---- the arm file (data/arm/*.yaml, parsed by brace::arm): the controller's joint configuration
 
-struct JointSpec {
-    std::string name;
-    int id = 0;                   // AX-12 ID
-    int center = 512;             // raw position at 0 rad
-    int direction = 1;            // +1 or -1
-    double min_position = 0.0;    // rad
-    double max_position = 0.0;    // rad
-    double max_velocity = 0.0;    // rad/s
-    double max_acceleration = 0.0;  // rad/s^2
-    double max_jerk = 0.0;        // rad/s^3
-};
-
-struct GripperSpec {
-    int joint = -1;               // index into joints
-    double opening_at_zero = 0.0;  // m between the fingers at 0 rad
-    double opening_per_rad = 0.0;  // m per rad
-};
-
-struct ArmFile {
-    std::string name;
-    std::vector<JointSpec> joints;
-    std::optional<GripperSpec> gripper;
-    int control_hz = 200;
-    int telemetry_hz = 100;
-    int watchdog_ms = 200;
-    int estop_mode = 0;           // joint_config_t.ESTOP_HOLD / ESTOP_TORQUE_OFF
-    int return_delay = 0;         // AX-12 Return Delay Time register the controller sets
-    int status_return_level = 1;
-};
-
-// Parses the YAML text of an arm file; on failure returns nullopt and sets *error to one line
-// naming the field ("joints[2].max_velocity must be a positive number").
-std::optional<ArmFile> parse_arm_yaml(const std::string &text, std::string *error);
-std::optional<ArmFile> load_arm_file(const std::string &path, std::string *error);
+using arm::ArmFile;
 brace_joint_config_t to_joint_config(const ArmFile &arm);
 
 // ---- plan checks ------------------------------------------------------------------------------
@@ -202,7 +170,7 @@ brace::plan_status_t make_plan_status(int64_t plan_id, int8_t state, int segment
                                       float progress, const std::string &reason, int64_t utime);
 // Arm state from the last telemetry (nullptr: nothing known yet); joint names from the arm file or j0...
 brace::arm_state_t make_arm_state(const brace_controller_status_t *st, const std::vector<std::string> &names,
-                                  const std::optional<GripperSpec> &gripper, bool link_up, int64_t utime);
+                                  const std::optional<arm::GripperMapping> &gripper, bool link_up, int64_t utime);
 // Names for n joints: the arm file's, else j0, j1, ...
 std::vector<std::string> joint_names_for(const std::optional<ArmFile> &arm, int n);
 

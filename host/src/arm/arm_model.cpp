@@ -13,11 +13,14 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
     using E = Expected<ArmModel>;
     try {
         const YAML::Node y = YAML::Load(text);
-        if (!y["version"] || y["version"].as<int>() != kArmModelVersion) {
+        if (!y.IsMap() || !y["version"] || y["version"].as<int>() != kArmModelVersion) {
             return E::fail(what + ": version is not " + std::to_string(kArmModelVersion) + " (unknown arm model format)");
         }
+        const auto file = parse_arm_file(text, what);  // joints, gripper mapping, control: checked there
+        if (!file) return E::fail(file.error);
         ArmModel m;
-        m.name = y["name"] ? y["name"].as<std::string>() : "arm";
+        m.name = file->name.empty() ? "arm" : file->name;
+        m.joints = file->joints;
         const auto l = y["links"];
         if (!l) return E::fail(what + ": no links");
         m.base_height = l["base_height"].as<double>();
@@ -30,33 +33,15 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
             !positive(m.hand)) {
             return E::fail(what + ": link lengths must be positive finite numbers (metres)");
         }
-        for (const auto &j : y["joints"]) {
-            Joint J;
-            J.name = j["name"].as<std::string>();
-            J.id = j["id"].as<int>();
-            J.center = j["center"] ? j["center"].as<int>() : 512;
-            J.direction = j["direction"] ? j["direction"].as<int>() : 1;
-            J.min = j["min"].as<double>();
-            J.max = j["max"].as<double>();
-            J.vmax = j["vmax"].as<double>();
-            J.amax = j["amax"].as<double>();
-            J.jmax = j["jmax"].as<double>();
-            if (!(J.min < J.max) || !std::isfinite(J.min) || !std::isfinite(J.max) || !positive(J.vmax) ||
-                !positive(J.amax) || !positive(J.jmax) || (J.direction != 1 && J.direction != -1)) {
-                return E::fail(what + ": joint " + J.name + " has bad limits (finite min < max, positive finite vmax/amax/jmax, direction +-1)");
-            }
-            m.joints.push_back(J);
-        }
+        if (!file->gripper) return E::fail(what + ": no gripper");
         const auto g = y["gripper"];
-        if (!g) return E::fail(what + ": no gripper");
-        m.gripper.joint = g["joint"].as<std::string>();
-        m.gripper.closed_at = g["closed_at"].as<double>();
-        m.gripper.opening_per_rad = g["opening_per_rad"].as<double>();
+        m.gripper.joint = file->joints[static_cast<std::size_t>(file->gripper->joint)].name;
+        m.gripper.closed_at = file->gripper->closed_at;
+        m.gripper.opening_per_rad = file->gripper->opening_per_rad;
         m.gripper.max_opening = g["max_opening"].as<double>();
         m.gripper.finger_width = g["finger_width"].as<double>();
-        if (!std::isfinite(m.gripper.closed_at) || !positive(m.gripper.opening_per_rad) ||
-            !positive(m.gripper.max_opening) || !positive(m.gripper.finger_width)) {
-            return E::fail(what + ": gripper opening_per_rad, max_opening and finger_width must be positive (closed_at finite)");
+        if (!positive(m.gripper.opening_per_rad) || !positive(m.gripper.max_opening) || !positive(m.gripper.finger_width)) {
+            return E::fail(what + ": gripper opening_per_rad, max_opening and finger_width must be positive");
         }
         auto find = [&](const std::string &name, int *idx) {
             for (std::size_t i = 0; i < m.joints.size(); ++i) {

@@ -1,9 +1,9 @@
 # brace_daemon (the bridge's pieces, tested by test_daemon*.cpp) and braced (host/build/braced).
 find_package(yaml-cpp REQUIRED)
-add_library(brace_daemon STATIC arm_file.cpp plan_check.cpp plan_ledger.cpp plan_run.cpp fault_text.cpp
+add_library(brace_daemon STATIC arm_config.cpp plan_check.cpp plan_ledger.cpp plan_run.cpp fault_text.cpp
             messages.cpp connection.cpp bridge.cpp)
 target_include_directories(brace_daemon PUBLIC "${CMAKE_SOURCE_DIR}/include" "${PROTOCOL_GEN}/cpp" ${LCM_INCLUDE})
-target_link_libraries(brace_daemon PUBLIC brace_link brace_calib lcm yaml-cpp)
+target_link_libraries(brace_daemon PUBLIC brace_link brace_arm brace_calib lcm yaml-cpp)
 set(BRACE_MODULE_LIBS ${BRACE_MODULE_LIBS} brace_daemon PARENT_SCOPE)
 
 add_executable(braced main.cpp)

@@ -149,7 +149,7 @@ private:
         }
         if (opt_.arm) {
             servo_ids_.clear();
-            for (const JointSpec &j : opt_.arm->joints) {
+            for (const arm::Joint &j : opt_.arm->joints) {
                 servo_ids_.push_back(j.id);
             }
         }
@@ -349,9 +349,9 @@ private:
         l.num_joints = static_cast<int>(names_.size());
         if (opt_.arm) {
             l.joint_names = names_;
-            for (const JointSpec &j : opt_.arm->joints) {
-                l.min_position.push_back(j.min_position);
-                l.max_position.push_back(j.max_position);
+            for (const arm::Joint &j : opt_.arm->joints) {
+                l.min_position.push_back(j.min);
+                l.max_position.push_back(j.max);
             }
         }
         return l;

@@ -103,12 +103,12 @@ int main(int argc, char **argv) {
         opt.ledger_path = std::string(state) + "/plan_ledger";
     }
     if (!opt.arm_path.empty()) {
-        std::string error;
-        opt.arm = brace::daemon::load_arm_file(opt.arm_path, &error);
-        if (!opt.arm) {
-            std::fprintf(stderr, "brace: error: bad arm file (%s); fix it or leave out --arm\n", error.c_str());
+        const auto arm = brace::arm::load_arm_file(opt.arm_path);
+        if (!arm) {
+            std::fprintf(stderr, "brace: error: bad arm file (%s); fix it or leave out --arm\n", arm.error.c_str());
             return 1;
         }
+        opt.arm = *arm;
     }
     struct sigaction sa {};
     sa.sa_handler = on_signal;

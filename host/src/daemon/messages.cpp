@@ -25,7 +25,7 @@ std::vector<std::string> joint_names_for(const std::optional<ArmFile> &arm, int 
 }
 
 brace::arm_state_t make_arm_state(const brace_controller_status_t *st, const std::vector<std::string> &names,
-                                  const std::optional<GripperSpec> &gripper, bool link_up, int64_t utime) {
+                                  const std::optional<arm::GripperMapping> &gripper, bool link_up, int64_t utime) {
     brace::arm_state_t a;
     a.utime = utime;
     a.num_joints = static_cast<int32_t>(names.size());
@@ -48,7 +48,7 @@ brace::arm_state_t make_arm_state(const brace_controller_status_t *st, const std
         a.goal[j] = st->goal[j];
     }
     if (gripper && gripper->joint >= 0 && gripper->joint < st->num_joints) {
-        a.gripper_opening = gripper->opening_at_zero + gripper->opening_per_rad * st->position[gripper->joint];
+        a.gripper_opening = gripper->opening(st->position[gripper->joint]);
     }
     return a;
 }

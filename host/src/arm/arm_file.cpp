@@ -1,17 +1,19 @@
-// The arm file (data/arm/*.yaml): joints with IDs, zero offsets, directions and limits, an optional
-// gripper mapping and control rates, in data/arm/*.yaml's keys. Keys this daemon does not use
-// (links, kinematics) are ignored; the planner reads the same file with brace::arm.
+// The arm file (data/arm/*.yaml), the part every reader shares: joints with IDs, zero offsets,
+// directions and limits, the gripper mapping and the control section, each field checked and named
+// in errors. braced uploads it to the controller; parse_arm_model (arm_model.cpp) adds the links.
 #include <yaml-cpp/yaml.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
 
-#include "brace/daemon.hpp"
+#include "brace/arm.hpp"
+#include "brace/joint_config_t.hpp"
 
-namespace brace::daemon {
+namespace brace::arm {
 namespace {
 
 struct FieldError {
@@ -33,10 +35,23 @@ double number(const YAML::Node &node, const std::string &where) {
     }
 }
 
+// Limits above this are typos, and would overflow the float of joint_config_t (1e39 -> inf).
+constexpr double kMaxRate = 1e6;
+// A joint's range: one turn either way (the AX-12 itself spans 300 degrees).
+constexpr double kOneTurn = 6.2832;
+
 double positive(const YAML::Node &node, const std::string &where) {
     const double v = number(node, where);
-    if (v <= 0.0) {
-        throw FieldError{where + " must be a positive number"};
+    if (v <= 0.0 || v > kMaxRate) {
+        throw FieldError{where + " must be a positive number up to 1e+06"};
+    }
+    return v;
+}
+
+double angle(const YAML::Node &node, const std::string &where) {
+    const double v = number(node, where);
+    if (v < -kOneTurn || v > kOneTurn) {
+        throw FieldError{where + " must be within -6.2832..6.2832 rad (one turn)"};
     }
     return v;
 }
@@ -53,12 +68,12 @@ int optional_integer(const YAML::Node &parent, const char *key, const std::strin
     return parent[key] ? integer(parent[key], where + "." + key, lo, hi) : fallback;
 }
 
-JointSpec parse_joint(const YAML::Node &j, size_t i) {
+Joint parse_joint(const YAML::Node &j, size_t i) {
     const std::string at = "joints[" + std::to_string(i) + "]";
     if (!j.IsMap()) {
         throw FieldError{at + " must be a mapping"};
     }
-    JointSpec s;
+    Joint s;
     s.name = j["name"] ? j["name"].as<std::string>() : "j" + std::to_string(i);
     s.id = integer(j["id"], at + ".id", 0, 253);
     s.center = optional_integer(j, "center", at, 0, 1023, 512);
@@ -66,19 +81,19 @@ JointSpec parse_joint(const YAML::Node &j, size_t i) {
     if (s.direction == 0) {
         throw FieldError{at + ".direction must be 1 or -1"};
     }
-    s.min_position = number(j["min"], at + ".min");
-    s.max_position = number(j["max"], at + ".max");
-    if (s.min_position >= s.max_position) {
+    s.min = angle(j["min"], at + ".min");
+    s.max = angle(j["max"], at + ".max");
+    if (s.min >= s.max) {
         throw FieldError{at + ".min must be below max"};
     }
-    s.max_velocity = positive(j["vmax"], at + ".vmax");
-    s.max_acceleration = positive(j["amax"], at + ".amax");
-    s.max_jerk = positive(j["jmax"], at + ".jmax");
+    s.vmax = positive(j["vmax"], at + ".vmax");
+    s.amax = positive(j["amax"], at + ".amax");
+    s.jmax = positive(j["jmax"], at + ".jmax");
     return s;
 }
 
-GripperSpec parse_gripper(const YAML::Node &g, const std::vector<JointSpec> &joints) {
-    GripperSpec s;
+GripperMapping parse_gripper(const YAML::Node &g, const std::vector<Joint> &joints) {
+    GripperMapping s;
     const YAML::Node joint = g["joint"];
     if (!joint) {
         throw FieldError{"gripper.joint is missing (a joint name or index)"};
@@ -93,8 +108,7 @@ GripperSpec parse_gripper(const YAML::Node &g, const std::vector<JointSpec> &joi
     }
     // opening = (angle - closed_at) x opening_per_rad, as data/arm/*.yaml defines it
     s.opening_per_rad = number(g["opening_per_rad"], "gripper.opening_per_rad");
-    const double closed_at = g["closed_at"] ? number(g["closed_at"], "gripper.closed_at") : 0.0;
-    s.opening_at_zero = -closed_at * s.opening_per_rad;
+    s.closed_at = g["closed_at"] ? number(g["closed_at"], "gripper.closed_at") : 0.0;
     return s;
 }
 
@@ -105,13 +119,14 @@ ArmFile parse(const YAML::Node &root) {
     ArmFile arm;
     arm.name = root["name"] ? root["name"].as<std::string>() : "";
     const YAML::Node joints = root["joints"];
-    if (!joints || !joints.IsSequence() || joints.size() < 1 || joints.size() > BRACE_JOINT_CONFIG_T_MAX_JOINTS) {
-        throw FieldError{"joints must be a list of 1.." + std::to_string(BRACE_JOINT_CONFIG_T_MAX_JOINTS) + " joints"};
+    const std::size_t max_joints = static_cast<std::size_t>(brace::joint_config_t::MAX_JOINTS);
+    if (!joints || !joints.IsSequence() || joints.size() < 1 || joints.size() > max_joints) {
+        throw FieldError{"joints must be a list of 1.." + std::to_string(max_joints) + " joints"};
     }
     std::set<int> ids;
     std::set<std::string> names;
     for (size_t i = 0; i < joints.size(); i++) {
-        JointSpec s = parse_joint(joints[i], i);
+        Joint s = parse_joint(joints[i], i);
         if (!ids.insert(s.id).second) {
             throw FieldError{"joints[" + std::to_string(i) + "].id " + std::to_string(s.id) + " is used twice"};
         }
@@ -124,17 +139,18 @@ ArmFile parse(const YAML::Node &root) {
         arm.gripper = parse_gripper(root["gripper"], arm.joints);
     }
     if (const YAML::Node c = root["control"]) {
-        arm.control_hz = optional_integer(c, "control_hz", "control", 10, 1000, arm.control_hz);
-        arm.telemetry_hz = optional_integer(c, "telemetry_hz", "control", 1, arm.control_hz, arm.telemetry_hz);
-        arm.watchdog_ms = optional_integer(c, "watchdog_ms", "control", 0, 10000, arm.watchdog_ms);
-        arm.return_delay = optional_integer(c, "return_delay", "control", 0, 254, arm.return_delay);
-        arm.status_return_level = optional_integer(c, "status_return_level", "control", 1, 2, arm.status_return_level);
+        ControlConfig &k = arm.control;
+        k.control_hz = optional_integer(c, "control_hz", "control", 10, 1000, k.control_hz);
+        k.telemetry_hz = optional_integer(c, "telemetry_hz", "control", 1, k.control_hz, k.telemetry_hz);
+        k.watchdog_ms = optional_integer(c, "watchdog_ms", "control", 0, 10000, k.watchdog_ms);
+        k.return_delay = optional_integer(c, "return_delay", "control", 0, 254, k.return_delay);
+        k.status_return_level = optional_integer(c, "status_return_level", "control", 1, 2, k.status_return_level);
         if (c["estop"]) {
             const std::string mode = c["estop"].as<std::string>();
             if (mode != "hold" && mode != "torque_off") {
                 throw FieldError{"control.estop must be hold or torque_off"};
             }
-            arm.estop_mode = mode == "hold" ? BRACE_JOINT_CONFIG_T_ESTOP_HOLD : BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF;
+            k.estop_torque_off = mode == "torque_off";
         }
     }
     return arm;
@@ -142,54 +158,22 @@ ArmFile parse(const YAML::Node &root) {
 
 }  // namespace
 
-std::optional<ArmFile> parse_arm_yaml(const std::string &text, std::string *error) {
+Expected<ArmFile> parse_arm_file(const std::string &text, const std::string &what) {
     try {
-        return parse(YAML::Load(text));
+        return Expected<ArmFile>::ok(parse(YAML::Load(text)));
     } catch (const FieldError &e) {
-        *error = e.what;
+        return Expected<ArmFile>::fail(what + ": " + e.what);
     } catch (const YAML::Exception &e) {
-        *error = "not valid YAML: " + std::string(e.what());
+        return Expected<ArmFile>::fail(what + ": not valid YAML: " + std::string(e.what()));
     }
-    return std::nullopt;
 }
 
-std::optional<ArmFile> load_arm_file(const std::string &path, std::string *error) {
+Expected<ArmFile> load_arm_file(const std::string &path) {
     std::ifstream in(path);
-    if (!in) {
-        *error = "cannot read " + path + " (" + std::strerror(errno) + ")";
-        return std::nullopt;
-    }
+    if (!in) return Expected<ArmFile>::fail("cannot read " + path + " (" + std::strerror(errno) + ")");
     std::stringstream text;
     text << in.rdbuf();
-    auto arm = parse_arm_yaml(text.str(), error);
-    if (!arm) {
-        *error = path + ": " + *error;
-    }
-    return arm;
+    return parse_arm_file(text.str(), path);
 }
 
-brace_joint_config_t to_joint_config(const ArmFile &arm) {
-    brace_joint_config_t c;
-    std::memset(&c, 0, sizeof(c));
-    c.num_joints = static_cast<int8_t>(arm.joints.size());
-    for (size_t i = 0; i < arm.joints.size(); i++) {
-        const JointSpec &j = arm.joints[i];
-        c.servo_id[i] = static_cast<uint8_t>(j.id);
-        c.center[i] = static_cast<int16_t>(j.center);
-        c.direction[i] = static_cast<int8_t>(j.direction);
-        c.min_position[i] = static_cast<float>(j.min_position);
-        c.max_position[i] = static_cast<float>(j.max_position);
-        c.max_velocity[i] = static_cast<float>(j.max_velocity);
-        c.max_acceleration[i] = static_cast<float>(j.max_acceleration);
-        c.max_jerk[i] = static_cast<float>(j.max_jerk);
-    }
-    c.control_hz = static_cast<int16_t>(arm.control_hz);
-    c.telemetry_hz = static_cast<int16_t>(arm.telemetry_hz);
-    c.watchdog_ms = static_cast<int16_t>(arm.watchdog_ms);
-    c.estop_mode = static_cast<int8_t>(arm.estop_mode);
-    c.return_delay = static_cast<uint8_t>(arm.return_delay);
-    c.status_return_level = static_cast<uint8_t>(arm.status_return_level);
-    return c;
-}
-
-}  // namespace brace::daemon
+}  // namespace brace::arm
