@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -16,7 +17,9 @@ using Eigen::Vector2d;
 namespace {
 std::string root() { return BRACE_ROOT; }
 const learn::Model &model() {
-    static auto m = learn::Model::load(root() + "/data/grasps/bundled.model");
+    // BRACE_GRASP_MODEL: another model (e.g. a candidate before it replaces the bundled one).
+    static auto m = learn::Model::load(std::getenv("BRACE_GRASP_MODEL") ? std::string(std::getenv("BRACE_GRASP_MODEL"))
+                                                                        : std::string(BRACE_ROOT) + "/data/grasps/bundled.model");
     EXPECT_TRUE(m) << m.error;
     return *m;
 }
@@ -28,7 +31,7 @@ planner::Problem problem(const assembly::Scene &s, bool exhaustive) {
     planner::Problem pb;
     pb.scene = &s;
     pb.arm = &pincher();
-    pb.scorer = {&model(), grasp::FeatureSet::Base};
+    pb.scorer = {&model(), *grasp::parse_feature_set(model().feature_set())};
     pb.options.search.exhaustive = exhaustive;
     pb.placement = planner::auto_placement(s, pincher(), pb.options.motion);
     return pb;

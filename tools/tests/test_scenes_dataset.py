@@ -54,12 +54,14 @@ def test_bundled_labels_keep_only_clear_cases_outside_the_margin():
         assert r["epsilon"] >= o["keep_good_min"] if r["label"] == 1 else r["epsilon"] <= o["keep_bad_max"]
 
 
-def test_extended_file_has_the_base_features_and_five_more_on_the_same_lines():
+def test_extended_file_has_the_base_features_and_six_more_on_the_same_lines():
     y, x = read_dataset(GRASPS)
     ye, xe = read_dataset(GRASPS.with_name("bundled_extended.svm"))
-    assert xe.shape == (len(y), 14)
+    assert xe.shape == (len(y), 15)
     assert (ye == y).all() and np.array_equal(xe[:, :9], x)
     assert (xe[:, 12] >= 0).all() and (xe[:, 12] <= 1).all() and (xe[:, 13] > 0).all()
+    # f15, the contour's epsilon, is an L1 epsilon: at least 0, below the unit wrench norm.
+    assert (xe[:, 14] >= 0).all() and (xe[:, 14] < 1).all()
 
 
 def test_bundled_set_has_scenes_backgrounds_and_demo():

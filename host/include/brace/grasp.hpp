@@ -7,9 +7,17 @@
 //   f1..f3 = n1.n2, n2.n3, n3.n1
 //   f4..f6 = (p_i - p_j).n_i / |p_i - p_j|   for (i,j) = (1,2), (2,3), (3,1)
 //   f7..f9 = (c - p_i).n_i / |c - p_i|       for i = 1, 2, 3
-// Extended (indices 10..14): with s_i the smoothed normals, f10 = s1.s2, f11 = (p1-p2).s1/|p1-p2|,
+// Extended (indices 10..15): with s_i the smoothed normals, f10 = s1.s2, f11 = (p1-p2).s1/|p1-p2|,
 // f12 = (p2-p1).s2/|p1-p2|, f13 = max(spread_1, spread_2) (1 - |mean of the unit normals within
-// +-finger_width/2 of the contact|, 0 on a flat side), f14 = |p1 - p2| / max_opening.
+// +-finger_width/2 of the contact|, 0 on a flat side), f14 = |p1 - p2| / max_opening, and
+// f15 = the force-closure quality of the three contacts as the contour shows them: the Ferrari-Canny
+// epsilon in the L1 grasp wrench space (grasp_epsilon) of forces -n1 at p1, -n2 at p2 (fingers pushing
+// into A), +n3 at p3 (B pushing along its outward normal), friction mu = kFeatureMu, torque about c
+// divided by rho = the largest |p - c| over A's contour (torque_scale). This is the labels' oracle
+// (data/README.md) applied to the observed contour instead of the true outline; the 9 cosines cannot
+// tell a grasp from its per-contact mirror images, f15 can.
+// f1..f14 depend on the fingers only except f2, f3, f5, f6, f9; f15 depends on the third contact too
+// (feature_uses_third: the pruned search's per-pair caching relies on it).
 #pragma once
 
 #include <Eigen/Core>
@@ -47,7 +55,8 @@ void add_smoothed(Contour &c, double finger_width);
 
 enum class FeatureSet { Base, Extended };
 inline constexpr int kBaseFeatures = 9;
-inline constexpr int kExtendedFeatures = 14;
+inline constexpr int kExtendedFeatures = 15;
+inline constexpr double kFeatureMu = 0.5;   // friction of f15 (the labels' oracle, data/README.md)
 int feature_dim(FeatureSet f);
 std::optional<FeatureSet> parse_feature_set(const std::string &s);  // "base" | "extended"
 const char *feature_set_name(FeatureSet f);
@@ -55,9 +64,20 @@ const char *feature_set_name(FeatureSet f);
 // The 9 features of contacts p (3), outward normals n (3) and A's centroid c.
 std::array<double, 9> base_features(const std::array<Eigen::Vector2d, 3> &p,
                                     const std::array<Eigen::Vector2d, 3> &n, const Eigen::Vector2d &c);
+// True when feature d (0-based) changes with the third contact (else it is a function of the fingers).
+bool feature_uses_third(int d);
+// The largest distance from c.centroid to a point of c (f15's torque scale rho).
+double torque_scale(const Contour &c);
+// Ferrari-Canny epsilon in the L1 grasp wrench space: the two friction-cone edges (half-angle
+// atan(mu)) of unit forces `force` at `p` give six wrenches (fx, fy, tau / rho), tau about `centre`;
+// epsilon is the distance from the origin to the nearest facet of their convex hull when the origin is
+// strictly inside it (> 1e-12), else 0 (a flat hull included). rho > 0, in the units of p.
+double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &force,
+                     double mu, const Eigen::Vector2d &centre, double rho);
 // Features of fingers at a[i], a[j] and the third contact at b[k]; `out` has feature_dim(f) slots.
+// rho: torque_scale(a), computed here when 0 (pass it when calling in a loop).
 void grasp_features(const Contour &a, int i, int j, const Contour &b, int k, FeatureSet f,
-                    double max_opening, double *out);
+                    double max_opening, double *out, double rho = 0);
 
 struct FingerLimits {
     double max_opening = 0.030;   // m, from the arm model's gripper
@@ -83,9 +103,15 @@ struct SearchStats {
 
 struct SearchOptions {
     bool exhaustive = false;
-    double antipodal_deg = 60;     // pruned: fingers' normals within this of anti-parallel
-    double coarse_spacing = 0.003; // pruned: coarse pass stride in metres of contour
-    int coarse_keep = 16;          // pruned: best distinct coarse candidates refined at full resolution
+    double antipodal_deg = 180;    // pruned: fingers' normals within this of anti-parallel (180: no such
+                                   // filter; with f15 the best grasps need not be antipodal, the third
+                                   // contact closes them)
+    double coarse_spacing = 0.003; // pruned: coarse pass finger points every this much contour (m)
+    double coarse_turn_deg = 15;   // pruned: ... or every this much turn of the normal (tips, corners)
+    double coarse_third_spacing = 0.002; // pruned: coarse pass third contacts every this much (m) or turn
+    int coarse_keep = 32;          // pruned: best distinct coarse candidates refined at full resolution
+    int seed_radius = 1;           // pruned: their finger pairs differ by more than this many strides
+    int joint_radius = 2;          // pruned: joint (i, j, k) moves of up to this many contour points
     int top = 8;                   // distinct grasps returned, best first
 };
 
@@ -108,9 +134,10 @@ struct Scorer {
 bool pair_feasible(const SearchProblem &pb, int i, int j);
 
 // The `top` best distinct feasible grasps by score (exhaustive: every feasible triple is scored;
-// pruned: antipodal pre-filter, coarse pass, then from each of the best coarse candidates a block
-// coordinate ascent at full resolution: best third contact over all allowed k, best finger pair in
-// the +-coarse-stride window, until neither moves; triples cached). The pruned best is checked
+// pruned: a coarse pass over finger points and third contacts sampled by arc length and normal turn,
+// then from each of the best coarse candidates a block coordinate ascent at full resolution: best
+// third contact over all allowed k, best finger pair in the +-coarse-stride window, best joint move
+// of (i, j, k) within +-joint_radius, until none moves; triples cached). The pruned best is checked
 // against the exhaustive one by tests, not guaranteed. Deterministic: ties go to the lower (i, j, k).
 std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const SearchOptions &opt,
                           SearchStats *stats = nullptr);

@@ -1,6 +1,8 @@
-// brace grasp train|cv: the grasp SVM. `train DATA -o MODEL` grid-searches C and gamma by
+// brace grasp train|cv|features: the grasp SVM. `train DATA -o MODEL` grid-searches C and gamma by
 // cross-validation and saves the model with its scaling; `cv DATA --folds K` reports accuracy,
-// precision and recall as mean +- std over the folds (at given or grid-searched C, gamma).
+// precision and recall as mean +- std over the folds (at given or grid-searched C, gamma);
+// `features CONTOURS.json` prints the host's features of given contacts (the dataset generator's
+// test compares them with its own).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -18,15 +20,20 @@ namespace {
 const char *kHelp =
     "usage: brace grasp train DATA -o MODEL [--folds K] [--seed N] [--features base|extended]\n"
     "       brace grasp cv DATA [--folds K] [--seed N] [-c C -g GAMMA] [--features base|extended]\n"
+    "       brace grasp features CONTOURS.json\n"
     "       both take [--groups RECORDS.json]: folds by scene (records[].scene of the dataset's companion\n"
     "       JSON, one record per DATA line), so no scene's grasps are in train and test at once\n\n"
-    "DATA is a libsvm text file (+1/-1 labels, the 9 grasp features, or 14 with --features extended).\n"
+    "DATA is a libsvm text file (+1/-1 labels, the 9 grasp features, or 15 with --features extended).\n"
     "train: grid search over log2 C in -5..15 and log2 gamma in -15..3 (step 2, as libsvm's grid.py) by\n"
     "       stratified K-fold cross-validation (default 10), then trains on all of DATA and writes MODEL\n"
     "       (libsvm), MODEL.range (svm-scale -r format) and MODEL.json (version, features, C, gamma, cv).\n"
     "cv:    K-fold cross-validation; prints accuracy, precision, recall as mean +- std over folds.\n"
     "       Without -c/-g the best C, gamma of the grid search are used (and printed).\n"
-    "A progress bar of the grid search goes to stderr.\n";
+    "A progress bar of the grid search goes to stderr.\n"
+    "features: CONTOURS.json is {a: {points_mm, normals, centroid_mm}, b: {...}, triples: [[i, j, k], ...],\n"
+    "       finger_width_mm, max_opening_mm}: fingers at a's points i, j, the third contact at b's point k\n"
+    "       (0-based); smoothed normals and spread are computed here. Prints {features: \"extended\",\n"
+    "       rows: [[f1..f15], ...]} on stdout.\n";
 
 struct Args {
     std::string sub, data, out;
@@ -85,16 +92,56 @@ Args parse(const std::vector<std::string> &a) {
         else if (!s.empty() && s[0] == '-') throw UsageError("unknown option " + s);
         else pos.push_back(s);
     }
-    if (pos.empty()) throw UsageError("missing subcommand (train or cv)");
+    if (pos.empty()) throw UsageError("missing subcommand (train, cv or features)");
     r.sub = pos[0];
-    if (r.sub != "train" && r.sub != "cv") throw UsageError("unknown subcommand '" + r.sub + "' (train or cv)");
-    if (pos.size() != 2) throw UsageError("expected one DATA file");
+    if (r.sub != "train" && r.sub != "cv" && r.sub != "features") {
+        throw UsageError("unknown subcommand '" + r.sub + "' (train, cv or features)");
+    }
+    if (pos.size() != 2) throw UsageError(r.sub == "features" ? "expected one CONTOURS.json file" : "expected one DATA file");
     r.data = pos[1];
     if (r.folds < 2) throw UsageError("--folds must be at least 2");
     if (r.sub == "train" && r.out.empty()) throw UsageError("train needs -o MODEL");
     if (r.c.has_value() != r.g.has_value()) throw UsageError("give both -c and -g, or neither");
     if (!grasp::parse_feature_set(r.features)) throw UsageError("--features is base or extended");
     return r;
+}
+
+// A contour of CONTOURS.json (table mm -> m), with the host's smoothed normals and spread.
+grasp::Contour contour_of(const nlohmann::json &j, double finger_width) {
+    grasp::Contour c;
+    for (const auto &p : j.at("points_mm")) c.points.emplace_back(p.at(0).get<double>() / 1000, p.at(1).get<double>() / 1000);
+    for (const auto &n : j.at("normals")) c.normals.emplace_back(n.at(0).get<double>(), n.at(1).get<double>());
+    const auto &m = j.at("centroid_mm");
+    c.centroid = {m.at(0).get<double>() / 1000, m.at(1).get<double>() / 1000};
+    if (c.points.size() < 3 || c.points.size() != c.normals.size()) {
+        throw std::runtime_error("a contour needs >= 3 points and one normal per point");
+    }
+    grasp::add_smoothed(c, finger_width);
+    return c;
+}
+
+int print_features(const std::string &path) {
+    std::ifstream f(path);
+    if (!f) throw std::runtime_error("cannot read " + path + "; check the path");
+    nlohmann::json in, rows = nlohmann::json::array();
+    try {
+        in = nlohmann::json::parse(f);
+        const double fw = in.at("finger_width_mm").get<double>() / 1000, mo = in.at("max_opening_mm").get<double>() / 1000;
+        const grasp::Contour a = contour_of(in.at("a"), fw), b = contour_of(in.at("b"), fw);
+        const double rho = grasp::torque_scale(a);
+        for (const auto &t : in.at("triples")) {
+            const int i = t.at(0).get<int>(), j = t.at(1).get<int>(), k = t.at(2).get<int>();
+            const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
+            if (i < 0 || j < 0 || k < 0 || i >= na || j >= na || k >= nb) throw std::runtime_error("a triple's index is out of range");
+            std::vector<double> row(static_cast<std::size_t>(grasp::kExtendedFeatures));
+            grasp::grasp_features(a, i, j, b, k, grasp::FeatureSet::Extended, mo, row.data(), rho);
+            rows.push_back(row);
+        }
+    } catch (const nlohmann::json::exception &e) {
+        throw std::runtime_error(path + " is not a CONTOURS.json (" + std::string(e.what()) + "); see brace grasp --help");
+    }
+    std::printf("%s\n", nlohmann::json({{"features", "extended"}, {"rows", rows}}).dump().c_str());
+    return 0;
 }
 
 void progress_bar(int done, int total, const learn::GridPoint &best) {
@@ -129,6 +176,7 @@ int run(const std::vector<std::string> &argv) {
         }
     }
     const Args a = parse(argv);
+    if (a.sub == "features") return print_features(a.data);
     auto data = learn::read_libsvm(a.data);
     if (!data) throw std::runtime_error(data.error + "; check the path and the libsvm format");
     const auto fs = *grasp::parse_feature_set(a.features);

@@ -1,5 +1,5 @@
 // The grasp search: exhaustive O(n_A^2 n_B) scoring of every feasible triple, and the pruned search
-// (antipodal pre-filter, coarse pass, block coordinate ascent at full resolution; see brace/grasp.hpp).
+// (optional antipodal pre-filter, coarse pass, block coordinate ascent at full resolution; see brace/grasp.hpp).
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -128,11 +128,11 @@ void add_squared5(const float *const *s, const float *x, const float *base, floa
 
 // Scaled-feature RBF scoring (support vectors in float, one array per feature, so the loop over
 // support vectors vectorises). The squared distances over the features of the finger pair alone
-// (f1, f4, f7, f8 and the extended ones) are summed once per pair (set_pair); score_k adds the
-// features that depend on the third contact (f2, f3, f5, f6, f9) for one k.
+// (feature_uses_third false: f1, f4, f7, f8, f10..f14) are summed once per pair (set_pair); score_k
+// adds the features that depend on the third contact (f2, f3, f5, f6, f9 and f15) for one k.
 class FastScorer {
 public:
-    FastScorer(const Scorer &sc, double max_opening) : fs_(sc.features), max_opening_(max_opening) {
+    FastScorer(const Scorer &sc, double max_opening, double rho) : fs_(sc.features), max_opening_(max_opening), rho_a_(rho) {
         const auto &rbf = sc.model->rbf();
         dim_ = feature_dim(fs_);
         const auto &s = sc.model->scaling();
@@ -146,7 +146,7 @@ public:
         }
         gamma_ = static_cast<float>(rbf.gamma);
         rho_ = rbf.rho;
-        for (int d = 0; d < dim_; ++d) (depends_on_k(d) ? k_dims_ : pair_dims_).push_back(d);
+        for (int d = 0; d < dim_; ++d) (feature_uses_third(d) ? k_dims_ : pair_dims_).push_back(d);
         sv_.assign(static_cast<std::size_t>(dim_), {});
         for (std::size_t v = 0; v < rbf.sv.size(); ++v) {
             coef_.push_back(static_cast<float>(rbf.coef[v]));
@@ -162,27 +162,29 @@ public:
         t_.resize(coef_.size());
         bits_.resize(coef_.size());
     }
-    // The features f2, f3, f5, f6, f9 (0-based 1, 2, 4, 5, 8) involve the third contact.
-    static bool depends_on_k(int d) { return d == 1 || d == 2 || d == 4 || d == 5 || d == 8; }
-
     // Fixes the fingers (i, j) for the following score_k calls.
     void set_pair(const Contour &a, int i, int j, const Contour &b) {
         if (i == pair_i_ && j == pair_j_) return;
         pair_i_ = i;
         pair_j_ = j;
-        grasp_features(a, i, j, b, 0, fs_, max_opening_, raw_.data());
+        grasp_features(a, i, j, b, 0, fs_, max_opening_, raw_.data(), rho_a_);
         accumulate(pair_dims_, qpair_.data(), nullptr);
     }
     // The SVM decision value of fingers (set_pair) and the third contact at b[k].
     double score_k(const Contour &a, int i, int j, const Contour &b, int k) {
-        grasp_features(a, i, j, b, k, fs_, max_opening_, raw_.data());
-        if (k_sv_.size() == 5) {
+        grasp_features(a, i, j, b, k, fs_, max_opening_, raw_.data(), rho_a_);
+        if (k_sv_.size() >= 5) {
+            // The first five third-contact features in one pass, the rest (f15) one at a time.
             float x[5];
             for (std::size_t q = 0; q < 5; ++q) {
                 const auto u = static_cast<std::size_t>(k_dims_[q]);
                 x[q] = static_cast<float>(a_[u] * raw_[u] + b_[u]);
             }
             add_squared5(k_sv_.data(), x, qpair_.data(), q_.data(), coef_.size());
+            for (std::size_t q = 5; q < k_dims_.size(); ++q) {
+                const auto u = static_cast<std::size_t>(k_dims_[q]);
+                add_squared(sv_[u].data(), static_cast<float>(a_[u] * raw_[u] + b_[u]), q_.data(), q_.data(), coef_.size());
+            }
         } else {
             accumulate(k_dims_, q_.data(), qpair_.data());
         }
@@ -208,6 +210,7 @@ private:
 
     FeatureSet fs_;
     double max_opening_;
+    double rho_a_;  // torque_scale of the fingers' contour (f15)
     int dim_ = 0;
     float gamma_ = 0;
     double rho_ = 0;
@@ -230,6 +233,27 @@ int stride_for(const Contour &c, double spacing) {
     for (std::size_t i = 0; i < c.size(); ++i) len += (c.points[(i + 1) % c.size()] - c.points[i]).norm();
     const double ds = c.size() ? len / static_cast<double>(c.size()) : 1.0;
     return std::max(1, static_cast<int>(std::lround(spacing / std::max(ds, 1e-12))));
+}
+
+// The coarse pass's points among `idx` (indices of c, increasing): the first, then the next one when
+// `spacing` of arc has passed or the normal has turned by `turn` rad since the last one taken, or
+// after a gap in idx (denser around tips and corners, where the features change fast).
+std::vector<int> coarse_points(const Contour &c, const std::vector<int> &idx, double spacing, double turn) {
+    std::vector<int> out;
+    double arc = 0, ang = 0;
+    for (std::size_t q = 0; q < idx.size(); ++q) {
+        const auto i = static_cast<std::size_t>(idx[q]);
+        if (q > 0) {
+            const auto h = static_cast<std::size_t>(idx[q - 1]);
+            arc += (c.points[i] - c.points[h]).norm();
+            ang += std::acos(std::clamp(c.normals[i].dot(c.normals[h]), -1.0, 1.0));
+        }
+        if (q == 0 || arc >= spacing - 1e-12 || ang >= turn || idx[q] != idx[q - 1] + 1) {
+            out.push_back(idx[q]);
+            arc = ang = 0;
+        }
+    }
+    return out;
 }
 
 // Non-maximum suppression: keep candidates (best first) that differ from every kept one by more
@@ -278,7 +302,7 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         if (stats) *stats = st;
         return out;
     }
-    FastScorer fs(sc, pb.limits.max_opening);
+    FastScorer fs(sc, pb.limits.max_opening, torque_scale(a));
     const int sa = stride_for(a, opt.coarse_spacing), sb = stride_for(b, opt.coarse_spacing);
     std::vector<Cand> best;
     if (opt.exhaustive) {
@@ -300,23 +324,29 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         auto ok = [&](int i, int j) {
             return pair_feasible(pb, i, j) && a.normals[static_cast<std::size_t>(i)].dot(a.normals[static_cast<std::size_t>(j)]) <= anti;
         };
-        // Coarse pass: every sa-th finger point, every sb-th allowed third contact.
-        const int nk = static_cast<int>(ks.size());
+        // Coarse pass: finger points every coarse_spacing of arc or coarse_turn_deg of normal turn, the
+        // allowed third contacts every coarse_third_spacing or that turn (f15, the contact epsilon,
+        // changes fast where the normals do: a uniform stride skipped the best basin at corners).
         TopHeap heap(4096);
-        for (int i = 0; i < na; i += sa) {
-            for (int j = 0; j < na; j += sa) {
-                st.enumerated += static_cast<std::uint64_t>((nk + sb - 1) / sb);
+        const double turn = opt.coarse_turn_deg * M_PI / 180.0;
+        std::vector<int> all_a(static_cast<std::size_t>(na));
+        for (int i = 0; i < na; ++i) all_a[static_cast<std::size_t>(i)] = i;
+        const auto cpts = coarse_points(a, all_a, opt.coarse_spacing, turn);
+        const auto cks = coarse_points(b, ks, opt.coarse_third_spacing, turn);
+        for (int i : cpts) {
+            for (int j : cpts) {
+                st.enumerated += static_cast<std::uint64_t>(cks.size());
                 if (!ok(i, j)) continue;
                 fs.set_pair(a, i, j, b);
-                for (int q = 0; q < nk; q += sb) {
+                for (int k : cks) {
                     ++st.scored;
-                    heap.push({fs.score_k(a, i, j, b, ks[static_cast<std::size_t>(q)]), i, j, ks[static_cast<std::size_t>(q)]});
+                    heap.push({fs.score_k(a, i, j, b, k), i, j, k});
                 }
             }
         }
-        // Starting points in distinct basins: finger pairs more than two strides apart (the third
-        // contact does not count, the refinement optimises it over every allowed k).
-        const auto coarse = distinct(heap.sorted(), 2 * sa, nb, na, nb, opt.coarse_keep);
+        // Starting points in distinct basins: finger pairs more than seed_radius strides apart (the
+        // third contact does not count, the refinement optimises it over every allowed k).
+        const auto coarse = distinct(heap.sorted(), opt.seed_radius * sa, nb, na, nb, opt.coarse_keep);
         if (coarse.empty()) {
             // Nothing survived the pre-filters: fall back to scoring every feasible triple, so the
             // pruned search never misses a grasp the exhaustive one would return.
@@ -364,6 +394,23 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
                         if (!ok(i, j)) continue;
                         const Cand t = score(i, j, mid.k);
                         if (better(t, c)) c = t;
+                    }
+                }
+                // Joint moves: fingers and third contact together (f15, the contact epsilon, couples
+                // them, so a step in one alone can lose what a step in all three gains).
+                const Cand mid2 = c;
+                const int r = opt.joint_radius;
+                for (int di = -r; di <= r; ++di) {
+                    const int i = ((mid2.i + di) % na + na) % na;
+                    for (int dj = -r; dj <= r; ++dj) {
+                        const int j = ((mid2.j + dj) % na + na) % na;
+                        if (!ok(i, j)) continue;
+                        for (int dk = -r; dk <= r; ++dk) {
+                            const int k = ((mid2.k + dk) % nb + nb) % nb;
+                            if (!pb.third_ok.empty() && !pb.third_ok[static_cast<std::size_t>(k)]) continue;
+                            const Cand t = score(i, j, k);
+                            if (better(t, c)) c = t;
+                        }
                     }
                 }
                 if (c.i == centre.i && c.j == centre.j && c.k == centre.k) break;

@@ -3,7 +3,7 @@
 Labels are +1 (good) and -1 (bad); indices start at 1 and increase; values are written with 6
 decimals so files are byte-identical across runs. A companion JSON file (same stem, `.json`) holds one
 record per line of the .svm file (scene, objects, contacts, epsilon) for tracing a label back. The
-extended dataset (`<stem>_extended.svm`, 14 features) has the same lines in the same order.
+extended dataset (`<stem>_extended.svm`, 15 features) has the same lines in the same order.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ class GraspRecord:
     epsilon: float
     label: int
     features: np.ndarray          # 9 features from the image contours
-    extended: np.ndarray | None = None   # the 5 extended features (features.extended_features)
+    extended: np.ndarray | None = None   # the 6 extended features f10..f15 (features.extended_features)
 
     def to_json(self) -> dict:
         return {"scene": self.scene, "fingers": self.fingers, "fingers_id": self.fingers_id,
@@ -56,7 +56,7 @@ def write_dataset(path: Path, records: list[GraspRecord], meta: dict) -> None:
 
 
 def write_extended(path: Path, records: list[GraspRecord]) -> None:
-    """Write path (.svm) with the 14 extended features (9 base + 5) of records, line for line."""
+    """Write path (.svm) with the 15 extended features (9 base + 6) of records, line for line."""
     if any(r.extended is None for r in records):
         raise ValueError("a record has no extended features")
     text = "".join(format_line(r.label, np.concatenate([r.features, r.extended])) + "\n" for r in records)

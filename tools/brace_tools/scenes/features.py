@@ -13,12 +13,18 @@ the outward normal of the contour p_i lies on and c the centroid of A's contour 
   f1 = n1.n2, f2 = n2.n3, f3 = n3.n1
   f4..f6 = (p_i - p_j).n_i / |p_i - p_j| for (i, j) = (1, 2), (2, 3), (3, 1)
   f7..f9 = (c - p_i).n_i / |c - p_i|     for i = 1, 2, 3
-The 5 extended features (the host's `--features extended`, brace/grasp.hpp), of the fingers only, with
-s_i the smoothed normal (a Gaussian along the contour, sigma = finger width / 2 in arc length) and
-d = p1 - p2:
+The 6 extended features (the host's `--features extended`, brace/grasp.hpp, one definition: this
+docstring, the header's comment and data/README.md say the same), with s_i the smoothed normal (a
+Gaussian along the contour, sigma = finger width / 2 in arc length) and d = p1 - p2:
   f10 = s1.s2, f11 = d.s1 / |d|, f12 = -d.s2 / |d|,
   f13 = max(spread_1, spread_2), spread = 1 - |mean of the unit normals within +-finger width / 2|,
-  f14 = |d| / max opening.
+  f14 = |d| / max opening,
+  f15 = the force-closure quality the contour shows: the oracle's Ferrari-Canny L1 epsilon
+        (oracle.grasp_epsilon) of forces -n1 at p1, -n2 at p2, +n3 at p3, mu = FEATURE_MU, torque about
+        c over rho = the largest distance from c to A's contour (torque_scale).
+f10..f14 are functions of the fingers alone; f15 involves the third contact (the 9 cosines cannot tell a
+grasp from its per-contact mirror images; f15 can). The host's `brace grasp features` computes the
+same numbers from the same contour (tools/tests/test_grasp_features_agree.py).
 """
 from __future__ import annotations
 
@@ -29,13 +35,15 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .camera import Camera
+from .oracle import grasp_epsilon
 from .shapes import polygon_area_centroid
 
 GREEN_EXCESS = 20
 MIN_AREA_PX = 150
 NORMAL_HALF_WINDOW = 4
 N_FEATURES = 9
-N_EXTENDED = 14
+N_EXTENDED = 15
+FEATURE_MU = 0.5             # f15's friction: the oracle's (OracleParams.mu)
 FINGER_WIDTH_MM = 10.0       # data/arm/pincher.yaml gripper.finger_width
 MAX_OPENING_MM = 30.0        # data/arm/pincher.yaml gripper.max_opening
 
@@ -146,10 +154,19 @@ def features(p: np.ndarray, n: np.ndarray, c: np.ndarray) -> np.ndarray:
     return f
 
 
-def extended_features(p: np.ndarray, s: np.ndarray, spread: np.ndarray,
-                      max_opening: float = MAX_OPENING_MM) -> np.ndarray:
-    """The 5 extended features of the fingers: points p (2 x 2), smoothed normals s (2 x 2), spreads (2,)."""
-    d = np.asarray(p[0], dtype=float) - np.asarray(p[1], dtype=float)
+def torque_scale(points: np.ndarray, centroid: np.ndarray) -> float:
+    """f15's rho: the largest distance from centroid to a contour point."""
+    return float(np.linalg.norm(np.asarray(points, dtype=float) - centroid, axis=1).max())
+
+
+def extended_features(p: np.ndarray, n: np.ndarray, s: np.ndarray, spread: np.ndarray, c: np.ndarray,
+                      rho: float, max_opening: float = MAX_OPENING_MM) -> np.ndarray:
+    """The 6 extended features f10..f15: contacts p (3 x 2), their contour normals n (3 x 2), the
+    fingers' smoothed normals s (2 x 2) and spreads (2,), A's centroid c and torque scale rho."""
+    p = np.asarray(p, dtype=float)
+    n = np.asarray(n, dtype=float)
+    d = p[0] - p[1]
     dn = max(float(np.linalg.norm(d)), 1e-12)
+    eps = grasp_epsilon(p, np.stack([-n[0], -n[1], n[2]]), FEATURE_MU, np.asarray(c, dtype=float), rho) if rho > 0 else 0.0
     return np.array([float(s[0] @ s[1]), float(d @ s[0]) / dn, float(-d @ s[1]) / dn,
-                     float(max(spread[0], spread[1])), dn / max_opening])
+                     float(max(spread[0], spread[1])), dn / max_opening, eps])

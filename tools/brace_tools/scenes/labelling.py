@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from .dataset import GraspRecord
-from .features import extended_features, extract_contours, features
+from .features import extended_features, extract_contours, features, torque_scale
 from .oracle import Outline, OracleParams, label_contacts
 from .scene_io import Scene, SceneFormatError, load_scene, read_png
 
@@ -49,6 +49,7 @@ def _role(scene: Scene, fa: int, fb: int, outlines: dict[int, Outline], contours
           rng: np.random.Generator, per_object: int, params: OracleParams) -> list[GraspRecord]:
     a, b = outlines[fa], outlines[fb]
     ca, cb = contours[fa], contours[fb]
+    rho_a = torque_scale(ca.points_mm, ca.centroid_mm)   # f15's torque scale
     half = per_object // 2
     need = {1: half, -1: per_object - half}
     kept: dict[int, list[GraspRecord]] = {1: [], -1: []}
@@ -67,8 +68,9 @@ def _role(scene: Scene, fa: int, fb: int, outlines: dict[int, Outline], contours
         p = np.stack([ca.points_mm[i], ca.points_mm[j], cb.points_mm[k]])
         if np.linalg.norm(p[0] - p[1]) < 1e-6:
             continue
-        f = features(p, np.stack([ca.normals_mm[i], ca.normals_mm[j], cb.normals_mm[k]]), ca.centroid_mm)
-        ext = extended_features(p[:2], ca.smooth_normals_mm[[i, j]], ca.spread[[i, j]])
+        n = np.stack([ca.normals_mm[i], ca.normals_mm[j], cb.normals_mm[k]])
+        f = features(p, n, ca.centroid_mm)
+        ext = extended_features(p, n, ca.smooth_normals_mm[[i, j]], ca.spread[[i, j]], ca.centroid_mm, rho_a)
         kept[lab].append(GraspRecord(
             scene=scene.id, fingers=scene.object(fa).name, fingers_id=fa, third=scene.object(fb).name,
             third_id=fb, contacts_mm=np.stack([c1.point, c2.point, c3.point]), epsilon=eps, label=lab,
