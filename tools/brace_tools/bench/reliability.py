@@ -249,11 +249,19 @@ def _tiny_plan(plan_id: int, segments: int) -> plan_t:
     return p
 
 
+# Plans of this many segments: a 2,000-segment plan_t is 314 KB, which LCM sends as one UDP burst
+# that the kernel's default receive buffer drops (LCM warns about it on this machine); 100 segments
+# (16 KB) arrive. braced numbers the controller's segment ids on from plan to plan, so the firmware's
+# segments_done / last_done_segment still check all of them, once and in order.
+BRACED_PLAN_SEGMENTS = 100
+
+
 def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, seed: int,
                             timeout_s: float | None = None, progress: bool = False) -> BracedRun:
-    """braced on brace-linkproxy (faults from the first byte) with the arm file's 1 s watchdog; one
-    BRACE_PLAN of `segments` tiny segments; then braced is stopped and the firmware's counters are read
-    over the same faulty line (a new session: STATUS, answered reliably)."""
+    """braced on brace-linkproxy (faults from the first byte) with the arm file's 1 s watchdog;
+    `segments` tiny segments as consecutive BRACE_PLANs of BRACED_PLAN_SEGMENTS; then braced is stopped
+    and the firmware's counters are read over the same faulty line (a new session: STATUS, answered
+    reliably)."""
     import lcm   # only this run needs it
     from ..lcm_env import ensure_multicast_route, unique_test_url
     ensure_multicast_route()
@@ -264,7 +272,10 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
         run.outcome = f"not run: {braced} is missing (make host)"
         return run
     done = threading.Event()
+    heard = threading.Event()
     final: list[plan_status_t] = []
+    current = [0]                                      # the plan id being run
+    base = [0]                                         # segments done by the plans before it
     stats: list[link_stats_t] = []
     ready = threading.Event()
 
@@ -277,8 +288,9 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
 
     def on_status(_: str, data: bytes) -> None:
         m = plan_status_t.decode(data)
-        if m.plan_id == 9001:
-            bar.update(max(0, m.segments_done - bar.n))
+        if m.plan_id == current[0]:
+            heard.set()
+            bar.update(max(0, base[0] + m.segments_done - bar.n))
             if m.state in (plan_status_t.DONE, plan_status_t.FAILED, plan_status_t.REJECTED):
                 final.append(m)
                 done.set()
@@ -300,15 +312,25 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
         try:
             start = time.monotonic()
             ready.wait(60.0)                               # braced: link up, controller idle, no faults
-            lc.publish("BRACE_PLAN", _tiny_plan(9001, segments).encode())
-            done.wait(timeout_s or 120.0 + 0.5 * segments)
+            end = start + (timeout_s or 120.0 + 0.5 * segments)
+            run.ok, run.outcome = True, "DONE"
+            for first in range(0, segments, BRACED_PLAN_SEGMENTS):
+                n = min(BRACED_PLAN_SEGMENTS, segments - first)
+                current[0], base[0] = 9001 + first // BRACED_PLAN_SEGMENTS, first
+                done.clear()
+                heard.clear()
+                plan = _tiny_plan(current[0], n).encode()
+                while not heard.is_set() and time.monotonic() < end:   # a lost datagram: publish again
+                    lc.publish("BRACE_PLAN", plan)                      # (a repeat is a DUPLICATE)
+                    heard.wait(2.0)
+                done.wait(max(0.0, end - time.monotonic()))
+                f = final[-1] if final and done.is_set() else None
+                if f is None or f.state != plan_status_t.DONE:
+                    run.ok = False
+                    run.outcome = (f"plan {current[0] - 9000} of {-(-segments // BRACED_PLAN_SEGMENTS)}: " +
+                                   (f"state {f.state}: {f.reason}" if f else "no final plan status (timed out)"))
+                    break
             run.elapsed_s = time.monotonic() - start
-            if final:
-                f = final[-1]
-                run.ok = f.state == plan_status_t.DONE
-                run.outcome = "DONE" if run.ok else f"state {f.state}: {f.reason}"
-            else:
-                run.outcome = "no final plan status (timed out)"
             run.link = stats[-1] if stats else None
         finally:
             proc.send_signal(signal.SIGTERM)
