@@ -233,7 +233,9 @@ TEST(Grasp, test_extended_f15_is_the_contact_epsilon_and_only_it_depends_on_the_
     // changes must be declared so.
     grasp::grasp_features(t.a, i, j, t.b, at(t.b, 0.12, 0.0105), grasp::FeatureSet::Extended, 0.03, g);
     for (int d = 0; d < grasp::kExtendedFeatures; ++d) {
-        if (!grasp::feature_uses_third(d)) EXPECT_EQ(f[d], g[d]) << "f" << d + 1;
+        if (!grasp::feature_uses_third(d)) {
+            EXPECT_EQ(f[d], g[d]) << "f" << d + 1;
+        }
     }
     EXPECT_TRUE(grasp::feature_uses_third(14));
     EXPECT_NE(f[14], g[14]);

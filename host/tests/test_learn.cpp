@@ -188,6 +188,7 @@ TEST(Learn, test_grid_search_reports_progress_and_picks_the_best_point) {
 TEST(Learn, test_bundled_model_loads_with_its_scaling) {
     auto m = Model::load(std::string(BRACE_ROOT) + "/data/grasps/bundled.model");
     ASSERT_TRUE(m) << m.error;
-    EXPECT_EQ(m->dim(), 9);
-    EXPECT_EQ(m->feature_set(), "base");
+    // The bundled model is trained on the extended features (data/grasps/bundled_extended.svm).
+    EXPECT_EQ(m->dim(), 15);
+    EXPECT_EQ(m->feature_set(), "extended");
 }
