@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "brace/calib.hpp"
+#include "brace/scene_files.hpp"
 #include "brace/vision.hpp"
 
 namespace fs = std::filesystem;
@@ -28,7 +29,7 @@ namespace {
 const char *kHelp = R"(usage: brace-bench-vision [--scenes DIR] [--repeat N]
 
 Benchmarks brace's vision on the scenes in DIR (default data/scenes: background/[0-9]*.png with
-background/fov.png for training, s*/ with image.png, fov.png, mask.png and scene.json):
+background/fov.png for training, s*/ with image.png or image.jpg, fov.png, mask.png and scene.json):
   * mask F1 (inside each scene's field of view; mean and worst) for brace (with its boundary
     refinement, the default, and without it: the per-pixel lookup alone), OpenCV MOG2 and KNN, all
     trained on the same background frames, MOG2/KNN then applied with learning rate 0
@@ -77,7 +78,7 @@ struct Scene {
 Scene load_scene(const fs::path &d) {
     Scene s;
     s.name = d.filename().string();
-    s.image = need(vision::read_colour_image((d / "image.png").string()), s.name);
+    s.image = need(vision::read_colour_image(scene_image_path(d)), s.name);
     s.fov = need(vision::read_mask((d / "fov.png").string(), s.image.size()), s.name);
     s.truth = need(vision::read_mask((d / "mask.png").string(), s.image.size(), false), s.name);
     std::ifstream in(d / "scene.json");

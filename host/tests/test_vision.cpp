@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "brace/scene_files.hpp"
 #include "brace/vision.hpp"
 
 using namespace brace::vision;
@@ -467,7 +468,7 @@ TEST(Scenes, background_model_segments_the_bundled_scenes) {
     for (const auto &dir : fs::directory_iterator(kScenes)) {
         const fs::path d = dir.path();
         if (d.filename().string().rfind("s", 0) != 0 || !fs::exists(d / "mask.png")) continue;
-        const cv::Mat img = *read_colour_image((d / "image.png").string());
+        const cv::Mat img = *read_colour_image(brace::scene_image_path(d));
         const cv::Mat sfov = *read_mask((d / "fov.png").string(), img.size());
         const cv::Mat truth = *read_mask((d / "mask.png").string(), img.size());
         const double f1 = score_mask(*seg.segment(img, sfov), truth, sfov).f1();

@@ -25,7 +25,7 @@ import numpy as np
 
 from .scenes.dataset import format_line
 from .scenes.features import extract_contours, features
-from .scenes.scene_io import load_scene, read_png, write_json_atomic, write_text_atomic
+from .scenes.scene_io import load_scene, read_png, read_scene_image, write_json_atomic, write_text_atomic
 
 log = logging.getLogger("brace-label")
 MAX_CLICK_DISTANCE_PX = 25.0
@@ -79,7 +79,7 @@ class Labeller:
 
     def __init__(self, folder: Path) -> None:
         self.scene = load_scene(folder)
-        self.image = read_png(folder / "image.png", colour=True)
+        self.image = read_scene_image(folder)
         fov = read_png(folder / "fov.png", colour=False)
         labels = read_png(folder / "labels.png", colour=False)
         self.contours = extract_contours(self.image, fov, labels, self.scene.camera)
@@ -227,7 +227,7 @@ def has_display() -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="brace-label", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("scene", type=Path, help="scene folder (image.png, fov.png, labels.png, scene.json)")
+    p.add_argument("scene", type=Path, help="scene folder (image.png or image.jpg, fov.png, labels.png, scene.json)")
     p.add_argument("-o", "--out", type=Path, required=True, help="libsvm dataset to append to (resumed if it exists)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--clicks", help='non-interactive: "u,v u,v u,v g; ...; u" (u alone = undo)')

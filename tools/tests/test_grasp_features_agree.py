@@ -13,7 +13,7 @@ import pytest
 from brace_tools.paths import DATA, HOST_BUILD
 from brace_tools.scenes.features import (FINGER_WIDTH_MM, MAX_OPENING_MM, N_EXTENDED, extended_features,
                                          extract_contours, features, torque_scale)
-from brace_tools.scenes.scene_io import load_scene, read_png
+from brace_tools.scenes.scene_io import load_scene, read_png, read_scene_image
 
 BRACE = Path(os.environ.get("BRACE_BIN", HOST_BUILD / "brace"))
 
@@ -21,7 +21,7 @@ BRACE = Path(os.environ.get("BRACE_BIN", HOST_BUILD / "brace"))
 def _scene_contours(name: str):
     folder = DATA / "scenes" / name
     scene = load_scene(folder)
-    cs = extract_contours(read_png(folder / "image.png", colour=True), read_png(folder / "fov.png", colour=False),
+    cs = extract_contours(read_scene_image(folder), read_png(folder / "fov.png", colour=False),
                           read_png(folder / "labels.png", colour=False), scene.camera)
     asm = scene.assemblies[0]
     return cs[int(asm["inserted"]["id"])], cs[int(asm["receiving"]["id"])]

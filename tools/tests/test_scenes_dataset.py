@@ -13,7 +13,7 @@ from brace_tools.scenes.assembly import assembly_pair
 from brace_tools.scenes.dataset import LibsvmFormatError, format_line, parse_line, read_dataset
 from brace_tools.scenes.generate import make_demo, make_scene, set_camera, write_scene_folder
 from brace_tools.scenes.layout import clearance, place
-from brace_tools.scenes.scene_io import load_scene, scene_folders
+from brace_tools.scenes.scene_io import image_path, load_scene, scene_folders
 from brace_tools.scenes.shapes import inverse_transform, shape
 
 GRASPS = DATA / "grasps" / "bundled.svm"
@@ -102,7 +102,7 @@ def test_committed_scene_and_demo_regenerate_bit_for_bit(tmp_path):
     rendered, doc = make_demo(cli.BUNDLE_SEED, cam, None)
     write_scene_folder(tmp_path / "demo", rendered, doc)
     for sid in ("s007", "demo"):
-        for name in ("image.png", "fov.png", "mask.png", "labels.png", "scene.json"):
+        for name in (image_path(DATA / "scenes" / sid).name, "fov.png", "mask.png", "labels.png", "scene.json"):
             assert (tmp_path / sid / name).read_bytes() == (DATA / "scenes" / sid / name).read_bytes(), (sid, name)
 
 

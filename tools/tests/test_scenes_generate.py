@@ -11,7 +11,7 @@ from brace_tools.scenes import cli
 from brace_tools.scenes.features import GREEN_EXCESS
 from brace_tools.scenes.generate import make_background, make_scene, set_camera, write_scene_folder
 from brace_tools.scenes.layout import layout
-from brace_tools.scenes.scene_io import load_scene, read_png
+from brace_tools.scenes.scene_io import image_path, load_scene, read_png, read_scene_image
 from brace_tools.scenes.shapes import OBJECT_NAMES, shape
 
 
@@ -97,7 +97,7 @@ def test_mask_equals_labels_and_covers_each_outline(scene_dir):
 def test_object_pixels_differ_from_the_sheet_and_background_is_sheet(scene_dir):
     for f in sorted(scene_dir.iterdir()):
         scene = load_scene(f)
-        img = read_png(f / "image.png", colour=True).astype(float)
+        img = read_scene_image(f).astype(float)
         labels = read_png(f / "labels.png", colour=False)
         fov = read_png(f / "fov.png", colour=False) > 0
         near = cv2.dilate((labels > 0).astype(np.uint8), np.ones((41, 41), np.uint8)) > 0
@@ -125,7 +125,7 @@ def test_field_of_view_is_the_sheet_and_not_the_whole_frame(scene_dir):
 
 def test_images_are_1280x800_rgb(scene_dir):
     for f in sorted(scene_dir.iterdir()):
-        assert read_png(f / "image.png", colour=True).shape == (800, 1280, 3)
+        assert read_scene_image(f).shape == (800, 1280, 3)
         for name in ("fov.png", "mask.png", "labels.png"):
             assert read_png(f / name, colour=False).shape == (800, 1280)
 
@@ -137,3 +137,25 @@ def test_background_frames_vary_in_noise_and_lighting():
     assert not (a.labels > 0).any()
     diff = a.image.astype(int) - b.image.astype(int)
     assert np.abs(diff[a.fov > 0]).mean() > 1.0
+
+
+def test_jpeg_frame_is_kept_as_the_camera_sent_it_and_decodes_to_the_rendered_pixels(tmp_path):
+    """The simulated webcam delivers JPEG: the folder keeps those bytes (image.jpg, named in
+    scene.json), which decode to exactly the image every consumer saw; without the JPEG stage the
+    frame is a lossless image.png, and regenerating a folder leaves only one frame in it."""
+    cam = set_camera(5)
+    jpeg, doc = make_scene(5, 0, "j", cam, None)          # webcam quality: JPEG stage on
+    write_scene_folder(tmp_path / "j", jpeg, doc)
+    assert jpeg.jpeg is not None and (tmp_path / "j" / "image.jpg").read_bytes() == jpeg.jpeg
+    assert image_path(tmp_path / "j").name == "image.jpg" == doc["files"]["image"]
+    assert np.array_equal(read_scene_image(tmp_path / "j"), jpeg.image)
+    lossless, doc0 = make_scene(5, 0, "j", cam, 0)         # JPEG stage off
+    write_scene_folder(tmp_path / "j", lossless, doc0)
+    assert lossless.jpeg is None and doc0["files"]["image"] == "image.png"
+    assert not (tmp_path / "j" / "image.jpg").exists()
+    assert np.array_equal(read_scene_image(tmp_path / "j"), lossless.image)
+
+
+def test_a_folder_without_a_frame_is_refused_naming_both_names(tmp_path):
+    with pytest.raises(Exception, match=r"no camera frame \(image.png or image.jpg\)"):
+        image_path(tmp_path)

@@ -11,7 +11,8 @@ from brace_tools.paths import DATA
 from brace_tools.scenes.assembly import assembly_pair
 from brace_tools.scenes.camera import apply_homography, homography_from_points
 from brace_tools.scenes.labelling import label_scene
-from brace_tools.scenes.scene_io import SCENE_VERSION, SceneFormatError, load_scene, parse_scene, scene_folders
+from brace_tools.scenes.scene_io import (SCENE_VERSION, SceneFormatError, image_path, load_scene, parse_scene,
+                                        scene_folders)
 from brace_tools.scenes.shapes import shape, transform
 
 SCENES = DATA / "scenes"
@@ -86,7 +87,8 @@ def test_real_photo_layout_without_synthetic_fields_loads_and_labels(tmp_path):
     src = SCENES / "s001"
     dst = tmp_path / "real01"
     dst.mkdir()
-    for name in ("image.png", "fov.png", "mask.png", "labels.png"):
+    shutil.copy(image_path(src), dst / image_path(src).name)
+    for name in ("fov.png", "mask.png", "labels.png"):
         shutil.copy(src / name, dst / name)
     d = json.loads((src / "scene.json").read_text())
     real = {

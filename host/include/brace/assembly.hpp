@@ -67,7 +67,7 @@ struct Scene {
     std::vector<Object> objects;
     int obstacle = 0;
     Spec spec;
-    std::string image;                      // image.png of the scene folder, if any
+    std::string image;                      // image.png or image.jpg of the scene folder, if any
     std::optional<Eigen::Matrix3d> table_mm_to_image;  // the camera homography, if known
     const Object *object(int id) const;
 };

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "brace/scene_files.hpp"
 #include "brace/assembly.hpp"
 
 namespace brace::assembly {
@@ -138,7 +139,7 @@ Expected<Scene> load_scene_folder(const std::string &folder, double spacing, dou
             }
             s.table_mm_to_image = h;
         }
-        const fs::path img = fs::path(folder) / "image.png";
+        const fs::path img = scene_image_path(folder);
         if (fs::exists(img)) s.image = img.string();
         return E::ok(std::move(s));
     } catch (const nlohmann::json::exception &e) {

@@ -28,6 +28,7 @@
 #include "brace/components.hpp"
 #include "brace/plan_status_t.hpp"
 #include "brace/plan_t.hpp"
+#include "brace/scene_files.hpp"
 #include "brace/vision.hpp"
 #include "command.hpp"
 #include "options.hpp"
@@ -44,7 +45,7 @@ const char *kHelp =
     "                 [--fov fov.png] [--execute]\n"
     "                 [--out DIR] [--lcm-url URL] [--arm FILE] [--model MODEL] [--plan-id N]\n"
     "                 [--timeout S] [--depth N] [--arm-base X,Y,TH] [--no-refine]\n\n"
-    "The whole pipeline on one camera image: DIR/image.png (and DIR/fov.png, the field of view, if\n"
+    "The whole pipeline on one camera image: DIR/image.png or DIR/image.jpg (and DIR/fov.png, the field of view, if\n"
     "present) -> background model -> components with contours in table mm (calibration) -> the\n"
     "assembly spec resolved onto the components -> plan -> BRACE_PLAN on LCM. --camera N takes one\n"
     "frame from camera N (OpenCV VideoCapture) instead; then --spec is required and --fov optional.\n\n"
@@ -274,7 +275,7 @@ int run(const std::vector<std::string> &args) {
     // inputs (read everything before writing anything, so bad input leaves no output behind)
     auto t = Clock::now();
     const cv::Mat image = camera ? grab_frame(static_cast<int>(*camera))
-                                 : must(vision::read_colour_image((scene_dir / "image.png").string()));
+                                 : must(vision::read_colour_image(scene_image_path(scene_dir)));
     cv::Mat fov;
     const std::string fov_path = o.get("--fov").value_or(camera ? "" : (scene_dir / "fov.png").string());
     if (!fov_path.empty() && (o.get("--fov") || fs::exists(fov_path))) fov = must(vision::read_mask(fov_path, image.size()));
@@ -300,13 +301,13 @@ int run(const std::vector<std::string> &args) {
 
     fs::create_directories(out);
     const std::string comps_path = (out / "components.json").string();
-    calib::write_file_atomic(comps_path, vision::components_to_json(comps, copt, (scene_dir / "image.png").string(), image.size()));
+    calib::write_file_atomic(comps_path, vision::components_to_json(comps, copt, scene_image_path(scene_dir), image.size()));
 
     t = Clock::now();
     assembly::Scene scene;
     scene.id = scene_dir.filename().string();
     scene.objects = must(assembly::load_components(comps_path, 0.001, planning.arm.gripper.finger_width));
-    scene.image = (scene_dir / "image.png").string();
+    scene.image = scene_image_path(scene_dir);
     for (const auto &c : comps) {
         if (c.obstacle) scene.obstacle = c.id;
     }

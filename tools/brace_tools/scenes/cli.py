@@ -22,8 +22,8 @@ from .generate import (STREAM_LABELS, generator, make_background, make_demo, mak
 from .labelling import LabellingError, label_scene
 from .layout import LayoutError
 from .oracle import OracleParams
-from .scene_io import (SceneFormatError, load_scene, read_png, scene_folders, write_json_atomic,
-                       write_png_atomic)
+from .scene_io import (SceneFormatError, image_path, load_scene, read_png, read_scene_image, scene_folders,
+                       write_json_atomic, write_png_atomic)
 from .sheet import write_contact_sheet
 
 log = logging.getLogger("brace-scenes")
@@ -140,11 +140,11 @@ def cmd_check(a: argparse.Namespace) -> None:
         raise CliError(f"no scenes in {a.scenes}", "no sub-folder has a scene.json", "point --scenes at a scene root")
     for f in folders:
         scene = load_scene(f)
-        img = read_png(f / "image.png", colour=True)
+        img = read_scene_image(f)
         for name in ("fov.png", "mask.png", "labels.png"):
             m = read_png(f / name, colour=False)
             if m.shape != img.shape[:2]:
-                raise SceneFormatError(f"{f / name}: size {m.shape} differs from image.png {img.shape[:2]}")
+                raise SceneFormatError(f"{f / name}: size {m.shape} differs from {image_path(f).name} {img.shape[:2]}")
         labels = read_png(f / "labels.png", colour=False)
         mask = read_png(f / "mask.png", colour=False)
         if ((labels > 0) != (mask > 0)).any():

@@ -16,7 +16,7 @@ from .assembly import PAIRS, assembly_pair
 from .camera import Camera, random_camera
 from .layout import LayoutError, Placed, clearance, inside_sheet, layout, place
 from .render import Rendered, random_params, render
-from .scene_io import SCENE_VERSION, write_json_atomic, write_png_atomic
+from .scene_io import IMAGE_NAMES, SCENE_VERSION, write_bytes_atomic, write_json_atomic, write_png_atomic
 from .shapes import OBSTACLE_NAMES, shape, transform
 
 STREAM_CAMERA, STREAM_SCENE, STREAM_BACKGROUND, STREAM_LABELS, STREAM_DEMO = range(5)
@@ -63,7 +63,7 @@ def _round_pose(pose: tuple[float, float, float]) -> tuple[float, float, float]:
 
 
 def scene_json(scene_id: str, cam: Camera, placed: list[tuple[int, Placed]], obstacle_id: int,
-               pairs: list[tuple[str, str]], synthetic: dict) -> dict:
+               pairs: list[tuple[str, str]], synthetic: dict, image_name: str = "image.png") -> dict:
     by_name = {p.shape.name: (oid, p) for oid, p in placed}
     objects = []
     for oid, p in placed:
@@ -90,7 +90,7 @@ def scene_json(scene_id: str, cam: Camera, placed: list[tuple[int, Placed]], obs
     return {
         "version": SCENE_VERSION, "id": scene_id, "source": "synthetic",
         "units": {"length": "mm", "angle": "rad", "pose": "object frame (centroid origin) in table frame"},
-        "files": {"image": "image.png", "fov": "fov.png", "mask": "mask.png", "labels": "labels.png"},
+        "files": {"image": image_name, "fov": "fov.png", "mask": "mask.png", "labels": "labels.png"},
         "camera": cam.to_json(),
         "objects": objects,
         "obstacle": {"id": obstacle_id, "name": obs.shape.name,
@@ -100,9 +100,21 @@ def scene_json(scene_id: str, cam: Camera, placed: list[tuple[int, Placed]], obs
     }
 
 
+def frame_name(rendered: Rendered) -> str:
+    """image.jpg when the camera delivered JPEG (its bytes are kept as sent), else image.png."""
+    return "image.jpg" if rendered.jpeg is not None else "image.png"
+
+
 def write_scene_folder(folder: Path, rendered: Rendered, doc: dict) -> None:
     folder = Path(folder)
-    write_png_atomic(folder / "image.png", rendered.image)
+    name = frame_name(rendered)
+    if rendered.jpeg is not None:
+        write_bytes_atomic(folder / name, rendered.jpeg)
+    else:
+        write_png_atomic(folder / name, rendered.image)
+    for other in IMAGE_NAMES:            # a regenerated folder keeps one frame, the one scene.json names
+        if other != name and (folder / other).exists():
+            (folder / other).unlink()
     write_png_atomic(folder / "fov.png", rendered.fov)
     write_png_atomic(folder / "mask.png", rendered.mask)
     write_png_atomic(folder / "labels.png", rendered.labels)
@@ -133,7 +145,7 @@ def make_scene(set_seed: int, index: int, scene_id: str, cam: Camera,
     rendered = render(cam, placed, params, rng)
     doc = scene_json(scene_id, cam, placed, 1, spec.pairs,
                      {"generator": GENERATOR_NAME, "set_seed": set_seed, "stream": STREAM_SCENE,
-                      "index": index, "render": params.to_json()})
+                      "index": index, "render": params.to_json()}, frame_name(rendered))
     return rendered, doc
 
 
@@ -182,5 +194,5 @@ def make_demo(set_seed: int, cam: Camera, jpeg_quality: int | None) -> tuple[Ren
                      {"generator": GENERATOR_NAME, "set_seed": set_seed, "stream": STREAM_DEMO, "index": 0,
                       "render": params.to_json(),
                       "demo": "push the pen (id 2) along its axis into the cap (id 3); the cap is braced "
-                              "by the obstacle (id 1), 4 mm behind its closed end"})
+                              "by the obstacle (id 1), 4 mm behind its closed end"}, frame_name(rendered))
     return rendered, doc

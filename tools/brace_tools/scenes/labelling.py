@@ -22,7 +22,7 @@ import numpy as np
 from .dataset import GraspRecord
 from .features import extended_features, extract_contours, features, torque_scale
 from .oracle import Outline, OracleParams, label_contacts
-from .scene_io import Scene, SceneFormatError, load_scene, read_png
+from .scene_io import Scene, SceneFormatError, load_scene, read_png, read_scene_image
 
 log = logging.getLogger(__name__)
 MIN_FINGER_GAP_MM = 5.0
@@ -85,7 +85,7 @@ def label_scene(folder: Path, rng: np.random.Generator, per_object: int = 10,
                 params: OracleParams = OracleParams()) -> list[GraspRecord]:
     """Balanced grasp records for every object of every assembly pair of the scene in `folder`."""
     scene = load_scene(folder)
-    image = read_png(Path(folder) / "image.png", colour=True)
+    image = read_scene_image(Path(folder))
     fov = read_png(Path(folder) / "fov.png", colour=False)
     labels = read_png(Path(folder) / "labels.png", colour=False)
     contours = extract_contours(image, fov, labels, scene.camera)

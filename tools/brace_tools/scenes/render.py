@@ -88,6 +88,7 @@ class Rendered:
     labels: np.ndarray     # H x W uint8, object id, 0 = background
     mask: np.ndarray       # H x W uint8, 255 = object (obstacle included)
     fov: np.ndarray        # H x W uint8, 255 = inside the field of view
+    jpeg: bytes | None = None  # the camera's own JPEG of `image` (its exact bytes), None without the JPEG stage
 
 
 def _smooth_noise(rng: np.random.Generator, shape: tuple[int, int], cells: int) -> np.ndarray:
@@ -251,7 +252,10 @@ def render(cam: Camera, objects: list[tuple[int, Placed]], p: RenderParams,
         if not ok:
             raise RuntimeError("JPEG encoding failed")
         out = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+        jpeg = buf.tobytes()
+    else:
+        jpeg = None
 
     labels = ground_truth(cam, covers)
     mask = np.where(labels > 0, 255, 0).astype(np.uint8)
-    return Rendered(image=out, labels=labels, mask=mask, fov=field_of_view(cam))
+    return Rendered(image=out, labels=labels, mask=mask, fov=field_of_view(cam), jpeg=jpeg)

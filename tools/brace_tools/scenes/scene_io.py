@@ -1,7 +1,10 @@
 """Reading and writing the scene folder layout (synthetic or real photos with hand labels).
 
-data/scenes/<id>/ holds image.png (RGB), fov.png (255 = inside the field of view), mask.png (255 =
-object, obstacle included), labels.png (object ids, 0 = background) and scene.json. Every file is
+data/scenes/<id>/ holds the camera frame, fov.png (255 = inside the field of view), mask.png (255 =
+object, obstacle included), labels.png (object ids, 0 = background) and scene.json. The frame is
+image.png (lossless) or image.jpg: a camera that delivers JPEG (an MJPEG webcam, like the simulated
+one) is stored as the bytes it sent, never re-encoded (a PNG of the decoded JPEG holds the same pixels
+in ~3x the bytes). A folder holds one of them (image.png is used if both are there). Every file is
 written atomically (temp file in the same folder, then rename). See data/README.md for the schema;
 the fields a real scene may leave out are marked optional there and are optional here.
 """
@@ -20,7 +23,8 @@ import numpy as np
 from .camera import Camera
 
 SCENE_VERSION = 1
-SCENE_FILES = ("image.png", "fov.png", "mask.png", "labels.png", "scene.json")
+IMAGE_NAMES = ("image.png", "image.jpg")
+SCENE_FILES = ("fov.png", "mask.png", "labels.png", "scene.json")   # besides one of IMAGE_NAMES
 PNG_LEVEL = 9
 # zlib Z_FILTERED: 5 % smaller than the default strategy on the noisy camera frames, the same on masks
 PNG_STRATEGY = cv2.IMWRITE_PNG_STRATEGY_FILTERED
@@ -85,7 +89,7 @@ def write_png_atomic(path: Path, img: np.ndarray) -> None:
 
 
 def read_png(path: Path, colour: bool) -> np.ndarray:
-    """PNG -> RGB (colour) or grey uint8 array; raises SceneFormatError when missing or unreadable."""
+    """PNG (or JPEG) -> RGB (colour) or grey uint8 array; SceneFormatError when missing or unreadable."""
     img = cv2.imread(str(path), cv2.IMREAD_COLOR if colour else cv2.IMREAD_GRAYSCALE)
     if img is None:
         raise SceneFormatError(f"cannot read image {path}")
@@ -182,3 +186,19 @@ def load_scene(folder: Path) -> Scene:
 def scene_folders(root: Path) -> list[Path]:
     """Sub-folders of root that hold a scene.json, sorted by name."""
     return sorted(p for p in Path(root).iterdir() if (p / "scene.json").is_file())
+
+
+def image_path(folder: Path) -> Path:
+    """The camera frame of a scene folder: image.png, else image.jpg (the same rule as the host's
+    brace::scene_image_path). SceneFormatError naming the folder when there is neither."""
+    folder = Path(folder)
+    for name in IMAGE_NAMES:
+        if (folder / name).is_file():
+            return folder / name
+    raise SceneFormatError(f"{folder}: no camera frame (image.png or image.jpg); "
+                           "put the photo there (see data/README.md for the layout)")
+
+
+def read_scene_image(folder: Path) -> np.ndarray:
+    """The scene folder's camera frame (image.png or image.jpg), RGB uint8."""
+    return read_png(image_path(folder), colour=True)

@@ -10,7 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .scene_io import read_png, scene_folders, write_png_atomic
+from .scene_io import read_png, read_scene_image, scene_folders, write_png_atomic
 
 THUMB_W, THUMB_H = 160, 100
 THUMB_BITS = 5
@@ -35,7 +35,7 @@ def contact_sheet(root: Path) -> np.ndarray:
     rows = (len(folders) + COLUMNS - 1) // COLUMNS
     sheet = np.full((rows * cell_h + 4, COLUMNS * cell_w + 4, 3), 255, np.uint8)
     for k, f in enumerate(folders):
-        img = read_png(f / "image.png", colour=True)
+        img = read_scene_image(f)
         lab = _labels_rgb(read_png(f / "labels.png", colour=False), read_png(f / "fov.png", colour=False))
         a = cv2.resize(img, (THUMB_W, THUMB_H), interpolation=cv2.INTER_AREA)
         drop = 8 - THUMB_BITS
