@@ -16,8 +16,10 @@
 #include "link_types.h"
 
 #define LINK_WINDOW        32u     /* unacknowledged DATA frames (fragments) per sender; <= 127, divides 256 */
-/* The smallest fragment size a sender may use: the largest message must fit the window. */
-#define LINK_FRAGMENT_MIN  ((LINK_MAX_PAYLOAD + LINK_WINDOW - 1u) / LINK_WINDOW)
+/* The smallest fragment size a sender may use: 16, so that a hello's first fragment holds its
+ * fingerprint and its whole utime (a new hello is told from a resent one by that fragment); the
+ * largest message must also fit the window (ceil(320 / 32) = 10). */
+#define LINK_FRAGMENT_MIN  16u
 /* Messages in flight per sender (each kept encoded until its last fragment is acknowledged). */
 #define LINK_TX_MESSAGES   8u
 /* A frame after a gap is held for later delivery only if its payload is at most this long (a larger

@@ -196,6 +196,7 @@ static void test_new_hello_drops_queued_segments(void **state) {
     brace_hello_t h;
     memset(&h, 0, sizeof h);
     h.role = BRACE_HELLO_T_ROLE_HOST;
+    h.utime = 1;   /* link v2: a new hello differs from the last in its first fragment (hosts: their clock) */
     link_session_send_hello(&host, &h, hal_micros());
     steps(4);
     assert_int_equal(heard.hellos, 2);

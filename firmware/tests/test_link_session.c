@@ -409,11 +409,11 @@ static void test_a_message_is_refused_whole_when_its_fragments_do_not_fit(void *
 static void test_fragment_size_is_bounded_by_the_window_and_the_payload(void **state)
 {
     (void)state;
-    assert_int_equal(LINK_FRAGMENT_MIN, 10);
-    assert_int_equal(link_session_set_fragment(&host_end.s, 9), BRACE_ERR_BAD_ARG);
+    assert_int_equal(LINK_FRAGMENT_MIN, 16);
+    assert_int_equal(link_session_set_fragment(&host_end.s, 15), BRACE_ERR_BAD_ARG);
     assert_int_equal(link_session_set_fragment(&host_end.s, LINK_MAX_PAYLOAD + 1u), BRACE_ERR_BAD_ARG);
-    assert_int_equal(link_session_set_fragment(&host_end.s, 10), BRACE_OK);
-    assert_int_equal(link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_STATUS)), 30);
+    assert_int_equal(link_session_set_fragment(&host_end.s, 16), BRACE_OK);
+    assert_int_equal(link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_STATUS) + 4u), 19);
     assert_int_equal(link_session_set_fragment(&host_end.s, LINK_MAX_PAYLOAD), BRACE_OK);
     assert_int_equal(link_session_fragments(&host_end.s, link_type_size(LINK_TYPE_STATUS)), 1);
 }

@@ -395,8 +395,8 @@ def fragmented(m: dict[str, Any]) -> list[dict[str, Any]]:
                         0, 8, 24, m["hello_controller"], RESET),
         fragmented_case("status_24_seq_wraps", "controller_status_t (291 + 4 bytes) in 13 fragments, seq 250 .. 6",
                         250, 9, 24, m["status"]),
-        fragmented_case("link_ack_10", "the smallest fragment size (ceil(320 / 32) = 10): 37 + 4 bytes in 5 frames",
-                        1, 3, 10, m["link_ack_joint_limit"]),
+        fragmented_case("link_ack_16", "the smallest fragment size (16): 37 + 4 bytes in 3 frames",
+                        1, 3, 16, m["link_ack_joint_limit"]),
         fragmented_case("joint_config_320", "a fragment size at least the message's: one frame, no MORE (as v1)",
                         1, 1, 320, m["joint_config"]),
     ]

@@ -213,11 +213,11 @@ def test_message_whose_fragments_do_not_fit_is_refused_whole() -> None:
 
 
 def test_fragment_size_is_bounded_by_the_window_and_the_payload() -> None:
-    assert FRAGMENT_MIN == 10
-    for bad in (9, 321):
+    assert FRAGMENT_MIN == 16
+    for bad in (15, 321):
         with pytest.raises(ValueError):
             Session(fragment=bad)
-    assert Session(fragment=10).fragments_of(TYPES[5].size) == 30
+    assert Session(fragment=16).fragments_of(TYPES[5].size + 4) == 19
     assert Session(fragment=320).fragments_of(TYPES[5].size) == 1
 
 

@@ -31,7 +31,7 @@ const char *const kUsage =
     "  --connect-timeout S  how long to wait for the controller at start-up (default 5)\n"
     "  --ledger FILE|none   accepted plan ids, kept so a restarted braced never runs a plan id twice\n"
     "                       (default: $STATE_DIRECTORY/plan_ledger under systemd, else none: memory)\n"
-    "  --link-fragment N    payload bytes per link frame braced sends, 10..320 (default 24; LINK.md\n"
+    "  --link-fragment N    payload bytes per link frame braced sends, 16..320 (default 16; LINK.md\n"
     "                       'Fragments': small frames survive a noisy line, large ones cost less framing)\n"
     "\n"
     "Subscribes BRACE_PLAN (plan_t) and BRACE_COMMAND (command_t); publishes BRACE_ARM_STATE,\n"

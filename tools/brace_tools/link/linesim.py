@@ -7,7 +7,7 @@ one at a time, like ControllerClient.request (send, wait for the answer); the co
 each with a link_ack_t and sends a controller_status_t datagram every `telemetry_ms` (line time
 included). Reported: requests per second, mean and worst round trip, retransmissions.
 
-    python -m brace_tools.link.linesim --fragments 12,16,20,24,32,48,320 --corrupt 0.01 --drop 0.01
+    python -m brace_tools.link.linesim --fragments 16,20,24,32,48,320 --corrupt 0.01 --drop 0.01
 """
 from __future__ import annotations
 
@@ -161,7 +161,7 @@ def _hello(role: int) -> hello_t:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m brace_tools.link.linesim", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--fragments", default="12,16,20,24,32,48,320",
+    p.add_argument("--fragments", default="16,20,24,32,48,320",
                    help=f"comma-separated fragment sizes to try ({FRAGMENT_MIN}..{MAX_PAYLOAD})")
     p.add_argument("--requests", type=int, default=300, help="requests per run (default 300)")
     p.add_argument("--corrupt", type=float, default=0.01, help="per-byte corruption probability (default 0.01)")

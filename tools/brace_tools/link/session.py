@@ -33,7 +33,9 @@ from .types import (LinkType, MessageError, decode_message, encode_message, fing
 log = logging.getLogger(__name__)
 
 WINDOW = 32                         # unacknowledged DATA frames (fragments) per sender
-FRAGMENT_MIN = -(-MAX_PAYLOAD // WINDOW)   # 10: the largest message must fit the window
+# 16: a hello's first fragment holds its fingerprint and whole utime (a new hello is told from a resent
+# one by it); the largest message must also fit the window (ceil(320 / 32) = 10)
+FRAGMENT_MIN = max(16, -(-MAX_PAYLOAD // WINDOW))
 TX_MESSAGES = 8                     # messages in flight per sender (link_session.h LINK_TX_MESSAGES)
 HOLD_MAX = 48                       # a frame after a gap is held only up to this payload (LINK_HOLD_MAX)
 MSG_CHECK_SIZE = 4                  # a DATA message ends with the CRC-32 of its LCM bytes, big-endian
