@@ -379,6 +379,25 @@ TEST(PlanRun, QueueFullIsResentLaterInOrder) {
     EXPECT_TRUE(run.all_accepted());
 }
 
+TEST(PlanRun, DamagedSegmentIsSentAgainInOrderAndFailsThePlanOnlyAfterTwoResends) {
+    PlanRun run(make_plan(1, 3), 1, 3, 0);
+    for (int i = 0; i < 3; i++) {
+        ASSERT_TRUE(run.next_segment());
+    }
+    run.on_segment_ack(ack(1, BRACE_LINK_ACK_T_OK, 2));
+    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));  // segment 2 broke on the line
+    run.on_segment_ack(ack(3, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));         // 3: out of sequence behind it
+    EXPECT_EQ(run.phase(), PlanRun::Phase::queueing);
+    EXPECT_EQ(run.next_segment()->segment_id, 2);                         // room: resent at once, in order
+    EXPECT_EQ(run.next_segment()->segment_id, 3);
+    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));  // second damage: resent again
+    run.on_segment_ack(ack(3, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));
+    EXPECT_EQ(run.next_segment()->segment_id, 2);
+    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));  // third: the line is too bad
+    EXPECT_EQ(run.phase(), PlanRun::Phase::failed);
+    EXPECT_EQ(run.reason(), "segment 2 of 3 arrived damaged 3 times (BAD_MESSAGE); check the serial line");
+}
+
 TEST(PlanRun, JointLimitRefusalFailsThePlanNamingTheJoint) {
     PlanRun run(make_plan(1, 2), 1, 4, 0);
     run.next_segment();

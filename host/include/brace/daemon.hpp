@@ -108,6 +108,11 @@ public:
 
     // The link_ack_t of one of our segments (ref = segment_id).
     void on_segment_ack(const brace_link_ack_t &ack);
+    // The controller answered the frame that carried segment_id with BAD_MESSAGE without naming the
+    // segment: the message arrived damaged (its CRC-32 failed, LINK.md), nothing was queued. It is sent
+    // again, in order (at most kDamagedResends times; then the plan fails naming the segment).
+    void on_segment_damaged(int32_t segment_id, const brace_link_ack_t &ack);
+    static constexpr int kDamagedResends = 2;
     // Any other link_ack_t (keepalives, commands): a fresh queue_free.
     void on_other_ack(const brace_link_ack_t &ack);
     // Telemetry: queue room, progress, faults, arrival.
@@ -136,6 +141,7 @@ private:
     int next_ = 0;                        // next index to send
     int accepted_ = 0;                    // indices [0, accepted_) are queued on the controller
     std::optional<int> rewind_from_;      // QUEUE_FULL at this index: later ones are resent
+    std::vector<int> damaged_;            // per segment: how often it arrived damaged
     int last_free_;
     int sent_since_ = 0;
     int32_t done_before_;

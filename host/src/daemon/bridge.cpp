@@ -200,7 +200,9 @@ private:
         pending_.erase(it);
         switch (purpose) {
         case Purpose::segment:
-            if (run_) {
+            if (run_ && a.code == BRACE_LINK_ACK_T_BAD_MESSAGE && a.ref != op) {
+                run_->on_segment_damaged(op, a);  // the answer does not name it: it arrived damaged
+            } else if (run_) {
                 run_->on_segment_ack(a);
             }
             break;
@@ -287,7 +289,7 @@ private:
                 link_message m;
                 std::memset(&m, 0, sizeof(m));
                 m.segment = *seg;
-                if (!request(LINK_TYPE_SEGMENT, m, Purpose::segment)) {
+                if (!request(LINK_TYPE_SEGMENT, m, Purpose::segment, seg->segment_id)) {
                     run_->fail("cannot send segment to the controller");
                     break;
                 }

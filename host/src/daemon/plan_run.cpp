@@ -83,6 +83,30 @@ void PlanRun::on_segment_ack(const brace_link_ack_t &ack) {
     changed_ = true;
 }
 
+void PlanRun::on_segment_damaged(int32_t segment_id, const brace_link_ack_t &ack) {
+    const int k = index_of(segment_id);
+    auto it = std::find(unacked_.begin(), unacked_.end(), k);
+    if (k < 0 || it == unacked_.end()) {
+        return;
+    }
+    unacked_.erase(it);
+    if (phase_ != Phase::queueing) {
+        return;
+    }
+    damaged_.resize(segs_.size(), 0);
+    if (++damaged_[static_cast<size_t>(k)] > kDamagedResends) {
+        fail("segment " + std::to_string(k + 1) + " of " + std::to_string(num_segments()) + " arrived damaged " +
+             std::to_string(damaged_[static_cast<size_t>(k)]) + " times (BAD_MESSAGE); check the serial line");
+        return;
+    }
+    // like QUEUE_FULL, but the queue has room: the later ones in flight are refused out of sequence
+    next_ = std::min(next_, k);
+    rewind_from_ = rewind_from_ ? std::min(*rewind_from_, k) : k;
+    last_free_ = ack.queue_free;
+    sent_since_ = expected_in_flight();
+    changed_ = true;
+}
+
 void PlanRun::on_other_ack(const brace_link_ack_t &ack) {
     if (rewind_from_ && ack.queue_free > 0 && unacked_.empty()) {
         rewind_from_.reset();
