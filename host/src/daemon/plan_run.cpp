@@ -51,14 +51,21 @@ std::optional<brace_segment_t> PlanRun::next_segment() {
     return segs_[static_cast<size_t>(next_++)];
 }
 
-void PlanRun::on_segment_ack(const brace_link_ack_t &ack) {
-    const int k = index_of(ack.ref);
+// The answer to segment_id arrived: it is no longer in flight. Its index while the plan is still
+// queueing, else -1 (not ours, answered twice, or the plan has ended).
+int PlanRun::take_answered(int32_t segment_id) {
+    const int k = index_of(segment_id);
     auto it = std::find(unacked_.begin(), unacked_.end(), k);
     if (k < 0 || it == unacked_.end()) {
-        return;
+        return -1;
     }
     unacked_.erase(it);
-    if (phase_ != Phase::queueing) {
+    return phase_ == Phase::queueing ? k : -1;
+}
+
+void PlanRun::on_segment_ack(const brace_link_ack_t &ack) {
+    const int k = take_answered(ack.ref);
+    if (k < 0) {
         return;
     }
     last_free_ = ack.queue_free;
@@ -84,13 +91,8 @@ void PlanRun::on_segment_ack(const brace_link_ack_t &ack) {
 }
 
 void PlanRun::on_segment_damaged(int32_t segment_id, const brace_link_ack_t &ack) {
-    const int k = index_of(segment_id);
-    auto it = std::find(unacked_.begin(), unacked_.end(), k);
-    if (k < 0 || it == unacked_.end()) {
-        return;
-    }
-    unacked_.erase(it);
-    if (phase_ != Phase::queueing) {
+    const int k = take_answered(segment_id);
+    if (k < 0) {
         return;
     }
     damaged_.resize(segs_.size(), 0);
