@@ -91,7 +91,7 @@ def write_grasps(path: Path, root: Path, seed: int, per_object: int, params: Ora
 
 
 def extended_path(path: Path) -> Path:
-    """DATA.svm -> DATA_extended.svm (the same grasps with the 14 extended features)."""
+    """DATA.svm -> DATA_extended.svm (the same grasps with the 15 extended features)."""
     return path.with_name(f"{path.stem}_extended{path.suffix}")
 
 
