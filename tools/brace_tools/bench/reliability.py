@@ -50,10 +50,12 @@ STEP_RAD = 0.005          # tiny moves: one or two AX-12 position units
 STILL_RAD_S = 0.05        # "motion stopped": every joint slower than this
 FUZZ_SUMMARY = paths.FIRMWARE / "build" / "fuzz" / "summary.json"
 HOST_FUZZ_SUMMARY = paths.ROOT / "host" / "build-fuzz" / "summary.json"
-# The link runs are about the link: give the simulated bus 30 ms (not 5 ms) before a reply counts as
-# lost, so a simulator process the OS descheduled on a busy machine is not taken for an unplugged
-# servo halfway through 2,000 segments. The bus-fault runs keep the default.
-LINK_FW_ARGS = ("--bus-latency-us", "30000")
+# The link runs are about the link: give the simulated bus 100 ms (default 20 ms) before a reply
+# counts as lost, so that the Python simulator, descheduled on a 2-core machine that also runs the
+# byte-level proxy and the client, is not taken for an unplugged servo halfway through 2,000 segments
+# (seen at 30 ms: "controller refused segment 1278: FAULTED" in a 1%+1% byte run whose link held).
+# The bus-fault runs keep the default.
+LINK_FW_ARGS = ("--bus-latency-us", "100000")
 # For the same reason the link runs configure a 1 s host watchdog (default 200 ms): this shared
 # 2-core machine overshoots a 20 ms sleep by up to ~65 ms, and a stall plus a corrupted keepalive
 # must not end a run that is about delivery. The watchdog has its own test and benchmark row.
