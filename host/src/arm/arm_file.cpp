@@ -12,6 +12,7 @@
 
 #include "brace/arm.hpp"
 #include "brace/joint_config_t.hpp"
+#include "arm_yaml.hpp"
 
 namespace brace::arm {
 namespace {
@@ -158,11 +159,19 @@ ArmFile parse(const YAML::Node &root) {
 
 }  // namespace
 
-Expected<ArmFile> parse_arm_file(const std::string &text, const std::string &what) {
+Expected<ArmFile> parse_arm_node(const YAML::Node &root, const std::string &what) {
     try {
-        return Expected<ArmFile>::ok(parse(YAML::Load(text)));
+        return Expected<ArmFile>::ok(parse(root));
     } catch (const FieldError &e) {
         return Expected<ArmFile>::fail(what + ": " + e.what);
+    } catch (const YAML::Exception &e) {
+        return Expected<ArmFile>::fail(what + ": not valid YAML: " + std::string(e.what()));
+    }
+}
+
+Expected<ArmFile> parse_arm_file(const std::string &text, const std::string &what) {
+    try {
+        return parse_arm_node(YAML::Load(text), what);
     } catch (const YAML::Exception &e) {
         return Expected<ArmFile>::fail(what + ": not valid YAML: " + std::string(e.what()));
     }

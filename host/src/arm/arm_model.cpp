@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "arm_yaml.hpp"
 #include "brace/arm.hpp"
 
 namespace brace::arm {
@@ -16,7 +17,7 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
         if (!y.IsMap() || !y["version"] || y["version"].as<int>() != kArmModelVersion) {
             return E::fail(what + ": version is not " + std::to_string(kArmModelVersion) + " (unknown arm model format)");
         }
-        const auto file = parse_arm_file(text, what);  // joints, gripper mapping, control: checked there
+        const auto file = parse_arm_node(y, what);  // joints, gripper mapping, control: checked there
         if (!file) return E::fail(file.error);
         ArmModel m;
         m.name = file->name.empty() ? "arm" : file->name;
