@@ -143,6 +143,7 @@ private:
     std::optional<int> rewind_from_;      // QUEUE_FULL at this index: later ones are resent
     std::vector<int> damaged_;            // per segment: how often it arrived damaged
     int take_answered(int32_t segment_id);
+    void resend_from(int k);
     int last_free_;
     int sent_since_ = 0;
     int32_t done_before_;

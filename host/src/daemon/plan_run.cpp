@@ -27,6 +27,7 @@ PlanRun::PlanRun(const brace::plan_t &plan, int32_t first_segment_id, int queue_
         s.min_duration = p.min_duration;
         segs_.push_back(s);
     }
+    damaged_.assign(segs_.size(), 0);
 }
 
 int PlanRun::index_of(int32_t segment_id) const {
@@ -63,6 +64,12 @@ int PlanRun::take_answered(int32_t segment_id) {
     return phase_ == Phase::queueing ? k : -1;
 }
 
+// Segment k was not queued: send again from it; the later ones in flight will be refused out of sequence.
+void PlanRun::resend_from(int k) {
+    next_ = std::min(next_, k);
+    rewind_from_ = rewind_from_ ? std::min(*rewind_from_, k) : k;
+}
+
 void PlanRun::on_segment_ack(const brace_link_ack_t &ack) {
     const int k = take_answered(ack.ref);
     if (k < 0) {
@@ -77,8 +84,7 @@ void PlanRun::on_segment_ack(const brace_link_ack_t &ack) {
             rewind_from_.reset();
         }
     } else if (code == BRACE_LINK_ACK_T_QUEUE_FULL) {
-        next_ = std::min(next_, k);
-        rewind_from_ = rewind_from_ ? std::min(*rewind_from_, k) : k;
+        resend_from(k);
         last_free_ = 0;  // resend once telemetry or an answer shows room
     } else if (code == BRACE_LINK_ACK_T_BAD_MESSAGE && rewind_from_ && k > *rewind_from_) {
         // out of sequence behind the refused one: resent after it
@@ -95,15 +101,13 @@ void PlanRun::on_segment_damaged(int32_t segment_id, const brace_link_ack_t &ack
     if (k < 0) {
         return;
     }
-    damaged_.resize(segs_.size(), 0);
     if (++damaged_[static_cast<size_t>(k)] > kDamagedResends) {
         fail("segment " + std::to_string(k + 1) + " of " + std::to_string(num_segments()) + " arrived damaged " +
              std::to_string(damaged_[static_cast<size_t>(k)]) + " times (BAD_MESSAGE); check the serial line");
         return;
     }
     // like QUEUE_FULL, but the queue has room: the later ones in flight are refused out of sequence
-    next_ = std::min(next_, k);
-    rewind_from_ = rewind_from_ ? std::min(*rewind_from_, k) : k;
+    resend_from(k);
     last_free_ = ack.queue_free;
     sent_since_ = expected_in_flight();
     changed_ = true;
