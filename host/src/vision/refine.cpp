@@ -36,8 +36,13 @@ int refine_mask(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &mask, const Ref
     cv::Mat grown, shrunk, deep, near;
     cv::dilate(raw, grown, square(band));
     cv::erode(raw, shrunk, square(band));
-    cv::erode(raw, deep, square(sure));
-    cv::dilate(raw, near, square(sure));
+    if (sure == band) {  // the defaults: the reference regions are the band's own edges
+        deep = shrunk;
+        near = grown;
+    } else {
+        cv::erode(raw, deep, square(sure));
+        cv::dilate(raw, near, square(sure));
+    }
     cv::Mat cls(roi.size(), CV_8UC1, cv::Scalar(kNone));
     cls.setTo(kObject, deep);
     cv::Mat far_bg = (near == 0) & (in_fov != 0);
