@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 import serial
 from dynamixel_sdk import COMM_RX_TIMEOUT, COMM_SUCCESS, GroupSyncWrite, PacketHandler, PortHandler
+from dynamixel_sdk import port_handler as sdk_port_handler
 
 from brace_tools.ax12sim.bus import packet
 
@@ -74,7 +75,12 @@ def start(tmp_path):
 
 
 @pytest.fixture
-def sdk():
+def sdk(monkeypatch):
+    # The SDK waits 2 x 16 ms (an FTDI adapter's latency timer) for a reply; the simulator is a Python
+    # process that a loaded CI machine may not schedule that soon. A reply later than the SDK's wait is
+    # taken as the answer to the next request (a ping's empty reply read as a model number: IndexError
+    # inside the SDK), so give it the allowance of a slow USB adapter instead.
+    monkeypatch.setattr(sdk_port_handler, "LATENCY_TIMER", 100)
     ports: list[PortHandler] = []
 
     def _open(path: str) -> tuple[PortHandler, PacketHandler]:
@@ -95,6 +101,12 @@ def wait_until(pred, timeout: float, step: float = 0.02) -> bool:
             return True
         time.sleep(step)
     return pred()
+
+
+def _status_error(answer: tuple[int, int, int]) -> int:
+    """The error byte of a READ that was answered, 0 when it was not."""
+    _, result, error = answer
+    return error if result == COMM_SUCCESS else 0
 
 
 def test_sdk_ping_finds_exactly_the_simulated_ids(start, sdk):
@@ -152,7 +164,9 @@ def test_blocked_joint_overloads_and_sdk_sees_bit_and_zero_torque_limit(start, s
     assert sim.control(cmd="fault", id=1, kind="block")["ok"]
     ph.write1ByteTxRx(port, 1, 24, 1)
     ph.write2ByteTxRx(port, 1, 30, 900)
-    assert wait_until(lambda: ph.ping(port, 1)[2] & 0x20, 4.0)
+    # Poll with a 1-byte READ (Present Temperature), not ping: the SDK's ping is a ping plus a 2-byte
+    # READ, and every status packet carries the error byte.
+    assert wait_until(lambda: _status_error(ph.read1ByteTxRx(port, 1, 43)) & 0x20, 4.0)
     value, result, error = ph.read2ByteTxRx(port, 1, 34)
     assert (value, result) == (0, COMM_SUCCESS) and error & 0x20
     assert sim.control(cmd="state", id=1)["servos"][0]["torque_limit"] == 0
