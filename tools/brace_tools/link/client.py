@@ -256,7 +256,11 @@ class ControllerClient:
             self.pump(0.02)
             if self.statuses != seen and self.status is not None and (predicate is None or predicate(self.status)):
                 return self.status
-        raise LinkError(f"no (matching) controller status within {timeout_s:g} s")
+        last = self.status
+        seen_text = ("none received" if last is None else
+                     f"last: state {STATE_NAMES.get(last.state, last.state)}, faults {fault_names(last.faults)}, "
+                     f"fault joint {last.fault_joint}, servo error bits 0x{last.fault_error_bits:02x}")
+        raise LinkError(f"no (matching) controller status within {timeout_s:g} s ({seen_text})")
 
     def wait_fault(self, fault: int, timeout_s: float = 1.0) -> controller_fault_t:
         """The controller_fault_t reporting fault (a FAULT_* bit), waiting for it if needed."""
