@@ -1,8 +1,18 @@
 // Boundary refinement of a thresholded mask by each edge pixel's object fraction (see brace/bg_model.hpp).
+//
+// The decisions are defined on the whole image: the band, the reference classes and the windows are
+// clipped to the image only. They are computed inside a few disjoint rectangles instead, one per group
+// of nearby mask pixels (the bounding box of the group grown by `pad`, everything a decision looks
+// at): no mask pixel outside a rectangle is within `pad` of it, so a rectangle's morphology, classes
+// and window sums equal the whole image's. The objects on the table are far apart, so the rectangles
+// cover a small part of the image. Each window sum is the sum of its columns' sums, and a column's sum
+// slides down one row with two pixel updates while the band stays near that column.
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cstdint>
-#include <opencv2/imgproc.hpp>
+#include <cstring>
+#include <type_traits>
 #include <vector>
 
 #include "brace/bg_model.hpp"
@@ -10,10 +20,311 @@
 namespace brace::vision {
 namespace {
 
-cv::Mat square(int radius) { return cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1)); }
-
 // Pixel classes of the reference map.
 constexpr std::uint8_t kNone = 0, kObject = 1, kBackground = 2;
+
+// A group of mask pixels: their bounding box (inclusive) and the rectangle it needs, grown and clipped.
+struct Box {
+    int x0 = INT_MAX, y0 = INT_MAX, x1 = INT_MIN, y1 = INT_MIN;
+    bool empty() const { return x0 > x1; }
+    void add(const Box &b) {
+        x0 = std::min(x0, b.x0), y0 = std::min(y0, b.y0), x1 = std::max(x1, b.x1), y1 = std::max(y1, b.y1);
+    }
+    Box grown(int pad, int cols, int rows) const {
+        return {std::max(0, x0 - pad), std::max(0, y0 - pad), std::min(cols - 1, x1 + pad), std::min(rows - 1, y1 + pad)};
+    }
+    bool overlaps(const Box &b) const { return x0 <= b.x1 && b.x0 <= x1 && y0 <= b.y1 && b.y0 <= y1; }
+};
+
+// Sums over a window column or a window, {object count, B, G, R, background count, B, G, R}, as
+// one vector: 16-bit lanes (arithmetic modulo 2^16) when every window sum is below 2^16, that is
+// (2 window + 1)^2 255 < 65536, else 32-bit lanes. Prefix sums wrap in 16 bits; their differences,
+// the window sums, are exact.
+using Sum16 = std::uint16_t __attribute__((vector_size(16)));
+using Sum32 = std::int32_t __attribute__((vector_size(32)));
+constexpr int kMaxWindow16 = 7;
+
+template <class V>
+struct Sums {
+    std::vector<V> col, prefix;
+};
+
+// Buffers reused across calls (one set per thread).
+struct Workspace {
+    std::vector<Box> tiles, groups;
+    std::vector<std::uint8_t> nz, tmp, grown, shrunk, deep, near, band, cls, ones;
+    std::vector<const std::uint8_t *> rows;  // the rectangle's image rows, from its left edge
+    std::vector<int> col_row;                // the row whose window a column sum holds, INT_MIN: none
+    Sums<Sum16> s16;
+    Sums<Sum32> s32;
+    // One row's band pixels: x, the window sums (8 arrays of n) and the pixel's colour (3 arrays).
+    std::vector<int> px;
+    std::vector<std::int32_t> sums;
+    std::vector<std::uint8_t> decision;
+};
+
+constexpr int kTileCols = 64, kTileRows = 8;
+
+// Whether any of the n bytes at p (n <= kTileCols) is nonzero.
+bool any_nonzero(const std::uint8_t *p, int n) {
+    if (n == kTileCols) {
+        std::uint64_t w[kTileCols / 8];
+        std::memcpy(w, p, sizeof w);
+        std::uint64_t any = 0;
+        for (std::uint64_t v : w) any |= v;
+        return any != 0;
+    }
+    for (int i = 0; i < n; ++i) {
+        if (p[i] != 0) return true;
+    }
+    return false;
+}
+
+// Groups of mask pixels whose grown rectangles are pairwise disjoint: the mask's nonzero pixels per
+// tile, tiles joined to the groups their rectangles overlap, then groups merged until none overlap.
+void find_groups(const cv::Mat &mask, int pad, Workspace &ws) {
+    const int rows = mask.rows, cols = mask.cols;
+    const int tx = (cols + kTileCols - 1) / kTileCols, ty = (rows + kTileRows - 1) / kTileRows;
+    ws.tiles.assign(static_cast<std::size_t>(tx) * static_cast<std::size_t>(ty), Box{});
+    for (int y = 0; y < rows; ++y) {
+        const std::uint8_t *m = mask.ptr<std::uint8_t>(y);
+        Box *tile_row = ws.tiles.data() + static_cast<std::size_t>(y / kTileRows) * static_cast<std::size_t>(tx);
+        for (int t = 0; t < tx; ++t) {
+            const int a = t * kTileCols, n = std::min(kTileCols, cols - a);
+            if (!any_nonzero(m + a, n)) continue;
+            int first = a, last = a + n - 1;
+            while (m[first] == 0) ++first;
+            while (m[last] == 0) --last;
+            tile_row[t].add({first, y, last, y});
+        }
+    }
+    ws.groups.clear();
+    for (const Box &t : ws.tiles) {
+        if (t.empty()) continue;
+        Box g = t;
+        Box r = g.grown(pad, cols, rows);
+        for (std::size_t i = 0; i < ws.groups.size();) {
+            if (ws.groups[i].grown(pad, cols, rows).overlaps(r)) {
+                g.add(ws.groups[i]);
+                r = g.grown(pad, cols, rows);
+                ws.groups[i] = ws.groups.back();
+                ws.groups.pop_back();
+                i = 0;
+            } else {
+                ++i;
+            }
+        }
+        ws.groups.push_back(g);
+    }
+}
+
+// grown / shrunk = the maximum / minimum of src (0 / 0xFF bytes, w x h) over the (2r+1)^2 square
+// around each pixel, the square clipped to the buffer (so outside counts as neither). tmp: 2 w h bytes.
+void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std::uint8_t *__restrict grown,
+           std::uint8_t *__restrict shrunk, int w, int h, int r) {
+    const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    std::uint8_t *__restrict hmax = tmp, *__restrict hmin = tmp + n;
+    for (int y = 0; y < h; ++y) {
+        const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+        const std::uint8_t *__restrict s = src + o;
+        std::uint8_t *__restrict a = hmax + o, *__restrict b = hmin + o;
+        for (int x = 0; x < w; ++x) a[x] = b[x] = s[x];
+        for (int k = 1; k <= std::min(r, w - 1); ++k) {
+            for (int x = k; x < w; ++x) {
+                a[x] = static_cast<std::uint8_t>(a[x] | s[x - k]);
+                b[x] = static_cast<std::uint8_t>(b[x] & s[x - k]);
+            }
+            for (int x = 0; x + k < w; ++x) {
+                a[x] = static_cast<std::uint8_t>(a[x] | s[x + k]);
+                b[x] = static_cast<std::uint8_t>(b[x] & s[x + k]);
+            }
+        }
+    }
+    for (int y = 0; y < h; ++y) {
+        const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+        std::uint8_t *__restrict g = grown + o, *__restrict s = shrunk + o;
+        for (int x = 0; x < w; ++x) {
+            g[x] = hmax[o + static_cast<std::size_t>(x)];
+            s[x] = hmin[o + static_cast<std::size_t>(x)];
+        }
+        const int v0 = std::max(0, y - r), v1 = std::min(h - 1, y + r);
+        for (int v = v0; v <= v1; ++v) {
+            if (v == y) continue;
+            const std::size_t ov = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
+            const std::uint8_t *__restrict a = hmax + ov, *__restrict b = hmin + ov;
+            for (int x = 0; x < w; ++x) {
+                g[x] = static_cast<std::uint8_t>(g[x] | a[x]);
+                s[x] = static_cast<std::uint8_t>(s[x] & b[x]);
+            }
+        }
+    }
+}
+
+struct Params {
+    int band, sure, win;
+    double min_contrast2, fraction;
+};
+
+// One row of the band (grown and not shrunk, in the field of view) and of the classes.
+void classify(const std::uint8_t *__restrict g, const std::uint8_t *__restrict s, const std::uint8_t *deep,
+              const std::uint8_t *near, const std::uint8_t *__restrict f, std::uint8_t *__restrict band,
+              std::uint8_t *__restrict cls, int w) {
+    for (int x = 0; x < w; ++x) {
+        const std::uint8_t in = static_cast<std::uint8_t>(-static_cast<int>(f[x] != 0));
+        band[x] = static_cast<std::uint8_t>(g[x] & ~s[x] & in);
+        cls[x] = static_cast<std::uint8_t>((deep[x] & kObject) | (~near[x] & in & kBackground));
+    }
+}
+
+// The band (0xFF: re-decide) and the classes of rectangle r into ws.band / ws.cls (w x h each).
+void build_maps(const cv::Mat &fov, const cv::Mat &mask, const Box &r, const Params &p, Workspace &ws) {
+    const int w = r.x1 - r.x0 + 1, h = r.y1 - r.y0 + 1;
+    const std::size_t area = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    for (auto *b : {&ws.nz, &ws.grown, &ws.shrunk, &ws.band, &ws.cls}) {
+        if (b->size() < area) b->resize(area);
+    }
+    if (ws.tmp.size() < 2 * area) ws.tmp.resize(2 * area);
+    if (ws.ones.size() < static_cast<std::size_t>(w)) ws.ones.assign(static_cast<std::size_t>(w), 0xFF);
+    for (int y = 0; y < h; ++y) {
+        const std::uint8_t *__restrict m = mask.ptr<std::uint8_t>(r.y0 + y) + r.x0;
+        std::uint8_t *__restrict n = ws.nz.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+        for (int x = 0; x < w; ++x) n[x] = static_cast<std::uint8_t>(-static_cast<int>(m[x] != 0));
+    }
+    // Band: within `band` of the boundary on either side. References: object pixels `sure` deep inside
+    // the mask, background pixels `sure` outside it and inside the field of view.
+    morph(ws.nz.data(), ws.tmp.data(), ws.grown.data(), ws.shrunk.data(), w, h, p.band);
+    const std::uint8_t *deep = ws.shrunk.data(), *near = ws.grown.data();
+    if (p.sure != p.band) {
+        for (auto *b : {&ws.deep, &ws.near}) {
+            if (b->size() < area) b->resize(area);
+        }
+        morph(ws.nz.data(), ws.tmp.data(), ws.near.data(), ws.deep.data(), w, h, p.sure);
+        deep = ws.deep.data();
+        near = ws.near.data();
+    }
+    // Classes: kObject where deep, kBackground where not near and in the field of view (deep implies
+    // near, so the two never meet); all four maps are 0 / 0xFF bytes.
+    for (int y = 0; y < h; ++y) {
+        const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+        const std::uint8_t *f = fov.empty() ? ws.ones.data() : fov.ptr<std::uint8_t>(r.y0 + y) + r.x0;
+        classify(ws.grown.data() + o, ws.shrunk.data() + o, deep + o, near + o, f, ws.band.data() + o, ws.cls.data() + o, w);
+    }
+}
+
+// The decisions for n band pixels of a row from their window sums (ws.sums: 8 arrays of `stride`)
+// and colours (3 more): 0 keep the raw value, 1 background, 2 foreground. Kept in doubles, in the
+// order the model states them; no branches, so the loop runs two pixels per vector.
+void decide(int n, int stride, const Params &p, Workspace &ws) {
+    const std::int32_t *__restrict s = ws.sums.data();
+    std::uint8_t *__restrict out = ws.decision.data();
+    const std::size_t st = static_cast<std::size_t>(stride);
+    for (int i = 0; i < n; ++i) {
+        const std::size_t k = static_cast<std::size_t>(i);
+        const int no = s[k], nb = s[4 * st + k];
+        double dd = 0, de = 0;
+        for (std::size_t ch = 0; ch < 3; ++ch) {
+            const double bm = static_cast<double>(s[(5 + ch) * st + k]) / nb;
+            const double d = static_cast<double>(s[(1 + ch) * st + k]) / no - bm;  // O - B
+            dd += d * d;
+            de += d * (s[(8 + ch) * st + k] - bm);  // (c - B).(O - B)
+        }
+        const bool keep = no == 0 || nb == 0 || dd < p.min_contrast2;
+        out[k] = static_cast<std::uint8_t>(keep ? 0 : (de >= p.fraction * dd ? 2 : 1));
+    }
+}
+
+// Re-decides the band pixels of rectangle r (ws.band, ws.cls built); returns the number changed.
+// Per row: each run of band pixels takes the sums of the window's columns (a column's sum slides
+// down a row when the column was used on the row above, else is summed afresh), their prefix sums
+// along the run, and each pixel's window sum as a difference of two prefixes; then the row's
+// decisions at once. All sums are integers: the same in any order.
+template <class V>
+int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, Workspace &ws, Sums<V> &sums) {
+    const int w = r.x1 - r.x0 + 1, h = r.y1 - r.y0 + 1, win = p.win;
+    const std::size_t uw = static_cast<std::size_t>(w);
+    sums.col.resize(uw);
+    sums.prefix.resize(uw + 1);
+    ws.col_row.assign(uw, INT_MIN);
+    ws.rows.resize(static_cast<std::size_t>(h));
+    for (int y = 0; y < h; ++y) ws.rows[static_cast<std::size_t>(y)] = bgr.ptr<std::uint8_t>(r.y0 + y) + 3 * r.x0;
+    ws.px.resize(uw);
+    ws.sums.resize(11 * uw);
+    ws.decision.resize(uw);
+    using Lane = std::remove_reference_t<decltype(V{}[0])>;
+    V by_class[4] = {};  // lanes kept per class: object 0..3, background 4..7
+    for (int i = 0; i < 4; ++i) {
+        by_class[kObject][i] = static_cast<Lane>(~Lane{0});
+        by_class[kBackground][i + 4] = static_cast<Lane>(~Lane{0});
+    }
+    // a += or -= pixel (v, u)'s contribution (by reference: no vector return values).
+    const auto add = [&](V &a, int v, int u, bool plus) {
+        const std::uint8_t *q = ws.rows[static_cast<std::size_t>(v)] + 3 * u;
+        const V c = V{1, q[0], q[1], q[2], 1, q[0], q[1], q[2]} &
+                    by_class[ws.cls[static_cast<std::size_t>(v) * uw + static_cast<std::size_t>(u)] & 3];
+        if (plus) {
+            a += c;
+        } else {
+            a -= c;
+        }
+    };
+    int changed = 0;
+    for (int y = 0; y < h; ++y) {
+        const std::uint8_t *b = ws.band.data() + static_cast<std::size_t>(y) * uw;
+        const int y0 = std::max(0, y - win), y1 = std::min(h - 1, y + win);
+        int n = 0;
+        for (int x = 0; x < w; ++x) {
+            if (b[x] == 0) {
+                if (x + 8 <= w) {
+                    std::uint64_t word;
+                    std::memcpy(&word, b + x, 8);
+                    if (word == 0) x += 7;
+                }
+                continue;
+            }
+            int end = x;
+            while (end + 1 < w && b[end + 1] != 0) ++end;
+            const int u0 = std::max(0, x - win), u1 = std::min(w - 1, end + win);
+            V *pre = sums.prefix.data() - u0;  // pre[u + 1]: columns u0..u
+            pre[u0] = V{};
+            for (int u = u0; u <= u1; ++u) {
+                V &a = sums.col[static_cast<std::size_t>(u)];
+                int &at = ws.col_row[static_cast<std::size_t>(u)];
+                if (at == y - 1) {
+                    if (y - 1 - win >= 0) add(a, y - 1 - win, u, false);
+                    if (y + win <= h - 1) add(a, y + win, u, true);
+                } else if (at != y) {
+                    a = V{};
+                    for (int v = y0; v <= y1; ++v) add(a, v, u, true);
+                }
+                at = y;
+                pre[u + 1] = pre[u] + a;
+            }
+            const std::uint8_t *c = ws.rows[static_cast<std::size_t>(y)];
+            for (int q = x; q <= end; ++q, ++n) {
+                const V d = pre[std::min(w - 1, q + win) + 1] - pre[std::max(0, q - win)];
+                const std::size_t k = static_cast<std::size_t>(n);
+                ws.px[k] = q;
+                for (std::size_t i = 0; i < 8; ++i) ws.sums[i * uw + k] = static_cast<std::int32_t>(static_cast<Lane>(d[i]));
+                for (std::size_t ch = 0; ch < 3; ++ch) ws.sums[(8 + ch) * uw + k] = c[3 * q + static_cast<int>(ch)];
+            }
+            x = end;
+        }
+        if (n == 0) continue;
+        decide(n, w, p, ws);
+        std::uint8_t *out = mask.ptr<std::uint8_t>(r.y0 + y) + r.x0;
+        for (int i = 0; i < n; ++i) {
+            const std::uint8_t dec = ws.decision[static_cast<std::size_t>(i)];
+            if (dec == 0) continue;
+            const std::uint8_t v = dec == 2 ? 255 : 0;
+            std::uint8_t &o = out[ws.px[static_cast<std::size_t>(i)]];
+            if (v != o) {
+                o = v;
+                ++changed;
+            }
+        }
+    }
+    return changed;
+}
 
 }  // namespace
 
@@ -23,84 +334,18 @@ int refine_mask(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &mask, const Ref
     }
     if (!fov.empty() && (fov.type() != CV_8UC1 || fov.size() != bgr.size())) return 0;
     const int band = std::max(1, opt.band_px), sure = std::max(1, opt.sure_px), win = std::max(sure, opt.window_px);
-    // Work inside the mask's bounding box grown by everything the decisions look at.
-    const cv::Rect all(0, 0, bgr.cols, bgr.rows);
-    const cv::Rect box = cv::boundingRect(mask);
-    if (box.area() == 0) return 0;
+    const Params p{band, sure, win, opt.min_contrast * opt.min_contrast, opt.fraction};
+    // Every decision looks at most this far from the mask pixels (band, then window, then class).
     const int pad = std::max(band, sure) + win + 1;
-    const cv::Rect roi = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) & all;
-    const cv::Mat raw = mask(roi).clone(), img = bgr(roi);
-    const cv::Mat in_fov = fov.empty() ? cv::Mat(roi.size(), CV_8UC1, cv::Scalar(255)) : fov(roi);
-    // Band: within `band` of the boundary on either side. References: object pixels `sure` deep inside
-    // the mask, background pixels `sure` outside it and inside the field of view.
-    cv::Mat grown, shrunk, deep, near;
-    cv::dilate(raw, grown, square(band));
-    cv::erode(raw, shrunk, square(band));
-    if (sure == band) {  // the defaults: the reference regions are the band's own edges
-        deep = shrunk;
-        near = grown;
-    } else {
-        cv::erode(raw, deep, square(sure));
-        cv::dilate(raw, near, square(sure));
-    }
-    cv::Mat cls(roi.size(), CV_8UC1, cv::Scalar(kNone));
-    cls.setTo(kObject, deep);
-    cv::Mat far_bg = (near == 0) & (in_fov != 0);
-    cls.setTo(kBackground, far_bg);
-
-    const double min_contrast2 = opt.min_contrast * opt.min_contrast;
-    const int rows = roi.height, cols = roi.width;
-    // Per run of band pixels in a row: the window's column sums per class ({count, B, G, R}), their
-    // prefix sums along the row, and each pixel's window sum as a difference of two prefixes.
-    using Acc = std::array<std::int32_t, 4>;
-    std::vector<std::array<Acc, 3>> prefix(static_cast<std::size_t>(cols) + 1);
+    thread_local Workspace ws;
+    find_groups(mask, pad, ws);
+    // Each group's rectangle is read (morphology, classes) before any of its pixels is written, and
+    // the rectangles are disjoint: the decisions read the raw mask only.
     int changed = 0;
-    for (int y = 0; y < rows; ++y) {
-        const std::uint8_t *g = grown.ptr<std::uint8_t>(y), *s = shrunk.ptr<std::uint8_t>(y);
-        const std::uint8_t *f = in_fov.ptr<std::uint8_t>(y);
-        const std::uint8_t *c = img.ptr<std::uint8_t>(y);
-        std::uint8_t *out = mask.ptr<std::uint8_t>(roi.y + y) + roi.x;
-        const int y0 = std::max(0, y - win), y1 = std::min(rows - 1, y + win);
-        const auto in_band = [&](int x) { return g[x] != 0 && s[x] == 0 && f[x] != 0; };
-        for (int x = 0; x < cols; ++x) {
-            if (!in_band(x)) continue;
-            int end = x;
-            while (end + 1 < cols && in_band(end + 1)) ++end;
-            const int u0 = std::max(0, x - win), u1 = std::min(cols - 1, end + win);
-            prefix[0] = {};
-            for (int u = u0; u <= u1; ++u) {
-                std::array<Acc, 3> col = prefix[static_cast<std::size_t>(u - u0)];
-                for (int v = y0; v <= y1; ++v) {
-                    const std::uint8_t *p = img.ptr<std::uint8_t>(v) + 3 * u;
-                    Acc &a = col[cls.ptr<std::uint8_t>(v)[u]];
-                    a[0] += 1;
-                    a[1] += p[0];
-                    a[2] += p[1];
-                    a[3] += p[2];
-                }
-                prefix[static_cast<std::size_t>(u - u0 + 1)] = col;
-            }
-            for (int px = x; px <= end; ++px) {
-                const auto &hi = prefix[static_cast<std::size_t>(std::min(cols - 1, px + win) - u0 + 1)];
-                const auto &lo = prefix[static_cast<std::size_t>(std::max(0, px - win) - u0)];
-                const int no = hi[kObject][0] - lo[kObject][0], nb = hi[kBackground][0] - lo[kBackground][0];
-                if (no == 0 || nb == 0) continue;
-                double dd = 0, de = 0;
-                for (int ch = 0; ch < 3; ++ch) {
-                    const double bm = static_cast<double>(hi[kBackground][ch + 1] - lo[kBackground][ch + 1]) / nb;
-                    const double d = static_cast<double>(hi[kObject][ch + 1] - lo[kObject][ch + 1]) / no - bm;  // O - B
-                    dd += d * d;
-                    de += d * (c[3 * px + ch] - bm);  // (c - B).(O - B)
-                }
-                if (dd < min_contrast2) continue;
-                const std::uint8_t v = de >= opt.fraction * dd ? 255 : 0;
-                if (v != out[px]) {
-                    out[px] = v;
-                    ++changed;
-                }
-            }
-            x = end;
-        }
+    for (const Box &g : ws.groups) {
+        const Box r = g.grown(pad, mask.cols, mask.rows);
+        build_maps(fov, mask, r, p, ws);
+        changed += win <= kMaxWindow16 ? scan_rect(bgr, mask, r, p, ws, ws.s16) : scan_rect(bgr, mask, r, p, ws, ws.s32);
     }
     return changed;
 }
