@@ -23,6 +23,9 @@ gripper:
   opening_per_rad: 0.030  # finger separation per rad of the gripper joint, m/rad
   max_opening: 0.030      # m
   finger_width: 0.010     # m, each finger's contact width
+  finger_axis: 1.5708     # rad: with the hand pointing down the fingers close across the arm (the
+                          # radial direction turned by this). No wrist rotate: a held object turns
+                          # with the waist, so the planner only slides it radially or about the waist.
 control:
   control_hz: 200
   telemetry_hz: 100

@@ -102,7 +102,8 @@ int main(int argc, char **argv) {
         L.pb.scorer = scorer;
         L.pb.options.fingers.max_opening = arm->gripper.max_opening;
         L.pb.options.fingers.finger_width = arm->gripper.finger_width;
-        L.pb.placement = planner::auto_placement(L.scene, *arm, L.pb.options.motion);
+        const auto bases = planner::auto_placements(L.scene, *arm, L.pb.options.motion);
+        if (!bases.empty()) L.pb.placement = bases.front();
         return "";
     };
     nlohmann::json out;

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include "brace/arm.hpp"
 
@@ -23,6 +25,27 @@ TEST(Arm, test_pincher_yaml_loads_the_five_joints_and_gripper) {
     EXPECT_DOUBLE_EQ(m.upper_arm, 0.1059);
     EXPECT_DOUBLE_EQ(m.gripper.max_opening, 0.030);
     EXPECT_DOUBLE_EQ(m.joint(m.elbow).max, 2.30);
+}
+
+// The Pincher's hand cannot turn: its fingers close across the arm (the radial direction turned by
+// pi/2); another angle may be given, one outside 0..pi is refused naming the field.
+TEST(Arm, test_finger_axis_defaults_across_the_arm_and_is_checked) {
+    EXPECT_NEAR(pincher().gripper.finger_axis, M_PI / 2, 1e-4);
+    std::ifstream f(std::string(BRACE_ROOT) + "/data/arm/pincher.yaml");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    std::string text = ss.str();
+    const auto at = text.find("finger_axis: 1.5708");
+    ASSERT_NE(at, std::string::npos);
+    auto with = [&](const std::string &v) { return text.substr(0, at) + "finger_axis: " + v + text.substr(at + 19); };
+    auto ok = parse_arm_model(with("0.0"), "a.yaml");
+    ASSERT_TRUE(ok) << ok.error;
+    EXPECT_EQ(ok->gripper.finger_axis, 0.0);
+    for (const char *bad : {"-0.1", "3.5", ".nan"}) {
+        auto m = parse_arm_model(with(bad), "a.yaml");
+        ASSERT_FALSE(m) << bad;
+        EXPECT_NE(m.error.find("finger_axis"), std::string::npos) << m.error;
+    }
 }
 
 TEST(Arm, test_bad_version_is_refused) {

@@ -2,6 +2,8 @@
 // the bundled scenes (pruned search = exhaustive search; the demo assembles within tolerance).
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -27,13 +29,19 @@ const arm::ArmModel &pincher() {
     static auto m = arm::load_arm_model(root() + "/data/arm/pincher.yaml");
     return *m;
 }
+const assembly::Scene &demo_scene() {
+    static auto s = assembly::load_scene_folder(root() + "/data/scenes/demo", 0.001, 0.01);
+    EXPECT_TRUE(s) << s.error;
+    return *s;
+}
 planner::Problem problem(const assembly::Scene &s, bool exhaustive) {
     planner::Problem pb;
     pb.scene = &s;
     pb.arm = &pincher();
     pb.scorer = {&model(), *grasp::parse_feature_set(model().feature_set())};
     pb.options.search.exhaustive = exhaustive;
-    pb.placement = planner::auto_placement(s, pincher(), pb.options.motion);
+    const auto bases = planner::auto_placements(s, pincher(), pb.options.motion);
+    if (!bases.empty()) pb.placement = bases.front();
     return pb;
 }
 }  // namespace
@@ -142,10 +150,9 @@ TEST(Assembly, test_suggestion_ranks_the_pen_into_its_cap_on_the_demo) {
 }
 
 TEST(Assembly, test_demo_plan_assembles_within_tolerance_with_a_braced_third_contact) {
-    auto s = assembly::load_scene_folder(root() + "/data/scenes/demo", 0.001, 0.01);
-    ASSERT_TRUE(s);
-    const auto pb = problem(*s, false);
-    const auto r = planner::plan(pb);
+    const auto *s = &demo_scene();
+    auto pb = problem(*s, false);
+    const auto r = planner::plan_auto_placed(pb);
     ASSERT_TRUE(r.ok) << r.failure;
     const auto sim = planner::simulate(pb, r);
     EXPECT_TRUE(sim.within_tolerance);
@@ -167,6 +174,76 @@ TEST(Assembly, test_demo_plan_assembles_within_tolerance_with_a_braced_third_con
     EXPECT_EQ(ap->steps.front().name.rfind("approach", 0), 0u);
 }
 
+// The hand cannot turn: along a waist slide the fingertip centre's bearing about the base turns exactly
+// as the object does, its radius changes linearly, and a slide without a turn stays on its radial line.
+TEST(Assembly, test_waist_slide_turns_the_object_with_the_bearing) {
+    const Vector2d base(0.2, -0.1), q(0.01, 0.002);
+    const Pose2 a{{0.05, 0.08}, 0.3};
+    const Vector2d ma = a.apply(q);
+    const double pa = std::atan2((ma - base).y(), (ma - base).x());
+    // b: the object turned 0.5 rad about the base and pushed 20 mm outward.
+    const Eigen::Rotation2Dd R(0.5);
+    const Vector2d mb = base + R * (ma - base) * (1 + 0.02 / (ma - base).norm());
+    Pose2 b;
+    b.theta = a.theta + 0.5;
+    b.t = mb - Eigen::Rotation2Dd(b.theta) * q;
+    const auto poses = planner::waist_slide(base, a, b, q, 10);
+    ASSERT_EQ(poses.size(), 10u);
+    for (std::size_t s = 0; s < poses.size(); ++s) {
+        const double u = static_cast<double>(s + 1) / 10;
+        const Vector2d m = poses[s].apply(q) - base;
+        EXPECT_NEAR(assembly::angle_diff(std::atan2(m.y(), m.x()) - pa, poses[s].theta - a.theta), 0, 1e-9) << s;
+        EXPECT_NEAR(m.norm(), (ma - base).norm() + 0.02 * u, 1e-9) << s;
+    }
+    EXPECT_NEAR((poses.back().t - b.t).norm(), 0, 1e-12);
+    // A push along the radial line: every pose on it, no turn.
+    const Pose2 c = Pose2::translation(-0.03 * (ma - base).normalized()) * a;
+    for (const auto &X : planner::waist_slide(base, a, c, q, 5)) {
+        const Vector2d m = X.apply(q) - base;
+        EXPECT_NEAR(assembly::angle_diff(std::atan2(m.y(), m.x()), pa), 0, 1e-9);
+        EXPECT_NEAR(X.theta, a.theta, 1e-12);
+    }
+}
+
+// On the demo the arm's base is found where the pen's and the cap's axes cross; every grasp has its
+// finger line across the radial direction, and during each slide the waist turns by exactly the held
+// object's turn (the joint plan, not the planner's own poses, is checked). With the base moved off the
+// cap's axis the plan is refused, naming the hand that cannot turn.
+TEST(Assembly, test_demo_plan_turns_held_objects_only_with_the_waist) {
+    const auto *s = &demo_scene();
+    auto pb = problem(*s, false);
+    const auto r = planner::plan_auto_placed(pb);
+    ASSERT_TRUE(r.ok) << r.failure;
+    EXPECT_NEAR(pb.placement.x_mm, 260.0, 1.0);  // tools/brace_tools/scenes/generate.py DEMO_ARM_BASE_MM
+    EXPECT_NEAR(pb.placement.y_mm, -40.0, 1.0);
+    grasp::HandYaw yaw;
+    yaw.base = Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000;
+    auto ap = planner::arm_plan(pb, r, "demo");
+    ASSERT_TRUE(ap) << ap.error;
+    const int waist = pincher().waist;
+    bool turned = false;
+    for (std::size_t k = 0; k < r.moves.size(); ++k) {
+        const auto &m = r.moves[k];
+        EXPECT_LE(grasp::hand_yaw_error(yaw, m.finger1, m.finger2), pb.options.yaw_tol) << m.purpose;
+        // steps per move: approach, grasp, slide, release, retreat; the grasp and release segments.
+        const auto &grasp_step = ap->steps[5 * k + 1], &release_step = ap->steps[5 * k + 3];
+        ASSERT_EQ(grasp_step.name.rfind("grasp", 0), 0u);
+        ASSERT_EQ(release_step.name.rfind("release", 0), 0u);
+        const double w0 = ap->segments[static_cast<std::size_t>(grasp_step.first_segment)].position[static_cast<std::size_t>(waist)];
+        const double w1 = ap->segments[static_cast<std::size_t>(release_step.first_segment)].position[static_cast<std::size_t>(waist)];
+        const double turn = m.to.theta - m.from.theta;
+        EXPECT_NEAR(assembly::angle_diff(w1 - w0, turn), 0, pb.options.yaw_tol) << m.purpose;
+        turned |= std::abs(turn) > 0.5;
+    }
+    EXPECT_TRUE(turned);  // the pen is turned onto the cap's line (55 degrees)
+    planner::Problem off = problem(*s, false);
+    off.placement = pb.placement;
+    off.placement.x_mm += 40;
+    const auto refused = planner::plan(off);
+    ASSERT_FALSE(refused.ok);
+    EXPECT_NE(refused.failure.find("cannot turn"), std::string::npos) << refused.failure;
+}
+
 TEST(Assembly, test_planner_explains_a_failure) {
     auto s = assembly::load_scene_folder(root() + "/data/scenes/s001", 0.001, 0.01);
     ASSERT_TRUE(s);
@@ -179,11 +256,10 @@ TEST(Assembly, test_planner_explains_a_failure) {
 }
 
 TEST(Assembly, test_obstacle_is_never_penetrated_by_a_planned_final_pose) {
-    auto s = assembly::load_scene_folder(root() + "/data/scenes/demo", 0.001, 0.01);
-    ASSERT_TRUE(s);
-    const auto pb = problem(*s, false);
-    const auto r = planner::plan(pb);
-    ASSERT_TRUE(r.ok);
+    const auto *s = &demo_scene();
+    auto pb = problem(*s, false);
+    const auto r = planner::plan_auto_placed(pb);
+    ASSERT_TRUE(r.ok) << r.failure;
     for (const auto &m : r.moves) {
         std::vector<Vector2d> P;
         for (const auto &p : s->object(m.object)->polygon) P.push_back(m.to.apply(p));

@@ -67,6 +67,47 @@ TEST(Grasp, test_pair_feasibility_enforces_opening_separation_and_squeeze) {
     EXPECT_FALSE(grasp::pair_feasible(pb, at(0.03, 0), at(0.03, 0.02)));
 }
 
+// A hand that cannot turn closes its fingers across the radial line from the waist: across a bar
+// lying along that line the pair is feasible, on the same bar turned 10 degrees it is not (and the
+// error is the 10 degrees), within a tolerance of 2 degrees.
+TEST(Grasp, test_hand_yaw_allows_only_finger_lines_across_the_radial_direction) {
+    grasp::HandYaw yaw;
+    yaw.on = true;
+    yaw.base = Vector2d(-0.15, 0.01);  // on the bar's axis (y = 10 mm), 150 mm behind its left end
+    yaw.tol = 2 * M_PI / 180;
+    EXPECT_NEAR(grasp::hand_yaw_error(yaw, {0.03, 0}, {0.03, 0.02}), 0, 1e-12);
+    const Eigen::Rotation2Dd turn(10 * M_PI / 180);
+    const Vector2d m(0.03, 0.01);
+    EXPECT_NEAR(grasp::hand_yaw_error(yaw, m + turn * Vector2d(0, -0.01), m + turn * Vector2d(0, 0.01)), 10 * M_PI / 180, 1e-12);
+    EXPECT_NEAR(grasp::hand_yaw_error(yaw, yaw.base - Vector2d(0, 0.01), yaw.base + Vector2d(0, 0.01)), M_PI / 2, 1e-12);
+
+    const auto straight = grasp::contour_from_polygon(rect(0, 0, 0.06, 0.02), 0.001, 0.01);
+    std::vector<Vector2d> turned_poly;
+    for (const auto &p : rect(0, 0, 0.06, 0.02)) turned_poly.push_back(m + turn * (p - m));
+    const auto turned = grasp::contour_from_polygon(turned_poly, 0.001, 0.01);
+    auto across = [&](const grasp::Contour &c, const Vector2d &side1, const Vector2d &side2, int *i, int *j) {
+        *i = *j = 0;
+        for (std::size_t k = 0; k < c.size(); ++k) {
+            if ((c.points[k] - side1).norm() < (c.points[static_cast<std::size_t>(*i)] - side1).norm()) *i = static_cast<int>(k);
+            if ((c.points[k] - side2).norm() < (c.points[static_cast<std::size_t>(*j)] - side2).norm()) *j = static_cast<int>(k);
+        }
+    };
+    grasp::SearchProblem pb;
+    pb.limits.max_opening = 0.030;
+    int i = 0, j = 0;
+    pb.a = &straight;
+    across(straight, {0.03, 0}, {0.03, 0.02}, &i, &j);
+    EXPECT_TRUE(grasp::pair_feasible(pb, i, j));
+    pb.yaw = yaw;
+    EXPECT_TRUE(grasp::pair_feasible(pb, i, j));
+    pb.a = &turned;
+    across(turned, m + turn * Vector2d(0, -0.01), m + turn * Vector2d(0, 0.01), &i, &j);
+    pb.yaw.on = false;
+    EXPECT_TRUE(grasp::pair_feasible(pb, i, j));  // a fine grasp for a hand that turns
+    pb.yaw.on = true;
+    EXPECT_FALSE(grasp::pair_feasible(pb, i, j));
+}
+
 namespace {
 // A pen-like bar (fingers) with a cap-like bar against its end (third contacts on its far end).
 struct Toy {

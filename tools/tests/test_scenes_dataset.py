@@ -11,7 +11,7 @@ from brace_tools.paths import DATA
 from brace_tools.scenes import cli
 from brace_tools.scenes.assembly import assembly_pair
 from brace_tools.scenes.dataset import LibsvmFormatError, format_line, parse_line, read_dataset
-from brace_tools.scenes.generate import make_demo, make_scene, set_camera, write_scene_folder
+from brace_tools.scenes.generate import DEMO_ARM_BASE_MM, make_demo, make_scene, set_camera, write_scene_folder
 from brace_tools.scenes.layout import clearance, place
 from brace_tools.scenes.scene_io import image_path, load_scene, scene_folders
 from brace_tools.scenes.shapes import inverse_transform, shape
@@ -73,19 +73,33 @@ def test_bundled_set_has_scenes_backgrounds_and_demo():
     assert (DATA / "scenes" / "contact_sheet.png").is_file()
 
 
-def test_demo_pen_can_be_pushed_into_the_cap_braced_by_the_obstacle():
+def _bearing_error(p: np.ndarray, heading: float, base: np.ndarray) -> float:
+    """Angle between the line through p with this heading and the line from the base to p."""
+    r = p - base
+    return float(abs(np.sin(np.arctan2(r[1], r[0]) - heading)))
+
+
+def test_demo_is_assemblable_by_an_arm_that_cannot_turn_its_hand():
     scene = load_scene(DATA / "scenes" / "demo")
+    base = np.array(DEMO_ARM_BASE_MM)
     pen, cap = scene.by_name("pen"), scene.by_name("pen_cap")
     obstacle = scene.object(scene.obstacle_id)
-    # the cap lies on the pen's axis, ahead of its tip, same direction
-    rel = inverse_transform(np.array([cap.pose[:2]]), pen.pose)[0]
-    asm = assembly_pair("pen", "pen_cap")
-    assert abs(rel[1] - asm.relative[1]) < 0.5
-    assert abs(np.angle(np.exp(1j * (cap.pose[2] - pen.pose[2] - asm.relative[2])))) < 1e-3
-    push = rel[0] - asm.relative[0]
-    assert 10.0 < push < 100.0
+    # the push runs along a line through the waist: the cap's axis points at the base, opening outward
+    assert _bearing_error(np.array(cap.pose[:2]), cap.pose[2], base) < 1e-6
+    cap_r = float(np.linalg.norm(np.array(cap.pose[:2]) - base))
+    opening = np.array(cap.pose[:2]) - 27.0 * np.array([np.cos(cap.pose[2]), np.sin(cap.pose[2])])
+    assert np.linalg.norm(opening - base) > cap_r
+    # the pen lies on another line through the base, tip inward, so the waist turns it onto the cap's
+    assert _bearing_error(np.array(pen.pose[:2]), pen.pose[2], base) < 1e-6
+    tip = np.array(pen.pose[:2]) + 70.0 * np.array([np.cos(pen.pose[2]), np.sin(pen.pose[2])])
+    assert np.linalg.norm(tip - base) < np.linalg.norm(np.array(pen.pose[:2]) - base)
+    # where the hand works is inside the Pincher's reach at grasp height (90..196 mm)
+    pairs = scene.assemblies[0]["point_pairs"]
+    for p in pairs:
+        for key in ("inserted_table_mm", "receiving_table_mm"):
+            assert 90.0 < np.linalg.norm(np.array(p[key]) - base) < 196.0
     # the obstacle face is square to the push, a few mm behind the cap's closed end
-    assert abs(np.cos(obstacle.pose[2] - pen.pose[2])) < 1e-3
+    assert abs(np.sin(obstacle.pose[2] - cap.pose[2])) > 1 - 1e-6
     gap = clearance(place(shape("pen_cap"), cap.pose), place(shape(obstacle.name), obstacle.pose))
     assert 2.0 < gap < 6.0
     # nothing else stands between: the pen is clear of everything else

@@ -40,6 +40,10 @@ struct Gripper {
     double opening_per_rad = 0.03;    // m/rad
     double max_opening = 0.03;        // m
     double finger_width = 0.01;       // m
+    // The hand cannot turn (no wrist rotate): pointing down, its fingers close along the radial
+    // direction from the waist axis turned by this (rad; the Pincher: across the arm, pi/2). A held
+    // object turns with the waist.
+    double finger_axis = 1.5707963267948966;
 };
 
 // The gripper's joint and how its angle maps to finger separation (the part braced needs).

@@ -113,15 +113,34 @@ struct SearchOptions {
     int seed_radius = 1;           // pruned: their finger pairs differ by more than this many strides
     int joint_radius = 2;          // pruned: joint (i, j, k) moves of up to this many contour points
     int top = 8;                   // distinct grasps returned, best first
+    std::uint64_t few_triples = 20000; // pruned: when the feasible triples are at most this many (a
+                                   // hand that cannot turn, reach and pads leave few), score them all
 };
 
+// The hand of an arm that cannot turn it (a 4-DOF arm pointing down: the hand's yaw follows the
+// waist). At a fingertip centre m the fingers close along the radial direction from the waist axis
+// `base` turned by `axis_from_radial`; a finger pair is feasible only when the line through its two
+// contacts is within `tol` rad of that axis (as lines). Off unless `on`.
+struct HandYaw {
+    bool on = false;
+    Eigen::Vector2d base = Eigen::Vector2d::Zero();  // the waist axis on the table, same frame as the contour
+    double axis_from_radial = 1.5707963267948966;     // rad (the Pincher: across the arm, pi/2)
+    double tol = 0.035;                               // rad
+};
+
+// Angle (rad, [0, pi/2]) between the line through p1, p2 and the hand's closing axis at their midpoint;
+// pi/2 when the midpoint is on the waist axis (no bearing there).
+double hand_yaw_error(const HandYaw &yaw, const Eigen::Vector2d &p1, const Eigen::Vector2d &p2);
+
 // What is feasible: fingers at a[i], a[j] (per-point mask `finger_ok`, e.g. pads clear of the
-// obstacle), the third contact at b[k] (`third_ok`: touching the obstacle). Empty mask = all allowed.
+// obstacle; the hand's yaw), the third contact at b[k] (`third_ok`: touching the obstacle). Empty mask
+// = all allowed.
 struct SearchProblem {
     const Contour *a = nullptr;
     const Contour *b = nullptr;
     std::vector<char> finger_ok, third_ok;
     FingerLimits limits;
+    HandYaw yaw;
 };
 
 // A model and the feature set it was trained on.
@@ -130,11 +149,11 @@ struct Scorer {
     FeatureSet features = FeatureSet::Base;
 };
 
-// Hard feasibility of the finger pair (width, separation, squeeze direction, masks).
+// Hard feasibility of the finger pair (width, separation, squeeze direction, masks, hand yaw).
 bool pair_feasible(const SearchProblem &pb, int i, int j);
 
 // The `top` best distinct feasible grasps by score (exhaustive: every feasible triple is scored;
-// pruned: a coarse pass over finger points and third contacts sampled by arc length and normal turn,
+// pruned: all of them when the feasible triples are at most few_triples, else a coarse pass over finger points and third contacts sampled by arc length and normal turn,
 // then from each of the best coarse candidates a block coordinate ascent at full resolution: best
 // third contact over all allowed k, best finger pair in the +-coarse-stride window, best joint move
 // of (i, j, k) within +-joint_radius, until none moves; triples cached). The pruned best is checked

@@ -35,6 +35,9 @@ struct Options {
     int placements = 6;              // braced placements of the other object tried
     int path_samples = 12;           // collision checks per slide leg
     double final_tol_m = 0.0005, final_tol_rad = 0.005;
+    // The hand cannot turn (arm.gripper.finger_axis): a finger line may be this far (rad) off the
+    // hand's closing axis, and a slide's waist turn this far off the object's turn (the fingers' give).
+    double yaw_tol = 0.035;
     grasp::SearchOptions search;
     grasp::FingerLimits fingers;
     arm::MotionParams motion;
@@ -85,11 +88,27 @@ Result plan(const Problem &pb);
 std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Eigen::Vector2d> &obstacle,
                                   const Eigen::Vector2d &dir, const Options &o);
 
-// A simulated work cell's arm base: on a 10 mm grid over the objects' bounding box (+-250 mm), the
-// point whose smallest reach margin to the key points (both objects' outlines and the obstacle point
-// nearest to them) is largest, the margin being the distance inside the annulus the top-down hand
-// reaches at grasp height. theta = 0 (arm frame axes along the table's).
-arm::ArmPlacement auto_placement(const assembly::Scene &scene, const arm::ArmModel &arm, const arm::MotionParams &mp);
+// A held object's poses while the hand, which cannot turn, slides it from pose a to pose b: the
+// fingertip centre (object point q, in the object's initial-contour frame) moves linearly in radius and
+// bearing about the waist axis `base` (table frame), the object turning by b's turn from a in step. `n`
+// poses after a, the last one b. A translation (no turn) is possible only along a radial line; the
+// planner checks that the waist's turn matches the object's before it slides.
+std::vector<Pose2> waist_slide(const Eigen::Vector2d &base, const Pose2 &a, const Pose2 &b, const Eigen::Vector2d &q, int n);
+
+// Candidate arm bases for a simulated work cell, best first. The hand cannot turn, so the insertion
+// must run along a radial line: the bases lie on the receiving object's axis (through its point
+// pairs), where the inserted object's axis crosses it (the inserted object is then grasped across
+// its axis, turned about the waist onto the receiving axis and pushed radially) or, when the two are
+// lined up, along it. Kept when both objects' point-pair midpoints are inside the annulus the
+// top-down hand reaches at grasp height, within the waist's turn, and every outline is at least
+// `footprint` (m) from the base; ranked by the smallest such margin, 20 mm apart. theta = 0.
+std::vector<arm::ArmPlacement> auto_placements(const assembly::Scene &scene, const arm::ArmModel &arm,
+                                               const arm::MotionParams &mp, double footprint = 0.05);
+
+// plan() at each of auto_placements() in turn until one succeeds (at most `tries`); pb.placement is left
+// at the base used (the best candidate when none succeeds, whose failure is returned). With no
+// candidate at all the failure says why.
+Result plan_auto_placed(Problem &pb, int tries = 6);
 
 // Poses of every object (relative to its initial contour) after each move.
 struct Simulation {

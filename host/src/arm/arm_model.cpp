@@ -44,6 +44,12 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
         if (!positive(m.gripper.opening_per_rad) || !positive(m.gripper.max_opening) || !positive(m.gripper.finger_width)) {
             return E::fail(what + ": gripper opening_per_rad, max_opening and finger_width must be positive");
         }
+        if (g["finger_axis"]) {
+            m.gripper.finger_axis = g["finger_axis"].as<double>();
+            if (!(m.gripper.finger_axis >= 0 && m.gripper.finger_axis <= M_PI)) {
+                return E::fail(what + ": gripper finger_axis must be an angle from 0 to pi (rad, from the radial direction)");
+            }
+        }
         auto find = [&](const std::string &name, int *idx) {
             for (std::size_t i = 0; i < m.joints.size(); ++i) {
                 if (m.joints[i].name == name) {

@@ -1,6 +1,8 @@
 // After planning: the simulation in the plane, the arm motions as joint segments, plan.json.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "brace/atomic_file.hpp"
@@ -53,17 +55,17 @@ Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::stri
         if (!open) return E::fail("opening the gripper for " + obj + ": " + open.error);
         if (!closed) return E::fail("closing the gripper on " + obj + ": " + closed.error);
         const Vector2d mid0 = 0.5 * (m.finger1 + m.finger2);
-        // The fingertip centre follows the object: pose P moves it to (P * from^-1)(mid0).
+        // The fingertip centre follows the object along the planner's waist slides (the hand cannot
+        // turn): at most slide_step of travel between waypoints.
+        const Vector2d base = Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000.0, q = m.from.inverse().apply(mid0);
         std::vector<Vector2d> way{mid0};
         Pose2 prev = m.from;
         for (const auto &P : m.path) {
-            const Vector2d a = (prev * m.from.inverse()).apply(mid0), b = (P * m.from.inverse()).apply(mid0);
-            const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / mp.slide_step)));
-            for (int s = 1; s <= n; ++s) {
-                const Pose2 Xs = Pose2{prev.t + (P.t - prev.t) * (static_cast<double>(s) / n),
-                                       prev.theta + assembly::angle_diff(P.theta, prev.theta) * s / n};
-                way.push_back((Xs * m.from.inverse()).apply(mid0));
-            }
+            const Vector2d a = prev.apply(q), b = P.apply(q);
+            const double arc = std::max((b - a).norm(), std::abs(assembly::angle_diff(P.theta, prev.theta)) *
+                                                            std::max((a - base).norm(), (b - base).norm()));
+            const int n = std::max(1, static_cast<int>(std::ceil(arc / mp.slide_step)));
+            for (const auto &X : waist_slide(base, prev, P, q, n)) way.push_back(X.apply(q));
             prev = P;
         }
         struct W {
@@ -153,55 +155,96 @@ std::string plan_json(const Problem &pb, const Result &r, const Simulation &sim,
 
 namespace brace::planner {
 
-arm::ArmPlacement auto_placement(const assembly::Scene &scene, const arm::ArmModel &arm, const arm::MotionParams &mp) {
+namespace {
+
+// The line an object's insertion runs along: through the midpoint of its point pairs, pointing from
+// its centroid to them (the inserted object's tip, the receiving object's opening).
+struct Axis {
+    Vector2d at, dir;
+};
+std::optional<Axis> pair_axis(const assembly::Scene &scene, int id, bool inserted) {
+    const auto *o = scene.object(id);
+    if (!o || scene.spec.pairs.empty()) return std::nullopt;
+    Vector2d mid = Vector2d::Zero();
+    for (const auto &pp : scene.spec.pairs) mid += inserted ? pp.inserted : pp.receiving;
+    mid /= static_cast<double>(scene.spec.pairs.size());
+    const Vector2d d = mid - o->contour.centroid;
+    if (d.norm() < 1e-6) return std::nullopt;
+    return Axis{mid, d.normalized()};
+}
+
+}  // namespace
+
+std::vector<arm::ArmPlacement> auto_placements(const assembly::Scene &scene, const arm::ArmModel &arm,
+                                               const arm::MotionParams &mp, double footprint) {
     const double dz = mp.grasp_height + arm.hand - arm.base_height;
     const double l = arm.upper_arm + arm.forearm;
-    const double r_max = std::sqrt(std::max(0.0, l * l - dz * dz)) * 1000 - 5;  // mm, 5 mm kept in reserve
-    const double r_min = 90;                                                   // mm: the elbow limit and the base
+    const double r_max = std::sqrt(std::max(0.0, l * l - dz * dz)) - 0.005;  // m, 5 mm kept in reserve
+    const double r_min = 0.090;                                             // m: the elbow limit and the base
     const arm::Joint &waist = arm.joint(arm.waist);
-    std::vector<Vector2d> keys;
-    Vector2d lo(1e9, 1e9), hi(-1e9, -1e9);
-    for (int id : {scene.spec.inserted, scene.spec.receiving}) {
-        const auto *o = scene.object(id);
-        if (!o) continue;
-        for (std::size_t i = 0; i < o->contour.size(); i += 8) keys.push_back(o->contour.points[i] * 1000);
+    const auto ins = pair_axis(scene, scene.spec.inserted, true), rec = pair_axis(scene, scene.spec.receiving, false);
+    if (!ins || !rec) return {};
+    // Where the bases may be: the crossing of the two axes, or (lined up) along the receiving one.
+    std::vector<Vector2d> bases;
+    const double cross = ins->dir.x() * rec->dir.y() - ins->dir.y() * rec->dir.x();
+    const Vector2d w = rec->at - ins->at;
+    if (std::abs(cross) > 0.05) {
+        const double s = (w.x() * rec->dir.y() - w.y() * rec->dir.x()) / cross;
+        bases.push_back(ins->at + s * ins->dir);
     }
-    if (const auto *obs = scene.object(scene.obstacle)) {
-        for (int id : {scene.spec.inserted, scene.spec.receiving}) {
-            const auto *o = scene.object(id);
-            if (!o) continue;
-            Vector2d best = obs->contour.points.front();
-            for (const auto &q : obs->contour.points) {
-                if ((q - o->contour.centroid).norm() < (best - o->contour.centroid).norm()) best = q;
-            }
-            keys.push_back(best * 1000);
+    const double off_line = std::abs(w.x() * rec->dir.y() - w.y() * rec->dir.x());
+    if (off_line < 0.002 || std::abs(cross) <= 0.05) {
+        for (double s = -0.4; s <= 0.4; s += 0.005) bases.push_back(rec->at + s * rec->dir);
+    }
+    // Where the hand works: the point pairs (the inserted tip is grasped near them, the receiving
+    // object braced near its opening). Long objects need not fit the reach whole.
+    const std::vector<Vector2d> keys{ins->at, rec->at};
+    std::vector<std::pair<double, Vector2d>> ranked;
+    for (const Vector2d &b : bases) {
+        double m = 1e18;
+        for (const auto &k : keys) {
+            const Vector2d d = k - b;
+            const double r = d.norm();
+            // The waist must turn to the point: its bearing (0 along +y, the IK's atan2(-x, y)) inside
+            // the waist's limits; the margin is the arc to the nearer limit at that radius.
+            const double bearing = std::atan2(-d.x(), d.y());
+            m = std::min({m, r_max - r, r - r_min, std::min(waist.max - bearing, bearing - waist.min) * r});
         }
-    }
-    for (const auto &k : keys) {
-        lo = lo.cwiseMin(k);
-        hi = hi.cwiseMax(k);
-    }
-    arm::ArmPlacement bestp;
-    double best_margin = -1e18;
-    for (double x = lo.x() - 250; x <= hi.x() + 250; x += 10) {
-        for (double y = lo.y() - 250; y <= hi.y() + 250; y += 10) {
-            double m = 1e18;
-            for (const auto &k : keys) {
-                const Vector2d d = k - Vector2d(x, y);
-                const double r = d.norm();
-                // The waist must turn to the point: its bearing (0 along +y, the IK's atan2(-x, y)) inside
-                // the waist's limits; the margin is the arc (mm) to the nearer limit at that radius.
-                const double bearing = std::atan2(-d.x(), d.y());
-                const double turn = std::min(waist.max - bearing, bearing - waist.min) * r;
-                m = std::min({m, r_max - r, r - r_min, turn});
-            }
-            if (m > best_margin) {
-                best_margin = m;
-                bestp = {x, y, 0.0};
-            }
+        for (const auto &o : scene.objects) {
+            for (const auto &p : o.polygon) m = std::min(m, (p - b).norm() - footprint);
         }
+        if (m > 0) ranked.push_back({m, b});
     }
-    return bestp;
+    std::stable_sort(ranked.begin(), ranked.end(), [](const auto &x, const auto &y) { return x.first > y.first; });
+    std::vector<arm::ArmPlacement> out;
+    std::vector<Vector2d> kept;
+    for (const auto &[m, b] : ranked) {
+        bool near = false;
+        for (const auto &k : kept) near = near || (k - b).norm() < 0.02;  // distinct by 20 mm
+        if (near) continue;
+        kept.push_back(b);
+        out.push_back({b.x() * 1000, b.y() * 1000, 0.0});
+    }
+    return out;
+}
+
+Result plan_auto_placed(Problem &pb, int tries) {
+    const auto bases = auto_placements(*pb.scene, *pb.arm, pb.options.motion);
+    if (bases.empty()) {
+        Result r;
+        r.failure = "no arm base in reach of the assembly with the insertion along a line through the waist "
+                    "(the hand cannot turn); give one with --arm-base or arm_base in the spec";
+        return r;
+    }
+    Result first;
+    for (int i = 0; i < std::min<int>(tries, static_cast<int>(bases.size())); ++i) {
+        pb.placement = bases[static_cast<std::size_t>(i)];
+        Result r = plan(pb);
+        if (r.ok) return r;
+        if (i == 0) first = std::move(r);
+    }
+    pb.placement = bases.front();
+    return first;
 }
 
 }  // namespace brace::planner

@@ -22,11 +22,10 @@ std::string mm(double m) {
     return b;
 }
 
-Pose2 lerp(const Pose2 &a, const Pose2 &b, double s) {
-    Pose2 r;
-    r.t = a.t + s * (b.t - a.t);
-    r.theta = a.theta + s * assembly::angle_diff(b.theta, a.theta);
-    return r;
+std::string deg(double rad) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%+.1f deg", rad * 180 / M_PI);
+    return b;
 }
 
 using State = std::map<int, Pose2>;
@@ -195,6 +194,29 @@ private:
 
     void log(const std::string &s) { res_.trace.push_back(s); }
 
+    Vector2d base_m() const { return Vector2d(pb_.placement.x_mm, pb_.placement.y_mm) / 1000.0; }
+
+    grasp::HandYaw hand_yaw() const {
+        grasp::HandYaw y;
+        y.on = true;
+        y.base = base_m();
+        y.axis_from_radial = pb_.arm->gripper.finger_axis;
+        y.tol = o_.yaw_tol;
+        return y;
+    }
+
+    // "" when sliding the fingertip centre q from pose a to b turns the waist as much as the object
+    // turns (the hand cannot turn on its own), else why not.
+    std::string turn_mismatch(const Pose2 &a, const Pose2 &b, const Vector2d &q) const {
+        const Vector2d ra = a.apply(q) - base_m(), rb = b.apply(q) - base_m();
+        if (ra.norm() < 1e-6 || rb.norm() < 1e-6) return "the fingertips would be on the waist axis";
+        const double turn = assembly::angle_diff(b.theta, a.theta);
+        const double waist = assembly::angle_diff(std::atan2(rb.y(), rb.x()), std::atan2(ra.y(), ra.x()));
+        if (std::abs(assembly::angle_diff(waist, turn)) <= o_.yaw_tol) return "";
+        return "the slide turns the object " + deg(turn) + " but the waist " + deg(waist) +
+               " (the hand cannot turn: a push without a turn must run along a line through the waist)";
+    }
+
     // Poses of `fixed` (relative to its initial contour) touching the obstacle ahead of it along dir,
     // nearest first: straight along dir, and lined up with points of the obstacle's faces that oppose dir.
     std::vector<Pose2> braced_placements(const State &st, const Object *fixed, const Vector2d &dir) const {
@@ -298,10 +320,23 @@ private:
         sp.a = &A;
         sp.b = &B;
         sp.limits = o_.fingers;
+        sp.yaw = hand_yaw();  // at the end pose; the start is checked per grasp below
         // Finger pads clear of the obstacle and the other object, at the end and at the start.
         std::vector<std::vector<Vector2d>> blockers{obstacle_->polygon};
         if (other != obstacle_->id) blockers.push_back(poly(other, Xo));
         sp.finger_ok = pads_clear(A, blockers, X0 * X1.inverse());
+        // ... and where the hand reaches them: at the start and the end from above (the approach and
+        // the retreat) and at the table, and at the nearest pre-insertion pose.
+        const Pose2 pre_near = Pose2::translation(-std::max(0.0, L) * dir);
+        for (std::size_t i = 0; i < A.size(); ++i) {
+            std::string unused;
+            const Vector2d end = A.points[i], start = (X0 * X1.inverse()).apply(end);
+            for (const auto &[p, z] : {std::pair{end, o_.motion.grasp_height}, {end, o_.motion.approach_height},
+                                       {start, o_.motion.grasp_height}, {start, o_.motion.approach_height},
+                                       {pre_near.apply(end), o_.motion.grasp_height}}) {
+                if (sp.finger_ok[i] && !reach(p, z, &unused)) sp.finger_ok[i] = 0;
+            }
+        }
         std::vector<grasp::Grasp> grasps;
         if (mode == Mode::Free) {
             grasps = pair_grasps(sp);
@@ -352,33 +387,41 @@ private:
             const Vector2d f1 = back.apply(A.points[static_cast<std::size_t>(g.i)]);
             const Vector2d f2 = back.apply(A.points[static_cast<std::size_t>(g.j)]);
             const Vector2d mid0 = 0.5 * (f1 + f2);
+            const Vector2d q = X0.inverse().apply(mid0);  // the fingertip centre on the object
             std::string why;
-            // The slide: start -> pre-insertion pose -> final pose along dir; clear of the obstacle and
-            // reachable. The pre-insertion pose is tried L, L + 40 mm and L + 80 mm before the end.
             std::vector<Pose2> path;
             bool ok = false;
-            const int n = std::max(2, o_.path_samples);
-            for (double extra : {0.0, 0.04, 0.08}) {
-                if (L <= 0 && extra > 0) break;
-                const Pose2 pre = Pose2::translation(-(L + extra) * dir) * X1;
-                const bool two_legs = L > 0 && (pre.t - X0.t).norm() > 1e-4;
-                path.clear();
-                ok = true;
-                for (int leg = two_legs ? 0 : 1; leg < 2 && ok; ++leg) {
-                    const Pose2 a = leg == 0 ? X0 : (two_legs ? pre : X0), b = leg == 0 ? pre : X1;
-                    for (int s = 1; s <= n && ok; ++s) {
-                        const Pose2 Xs = lerp(a, b, static_cast<double>(s) / n);
-                        const double p = assembly::penetration(poly(id, Xs), obstacle_->polygon);
-                        if (p > o_.collision_tol && !(leg == 1 && s == n)) {
-                            why = "the slide passes through the obstacle (" + mm(p) + " deep)";
-                            ok = false;
+            if (const double e = grasp::hand_yaw_error(sp.yaw, f1, f2); e > o_.yaw_tol) {
+                why = "the hand cannot turn to it: its finger line is " + deg(e) + " off the fingers' closing axis there";
+            } else {
+                // The slide: start -> pre-insertion pose -> final pose along dir; the waist turning with
+                // the object, clear of the obstacle and reachable. The pre-insertion pose is tried L,
+                // L + 40 mm and L + 80 mm before the end.
+                const int n = std::max(2, o_.path_samples);
+                for (double extra : {0.0, 0.04, 0.08}) {
+                    if (L <= 0 && extra > 0) break;
+                    const Pose2 pre = Pose2::translation(-(L + extra) * dir) * X1;
+                    const bool two_legs = L > 0 && (pre.t - X0.t).norm() > 1e-4;
+                    path.clear();
+                    ok = true;
+                    for (int leg = two_legs ? 0 : 1; leg < 2 && ok; ++leg) {
+                        const Pose2 a = leg == 0 ? X0 : (two_legs ? pre : X0), b = leg == 0 ? pre : X1;
+                        why = turn_mismatch(a, b, q);
+                        ok = why.empty();
+                        const auto poses = ok ? waist_slide(base_m(), a, b, q, n) : std::vector<Pose2>{};
+                        for (std::size_t s = 0; s < poses.size() && ok; ++s) {
+                            // The final pose may touch (its penetration was checked above).
+                            const double p = assembly::penetration(poly(id, poses[s]), obstacle_->polygon);
+                            if (p > o_.collision_tol && !(leg == 1 && s + 1 == poses.size())) {
+                                why = "the slide passes through the obstacle (" + mm(p) + " deep)";
+                                ok = false;
+                            }
+                            if (ok && !reach(poses[s].apply(q), o_.motion.grasp_height, &why)) ok = false;
                         }
-                        const Vector2d m = (Xs * X0.inverse()).apply(mid0);
-                        if (ok && !reach(m, o_.motion.grasp_height, &why)) ok = false;
+                        path.push_back(b);
                     }
-                    path.push_back(b);
+                    if (ok) break;
                 }
-                if (ok) break;
             }
             if (ok && !reach(mid0, o_.motion.approach_height, &why)) ok = false;
             if (ok && !reach((X1 * X0.inverse()).apply(mid0), o_.motion.approach_height, &why)) ok = false;
@@ -406,6 +449,7 @@ private:
             std::snprintf(b, sizeof b, "%s %s with grasp #%d (score %.2f, fingers %.1f mm apart)", purpose, mob->name.c_str(),
                           rank, g.score, g.width * 1000);
             out.why = b;
+            if (!fails.empty()) out.why += "; before it " + fails.front() + (fails.size() > 1 ? " (and " + std::to_string(fails.size() - 1) + " more)" : "");
             out.move = m;
             return out;
         }
@@ -457,6 +501,24 @@ std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Vec
         ok[k] = b.normals[k].dot(dir) >= o.brace_cos && assembly::distance_to_polygon(obstacle, b.points[k]) <= o.contact_tol;
     }
     return ok;
+}
+
+std::vector<Pose2> waist_slide(const Vector2d &base, const Pose2 &a, const Pose2 &b, const Vector2d &q, int n) {
+    n = std::max(1, n);
+    const Vector2d ra = a.apply(q) - base, rb = b.apply(q) - base;
+    const double pa = std::atan2(ra.y(), ra.x());
+    const double turn = assembly::angle_diff(b.theta, a.theta);
+    const double waist = assembly::angle_diff(std::atan2(rb.y(), rb.x()), pa);
+    std::vector<Pose2> out;
+    for (int s = 1; s <= n; ++s) {
+        const double u = static_cast<double>(s) / n;
+        const double r = ra.norm() + u * (rb.norm() - ra.norm()), phi = pa + u * waist;
+        Pose2 X;
+        X.theta = a.theta + u * turn;
+        X.t = base + r * Vector2d(std::cos(phi), std::sin(phi)) - Eigen::Rotation2Dd(X.theta) * q;
+        out.push_back(s == n ? b : X);
+    }
+    return out;
 }
 
 Result plan(const Problem &pb) {

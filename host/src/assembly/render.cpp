@@ -1,5 +1,7 @@
 // Pictures of a plan: the scene image (if any), then one top view per state (start, after every
-// move), objects at their poses, the fingers (red) and the third contact (blue) of each move.
+// move), objects at their poses, the arm's base, the fingers (red), the hand's path and the third
+// contact (blue) of each move.
+#include <Eigen/Geometry>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -12,11 +14,29 @@ namespace brace::planner {
 
 namespace {
 
-constexpr double kPxPerMm = 1.2;
 constexpr int kW = 640, kH = 420;
 
-cv::Point to_px(const Eigen::Vector2d &m) {
-    return {static_cast<int>(std::lround(10 + m.x() * 1000 * kPxPerMm)), static_cast<int>(std::lround(kH - 10 - m.y() * 1000 * kPxPerMm))};
+// Table metres -> panel pixels (y up), fitted to every outline and the arm's base.
+struct View {
+    Eigen::Vector2d lo = Eigen::Vector2d::Zero();
+    double px_per_m = 1200;
+    cv::Point operator()(const Eigen::Vector2d &m) const {
+        return {static_cast<int>(std::lround(12 + (m.x() - lo.x()) * px_per_m)),
+                static_cast<int>(std::lround(kH - 12 - (m.y() - lo.y()) * px_per_m))};
+    }
+};
+
+View fit_view(const Problem &pb) {
+    Eigen::AlignedBox2d box;
+    for (const auto &o : pb.scene->objects) {
+        for (const auto &p : o.polygon) box.extend(p);
+    }
+    box.extend(Eigen::Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000.0);
+    const Eigen::Vector2d size = box.sizes().cwiseMax(1e-3);
+    View v;
+    v.px_per_m = std::min((kW - 24) / size.x(), (kH - 40) / size.y());
+    v.lo = box.min();
+    return v;
 }
 
 cv::Scalar colour_of(int id, int obstacle) {
@@ -25,7 +45,7 @@ cv::Scalar colour_of(int id, int obstacle) {
     return palette[static_cast<std::size_t>(id) % 5];
 }
 
-cv::Mat panel(const Problem &pb, const std::map<int, Pose2> &pose, const Move *m, const std::string &title) {
+cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &pose, const Move *m, const std::string &title) {
     cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(235, 240, 235));
     for (const auto &o : pb.scene->objects) {
         std::vector<cv::Point> pts;
@@ -35,12 +55,24 @@ cv::Mat panel(const Problem &pb, const std::map<int, Pose2> &pose, const Move *m
         cv::fillPoly(img, std::vector<std::vector<cv::Point>>{pts}, c * 0.5 + cv::Scalar(120, 120, 120), cv::LINE_AA);
         cv::polylines(img, pts, true, c, 1, cv::LINE_AA);
     }
+    // The arm's base (the waist axis): every held object turns about it.
+    const Eigen::Vector2d base = Eigen::Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000.0;
+    cv::circle(img, to_px(base), 7, {60, 60, 60}, 2, cv::LINE_AA);
+    cv::drawMarker(img, to_px(base), {60, 60, 60}, cv::MARKER_CROSS, 10, 1, cv::LINE_AA);
+    cv::putText(img, "arm", to_px(base) + cv::Point(10, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, {60, 60, 60}, 1, cv::LINE_AA);
     if (m) {
         const Pose2 f = m->to * m->from.inverse();
+        // The fingertip centre's path: the planner's waist slides (radius and bearing about the base).
+        const Eigen::Vector2d q = m->from.inverse().apply(0.5 * (m->finger1 + m->finger2));
+        std::vector<cv::Point> hand{to_px(m->from.apply(q))};
+        Pose2 prev = m->from;
+        for (const auto &P : m->path) {
+            for (const auto &X : waist_slide(base, prev, P, q, 24)) hand.push_back(to_px(X.apply(q)));
+            prev = P;
+        }
+        cv::polylines(img, hand, false, {0, 0, 160}, 1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger1)), 4, {0, 0, 220}, -1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger2)), 4, {0, 0, 220}, -1, cv::LINE_AA);
-        cv::line(img, to_px(0.5 * (m->finger1 + m->finger2)),
-                 to_px(f.apply(0.5 * (m->finger1 + m->finger2))), {0, 0, 160}, 1, cv::LINE_AA);
         if (m->third_object) cv::circle(img, to_px(m->third), 4, {220, 60, 0}, -1, cv::LINE_AA);
     }
     cv::putText(img, title, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {20, 20, 20}, 1, cv::LINE_AA);
@@ -62,17 +94,18 @@ void write_sequence_png(const Problem &pb, const Result &r, const Simulation &si
     }
     std::map<int, Pose2> pose;
     for (const auto &o : pb.scene->objects) pose[o.id] = Pose2{};
-    panels.push_back(panel(pb, pose, nullptr, "start"));
+    const View view = fit_view(pb);
+    panels.push_back(panel(pb, view, pose, nullptr, "start"));
     for (std::size_t k = 0; k < r.moves.size(); ++k) {
         const auto &m = r.moves[k];
         pose[m.object] = m.to;
         const std::string t = "step " + std::to_string(k + 1) + ": " + m.purpose + " " + pb.scene->object(m.object)->name;
-        panels.push_back(panel(pb, pose, &m, t));
+        panels.push_back(panel(pb, view, pose, &m, t));
     }
     char fin[128];
     std::snprintf(fin, sizeof fin, "final: %s, pair error %.2f mm", sim.within_tolerance ? "assembled" : (r.ok ? "out of tolerance" : "no plan"),
                   sim.pair_error_m * 1000);
-    panels.push_back(panel(pb, pose, nullptr, fin));
+    panels.push_back(panel(pb, view, pose, nullptr, fin));
     const int cols = 3, rows = static_cast<int>((panels.size() + cols - 1) / cols);
     cv::Mat sheet(rows * kH, cols * kW, CV_8UC3, cv::Scalar(255, 255, 255));
     for (std::size_t i = 0; i < panels.size(); ++i) {

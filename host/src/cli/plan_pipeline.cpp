@@ -43,9 +43,12 @@ Planned plan_assembly(const Planning &planning, const assembly::Scene &scene, co
     pb.options.search.exhaustive = options.exhaustive;
     pb.options.fingers.max_opening = planning.arm.gripper.max_opening;
     pb.options.fingers.finger_width = planning.arm.gripper.finger_width;
-    if (options.base) pb.placement = {(*options.base)[0], (*options.base)[1], (*options.base)[2]};
-    else pb.placement = planner::auto_placement(scene, planning.arm, pb.options.motion);
-    out.result = planner::plan(pb);
+    if (options.base) {
+        pb.placement = {(*options.base)[0], (*options.base)[1], (*options.base)[2]};
+        out.result = planner::plan(pb);
+    } else {
+        out.result = planner::plan_auto_placed(pb);
+    }
     if (!out.result.ok) return out;
     out.simulation = planner::simulate(pb, out.result);
     auto ap = planner::arm_plan(pb, out.result, name);

@@ -1,5 +1,6 @@
 // The grasp search: exhaustive O(n_A^2 n_B) scoring of every feasible triple, and the pruned search
 // (optional antipodal pre-filter, coarse pass, block coordinate ascent at full resolution; see brace/grasp.hpp).
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -285,8 +286,34 @@ bool pair_feasible(const SearchProblem &pb, int i, int j) {
     if (w < pb.limits.min_separation || w + 2 * pb.limits.clearance > pb.limits.max_opening) return false;
     // Closing the gripper pushes finger i along d and finger j along -d: both must press inwards.
     const double c = pb.limits.squeeze_cos * w;
-    return -pb.a->normals[ui].dot(d) >= c && pb.a->normals[uj].dot(d) >= c;
+    if (!(-pb.a->normals[ui].dot(d) >= c && pb.a->normals[uj].dot(d) >= c)) return false;
+    return !pb.yaw.on || hand_yaw_error(pb.yaw, pb.a->points[ui], pb.a->points[uj]) <= pb.yaw.tol;
 }
+
+double hand_yaw_error(const HandYaw &yaw, const Eigen::Vector2d &p1, const Eigen::Vector2d &p2) {
+    const Eigen::Vector2d r = 0.5 * (p1 + p2) - yaw.base, d = p2 - p1;
+    if (r.norm() < 1e-9 || d.norm() < 1e-12) return M_PI / 2;
+    const Eigen::Vector2d axis = Eigen::Rotation2Dd(yaw.axis_from_radial) * r.normalized();
+    return std::acos(std::min(1.0, std::abs(axis.dot(d.normalized()))));
+}
+
+namespace {
+
+// Whether the feasible finger pairs times the allowed third contacts are at most `limit` (stops
+// counting as soon as they are not).
+bool few_feasible(const SearchProblem &pb, std::uint64_t n_third, std::uint64_t limit) {
+    const int na = static_cast<int>(pb.a->size());
+    std::uint64_t triples = 0;
+    for (int i = 0; i < na; ++i) {
+        if (!pb.finger_ok.empty() && !pb.finger_ok[static_cast<std::size_t>(i)]) continue;
+        for (int j = 0; j < na; ++j) {
+            if (pair_feasible(pb, i, j) && (triples += n_third) > limit) return false;
+        }
+    }
+    return true;
+}
+
+}  // namespace
 
 std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const SearchOptions &opt, SearchStats *stats) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -319,6 +346,14 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
             }
         }
         best = distinct(heap.sorted(), sa, sb, na, nb, opt.top);
+    } else if (few_feasible(pb, static_cast<std::uint64_t>(ks.size()), opt.few_triples)) {
+        // The constraints (hand yaw, reach, pads) leave few finger pairs: score them all, which is
+        // the exhaustive result and cheaper than sampling a mostly infeasible contour.
+        SearchOptions ex = opt;
+        ex.exhaustive = true;
+        auto r = search(pb, sc, ex, stats);
+        if (stats) stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return r;
     } else {
         const double anti = -std::cos(opt.antipodal_deg * M_PI / 180.0);
         auto ok = [&](int i, int j) {

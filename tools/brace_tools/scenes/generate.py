@@ -155,26 +155,36 @@ def make_background(set_seed: int, index: int, cam: Camera, jpeg_quality: int | 
     return render(cam, [], params, rng), {"index": index, "render": params.to_json()}
 
 
+# Where the demo's arm stands (table mm): beside the sheet's near edge. The arm cannot turn its hand
+# (4-DOF), so the layout is one it can assemble: the pen is pushed into the cap along a line through
+# the waist, and the pen starts on another such line, so the arm picks it up across its axis and turns
+# it onto the cap's line with the waist.
+DEMO_ARM_BASE_MM = (260.0, -40.0)
+
+
 def demo_layout() -> tuple[list[Placed], list[tuple[str, str]]]:
-    """Pen and cap on one line, the cap's closed end 4 mm from the obstacle's face, the pen tip 50 mm
-    from the cap's opening: pushing the pen along its axis slides the cap onto the obstacle, which
-    braces it, and the pen goes into the cap. A screwdriver and its sleeve lie elsewhere."""
-    phi = 0.25
-    d = np.array([np.cos(phi), np.sin(phi)])
-    block = shape("obstacle_block")
-    centre = np.array([430.0, 185.0])
-    face = centre - 20.0 * d                                  # the block's face toward the cap
-    cap, pen = shape("pen_cap"), shape("pen")
-    cap_end = float(cap.outline[:, 0].max())                 # closed end, object frame x
-    cap_pos = face - (4.0 + cap_end) * d
-    cap_open = cap_pos + d * float(cap.from_profile(np.array([[0.0, 0.0]]))[0, 0])
-    pen_tip_x = float(pen.from_profile(np.array([[140.0, 0.0]]))[0, 0])
-    pen_pos = cap_open - 50.0 * d - pen_tip_x * d
-    items = [place(block, (float(centre[0]), float(centre[1]), phi + np.pi / 2)),
-             place(pen, (float(pen_pos[0]), float(pen_pos[1]), phi)),
-             place(cap, (float(cap_pos[0]), float(cap_pos[1]), phi)),
-             place(shape("screwdriver"), (190.0, 285.0, -0.1)),
-             place(shape("screwdriver_sleeve"), (420.0, 60.0, 2.9))]
+    """The cap on a line through the arm's base (radius = distance from the base), its opening
+    outward, its closed end 4 mm short of the obstacle's face at 92 mm: pushing the pen inward along
+    that line slides the cap onto the obstacle, which braces it, and the pen goes into the cap. The pen
+    lies on another radial line 55 degrees clockwise, tip inward, its centre at 215 mm: it is grasped
+    near the tip (inside the Pincher's reach), turned about the waist and pushed. A screwdriver and its
+    sleeve lie elsewhere."""
+    base = np.array(DEMO_ARM_BASE_MM)
+    beta = np.pi / 2                                           # the cap's line: straight up the sheet
+    u = np.array([np.cos(beta), np.sin(beta)])
+    block, cap, pen = shape("obstacle_block"), shape("pen_cap"), shape("pen")
+    face_r = 92.0
+    block_centre = base + (face_r - float(block.outline[:, 1].max())) * u   # its 40 mm side radial
+    cap_end = float(cap.outline[:, 0].max())                  # closed end, object frame +x (inward)
+    cap_pos = base + (face_r + 4.0 + cap_end) * u
+    pen_beta = beta - np.radians(55.0)
+    w = np.array([np.cos(pen_beta), np.sin(pen_beta)])
+    pen_pos = base + 215.0 * w
+    items = [place(block, (float(block_centre[0]), float(block_centre[1]), beta - np.pi / 2)),
+             place(pen, (float(pen_pos[0]), float(pen_pos[1]), pen_beta + np.pi)),
+             place(cap, (float(cap_pos[0]), float(cap_pos[1]), beta + np.pi)),
+             place(shape("screwdriver"), (130.0, 290.0, 0.05)),
+             place(shape("screwdriver_sleeve"), (90.0, 150.0, 1.3))]
     return items, [("pen", "pen_cap"), ("screwdriver", "screwdriver_sleeve")]
 
 
@@ -194,5 +204,6 @@ def make_demo(set_seed: int, cam: Camera, jpeg_quality: int | None) -> tuple[Ren
                      {"generator": GENERATOR_NAME, "set_seed": set_seed, "stream": STREAM_DEMO, "index": 0,
                       "render": params.to_json(),
                       "demo": "push the pen (id 2) along its axis into the cap (id 3); the cap is braced "
-                              "by the obstacle (id 1), 4 mm behind its closed end"}, frame_name(rendered))
+                              "by the obstacle (id 1), 4 mm behind its closed end; the arm's base at "
+                              f"{DEMO_ARM_BASE_MM} mm"}, frame_name(rendered))
     return rendered, doc
