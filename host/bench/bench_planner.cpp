@@ -35,7 +35,9 @@ struct Args {
 // The reason class of a failure message (its most specific known cause).
 std::string reason_class(const std::string &f) {
     const std::pair<const char *, const char *> classes[] = {
+        {"no arm base", "no arm base (the axes do not cross within reach)"},
         {"out of reach", "unreachable by the arm"},
+        {"cannot turn", "the hand cannot turn (4-DOF: finger line or slide off the radial)"},
         {"beyond its", "joint limit"},
         {"passes through the obstacle", "slide hits the obstacle"},
         {"penetrates the obstacle", "final pose hits the obstacle"},
@@ -206,7 +208,7 @@ int main(int argc, char **argv) {
                     continue;
                 }
                 ++total;
-                const auto r = planner::plan(S.pb);
+                const auto r = planner::plan_auto_placed(S.pb);
                 worst_ms = std::max(worst_ms, r.stats.seconds * 1000);
                 sum_ms += r.stats.seconds * 1000;
                 if (!r.ok) {
