@@ -17,6 +17,11 @@
 
 #include "brace/bg_model.hpp"
 
+#if defined(__SSE2__) && !defined(BRACE_REFINE_GENERIC)
+#include <emmintrin.h>
+#define BRACE_REFINE_SSE2 1
+#endif
+
 namespace brace::vision {
 namespace {
 
@@ -60,7 +65,7 @@ struct Workspace {
     // One row's band pixels: x, the window sums (8 arrays of n) and the pixel's colour (3 arrays).
     std::vector<int> px;
     std::vector<std::int32_t> sums;
-    std::vector<std::uint8_t> decision;
+    std::vector<std::int32_t> decision;
 };
 
 constexpr int kTileCols = 64, kTileRows = 8;
@@ -119,44 +124,85 @@ void find_groups(const cv::Mat &mask, int pad, Workspace &ws) {
 }
 
 // grown / shrunk = the maximum / minimum of src (0 / 0xFF bytes, w x h) over the (2r+1)^2 square
-// around each pixel, the square clipped to the buffer (so outside counts as neither). tmp: 2 w h bytes.
+// around each pixel, the square clipped to the buffer (so outside counts as neither: a position
+// outside is replaced by the centre, which OR and AND leave unchanged). tmp: 2 w h bytes. R > 0: the
+// radius fixed at compile time (the loops then vectorise), else r.
+template <int R>
 void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std::uint8_t *__restrict grown,
            std::uint8_t *__restrict shrunk, int w, int h, int r) {
-    const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    if (R > 0) r = R;
+    const std::size_t uw = static_cast<std::size_t>(w), n = uw * static_cast<std::size_t>(h);
     std::uint8_t *__restrict hmax = tmp, *__restrict hmin = tmp + n;
+    const auto edge = [&](const std::uint8_t *s, std::uint8_t *a, std::uint8_t *b, int x) {
+        std::uint8_t mx = s[x], mn = s[x];
+        for (int k = std::max(0, x - r); k <= std::min(w - 1, x + r); ++k) {
+            mx = static_cast<std::uint8_t>(mx | s[k]);
+            mn = static_cast<std::uint8_t>(mn & s[k]);
+        }
+        a[x] = mx;
+        b[x] = mn;
+    };
     for (int y = 0; y < h; ++y) {
-        const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-        const std::uint8_t *__restrict s = src + o;
-        std::uint8_t *__restrict a = hmax + o, *__restrict b = hmin + o;
-        for (int x = 0; x < w; ++x) a[x] = b[x] = s[x];
-        for (int k = 1; k <= std::min(r, w - 1); ++k) {
-            for (int x = k; x < w; ++x) {
-                a[x] = static_cast<std::uint8_t>(a[x] | s[x - k]);
-                b[x] = static_cast<std::uint8_t>(b[x] & s[x - k]);
+        const std::uint8_t *__restrict s = src + static_cast<std::size_t>(y) * uw;
+        std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(y) * uw, *__restrict b = hmin + static_cast<std::size_t>(y) * uw;
+        const int lo = std::min(r, w), hi = std::max(lo, w - r);
+        for (int x = 0; x < lo; ++x) edge(s, a, b, x);
+        if (R > 0) {
+            for (int x = lo; x < hi; ++x) {
+                std::uint8_t mx = s[x], mn = s[x];
+                for (int k = 1; k <= R; ++k) {
+                    mx = static_cast<std::uint8_t>(mx | s[x - k] | s[x + k]);
+                    mn = static_cast<std::uint8_t>(mn & s[x - k] & s[x + k]);
+                }
+                a[x] = mx;
+                b[x] = mn;
             }
-            for (int x = 0; x + k < w; ++x) {
-                a[x] = static_cast<std::uint8_t>(a[x] | s[x + k]);
-                b[x] = static_cast<std::uint8_t>(b[x] & s[x + k]);
+        } else {
+            for (int x = lo; x < hi; ++x) edge(s, a, b, x);
+        }
+        for (int x = hi; x < w; ++x) edge(s, a, b, x);
+    }
+    constexpr int kRows = 2 * (R > 0 ? R : 1) + 1;
+    for (int y = 0; y < h; ++y) {
+        const std::size_t o = static_cast<std::size_t>(y) * uw;
+        std::uint8_t *__restrict g = grown + o, *__restrict s = shrunk + o;
+        if (R > 0) {
+            const std::uint8_t *ra[kRows], *rb[kRows];
+            for (int k = -R; k <= R; ++k) {
+                const std::size_t v = static_cast<std::size_t>(y + k < 0 || y + k >= h ? y : y + k) * uw;
+                ra[k + R] = hmax + v;
+                rb[k + R] = hmin + v;
+            }
+            for (int x = 0; x < w; ++x) {
+                std::uint8_t mx = ra[0][x], mn = rb[0][x];
+                for (int k = 1; k < kRows; ++k) {
+                    mx = static_cast<std::uint8_t>(mx | ra[k][x]);
+                    mn = static_cast<std::uint8_t>(mn & rb[k][x]);
+                }
+                g[x] = mx;
+                s[x] = mn;
+            }
+        } else {
+            std::memcpy(g, hmax + o, uw);
+            std::memcpy(s, hmin + o, uw);
+            for (int v = std::max(0, y - r); v <= std::min(h - 1, y + r); ++v) {
+                const std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(v) * uw, *__restrict b = hmin + static_cast<std::size_t>(v) * uw;
+                for (int x = 0; x < w; ++x) {
+                    g[x] = static_cast<std::uint8_t>(g[x] | a[x]);
+                    s[x] = static_cast<std::uint8_t>(s[x] & b[x]);
+                }
             }
         }
     }
-    for (int y = 0; y < h; ++y) {
-        const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-        std::uint8_t *__restrict g = grown + o, *__restrict s = shrunk + o;
-        for (int x = 0; x < w; ++x) {
-            g[x] = hmax[o + static_cast<std::size_t>(x)];
-            s[x] = hmin[o + static_cast<std::size_t>(x)];
-        }
-        const int v0 = std::max(0, y - r), v1 = std::min(h - 1, y + r);
-        for (int v = v0; v <= v1; ++v) {
-            if (v == y) continue;
-            const std::size_t ov = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
-            const std::uint8_t *__restrict a = hmax + ov, *__restrict b = hmin + ov;
-            for (int x = 0; x < w; ++x) {
-                g[x] = static_cast<std::uint8_t>(g[x] | a[x]);
-                s[x] = static_cast<std::uint8_t>(s[x] & b[x]);
-            }
-        }
+}
+
+void morph_any(const std::uint8_t *src, std::uint8_t *tmp, std::uint8_t *grown, std::uint8_t *shrunk, int w, int h, int r) {
+    switch (r) {
+        case 1: return morph<1>(src, tmp, grown, shrunk, w, h, r);
+        case 2: return morph<2>(src, tmp, grown, shrunk, w, h, r);
+        case 3: return morph<3>(src, tmp, grown, shrunk, w, h, r);
+        case 4: return morph<4>(src, tmp, grown, shrunk, w, h, r);
+        default: return morph<0>(src, tmp, grown, shrunk, w, h, r);
     }
 }
 
@@ -192,13 +238,13 @@ void build_maps(const cv::Mat &fov, const cv::Mat &mask, const Box &r, const Par
     }
     // Band: within `band` of the boundary on either side. References: object pixels `sure` deep inside
     // the mask, background pixels `sure` outside it and inside the field of view.
-    morph(ws.nz.data(), ws.tmp.data(), ws.grown.data(), ws.shrunk.data(), w, h, p.band);
+    morph_any(ws.nz.data(), ws.tmp.data(), ws.grown.data(), ws.shrunk.data(), w, h, p.band);
     const std::uint8_t *deep = ws.shrunk.data(), *near = ws.grown.data();
     if (p.sure != p.band) {
         for (auto *b : {&ws.deep, &ws.near}) {
             if (b->size() < area) b->resize(area);
         }
-        morph(ws.nz.data(), ws.tmp.data(), ws.near.data(), ws.deep.data(), w, h, p.sure);
+        morph_any(ws.nz.data(), ws.tmp.data(), ws.near.data(), ws.deep.data(), w, h, p.sure);
         deep = ws.deep.data();
         near = ws.near.data();
     }
@@ -212,24 +258,33 @@ void build_maps(const cv::Mat &fov, const cv::Mat &mask, const Box &r, const Par
 }
 
 // The decisions for n band pixels of a row from their window sums (ws.sums: 8 arrays of `stride`)
-// and colours (3 more): 0 keep the raw value, 1 background, 2 foreground. Kept in doubles, in the
-// order the model states them; no branches, so the loop runs two pixels per vector.
+// and colours (3 more): 0 keep the raw value, 1 background, 2 foreground. In doubles, in the order
+// the model states them, two pixels per vector (each lane rounds as the scalar code would); an odd
+// n is padded with a pixel of no reference, which keeps its value.
 void decide(int n, int stride, const Params &p, Workspace &ws) {
-    const std::int32_t *__restrict s = ws.sums.data();
-    std::uint8_t *__restrict out = ws.decision.data();
+    using F2 = double __attribute__((vector_size(16)));
+    std::int32_t *s = ws.sums.data();
     const std::size_t st = static_cast<std::size_t>(stride);
-    for (int i = 0; i < n; ++i) {
+    if (n % 2 != 0) {
+        for (std::size_t i = 0; i < 11; ++i) s[i * st + static_cast<std::size_t>(n)] = 0;
+    }
+    const auto pair = [&](std::size_t row, std::size_t k) {
+        return F2{static_cast<double>(s[row * st + k]), static_cast<double>(s[row * st + k + 1])};
+    };
+    for (int i = 0; i < n; i += 2) {
         const std::size_t k = static_cast<std::size_t>(i);
-        const int no = s[k], nb = s[4 * st + k];
-        double dd = 0, de = 0;
+        const F2 no = pair(0, k), nb = pair(4, k);
+        F2 dd = {0, 0}, de = {0, 0};
         for (std::size_t ch = 0; ch < 3; ++ch) {
-            const double bm = static_cast<double>(s[(5 + ch) * st + k]) / nb;
-            const double d = static_cast<double>(s[(1 + ch) * st + k]) / no - bm;  // O - B
+            const F2 bm = pair(5 + ch, k) / nb;
+            const F2 d = pair(1 + ch, k) / no - bm;  // O - B
             dd += d * d;
-            de += d * (s[(8 + ch) * st + k] - bm);  // (c - B).(O - B)
+            de += d * (pair(8 + ch, k) - bm);  // (c - B).(O - B)
         }
-        const bool keep = no == 0 || nb == 0 || dd < p.min_contrast2;
-        out[k] = static_cast<std::uint8_t>(keep ? 0 : (de >= p.fraction * dd ? 2 : 1));
+        for (std::size_t j = 0; j < 2; ++j) {
+            const bool keep = s[k + j] == 0 || s[4 * st + k + j] == 0 || dd[j] < p.min_contrast2;
+            ws.decision[k + j] = keep ? 0 : (de[j] >= p.fraction * dd[j] ? 2 : 1);
+        }
     }
 }
 
@@ -248,8 +303,8 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
     ws.rows.resize(static_cast<std::size_t>(h));
     for (int y = 0; y < h; ++y) ws.rows[static_cast<std::size_t>(y)] = bgr.ptr<std::uint8_t>(r.y0 + y) + 3 * r.x0;
     ws.px.resize(uw);
-    ws.sums.resize(11 * uw);
-    ws.decision.resize(uw);
+    ws.sums.resize(11 * (uw + 1));
+    ws.decision.resize(uw + 1);
     using Lane = std::remove_reference_t<decltype(V{}[0])>;
     V by_class[4] = {};  // lanes kept per class: object 0..3, background 4..7
     for (int i = 0; i < 4; ++i) {
@@ -259,8 +314,20 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
     // a += or -= pixel (v, u)'s contribution (by reference: no vector return values).
     const auto add = [&](V &a, int v, int u, bool plus) {
         const std::uint8_t *q = ws.rows[static_cast<std::size_t>(v)] + 3 * u;
-        const V c = V{1, q[0], q[1], q[2], 1, q[0], q[1], q[2]} &
-                    by_class[ws.cls[static_cast<std::size_t>(v) * uw + static_cast<std::size_t>(u)] & 3];
+        const V &keep = by_class[ws.cls[static_cast<std::size_t>(v) * uw + static_cast<std::size_t>(u)] & 3];
+#ifdef BRACE_REFINE_SSE2
+        V c;
+        if constexpr (std::is_same_v<V, Sum16>) {  // bytes {1, B, G, R} widened to 16 bits, twice
+            const std::uint32_t bytes = 1u | static_cast<std::uint32_t>(q[0]) << 8 | static_cast<std::uint32_t>(q[1]) << 16 |
+                                        static_cast<std::uint32_t>(q[2]) << 24;
+            const __m128i x = _mm_unpacklo_epi8(_mm_cvtsi32_si128(static_cast<int>(bytes)), _mm_setzero_si128());
+            c = reinterpret_cast<V>(_mm_unpacklo_epi64(x, x)) & keep;
+        } else {
+            c = V{1, q[0], q[1], q[2], 1, q[0], q[1], q[2]} & keep;
+        }
+#else
+        const V c = V{1, q[0], q[1], q[2], 1, q[0], q[1], q[2]} & keep;
+#endif
         if (plus) {
             a += c;
         } else {
@@ -304,16 +371,16 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
                 const V d = pre[std::min(w - 1, q + win) + 1] - pre[std::max(0, q - win)];
                 const std::size_t k = static_cast<std::size_t>(n);
                 ws.px[k] = q;
-                for (std::size_t i = 0; i < 8; ++i) ws.sums[i * uw + k] = static_cast<std::int32_t>(static_cast<Lane>(d[i]));
-                for (std::size_t ch = 0; ch < 3; ++ch) ws.sums[(8 + ch) * uw + k] = c[3 * q + static_cast<int>(ch)];
+                for (std::size_t i = 0; i < 8; ++i) ws.sums[i * (uw + 1) + k] = static_cast<std::int32_t>(static_cast<Lane>(d[i]));
+                for (std::size_t ch = 0; ch < 3; ++ch) ws.sums[(8 + ch) * (uw + 1) + k] = c[3 * q + static_cast<int>(ch)];
             }
             x = end;
         }
         if (n == 0) continue;
-        decide(n, w, p, ws);
+        decide(n, w + 1, p, ws);
         std::uint8_t *out = mask.ptr<std::uint8_t>(r.y0 + y) + r.x0;
         for (int i = 0; i < n; ++i) {
-            const std::uint8_t dec = ws.decision[static_cast<std::size_t>(i)];
+            const std::int32_t dec = ws.decision[static_cast<std::size_t>(i)];
             if (dec == 0) continue;
             const std::uint8_t v = dec == 2 ? 255 : 0;
             std::uint8_t &o = out[ws.px[static_cast<std::size_t>(i)]];
