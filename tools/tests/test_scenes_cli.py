@@ -15,7 +15,7 @@ def _run(*args):
 def test_help_exits_zero_and_lists_subcommands():
     r = _run("--help")
     assert r.returncode == 0
-    for sub in ("bundle", "generate", "background", "demo", "grasps", "sheet", "check"):
+    for sub in ("bundle", "generate", "cells", "background", "demo", "grasps", "sheet", "check"):
         assert sub in r.stdout
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from brace_tools.scenes import cli
 from brace_tools.scenes.features import GREEN_EXCESS
-from brace_tools.scenes.generate import make_background, make_scene, set_camera, write_scene_folder
+from brace_tools.scenes.generate import make_background, make_cell, make_scene, set_camera, write_scene_folder
 from brace_tools.scenes.layout import layout
 from brace_tools.scenes.scene_io import image_path, load_scene, read_png, read_scene_image
 from brace_tools.scenes.shapes import OBJECT_NAMES, shape
@@ -159,3 +159,37 @@ def test_jpeg_frame_is_kept_as_the_camera_sent_it_and_decodes_to_the_rendered_pi
 def test_a_folder_without_a_frame_is_refused_naming_both_names(tmp_path):
     with pytest.raises(Exception, match=r"no camera frame \(image.png or image.jpg\)"):
         image_path(tmp_path)
+
+
+def _line_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance of p from the line through a and b."""
+    d = (b - a) / np.linalg.norm(b - a)
+    r = p - a
+    return float(abs(r[0] * d[1] - r[1] * d[0]))
+
+
+@pytest.mark.parametrize("index", range(4))  # one of each assembly pair
+def test_cell_scenes_put_both_insertion_axes_through_the_arm_base(index):
+    cam = set_camera(2000)
+    _, doc = make_cell(2000, index, f"c{index:03d}", cam, None)
+    assert make_cell(2000, index, f"c{index:03d}", cam, None)[1] == doc   # deterministic
+    base = np.array(doc["synthetic"]["cell"]["arm_base_mm"])
+    asm = doc["assemblies"][0]
+    objs = {o["id"]: o for o in doc["objects"]}
+    ins, rec = objs[asm["inserted"]["id"]], objs[asm["receiving"]["id"]]
+    ins_tip = np.mean([p["inserted_table_mm"] for p in asm["point_pairs"]], axis=0)
+    rec_open = np.mean([p["receiving_table_mm"] for p in asm["point_pairs"]], axis=0)
+    ins_c = np.array([ins["pose"]["x"], ins["pose"]["y"]])
+    rec_c = np.array([rec["pose"]["x"], rec["pose"]["y"]])
+    # the push runs along a line through the waist, and the inserted object starts on another one
+    assert _line_distance(base, rec_c, rec_open) < 0.01
+    assert _line_distance(base, ins_c, ins_tip) < 0.01
+    # the receiving object opens outward, the inserted one points inward
+    assert np.linalg.norm(rec_open - base) > np.linalg.norm(rec_c - base)
+    assert np.linalg.norm(ins_tip - base) < np.linalg.norm(ins_c - base)
+    # on the sheet and apart (measured here, not by the generator's own check)
+    outlines = [np.array(o["outline_mm"]) for o in doc["objects"]]
+    for a, b in itertools.combinations(outlines, 2):
+        assert _polygon_distance(a, b) > 2.0
+    for o in outlines:
+        assert o.min() >= 0 and o[:, 0].max() <= 520 and o[:, 1].max() <= 340

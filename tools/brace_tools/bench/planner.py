@@ -1,6 +1,7 @@
 """Planner benchmark: host/build/brace-bench-planner (grasp search at 1,000 contour points, pruned vs
 exhaustive in one run; whole plan time of the demo scene; success over the scene folders with the
-failure reasons counted). Rows from its --json output."""
+failure reasons counted: the bundled scenes, 50 generated at random and 50 work cells laid out for the
+arm). Rows from its --json output."""
 from __future__ import annotations
 
 import argparse
@@ -17,9 +18,27 @@ HEADER = ("planner", "result", "target")
 BENCH = paths.ROOT / "host" / "build" / "brace-bench-planner"
 
 
+# Generated scene sets the success rates are measured on (made once, reused): random layouts, as the
+# bundled scenes, and work cells laid out for the 4-DOF arm whose hand cannot turn.
+GENERATED = (("scenes-bench", "generate", 50, ["--no-grasps"]), ("scenes-cell", "cells", 50, []))
+
+
+def generated_roots() -> list[str]:
+    roots = []
+    for folder, command, count, extra in GENERATED:
+        out = paths.ROOT / "out" / folder
+        if len(list(out.glob("*/scene.json"))) < count:
+            subprocess.run([sys.executable, "-m", "brace_tools.scenes.cli", command, "--count", str(count),
+                            "--out", str(out), *extra], check=True, stdout=sys.stderr)
+        roots.append(str(out))
+    return roots
+
+
 def run(points: int = 1000, scenes: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
     if not BENCH.exists():
         raise RuntimeError(f"{BENCH} is missing (run make host)")
+    if not scenes:
+        scenes = (str(paths.DATA / "scenes"), *generated_roots())
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "bench.json"
         cmd = [str(BENCH), "--points", str(points), "--json", str(out)]
@@ -47,7 +66,8 @@ def run(points: int = 1000, scenes: tuple[str, ...] = ()) -> list[tuple[str, ...
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--points", type=int, default=1000)
-    ap.add_argument("--scenes", action="append", default=[], help="scene roots (default data/scenes)")
+    ap.add_argument("--scenes", action="append", default=[],
+                    help="scene roots (default data/scenes, out/scenes-bench and out/scenes-cell, generated if missing)")
     a = ap.parse_args(argv)
     print(format_table(HEADER, run(a.points, tuple(a.scenes))))
     return 0

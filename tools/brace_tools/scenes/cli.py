@@ -17,7 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from .dataset import GraspRecord, write_dataset, write_extended
-from .generate import (STREAM_LABELS, generator, make_background, make_demo, make_scene, set_camera,
+from .generate import (STREAM_LABELS, generator, make_background, make_cell, make_demo, make_scene, set_camera,
                        write_scene_folder)
 from .labelling import LabellingError, label_scene
 from .layout import LayoutError
@@ -41,10 +41,13 @@ def _jpeg(q: int | None) -> int | None:
     return None if q is None or q < 0 else q
 
 
-def generate_scenes(out: Path, seed: int, count: int, prefix: str, jpeg: int | None, first: int = 0) -> None:
+def generate_scenes(out: Path, seed: int, count: int, prefix: str, jpeg: int | None, first: int = 0,
+                    make=make_scene) -> None:
+    """Scenes first..first+count-1 of the set `seed` (make_scene: random layouts; make_cell: laid out
+    for an arm that cannot turn its hand) into out/<prefix><index>."""
     cam = set_camera(seed)
     for i in tqdm(range(first, first + count), desc="scenes", unit="scene"):
-        rendered, doc = make_scene(seed, i, f"{prefix}{i:03d}", cam, jpeg)
+        rendered, doc = make(seed, i, f"{prefix}{i:03d}", cam, jpeg)
         write_scene_folder(out / doc["id"], rendered, doc)
 
 
@@ -115,6 +118,10 @@ def cmd_generate(a: argparse.Namespace) -> None:
     if not a.no_grasps:
         n = write_grasps(out / "grasps.svm", out, a.seed, a.per_object, _params(a))
         log.info("generate: %d grasp labels in %s", n, out / "grasps.svm")
+
+
+def cmd_cells(a: argparse.Namespace) -> None:
+    generate_scenes(Path(a.out), a.seed, a.count, a.prefix, _jpeg(a.jpeg_quality), a.first, make_cell)
 
 
 def cmd_background(a: argparse.Namespace) -> None:
@@ -201,6 +208,14 @@ def parser() -> argparse.ArgumentParser:
     common(g, 1000)
     oracle(g)
     g.set_defaults(func=cmd_generate)
+
+    c = sub.add_parser("cells", help="write COUNT scenes laid out for a 4-DOF arm (no wrist rotate) into OUT")
+    c.add_argument("--count", type=int, required=True)
+    c.add_argument("--out", required=True, help="output folder, e.g. out/scenes-cell")
+    c.add_argument("--prefix", default="c", help="scene id prefix (default c)")
+    c.add_argument("--first", type=int, default=0, help="index of the first scene (default 0)")
+    common(c, 2000)
+    c.set_defaults(func=cmd_cells)
 
     bg = sub.add_parser("background", help="write COUNT object-free frames, fov.png, background.json")
     bg.add_argument("--count", type=int, default=BUNDLE_BACKGROUNDS)

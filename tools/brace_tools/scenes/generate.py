@@ -3,7 +3,7 @@
 Every random draw comes from a numpy Generator made by `generator(set_seed, stream, index)`
 (PCG64 over SeedSequence(set_seed, spawn_key=(stream, index))): the camera of a set is stream 0,
 scene i is stream 1 index i, background frame i is stream 2, the grasp labels of scene i stream 3,
-the demo scene stream 4. The same seed therefore gives byte-identical files.
+the demo scene stream 4, cell scene i stream 5 index i. The same seed therefore gives byte-identical files.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from .render import Rendered, random_params, render
 from .scene_io import IMAGE_NAMES, SCENE_VERSION, write_bytes_atomic, write_json_atomic, write_png_atomic
 from .shapes import OBSTACLE_NAMES, shape, transform
 
-STREAM_CAMERA, STREAM_SCENE, STREAM_BACKGROUND, STREAM_LABELS, STREAM_DEMO = range(5)
+STREAM_CAMERA, STREAM_SCENE, STREAM_BACKGROUND, STREAM_LABELS, STREAM_DEMO, STREAM_CELL = range(6)
 GENERATOR_NAME = "brace-scenes 1"
 
 
@@ -155,47 +155,121 @@ def make_background(set_seed: int, index: int, cam: Camera, jpeg_quality: int | 
     return render(cam, [], params, rng), {"index": index, "render": params.to_json()}
 
 
-# Where the demo's arm stands (table mm): beside the sheet's near edge. The arm cannot turn its hand
-# (4-DOF), so the layout is one it can assemble: the pen is pushed into the cap along a line through
-# the waist, and the pen starts on another such line, so the arm picks it up across its axis and turns
-# it onto the cap's line with the waist.
-DEMO_ARM_BASE_MM = (260.0, -40.0)
+@dataclass(frozen=True)
+class Cell:
+    """A work cell laid out for an arm that cannot turn its hand (4-DOF): distances are radii from the
+    arm's base (table mm), angles table radians. The receiving object lies on the line at `bearing`,
+    opening outward, its closed end `gap` short of the obstacle's face at `face_r`, so pushing inward
+    along that line braces it; the inserted object lies on the line `turn` further round, pointing
+    inward, `out` beyond where it would sit assembled: the arm grasps it across its axis, turns it
+    about the waist onto the receiving object's line and pushes it radially."""
+    base: tuple[float, float]
+    bearing: float
+    face_r: float
+    gap: float
+    turn: float
+    out: float
+    pair: tuple[str, str]
+
+
+def _unit(angle: float) -> np.ndarray:
+    return np.array([np.cos(angle), np.sin(angle)])
+
+
+def _rotate_about(p: np.ndarray, c: np.ndarray, angle: float) -> np.ndarray:
+    d = p - c
+    return c + np.array([np.cos(angle) * d[0] - np.sin(angle) * d[1], np.sin(angle) * d[0] + np.cos(angle) * d[1]])
+
+
+def cell_layout(cell: Cell) -> list[Placed]:
+    """The obstacle block, the receiving and the inserted object of `cell` (in that order)."""
+    base, u = np.array(cell.base), _unit(cell.bearing)
+    ins_name, rec_name = cell.pair
+    block, rec, ins = shape("obstacle_block"), shape(rec_name), shape(ins_name)
+    a = assembly_pair(ins_name, rec_name)
+    # The receiving object's insertion direction, object frame: from its opening to its centroid.
+    opening = a.points_receiving.mean(axis=0)
+    d_local = -opening / np.linalg.norm(opening)
+    rec_theta = float(np.arctan2(-u[1], -u[0]) - np.arctan2(d_local[1], d_local[0]))   # inserts inward
+    closed_end = float((rec.outline @ d_local).max())
+    rec_xy = base + (cell.face_r + cell.gap + closed_end) * u
+    block_xy = base + (cell.face_r - float(block.outline[:, 1].max())) * u           # 40 mm side radial
+    # Assembled: the inserted pose is the receiving pose times the inverse of `relative`.
+    rx, ry, rt = a.relative
+    ins_theta = rec_theta - rt
+    ins_xy = rec_xy - np.array([np.cos(ins_theta) * rx - np.sin(ins_theta) * ry,
+                                np.sin(ins_theta) * rx + np.cos(ins_theta) * ry])
+    ins_xy = _rotate_about(ins_xy + cell.out * u, base, cell.turn)
+    return [place(block, (float(block_xy[0]), float(block_xy[1]), cell.bearing - np.pi / 2)),
+            place(rec, (float(rec_xy[0]), float(rec_xy[1]), rec_theta)),
+            place(ins, (float(ins_xy[0]), float(ins_xy[1]), ins_theta + cell.turn))]
+
+
+def _check_layout(items: list[Placed], what: str) -> None:
+    for k, a in enumerate(items):
+        if not inside_sheet(a, 5.0):
+            raise LayoutError(f"{what}: {a.shape.name} leaves the sheet")
+        for b in items[k + 1:]:
+            if clearance(a, b) <= 2.0:
+                raise LayoutError(f"{what}: {a.shape.name} and {b.shape.name} touch")
+
+
+# The demo's cell: the arm beside the sheet's near edge, the cap's line straight up the sheet, the pen
+# 55 degrees clockwise of it. A screwdriver and its sleeve lie elsewhere.
+DEMO_CELL = Cell(base=(260.0, -40.0), bearing=np.pi / 2, face_r=92.0, gap=4.0, turn=-np.radians(55.0),
+                 out=8.4, pair=("pen", "pen_cap"))
+DEMO_ARM_BASE_MM = DEMO_CELL.base
 
 
 def demo_layout() -> tuple[list[Placed], list[tuple[str, str]]]:
-    """The cap on a line through the arm's base (radius = distance from the base), its opening
-    outward, its closed end 4 mm short of the obstacle's face at 92 mm: pushing the pen inward along
-    that line slides the cap onto the obstacle, which braces it, and the pen goes into the cap. The pen
-    lies on another radial line 55 degrees clockwise, tip inward, its centre at 215 mm: it is grasped
-    near the tip (inside the Pincher's reach), turned about the waist and pushed. A screwdriver and its
-    sleeve lie elsewhere."""
-    base = np.array(DEMO_ARM_BASE_MM)
-    beta = np.pi / 2                                           # the cap's line: straight up the sheet
-    u = np.array([np.cos(beta), np.sin(beta)])
-    block, cap, pen = shape("obstacle_block"), shape("pen_cap"), shape("pen")
-    face_r = 92.0
-    block_centre = base + (face_r - float(block.outline[:, 1].max())) * u   # its 40 mm side radial
-    cap_end = float(cap.outline[:, 0].max())                  # closed end, object frame +x (inward)
-    cap_pos = base + (face_r + 4.0 + cap_end) * u
-    pen_beta = beta - np.radians(55.0)
-    w = np.array([np.cos(pen_beta), np.sin(pen_beta)])
-    pen_pos = base + 215.0 * w
-    items = [place(block, (float(block_centre[0]), float(block_centre[1]), beta - np.pi / 2)),
-             place(pen, (float(pen_pos[0]), float(pen_pos[1]), pen_beta + np.pi)),
-             place(cap, (float(cap_pos[0]), float(cap_pos[1]), beta + np.pi)),
-             place(shape("screwdriver"), (130.0, 290.0, 0.05)),
+    """DEMO_CELL's obstacle, pen and cap (ids 1, 2, 3: the pen is the inserted object), then a
+    screwdriver and its sleeve."""
+    block, cap, pen = cell_layout(DEMO_CELL)
+    items = [block, pen, cap, place(shape("screwdriver"), (130.0, 290.0, 0.05)),
              place(shape("screwdriver_sleeve"), (90.0, 150.0, 1.3))]
     return items, [("pen", "pen_cap"), ("screwdriver", "screwdriver_sleeve")]
 
 
+def make_cell(set_seed: int, index: int, scene_id: str, cam: Camera,
+              jpeg_quality: int | None) -> tuple[Rendered, dict]:
+    """Cell scene `index` of the set: a random Cell (pairs cycling through all four, base beside the
+    sheet's near edge, bearings, radii and turn drawn at random) and one loose object of another pair,
+    redrawn until everything is on the sheet and nothing touches."""
+    rng = generator(set_seed, STREAM_CELL, index)
+    pair = PAIRS[index % len(PAIRS)]
+    loose_names = [n for p in PAIRS if p != pair for n in p]
+    for _ in range(1000):
+        cell = Cell(base=(float(rng.uniform(170, 350)), float(rng.uniform(-45, -25))),
+                    bearing=float(rng.uniform(np.radians(60), np.radians(120))),
+                    face_r=float(rng.uniform(88, 100)), gap=float(rng.uniform(2, 6)),
+                    turn=float(rng.choice([-1, 1]) * rng.uniform(np.radians(35), np.radians(70))),
+                    out=float(rng.uniform(5, 25)), pair=pair)
+        loose = shape(loose_names[int(rng.integers(len(loose_names)))])
+        items = cell_layout(cell) + [place(loose, (float(rng.uniform(40, 480)), float(rng.uniform(40, 300)),
+                                                   float(rng.uniform(-np.pi, np.pi))))]
+        try:
+            _check_layout(items, scene_id)
+            break
+        except LayoutError:
+            continue
+    else:
+        raise LayoutError(f"{scene_id}: no cell layout on the sheet in 1000 draws")
+    block, rec, ins = items[:3]
+    placed = _placed_with_ids([block, ins, rec, items[3]])
+    params = random_params(rng, jpeg_quality)
+    rendered = render(cam, placed, params, rng)
+    doc = scene_json(scene_id, cam, placed, 1, [pair],
+                     {"generator": GENERATOR_NAME, "set_seed": set_seed, "stream": STREAM_CELL, "index": index,
+                      "render": params.to_json(),
+                      "cell": {"arm_base_mm": list(cell.base), "bearing": cell.bearing, "face_r_mm": cell.face_r,
+                               "gap_mm": cell.gap, "turn": cell.turn, "out_mm": cell.out}},
+                     frame_name(rendered))
+    return rendered, doc
+
+
 def make_demo(set_seed: int, cam: Camera, jpeg_quality: int | None) -> tuple[Rendered, dict]:
     items, pairs = demo_layout()
-    for k, a in enumerate(items):
-        if not inside_sheet(a, 5.0):
-            raise RuntimeError(f"demo object {a.shape.name} leaves the sheet")
-        for b in items[k + 1:]:
-            if clearance(a, b) <= 2.0:
-                raise RuntimeError(f"demo objects {a.shape.name} and {b.shape.name} touch")
+    _check_layout(items, "demo")
     placed = _placed_with_ids(items)
     rng = generator(set_seed, STREAM_DEMO)
     params = random_params(rng, jpeg_quality)
