@@ -64,7 +64,7 @@ const char *kHelp =
     "                   executed again by braced)\n"
     "  --timeout S      seconds to wait for the execution (default 300)\n"
     "  --depth N        planner recursion depth (default 2)\n"
-    "  --arm-base X,Y,TH  the arm's base on the table, mm and rad (default automatic)\n"
+    "  --arm-base X,Y,TH  the arm's base on the table, mm and rad (default automatic, as brace plan)\n"
     "  --no-refine      segment by the background model's per-pixel test alone (default: then the\n"
     "                   boundary refinement of brace segment)\n"
     "Exit 0: planned (and with --execute, done on the arm); 1: runtime error or failed plan; 2: usage.\n";
