@@ -244,6 +244,44 @@ TEST(Assembly, test_demo_plan_turns_held_objects_only_with_the_waist) {
     EXPECT_NE(refused.failure.find("cannot turn"), std::string::npos) << refused.failure;
 }
 
+// The demo's pen turned parallel to the cap's axis, beside it: no line through a waist can carry both
+// the push and the pen's grasp, so there is no base and the failure says so; lined up with the cap
+// (on its axis) every candidate lies on that axis.
+TEST(Assembly, test_auto_placement_needs_the_axes_to_cross_or_line_up) {
+    assembly::Scene s = demo_scene();
+    auto move_pen = [&](const Pose2 &T) {
+        for (auto &o : s.objects) {
+            if (o.id != s.spec.inserted) continue;
+            o.contour = assembly::transformed(o.contour, T);
+            for (auto &p : o.polygon) p = T.apply(p);
+        }
+        for (auto &pp : s.spec.pairs) pp.inserted = T.apply(pp.inserted);
+    };
+    const auto *pen = s.object(s.spec.inserted), *cap = s.object(s.spec.receiving);
+    const Vector2d pen_axis = (s.spec.pairs[0].inserted + s.spec.pairs[1].inserted) / 2 - pen->contour.centroid;
+    const Vector2d cap_axis = cap->contour.centroid - (s.spec.pairs[0].receiving + s.spec.pairs[1].receiving) / 2;
+    Pose2 turn;  // about the pen's centroid, onto the cap's direction (tip towards the opening)
+    turn.theta = std::atan2(cap_axis.y(), cap_axis.x()) - std::atan2(pen_axis.y(), pen_axis.x());
+    turn.t = pen->contour.centroid - Eigen::Rotation2Dd(turn.theta) * pen->contour.centroid;
+    move_pen(turn);
+    EXPECT_TRUE(planner::auto_placements(s, pincher(), arm::MotionParams{}).empty());
+    auto pb = problem(s, false);
+    const auto r = planner::plan_auto_placed(pb);
+    ASSERT_FALSE(r.ok);
+    EXPECT_NE(r.failure.find("no arm base"), std::string::npos) << r.failure;
+    // Slide it sideways onto the cap's axis: now the bases lie along that axis.
+    const Vector2d rim = (s.spec.pairs[0].receiving + s.spec.pairs[1].receiving) / 2;
+    const Vector2d tip = (s.spec.pairs[0].inserted + s.spec.pairs[1].inserted) / 2, u = cap_axis.normalized();
+    const Vector2d off = (rim - tip) - (rim - tip).dot(u) * u;
+    move_pen(Pose2::translation(off));
+    const auto bases = planner::auto_placements(s, pincher(), arm::MotionParams{});
+    ASSERT_FALSE(bases.empty());
+    for (const auto &b : bases) {
+        const Vector2d d = Vector2d(b.x_mm, b.y_mm) / 1000 - rim;
+        EXPECT_NEAR(d.x() * u.y() - d.y() * u.x(), 0, 1e-6);
+    }
+}
+
 TEST(Assembly, test_planner_explains_a_failure) {
     auto s = assembly::load_scene_folder(root() + "/data/scenes/s001", 0.001, 0.01);
     ASSERT_TRUE(s);

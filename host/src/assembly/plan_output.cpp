@@ -193,7 +193,7 @@ std::vector<arm::ArmPlacement> auto_placements(const assembly::Scene &scene, con
         bases.push_back(ins->at + s * ins->dir);
     }
     const double off_line = std::abs(w.x() * rec->dir.y() - w.y() * rec->dir.x());
-    if (off_line < 0.002 || std::abs(cross) <= 0.05) {
+    if (std::abs(cross) <= 0.05 && off_line < 0.002) {  // parallel and not lined up: no base
         for (double s = -0.4; s <= 0.4; s += 0.005) bases.push_back(rec->at + s * rec->dir);
     }
     // Where the hand works: the point pairs (the inserted tip is grasped near them, the receiving
