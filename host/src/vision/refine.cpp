@@ -51,7 +51,7 @@ constexpr int kMaxWindow16 = 7;
 
 template <class V>
 struct Sums {
-    std::vector<V> col, prefix;
+    std::vector<V> col, prefix, win;  // column sums, their prefix sums along a run, a row's window sums
 };
 
 // Buffers reused across calls (one set per thread).
@@ -62,10 +62,8 @@ struct Workspace {
     std::vector<int> col_row;                // the row whose window a column sum holds, INT_MIN: none
     Sums<Sum16> s16;
     Sums<Sum32> s32;
-    // One row's band pixels: x, the window sums (8 arrays of n) and the pixel's colour (3 arrays).
-    std::vector<int> px;
-    std::vector<std::int32_t> sums;
-    std::vector<std::int32_t> decision;
+    std::vector<int> px;  // one row's band pixels
+
 };
 
 constexpr int kTileCols = 64, kTileRows = 8;
@@ -73,11 +71,17 @@ constexpr int kTileCols = 64, kTileRows = 8;
 // Whether any of the n bytes at p (n <= kTileCols) is nonzero.
 bool any_nonzero(const std::uint8_t *p, int n) {
     if (n == kTileCols) {
+#ifdef BRACE_REFINE_SSE2
+        __m128i any = _mm_loadu_si128(reinterpret_cast<const __m128i *>(p));
+        for (int i = 16; i < kTileCols; i += 16) any = _mm_or_si128(any, _mm_loadu_si128(reinterpret_cast<const __m128i *>(p + i)));
+        return _mm_movemask_epi8(_mm_cmpeq_epi8(any, _mm_setzero_si128())) != 0xFFFF;
+#else
         std::uint64_t w[kTileCols / 8];
         std::memcpy(w, p, sizeof w);
         std::uint64_t any = 0;
         for (std::uint64_t v : w) any |= v;
         return any != 0;
+#endif
     }
     for (int i = 0; i < n; ++i) {
         if (p[i] != 0) return true;
@@ -257,35 +261,69 @@ void build_maps(const cv::Mat &fov, const cv::Mat &mask, const Box &r, const Par
     }
 }
 
-// The decisions for n band pixels of a row from their window sums (ws.sums: 8 arrays of `stride`)
-// and colours (3 more): 0 keep the raw value, 1 background, 2 foreground. In doubles, in the order
-// the model states them, two pixels per vector (each lane rounds as the scalar code would); an odd
-// n is padded with a pixel of no reference, which keeps its value.
-void decide(int n, int stride, const Params &p, Workspace &ws) {
-    using F2 = double __attribute__((vector_size(16)));
-    std::int32_t *s = ws.sums.data();
-    const std::size_t st = static_cast<std::size_t>(stride);
+using F2 = double __attribute__((vector_size(16)));
+
+// Lane k of two window sums as a pair of doubles.
+template <class V>
+F2 lanes(const V &a, const V &b, int k) {
+    using Lane = std::remove_reference_t<decltype(a[0])>;
+    return F2{static_cast<double>(static_cast<Lane>(a[k])), static_cast<double>(static_cast<Lane>(b[k]))};
+}
+
+// The 8 lanes of two window sums as pairs of doubles: {object count, B, G, R, background ...}.
+template <class V>
+void to_pairs(const V &a, const V &b, F2 (&out)[8]) {
+#ifdef BRACE_REFINE_SSE2
+    if constexpr (std::is_same_v<V, Sum16>) {  // interleave the two, widen to 32 bits, convert
+        const __m128i x = reinterpret_cast<__m128i>(a), y = reinterpret_cast<__m128i>(b), z = _mm_setzero_si128();
+        const __m128i lo = _mm_unpacklo_epi16(x, y), hi = _mm_unpackhi_epi16(x, y);
+        const __m128i q[4] = {_mm_unpacklo_epi16(lo, z), _mm_unpackhi_epi16(lo, z), _mm_unpacklo_epi16(hi, z),
+                              _mm_unpackhi_epi16(hi, z)};
+        for (int i = 0; i < 4; ++i) {
+            out[2 * i] = reinterpret_cast<F2>(_mm_cvtepi32_pd(q[i]));
+            out[2 * i + 1] = reinterpret_cast<F2>(_mm_cvtepi32_pd(_mm_srli_si128(q[i], 8)));
+        }
+        return;
+    }
+#endif
+    for (int k = 0; k < 8; ++k) out[k] = lanes(a, b, k);
+}
+
+// Decides the n band pixels of a row (columns px, window sums win, colours c: the row from the
+// rectangle's left edge) into out; returns the number changed. In doubles, in the order the model
+// states them, two pixels per vector (each lane rounds as the scalar code would). Where a window
+// has no object or no background reference, or |O - B| < min_contrast, the raw value stays.
+// win and px hold n + 1 entries (an odd n is padded).
+template <class V>
+int decide_row(int n, V *win, int *px, const std::uint8_t *c, std::uint8_t *out, const Params &p) {
     if (n % 2 != 0) {
-        for (std::size_t i = 0; i < 11; ++i) s[i * st + static_cast<std::size_t>(n)] = 0;
+        win[n] = V{};
+        px[n] = px[n - 1];
     }
-    const auto pair = [&](std::size_t row, std::size_t k) {
-        return F2{static_cast<double>(s[row * st + k]), static_cast<double>(s[row * st + k + 1])};
-    };
+    int changed = 0;
     for (int i = 0; i < n; i += 2) {
-        const std::size_t k = static_cast<std::size_t>(i);
-        const F2 no = pair(0, k), nb = pair(4, k);
+        F2 v[8];
+        to_pairs(win[i], win[i + 1], v);
+        const F2 &no = v[0], &nb = v[4];
+        const int x0 = 3 * px[i], x1 = 3 * px[i + 1];
         F2 dd = {0, 0}, de = {0, 0};
-        for (std::size_t ch = 0; ch < 3; ++ch) {
-            const F2 bm = pair(5 + ch, k) / nb;
-            const F2 d = pair(1 + ch, k) / no - bm;  // O - B
+        for (int ch = 0; ch < 3; ++ch) {
+            const F2 bm = v[5 + ch] / nb;
+            const F2 d = v[1 + ch] / no - bm;  // O - B
             dd += d * d;
-            de += d * (pair(8 + ch, k) - bm);  // (c - B).(O - B)
+            de += d * (F2{static_cast<double>(c[x0 + ch]), static_cast<double>(c[x1 + ch])} - bm);  // (c - B).(O - B)
         }
-        for (std::size_t j = 0; j < 2; ++j) {
-            const bool keep = s[k + j] == 0 || s[4 * st + k + j] == 0 || dd[j] < p.min_contrast2;
-            ws.decision[k + j] = keep ? 0 : (de[j] >= p.fraction * dd[j] ? 2 : 1);
+        for (int j = 0; j < 2 && i + j < n; ++j) {
+            if (no[j] == 0 || nb[j] == 0 || dd[j] < p.min_contrast2) continue;
+            const std::uint8_t val = de[j] >= p.fraction * dd[j] ? 255 : 0;
+            std::uint8_t &o = out[px[i + j]];
+            if (val != o) {
+                o = val;
+                ++changed;
+            }
         }
     }
+    return changed;
 }
 
 // Re-decides the band pixels of rectangle r (ws.band, ws.cls built); returns the number changed.
@@ -302,9 +340,8 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
     ws.col_row.assign(uw, INT_MIN);
     ws.rows.resize(static_cast<std::size_t>(h));
     for (int y = 0; y < h; ++y) ws.rows[static_cast<std::size_t>(y)] = bgr.ptr<std::uint8_t>(r.y0 + y) + 3 * r.x0;
-    ws.px.resize(uw);
-    ws.sums.resize(11 * (uw + 1));
-    ws.decision.resize(uw + 1);
+    ws.px.resize(uw + 1);
+    sums.win.resize(uw + 1);
     using Lane = std::remove_reference_t<decltype(V{}[0])>;
     V by_class[4] = {};  // lanes kept per class: object 0..3, background 4..7
     for (int i = 0; i < 4; ++i) {
@@ -366,29 +403,15 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
                 at = y;
                 pre[u + 1] = pre[u] + a;
             }
-            const std::uint8_t *c = ws.rows[static_cast<std::size_t>(y)];
             for (int q = x; q <= end; ++q, ++n) {
-                const V d = pre[std::min(w - 1, q + win) + 1] - pre[std::max(0, q - win)];
-                const std::size_t k = static_cast<std::size_t>(n);
-                ws.px[k] = q;
-                for (std::size_t i = 0; i < 8; ++i) ws.sums[i * (uw + 1) + k] = static_cast<std::int32_t>(static_cast<Lane>(d[i]));
-                for (std::size_t ch = 0; ch < 3; ++ch) ws.sums[(8 + ch) * (uw + 1) + k] = c[3 * q + static_cast<int>(ch)];
+                sums.win[static_cast<std::size_t>(n)] = pre[std::min(w - 1, q + win) + 1] - pre[std::max(0, q - win)];
+                ws.px[static_cast<std::size_t>(n)] = q;
             }
             x = end;
         }
         if (n == 0) continue;
-        decide(n, w + 1, p, ws);
-        std::uint8_t *out = mask.ptr<std::uint8_t>(r.y0 + y) + r.x0;
-        for (int i = 0; i < n; ++i) {
-            const std::int32_t dec = ws.decision[static_cast<std::size_t>(i)];
-            if (dec == 0) continue;
-            const std::uint8_t v = dec == 2 ? 255 : 0;
-            std::uint8_t &o = out[ws.px[static_cast<std::size_t>(i)]];
-            if (v != o) {
-                o = v;
-                ++changed;
-            }
-        }
+        changed += decide_row(n, sums.win.data(), ws.px.data(), ws.rows[static_cast<std::size_t>(y)],
+                              mask.ptr<std::uint8_t>(r.y0 + y) + r.x0, p);
     }
     return changed;
 }
