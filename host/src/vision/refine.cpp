@@ -326,6 +326,24 @@ int decide_row(int n, V *win, int *px, const std::uint8_t *c, std::uint8_t *out,
     return changed;
 }
 
+// The first i >= x with b[i] != skip (b: 0 / 0xFF bytes), or n; eight bytes at a time.
+int next_set(const std::uint8_t *b, int x, int n, std::uint8_t skip) {
+    const std::uint64_t all = skip == 0 ? 0 : ~std::uint64_t{0};
+    for (; x + 8 <= n; x += 8) {
+        std::uint64_t word;
+        std::memcpy(&word, b + x, 8);
+        if (word != all) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+            return x + __builtin_ctzll(word ^ all) / 8;
+#else
+            break;
+#endif
+        }
+    }
+    while (x < n && b[x] == skip) ++x;
+    return x;
+}
+
 // Re-decides the band pixels of rectangle r (ws.band, ws.cls built); returns the number changed.
 // Per row: each run of band pixels takes the sums of the window's columns (a column's sum slides
 // down a row when the column was used on the row above, else is summed afresh), their prefix sums
@@ -377,16 +395,9 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
         const int y0 = std::max(0, y - win), y1 = std::min(h - 1, y + win);
         int n = 0;
         for (int x = 0; x < w; ++x) {
-            if (b[x] == 0) {
-                if (x + 8 <= w) {
-                    std::uint64_t word;
-                    std::memcpy(&word, b + x, 8);
-                    if (word == 0) x += 7;
-                }
-                continue;
-            }
-            int end = x;
-            while (end + 1 < w && b[end + 1] != 0) ++end;
+            x = next_set(b, x, w, 0);
+            if (x == w) break;
+            const int end = next_set(b, x, w, 0xFF) - 1;
             const int u0 = std::max(0, x - win), u1 = std::min(w - 1, end + win);
             V *pre = sums.prefix.data() - u0;  // pre[u + 1]: columns u0..u
             pre[u0] = V{};
