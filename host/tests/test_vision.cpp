@@ -289,6 +289,74 @@ TEST(Refine, keeps_the_raw_decision_without_references_and_never_leaves_the_fiel
     EXPECT_EQ(cv::countNonZero(same != raw), 0);
 }
 
+namespace {
+
+// Two flat objects far apart on a flat sheet, one touching the image's right border, each with one
+// side of edge pixels that are exact mixes c = B + alpha (O - B) (alpha 0.3 on one side, 0.7 on the
+// other), flagged foreground by the raw mask like every pixel of the objects. With pure references
+// the model's fraction of an edge pixel is its alpha, so refinement clears exactly the 0.3 pixels.
+struct MixScene {
+    cv::Mat image, raw, expected;  // expected: raw without the alpha 0.3 pixels
+    int cleared = 0;
+};
+
+MixScene mix_scene() {
+    const cv::Vec3b bg(40, 60, 80), obj(200, 180, 160);
+    const auto mix = [&](double a) {  // O - B = (160, 120, 80): the mixes are whole numbers
+        cv::Vec3b c;
+        for (int ch = 0; ch < 3; ++ch) c[ch] = static_cast<std::uint8_t>(bg[ch] + std::lround(a * (obj[ch] - bg[ch])));
+        return c;
+    };
+    MixScene s;
+    s.image = cv::Mat(120, 200, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+    s.raw = cv::Mat::zeros(s.image.size(), CV_8UC1);
+    const auto object = [&](cv::Rect r) {
+        s.image(r).setTo(cv::Scalar(obj[0], obj[1], obj[2]));
+        s.raw(r).setTo(255);
+    };
+    const auto edge = [&](cv::Rect r, double a) {
+        s.image(r).setTo(cv::Scalar(mix(a)[0], mix(a)[1], mix(a)[2]));
+        s.raw(r).setTo(255);
+    };
+    object({20, 30, 30, 40});     // x 20..49, y 30..69
+    edge({19, 30, 1, 40}, 0.3);   // its left side
+    edge({50, 30, 1, 40}, 0.7);   // its right side
+    object({170, 10, 30, 30});    // x 170..199 (the image's border), y 10..39
+    edge({170, 9, 30, 1}, 0.3);   // its top side
+    edge({169, 10, 1, 30}, 0.7);  // its left side
+    s.expected = s.raw.clone();
+    s.expected(cv::Rect(19, 30, 1, 40)).setTo(0);
+    s.expected(cv::Rect(170, 9, 30, 1)).setTo(0);
+    s.cleared = 40 + 30;
+    return s;
+}
+
+}  // namespace
+
+TEST(Refine, clears_exactly_the_edge_pixels_below_half_on_separate_objects_and_at_the_border) {
+    const MixScene s = mix_scene();
+    RefineOptions wide;  // band and reference distance differ, a wider window
+    wide.band_px = 1;
+    wide.sure_px = 3;
+    wide.window_px = 5;
+    RefineOptions narrow;  // the smallest window that still reaches both references
+    narrow.band_px = 3;
+    narrow.sure_px = 1;
+    narrow.window_px = 3;
+    for (const RefineOptions &o : {RefineOptions{}, wide, narrow}) {
+        cv::Mat mask = s.raw.clone();
+        EXPECT_EQ(refine_mask(s.image, cv::Mat(), mask, o), s.cleared) << o.band_px << " " << o.sure_px << " " << o.window_px;
+        EXPECT_EQ(cv::countNonZero(mask != s.expected), 0) << o.band_px << " " << o.sure_px << " " << o.window_px;
+    }
+    // A field of view without the bordering object: that object's pixels are not re-decided.
+    cv::Mat fov = cv::Mat::zeros(s.image.size(), CV_8UC1);
+    fov(cv::Rect(0, 0, 150, 120)).setTo(255);
+    cv::Mat mask = s.raw.clone();
+    EXPECT_EQ(refine_mask(s.image, fov, mask), 40);
+    EXPECT_EQ(cv::countNonZero(mask(cv::Rect(150, 0, 50, 120)) != s.raw(cv::Rect(150, 0, 50, 120))), 0);
+    EXPECT_EQ(cv::countNonZero(mask(cv::Rect(0, 0, 150, 120)) != s.expected(cv::Rect(0, 0, 150, 120))), 0);
+}
+
 TEST(BgModelFile, round_trips_exactly_and_refuses_corrupt_truncated_and_wrong_version_files) {
     const BgModel m = trained();
     const std::string text = bg_model_to_yaml(m);
