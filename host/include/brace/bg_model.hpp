@@ -102,7 +102,8 @@ struct RefineOptions {
 };
 
 // Refines `mask` (CV_8UC1, 255/0, the image's size) in place; fov as for Segmenter::segment (empty:
-// everywhere); pixels outside the fov stay 0. Returns the number of pixels changed.
+// everywhere); pixels outside the fov stay 0. Returns the number of pixels changed. Keeps its scratch
+// buffers per thread between calls (they grow to the largest area refined).
 int refine_mask(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &mask, const RefineOptions &opt = {});
 
 // The model's foreground table at a threshold, the per-pixel lookup and the boundary refinement.

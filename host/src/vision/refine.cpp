@@ -6,7 +6,9 @@
 // at): no mask pixel outside a rectangle is within `pad` of it, so a rectangle's morphology, classes
 // and window sums equal the whole image's. The objects on the table are far apart, so the rectangles
 // cover a small part of the image. Each window sum is the sum of its columns' sums, and a column's sum
-// slides down one row with two pixel updates while the band stays near that column.
+// slides down one row with two pixel updates while the band stays near that column. The sums are
+// integers and the decision is the same double arithmetic, operation for operation, as the direct
+// per-pixel form (the SSE2 paths only move the same values; BRACE_REFINE_GENERIC builds without them).
 #include <algorithm>
 #include <array>
 #include <climits>
@@ -63,7 +65,6 @@ struct Workspace {
     Sums<Sum16> s16;
     Sums<Sum32> s32;
     std::vector<int> px;  // one row's band pixels
-
 };
 
 constexpr int kTileCols = 64, kTileRows = 8;
