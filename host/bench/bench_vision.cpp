@@ -244,9 +244,9 @@ int main(int argc, char **argv) {
                 sr.mean_f1(), sb.mean_f1(), sm.mean_f1(), sk.mean_f1());
     std::printf("| mask F1, worst scene | %.4f (lookup alone: %.4f) | %.4f | %.4f | |\n", sr.worst_f1(), sb.worst_f1(),
                 sm.worst_f1(), sk.worst_f1());
-    std::printf("| time per frame (median), ms | lookup %.3f + refinement %.2f | %.2f | %.2f | brace lookup <= 1 ms |\n",
-                brace_ms, median(refine_all), mog2_ms, knn_ms);
     const double brace_total = brace_ms + median(refine_all);
+    std::printf("| time per frame (median), ms | lookup %.3f + refinement %.2f = %.2f (sum of the medians) | %.2f | %.2f | brace <= 1 ms |\n",
+                brace_ms, median(refine_all), brace_total, mog2_ms, knn_ms);
     std::printf("| speed-up of brace (lookup; lookup + refinement) | 1 | %.0fx; %.0fx | %.0fx; %.0fx | >= 10x vs MOG2 |\n",
                 mog2_ms / brace_ms, mog2_ms / brace_total, knn_ms / brace_ms, knn_ms / brace_total);
     std::printf("| components + contours + normals per frame (median), ms | %.2f (%.1f components/scene) | | | |\n",
