@@ -388,6 +388,37 @@ def test_junk_on_brace_plan_is_rejected_and_counted_while_the_daemon_keeps_worki
     assert len(bus.get("BRACE_ARM_STATE", t0)) > 50
 
 
+def test_flood_of_junk_and_other_version_plans_is_counted_and_the_daemon_stays_responsive(daemon: Daemon,
+                                                                                          bus: Bus) -> None:
+    """2,000 messages on BRACE_PLAN in about a second: plans of another schema version (fingerprint
+    changed, plan id 6106 inside), random bytes, 20 kB blobs. Each one received is refused and counted, none is answered or executed, BRACE_ARM_STATE keeps its rate throughout, and a
+    good plan runs afterwards."""
+    good = make_plan(6106, ZIGZAG[:2])
+    other_version = bytearray(good.encode())
+    other_version[7] ^= 0x01  # the fingerprint: what a plan_t with a changed field would carry
+    blob = b"\xff" * 20_000
+    before = bus.wait("BRACE_LINK_STATS", lambda m: True, 5).rejected_messages
+    t0 = time.monotonic()
+    sent = 0
+    for i in range(2000):
+        bus.publish("BRACE_PLAN", (bytes(other_version), os.urandom(1 + i % 300), blob)[i % 3])
+        sent += 1
+        if i % 20 == 19:
+            time.sleep(0.01)  # ~2,000 messages/s, 13 MB/s
+    time.sleep(2.5)  # the daemon publishes BRACE_LINK_STATS once a second: the last one has the total
+    stats = bus.get("BRACE_LINK_STATS")[-1]
+    counted = stats.rejected_messages - before
+    # refused and counted, each one braced received: LCM's UDP on loopback may drop a few per cent of a
+    # flood before the daemon sees them (measured 1,896..1,905 of 2,000)
+    assert 0.9 * sent <= counted <= sent, (counted, sent)
+    assert stats.connected
+    assert not bus.statuses(6106)                            # the other version's plan id is never answered
+    states = bus.get("BRACE_ARM_STATE", t0)
+    assert len(states) >= 0.5 * 100 * (time.monotonic() - t0)  # --state-hz 100: at least half of it, flood included
+    bus.publish("BRACE_PLAN", good)
+    assert bus.final(6106, 30).state == PS.DONE
+
+
 ARM_YAML = """version: 1
 name: five AX-12
 joints:

@@ -10,6 +10,7 @@ import os
 import subprocess
 import time
 import tty
+from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import pytest
@@ -310,3 +311,239 @@ def test_brace_link_move_outside_the_limits_is_refused_naming_the_joint(c: Contr
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 1
     assert "JOINT_LIMIT (joint 3, value 3)" in r.stderr
+
+
+# ---- the host: brace and braced command lines, their files, plans and images -------------------
+# Every case: the exit code, the error text, one error line, and no output file (nor a temp file
+# of the atomic writes) left behind. BRACE_HOST_BUILD runs another build of brace/braced.
+
+HOST = Path(os.environ.get("BRACE_HOST_BUILD", str(paths.HOST_BUILD)))
+DATA = paths.ROOT / "data"
+
+
+def _bad_host_files(d: Path) -> None:
+    """Good inputs made by brace itself, and the bad ones cut or edited from them."""
+    import cv2
+    import numpy as np
+    bg = DATA / "scenes" / "background"
+    subprocess.run([str(HOST / "brace"), "bg", "train", "--images", str(bg / "00[0-2].png"), "--masks",
+                    str(bg / "fov.png"), "--no-window", "-o", str(d / "bg.yml")], check=True, capture_output=True)
+    cam = json.loads((DATA / "scenes" / "demo" / "scene.json").read_text())["camera"]  # the demo's sheet corners
+    pairs = [{"image_px": c["image_px"], "table_mm": c["table_mm"]} for c in cam["correspondences"]]
+    (d / "pairs.json").write_text(json.dumps({"version": 1, "pairs": pairs}))
+    subprocess.run([str(HOST / "brace"), "calib", "fit", "--pairs", str(d / "pairs.json"), "-o", str(d / "calib.yml")],
+                   check=True, capture_output=True)
+    cv2.imwrite(str(d / "bgra.png"), np.full((120, 160, 4), 100, np.uint8))
+    cv2.imwrite(str(d / "deep.png"), np.full((120, 160, 3), 1000, np.uint16))
+    cal = (d / "calib.yml").read_text()
+    (d / "cut_calib.yml").write_text(cal[:len(cal) // 2])
+    (d / "v2_calib.yml").write_text(cal.replace("version: 1", "version: 2", 1))
+    (d / "v3_spec.yaml").write_text("version: 3\nscene: x\n")
+    (d / "cut_spec.json").write_text('{"version": 1, "scene": ')
+    (d / "noscene_spec.yaml").write_text("version: 1\nscene: /nonexistent\ninserted: 2\nreceiving: 3\n")
+    (d / "emptyscene").mkdir()
+    arm = (DATA / "arm" / "pincher.yaml").read_text()
+    assert "finger_axis: 1.5708" in arm
+    (d / "axis_arm.yaml").write_text(arm.replace("finger_axis: 1.5708", "finger_axis: 3.5"))
+    (d / "yaml_arm.yaml").write_text("joints: [\n")
+    for name, cut_model, cut_range in (("cut", True, False), ("cutrange", False, True)):
+        for ext in ("", ".range", ".json"):
+            text = (DATA / "grasps" / ("bundled.model" + ext)).read_text()
+            if (ext == "" and cut_model) or (ext == ".range" and cut_range):
+                text = text[:200] if ext == "" else text[:50]   # the range file cut inside a line
+            (d / (name + ".model" + ext)).write_text(text)
+    assert not (d / "cutrange.model.range").read_text().endswith("\n")
+    (d / "label.svm").write_text("2 1:0\n")
+    (d / "order.svm").write_text("+1 2:0 1:1\n")
+    (d / "empty.svm").write_text("")
+    (d / "narrow.svm").write_text("+1 1:0.5\n-1 1:0.7\n")
+    (d / "notjson.json").write_text("{")
+    (d / "ledger").write_text("brace plan ledger v1\nxyz\n")
+
+
+@pytest.fixture(scope="module")
+def host_in(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    d = tmp_path_factory.mktemp("bad_host_in")
+    _bad_host_files(d)
+    return d
+
+
+SCENE, SVM = str(DATA / "scenes" / "demo"), str(DATA / "grasps" / "bundled.svm")
+FAR = ["--arm-base", "2000,2000,0"]  # 2.8 m from every object
+HOST_CLI = [  # (id, argv after the program ({in}: inputs, {out}: this case's output folder), code, text, outputs)
+    ("brace", ["brace"], 2, "", []),  # the usage text
+    ("brace frobnicate", ["brace", "frobnicate"], 2, "unknown command 'frobnicate'", []),
+    ("bg no subcommand", ["brace", "bg"], 2, "expected a subcommand, train or show", []),
+    ("bg train no --images", ["brace", "bg", "train", "-o", "{out}/m.yml"], 2, "missing required option --images",
+     ["m.yml"]),
+    ("bg train --bogus", ["brace", "bg", "train", "--images", "{in}/bgra.png", "-o", "{out}/m.yml", "--bogus"], 2,
+     "unknown option --bogus", ["m.yml"]),
+    ("bg train 4-channel image", ["brace", "bg", "train", "--images", "{in}/bgra.png", "-o", "{out}/m.yml"], 1,
+     "bgra.png has 4 channels (a colour image has 3: no grey, no alpha)", ["m.yml"]),
+    ("bg train 16-bit image", ["brace", "bg", "train", "--images", "{in}/deep.png", "-o", "{out}/m.yml"], 1,
+     "deep.png is not an 8-bit image", ["m.yml"]),
+    ("bg train unwritable -o", ["brace", "bg", "train", "--images", str(DATA / "scenes/background/000.png"),
+                                "--no-window", "-o", "/nonexistent/dir/m.yml"], 1,
+     "cannot write /nonexistent/dir/m.yml (No such file or directory)", []),
+    ("bg show missing model", ["brace", "bg", "show", "{in}/none.yml", "-o", "{out}/m.png"], 1,
+     "cannot read background model", ["m.png"]),
+    ("segment model of another kind", ["brace", "segment", "--model", "{in}/calib.yml", SCENE + "/image.jpg", "-o",
+                                       "{out}/m.png"], 1, "not a brace background model", ["m.png"]),
+    ("segment 4-channel image", ["brace", "segment", "--model", "{in}/bg.yml", "{in}/bgra.png", "-o", "{out}/m.png"], 1,
+     "has 4 channels", ["m.png"]),
+    ("segment --threshold 2", ["brace", "segment", "--model", "{in}/bg.yml", SCENE + "/image.jpg", "-o", "{out}/m.png",
+                               "--threshold", "2"], 2, "--threshold must be in (0, 1)", ["m.png"]),
+    ("segment --min-area abc", ["brace", "segment", "--model", "{in}/bg.yml", SCENE + "/image.jpg", "-o",
+                                "{out}/m.png", "--min-area", "abc"], 2, "--min-area 'abc' is not a number", ["m.png"]),
+    ("segment missing --calib", ["brace", "segment", "--model", "{in}/bg.yml", SCENE + "/image.jpg", "-o",
+                                 "{out}/m.png", "--calib", "{in}/none.yml", "--components", "{out}/c.json"], 1,
+     "cannot read calibration", ["m.png", "c.json"]),
+    ("segment --obstacle-id 99", ["brace", "segment", "--model", "{in}/bg.yml", SCENE + "/image.jpg", "-o",
+                                  "{out}/m.png", "--obstacle-id", "99", "--components", "{out}/c.json"], 1,
+     "obstacle component 99 does not exist", ["m.png", "c.json"]),
+    ("calib fit missing pairs", ["brace", "calib", "fit", "--pairs", "{in}/none.json", "-o", "{out}/c.yml"], 1,
+     "cannot read", ["c.yml"]),
+    ("calib map one number", ["brace", "calib", "map", "{in}/calib.yml", "1"], 2, "expected calib.yml and two numbers", []),
+    ("calib map not a number", ["brace", "calib", "map", "{in}/calib.yml", "1", "b"], 2, "coordinate 'b' is not a number",
+     []),
+    ("calib map truncated file", ["brace", "calib", "map", "{in}/cut_calib.yml", "1", "2"], 1,
+     "cut_calib.yml: calibration", []),
+    ("calib map version 2", ["brace", "calib", "map", "{in}/v2_calib.yml", "1", "2"], 1,
+     "calibration file version 2 (this brace reads version 1)", []),
+    ("calib map file of another kind", ["brace", "calib", "map", "{in}/bg.yml", "1", "2"], 1,
+     "not a brace calibration file", []),
+    ("plan no spec", ["brace", "plan"], 2, "expected one SPEC", []),
+    ("plan no -o", ["brace", "plan", SCENE], 2, "missing -o plan.json", []),
+    ("plan --depth x", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--depth", "x"], 2, "--depth 'x' is not an integer",
+     ["p.json"]),
+    ("plan --arm-base 1,2", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--arm-base", "1,2"], 2,
+     "--arm-base '1,2' is not X,Y,THETA", ["p.json"]),
+    ("plan missing spec", ["brace", "plan", "{in}/none.yaml", "-o", "{out}/p.json"], 1, "cannot read spec", ["p.json"]),
+    ("plan spec version 3", ["brace", "plan", "{in}/v3_spec.yaml", "-o", "{out}/p.json"], 1,
+     "version is not 1 (unknown spec format)", ["p.json"]),
+    ("plan truncated spec", ["brace", "plan", "{in}/cut_spec.json", "-o", "{out}/p.json"], 1, "not a valid spec",
+     ["p.json"]),
+    ("plan spec naming no scene", ["brace", "plan", "{in}/noscene_spec.yaml", "-o", "{out}/p.json"], 1,
+     "cannot read /nonexistent/scene.json (not a scene folder)", ["p.json"]),
+    ("plan folder without scene.json", ["brace", "plan", "{in}/emptyscene", "-o", "{out}/p.json"], 1,
+     "emptyscene/scene.json (not a scene folder)", ["p.json"]),
+    ("plan --assembly 5", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--assembly", "5"], 1,
+     "the spec has no point pairs", ["p.json"]),
+    ("plan missing arm", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--arm", "{in}/none.yaml"], 1,
+     "cannot read arm model", ["p.json"]),
+    ("plan finger_axis 3.5", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--arm", "{in}/axis_arm.yaml"], 1,
+     "gripper finger_axis must be an angle from 0 to pi", ["p.json"]),
+    ("plan missing model", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--model", "{in}/none.model"], 1,
+     "none.model.range (the scaling saved with the model is missing)", ["p.json"]),
+    ("plan truncated model", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--model", "{in}/cut.model"], 1,
+     "is not a two-class RBF C-SVC saved by brace", ["p.json"]),
+    ("plan range file cut in a line", ["brace", "plan", SCENE, "-o", "{out}/p.json", "--model", "{in}/cutrange.model"],
+     1, "cutrange.model.range: bad '<index> <min> <max>' line (truncated file?)", ["p.json"]),
+    ("plan arm base out of reach", ["brace", "plan", SCENE, "-o", "{out}/p.json", *FAR], 1,
+     "no assembly plan for demo (no plan within depth 2:", ["p.json"]),
+    ("plan unwritable -o", ["brace", "plan", SCENE, "-o", "/nonexistent/p.json"], 1, "cannot write /nonexistent/p.json",
+     []),
+    ("grasp no subcommand", ["brace", "grasp"], 2, "missing subcommand (train, cv or features)", []),
+    ("grasp train missing data", ["brace", "grasp", "train", "{in}/none.svm", "-o", "{out}/m.model"], 1,
+     "cannot read dataset", ["m.model", "m.model.range", "m.model.json"]),
+    ("grasp train bad label", ["brace", "grasp", "train", "{in}/label.svm", "-o", "{out}/m.model"], 1,
+     "label.svm:1: bad label '2' (grasp labels are +1 or -1)", ["m.model", "m.model.range", "m.model.json"]),
+    ("grasp train unordered index", ["brace", "grasp", "train", "{in}/order.svm", "-o", "{out}/m.model"], 1,
+     "order.svm:1: feature index 1 out of order", ["m.model", "m.model.range", "m.model.json"]),
+    ("grasp train empty", ["brace", "grasp", "train", "{in}/empty.svm", "-o", "{out}/m.model"], 1,
+     "is empty (no labelled lines)", ["m.model", "m.model.range", "m.model.json"]),
+    ("grasp train wrong width", ["brace", "grasp", "train", "{in}/narrow.svm", "-o", "{out}/m.model"], 1,
+     "has 1 features (--features base expects 9)", ["m.model", "m.model.range", "m.model.json"]),
+    ("grasp train --features extended on base", ["brace", "grasp", "train", SVM, "-o", "{out}/m.model", "--features",
+                                                 "extended"], 1, "has 9 features (--features extended expects 15)",
+     ["m.model", "m.model.range", "m.model.json"]),
+    ("grasp train --features weird", ["brace", "grasp", "train", SVM, "-o", "{out}/m.model", "--features", "weird"], 2,
+     "--features is base or extended", ["m.model"]),
+    ("grasp train --folds 1", ["brace", "grasp", "train", SVM, "-o", "{out}/m.model", "--folds", "1"], 2,
+     "--folds must be at least 2", ["m.model"]),
+    ("grasp cv --folds beyond the samples", ["brace", "grasp", "cv", SVM, "--folds", "100000"], 1,
+     "--folds 100000 is more than the 1120 samples", []),
+    ("grasp cv -c without -g", ["brace", "grasp", "cv", SVM, "-c", "1"], 2, "give both -c and -g, or neither", []),
+    ("grasp cv missing groups", ["brace", "grasp", "cv", SVM, "--groups", "{in}/none.json"], 1, "(--groups)", []),
+    ("grasp features not JSON", ["brace", "grasp", "features", "{in}/notjson.json"], 1, "is not a CONTOURS.json", []),
+    ("run both --scene and --camera", ["brace", "run", "--scene", SCENE, "--camera", "0", "--bg", "{in}/bg.yml",
+                                       "--calib", "{in}/calib.yml", "--out", "{out}/r"], 2,
+     "give exactly one of --scene DIR and --camera N", ["r"]),
+    ("run --timeout -1", ["brace", "run", "--scene", SCENE, "--bg", "{in}/bg.yml", "--calib", "{in}/calib.yml",
+                          "--out", "{out}/r", "--timeout", "-1"], 2, "--timeout must be a positive number", ["r"]),
+    ("run scene without image", ["brace", "run", "--scene", "{in}/emptyscene", "--bg", "{in}/bg.yml", "--calib",
+                                 "{in}/calib.yml", "--out", "{out}/r"], 1, "emptyscene/image.png", ["r"]),
+    ("run --bg of another kind", ["brace", "run", "--scene", SCENE, "--bg", "{in}/calib.yml", "--calib",
+                                  "{in}/calib.yml", "--out", "{out}/r"], 1, "not a brace background model", ["r"]),
+    ("run --calib truncated", ["brace", "run", "--scene", SCENE, "--bg", "{in}/bg.yml", "--calib",
+                               "{in}/cut_calib.yml", "--out", "{out}/r"], 1, "cut_calib.yml: calibration", ["r"]),
+    ("run missing --spec", ["brace", "run", "--scene", SCENE, "--bg", "{in}/bg.yml", "--calib", "{in}/calib.yml",
+                            "--out", "{out}/r", "--spec", "{in}/none.json"], 1, "none.json (file not found)", ["r"]),
+    # the components (written whole) stay for the diagnosis; no plan, pictures or run record
+    ("run arm base out of reach", ["brace", "run", "--scene", SCENE, "--bg", "{in}/bg.yml", "--calib",
+                                   "{in}/calib.yml", "--out", "{out}/r", *FAR], 1, "no assembly plan for demo",
+     ["r/plan.json", "r/sequence.png", "r/pipeline.png", "r/run.json"]),
+    ("viewer no source", ["brace", "viewer"], 2, "give --camera N or --images GLOB", []),
+    ("viewer no matching images", ["brace", "viewer", "--images", "{in}/none*.png", "--click", "1,1"], 1,
+     "no files match", []),
+    ("viewer --button 4", ["brace", "viewer", "--images", "{in}/bgra.png", "--click", "1,1", "--button", "4"], 2,
+     "--button must be 1, 2 or 3", []),
+    ("braced no --port", ["braced"], 2, "--port is required", []),
+    ("braced --bogus", ["braced", "--bogus"], 2, "unknown option or missing value: --bogus", []),
+    ("braced --state-hz 0", ["braced", "--port", "/nonexistent", "--state-hz", "0"], 2,
+     "--state-hz 0 (must be a number in 1..1000)", []),
+    ("braced --link-fragment 8", ["braced", "--port", "/nonexistent", "--link-fragment", "8"], 2,
+     "--link-fragment 8 (must be an integer in 16..320)", []),
+    ("braced --connect-timeout -1", ["braced", "--port", "/nonexistent", "--connect-timeout", "-1"], 2,
+     "--connect-timeout -1 (must be seconds in 0.1..3600)", []),
+    ("braced missing port", ["braced", "--port", "/nonexistent", "--connect-timeout", "0.3"], 1,
+     "no controller on /nonexistent within 0.3 s (/nonexistent does not exist)", []),
+    ("braced port not a tty", ["braced", "--port", "/dev/null", "--connect-timeout", "0.3"], 1, "not a serial device", []),
+    ("braced missing arm file", ["braced", "--port", "/nonexistent", "--arm", "{in}/none.yaml"], 1,
+     "bad arm file (cannot read", []),
+    ("braced arm file not YAML", ["braced", "--port", "/nonexistent", "--arm", "{in}/yaml_arm.yaml"], 1,
+     "yaml_arm.yaml: not valid YAML", []),
+    ("braced unwritable ledger", ["braced", "--port", "/nonexistent", "--ledger", "/nonexistent/dir/ledger"], 1,
+     "cannot write the plan ledger", []),
+    ("braced corrupt ledger", ["braced", "--port", "/nonexistent", "--ledger", "{in}/ledger"], 1,
+     "line 2 'xyz' is not a plan id (corrupt file)", []),
+]
+
+
+@pytest.mark.parametrize("argv,code,text,outputs", [c[1:] for c in HOST_CLI], ids=[c[0] for c in HOST_CLI])
+def test_bad_host_input_exits_with_its_code_says_why_and_writes_nothing(host_in: Path, tmp_path: Path, argv: list[str],
+                                                                      code: int, text: str,
+                                                                      outputs: list[str]) -> None:
+    before = {p: p.read_bytes() for p in host_in.rglob("*") if p.is_file()}
+    args = [a.replace("{in}", str(host_in)).replace("{out}", str(tmp_path)) for a in argv[1:]]
+    r = subprocess.run([str(HOST / argv[0]), *args], capture_output=True, text=True, timeout=60,
+                       stdin=subprocess.DEVNULL, env={**os.environ, "DISPLAY": ""})
+    assert r.returncode == code, r.stderr
+    if not text:  # a bare command prints its usage
+        assert r.stderr.startswith("usage: brace <command>")
+        return
+    errors = [line for line in r.stderr.splitlines() if "error" in line]
+    assert len(errors) == 1 and errors[0].startswith("brace: error: "), r.stderr   # one error line
+    assert text in errors[0]
+    for name in outputs:
+        assert not (tmp_path / name).exists(), name
+    assert not [p for p in tmp_path.rglob("*") if ".tmp." in p.name]
+    assert {p: p.read_bytes() for p in host_in.rglob("*") if p.is_file()} == before   # inputs untouched
+
+
+def test_failed_command_leaves_the_existing_output_file_as_it_was(host_in: Path, tmp_path: Path) -> None:
+    """A bad input after a good run: the earlier model, calibration and plan stay byte for byte."""
+    bg, cal, plan = tmp_path / "bg.yml", tmp_path / "c.yml", tmp_path / "p.json"
+    for p in (bg, cal, plan):
+        p.write_bytes(b"the earlier output\n")
+    cases = [
+        (["bg", "train", "--images", str(host_in / "deep.png"), "-o", str(bg)], bg),
+        (["calib", "fit", "--pairs", str(host_in / "notjson.json"), "-o", str(cal)], cal),
+        (["plan", SCENE, "-o", str(plan), *FAR], plan),
+    ]
+    for args, out in cases:
+        r = subprocess.run([str(HOST / "brace"), *args], capture_output=True, text=True, timeout=60,
+                           stdin=subprocess.DEVNULL)
+        assert r.returncode == 1 and r.stderr.startswith("brace: error: "), r.stderr
+        assert out.read_bytes() == b"the earlier output\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bg.yml", "c.yml", "p.json"]

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "brace/command_t.hpp"
 #include "brace/daemon.hpp"
 
 using namespace brace::daemon;
@@ -172,6 +173,19 @@ TEST(PlanCheck, JunkAndOtherTypesAreRefusedBeforeDecoding) {
     EXPECT_EQ(*precheck_plan_bytes(junk, sizeof(junk)), "not a brace.plan_t (fingerprint mismatch)");
     std::vector<uint8_t> huge(kMaxPlanBytes + 1, 0);
     EXPECT_NE(precheck_plan_bytes(huge.data(), huge.size())->find("exceeds"), std::string::npos);
+}
+
+// A plan_t of another schema version (a field added or changed gives LCM another fingerprint) and a
+// message of another type published on BRACE_PLAN are refused by the fingerprint, before any decoding.
+TEST(PlanCheck, PlanOfAnotherSchemaVersionOrTypeIsRefusedByItsFingerprint) {
+    auto other_version = encode(make_plan(5, 2));
+    other_version[7] ^= 0x01;  // the fingerprint is the first 8 bytes (big-endian)
+    EXPECT_EQ(*precheck_plan_bytes(other_version.data(), other_version.size()), "not a brace.plan_t (fingerprint mismatch)");
+    brace::command_t cmd{};
+    cmd.utime = 1;
+    std::vector<uint8_t> other_type(static_cast<size_t>(cmd.getEncodedSize()));
+    ASSERT_EQ(cmd.encode(other_type.data(), 0, static_cast<int>(other_type.size())), static_cast<int>(other_type.size()));
+    EXPECT_EQ(*precheck_plan_bytes(other_type.data(), other_type.size()), "not a brace.plan_t (fingerprint mismatch)");
 }
 
 TEST(PlanCheck, AbsurdSegmentCountInASmallMessageIsRefused) {

@@ -62,6 +62,21 @@ TEST(Learn, test_libsvm_parse_refuses_bad_labels_and_unordered_indices) {
     EXPECT_FALSE(parse_libsvm("+1 1-0\n", "t"));
 }
 
+// A range file cut inside a line (a truncated MODEL.range) is refused: read as the features before the
+// cut, the rest of a model's features would go unscaled (brace plan planned with it, exit 0).
+TEST(Learn, test_range_file_cut_inside_a_line_is_refused) {
+    const std::string whole = "x\n-1 1\n1 -1 1\n2 0.25 0.75\n";
+    auto ok = Scaling::parse_range(whole, "m.range");
+    ASSERT_TRUE(ok) << ok.error;
+    EXPECT_EQ(ok->min, (std::vector<double>{-1, 0.25}));
+    EXPECT_TRUE(Scaling::parse_range(whole + "\n", "m.range"));  // a trailing blank line is fine
+    for (const std::string cut : {"x\n-1 1\n1 -1 1\n2 0.25", "x\n-1 1\n1 -1 1\n2", "x\n-1 1\n1 -1 1 7\n"}) {
+        auto bad = Scaling::parse_range(cut, "m.range");
+        ASSERT_FALSE(bad) << cut;
+        EXPECT_EQ(bad.error.rfind("m.range: bad '<index> <min> <max>' line", 0), 0u) << bad.error;
+    }
+}
+
 // svm-scale's rule: min -> lower, max -> upper, linear between; a constant feature is dropped (0).
 TEST(Learn, test_scaling_follows_svm_scale_semantics) {
     Dataset d;

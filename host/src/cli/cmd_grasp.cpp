@@ -185,6 +185,13 @@ int run(const std::vector<std::string> &argv) {
                                  a.features + " expects " + std::to_string(grasp::feature_dim(fs)) +
                                  "); pass the matching --features");
     }
+    // More folds than samples only adds empty folds, each still copying the whole set per grid point:
+    // --folds 100000 on 1,120 samples had done 1 of the 110 grid points after a minute.
+    if (static_cast<std::size_t>(a.folds) > data->size()) {
+        throw std::runtime_error("--folds " + std::to_string(a.folds) + " is more than the " + std::to_string(data->size()) +
+                                 " samples of " + a.data + " (every fold needs one); give --folds 2.." +
+                                 std::to_string(data->size()));
+    }
     std::printf("%s: %zu samples, %d features\n", a.data.c_str(), data->size(), data->dim());
     const auto fold = a.groups.empty() ? learn::stratified_folds(data->y, a.folds, a.seed)
                                        : learn::grouped_folds(read_groups(a.groups, data->size()), a.folds, a.seed);

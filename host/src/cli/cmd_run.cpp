@@ -263,6 +263,7 @@ int run(const std::vector<std::string> &args) {
     const std::string spec_path = o.get("--spec").value_or((scene_dir / "spec.json").string());
     const bool execute = o.flag("--execute");
     const double timeout_s = o.number("--timeout").value_or(300.0);
+    if (!(timeout_s > 0)) throw UsageError("--timeout must be a positive number of seconds");
     PlanOptions po;
     po.depth = static_cast<int>(o.integer("--depth").value_or(2));
     if (po.depth < 0 || po.depth > 6) throw UsageError("--depth is 0..6");

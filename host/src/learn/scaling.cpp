@@ -70,9 +70,21 @@ Expected<Scaling> Scaling::parse_range(const std::string &text, const std::strin
     if (!(in >> s.lower >> s.upper) || !(s.lower < s.upper)) {
         return Expected<Scaling>::fail(what + ": bad '<lower> <upper>' line");
     }
-    long idx;
-    double lo, hi;
-    while (in >> idx >> lo >> hi) {
+    // One '<index> <min> <max>' per line: a line cut short (a truncated file) is refused, not read as
+    // the features before it (the rest would be silently unscaled).
+    std::string line;
+    while (std::getline(in, line)) {
+        std::istringstream fields(line);
+        long idx;
+        double lo, hi;
+        std::string extra;
+        if (!(fields >> idx)) {
+            if (fields.eof()) continue;  // a blank line
+            return Expected<Scaling>::fail(what + ": bad '<index> <min> <max>' line");
+        }
+        if (!(fields >> lo >> hi) || (fields >> extra)) {
+            return Expected<Scaling>::fail(what + ": bad '<index> <min> <max>' line (truncated file?)");
+        }
         if (idx < 1 || idx > 100000) return Expected<Scaling>::fail(what + ": feature index out of range");
         const auto k = static_cast<std::size_t>(idx);
         if (s.min.size() < k) {
@@ -82,7 +94,6 @@ Expected<Scaling> Scaling::parse_range(const std::string &text, const std::strin
         s.min[k - 1] = lo;
         s.max[k - 1] = hi;
     }
-    if (!in.eof()) return Expected<Scaling>::fail(what + ": bad '<index> <min> <max>' line");
     return Expected<Scaling>::ok(std::move(s));
 }
 
