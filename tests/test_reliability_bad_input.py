@@ -464,6 +464,8 @@ HOST_CLI = [  # (id, argv after the program ({in}: inputs, {out}: this case's ou
     ("grasp cv --folds beyond the samples", ["brace", "grasp", "cv", SVM, "--folds", "100000"], 1,
      "--folds 100000 is more than the 1120 samples", []),
     ("grasp cv -c without -g", ["brace", "grasp", "cv", SVM, "-c", "1"], 2, "give both -c and -g, or neither", []),
+    ("grasp cv --folds 3e9", ["brace", "grasp", "cv", SVM, "--folds", "3e9"], 2, "--folds '3e9' is not an integer", []),
+    ("version with an argument", ["brace", "version", "extra"], 2, "brace version takes no arguments, not 'extra'", []),
     ("grasp cv missing groups", ["brace", "grasp", "cv", SVM, "--groups", "{in}/none.json"], 1, "(--groups)", []),
     ("grasp features not JSON", ["brace", "grasp", "features", "{in}/notjson.json"], 1, "is not a CONTOURS.json", []),
     ("run both --scene and --camera", ["brace", "run", "--scene", SCENE, "--camera", "0", "--bg", "{in}/bg.yml",

@@ -13,6 +13,7 @@
 #include "brace/grasp.hpp"
 #include "brace/learn.hpp"
 #include "command.hpp"
+#include "options.hpp"
 
 namespace brace::cli {
 namespace {
@@ -64,34 +65,22 @@ std::vector<std::string> read_groups(const std::string &path, std::size_t n) {
 }
 
 Args parse(const std::vector<std::string> &a) {
+    const Options o(std::vector<std::string>(a.begin() + 1, a.end()),
+                    {"--output", "--folds", "--seed", "-c", "-g", "--features", "--groups"}, {}, {{"-o", "--output"}});
     Args r;
-    std::vector<std::string> pos;
-    for (std::size_t i = 1; i < a.size(); ++i) {
-        const std::string &s = a[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= a.size()) throw UsageError("option " + s + " needs a value");
-            return a[++i];
-        };
-        auto number = [&](const std::string &v) {
-            try {
-                std::size_t used = 0;
-                const double d = std::stod(v, &used);
-                if (used != v.size()) throw std::invalid_argument(v);
-                return d;
-            } catch (const std::exception &) {
-                throw UsageError("option " + s + " takes a number, not '" + v + "'");
-            }
-        };
-        if (s == "-o" || s == "--output") r.out = value();
-        else if (s == "--folds") r.folds = static_cast<int>(number(value()));
-        else if (s == "--seed") r.seed = static_cast<std::uint64_t>(number(value()));
-        else if (s == "-c") r.c = number(value());
-        else if (s == "-g") r.g = number(value());
-        else if (s == "--features") r.features = value();
-        else if (s == "--groups") r.groups = value();
-        else if (!s.empty() && s[0] == '-') throw UsageError("unknown option " + s);
-        else pos.push_back(s);
-    }
+    r.out = o.get("--output").value_or("");
+    const long folds = o.integer("--folds").value_or(10);
+    if (folds < 2) throw UsageError("--folds must be at least 2");
+    if (folds > 1000000) throw UsageError("--folds must be at most 1000000 (and the number of samples)");
+    r.folds = static_cast<int>(folds);
+    const long seed = o.integer("--seed").value_or(1);
+    if (seed < 0) throw UsageError("--seed must be a non-negative integer");
+    r.seed = static_cast<std::uint64_t>(seed);
+    r.c = o.number("-c");
+    r.g = o.number("-g");
+    r.features = o.get("--features").value_or("base");
+    r.groups = o.get("--groups").value_or("");
+    const std::vector<std::string> &pos = o.positional();
     if (pos.empty()) throw UsageError("missing subcommand (train, cv or features)");
     r.sub = pos[0];
     if (r.sub != "train" && r.sub != "cv" && r.sub != "features") {
@@ -99,7 +88,6 @@ Args parse(const std::vector<std::string> &a) {
     }
     if (pos.size() != 2) throw UsageError(r.sub == "features" ? "expected one CONTOURS.json file" : "expected one DATA file");
     r.data = pos[1];
-    if (r.folds < 2) throw UsageError("--folds must be at least 2");
     if (r.sub == "train" && r.out.empty()) throw UsageError("train needs -o MODEL");
     if (r.c.has_value() != r.g.has_value()) throw UsageError("give both -c and -g, or neither");
     if (!grasp::parse_feature_set(r.features)) throw UsageError("--features is base or extended");

@@ -26,7 +26,12 @@ void print_help(std::FILE *out) {
     std::fprintf(out, "\nbrace --help: this text; brace <command> --help: the command's options.\n");
 }
 
-int version(const std::vector<std::string> &) {
+int version(const std::vector<std::string> &argv) {
+    if (argv.size() > 1 && (argv[1] == "--help" || argv[1] == "-h")) {
+        std::printf("usage: brace version\n\nPrints the brace version and the link protocol version.\n");
+        return 0;
+    }
+    if (argv.size() > 1) throw UsageError("brace version takes no arguments, not '" + argv[1] + "'");
     std::printf("brace 0.1.0, link protocol %d\n", static_cast<int>(brace::hello_t::PROTOCOL_VERSION));
     return 0;
 }
