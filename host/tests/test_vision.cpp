@@ -450,7 +450,9 @@ TEST(Components, one_pixel_wide_lines_still_get_unit_outward_normals) {
         const auto &n = comps->front().normals[i];
         EXPECT_NEAR(n.norm(), 1.0, 1e-9);
         const auto &p = comps->front().contour[i];
-        if (p.x() > 18 && p.x() < 82) EXPECT_GT(std::abs(n.y()), 0.99);  // across the line (3 sigma from its ends)
+        if (p.x() > 18 && p.x() < 82) {
+            EXPECT_GT(std::abs(n.y()), 0.99);  // across the line (3 sigma from its ends)
+        }
     }
 }
 
