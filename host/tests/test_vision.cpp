@@ -123,6 +123,47 @@ TEST(Segmenter, table_lookup_equals_the_gaussian_value_test_for_every_colour_and
     }
 }
 
+// The lookup skips each row outside its first and last field-of-view pixel: with fields of view of
+// every shape (empty rows, full rows, holes and gaps inside a row, a single pixel, spans shorter than the
+// 16-pixel vector step, a view into a larger image) the result is still, pixel for pixel, the table
+// decision inside the field of view and 0 outside.
+TEST(Segmenter, lookup_inside_any_field_of_view_shape_equals_the_per_pixel_definition) {
+    RefineOptions lookup_only;
+    lookup_only.enabled = false;
+    for (int bins : {32, 20}) {
+        const BgModel m = trained(bins, 0.02);
+        const Segmenter s(m, m.threshold, lookup_only);
+        cv::Mat big(90, 1100, CV_8UC3), big_fov(90, 1100, CV_8UC1, cv::Scalar(0));
+        cv::randu(big, 0, 256);
+        cv::RNG rng(bins);
+        for (int y = 0; y < big.rows; ++y) {
+            const int kind = y % 6;
+            std::uint8_t *f = big_fov.ptr<std::uint8_t>(y);
+            if (kind == 1) std::fill(f, f + big.cols, 255);                      // full row
+            if (kind == 2) f[rng.uniform(0, big.cols)] = 255;                     // one pixel
+            if (kind == 3) {                                                      // a span shorter than 16
+                const int a = rng.uniform(0, big.cols - 12);
+                std::fill(f + a, f + a + rng.uniform(1, 12), 255);
+            }
+            if (kind >= 4) {                                                      // spans with gaps
+                for (int x = rng.uniform(0, 40); x < big.cols; x += rng.uniform(1, 90)) f[x] = static_cast<std::uint8_t>(rng.uniform(1, 256));
+            }
+        }
+        for (const cv::Rect r : {cv::Rect(0, 0, 1100, 90), cv::Rect(37, 5, 1001, 80)}) {  // whole, and a view
+            const cv::Mat img = big(r), fov = big_fov(r);
+            auto out = s.segment(img, fov);
+            ASSERT_TRUE(out);
+            for (int y = 0; y < img.rows; ++y) {
+                for (int x = 0; x < img.cols; ++x) {
+                    const auto p = img.at<cv::Vec3b>(y, x);
+                    const bool fg = fov.at<std::uint8_t>(y, x) != 0 && m.value(m.bin_of(p[0]), m.bin_of(p[1]), m.bin_of(p[2])) < 0.02;
+                    ASSERT_EQ(out->at<std::uint8_t>(y, x), fg ? 255 : 0) << bins << " bins at " << x << "," << y << " of " << r;
+                }
+            }
+        }
+    }
+}
+
 TEST(Segmenter, finds_coloured_objects_on_a_noisy_sheet_with_f1_above_0_99) {
     const BgModel m = trained();
     EXPECT_TRUE(m.threshold_auto);

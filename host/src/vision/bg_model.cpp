@@ -4,7 +4,9 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
+#include <tuple>
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
 #endif
@@ -249,9 +251,34 @@ __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, cons
 
 }  // namespace
 
+namespace {
+
+// [first, last + 1) of the nonzero bytes of a row, or an empty span (first == last + 1 == cols) when
+// there are none. Eight bytes at a time: most of a row's outside part is zero.
+std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
+    auto word = [&](int x) {
+        std::uint64_t w;
+        std::memcpy(&w, f + x, sizeof w);
+        return w;
+    };
+    int first = 0;
+    while (first + 8 <= cols && word(first) == 0) first += 8;
+    while (first < cols && f[first] == 0) ++first;
+    if (first == cols) return {cols, cols};
+    int end = cols;
+    while (end - 8 >= first && word(end - 8) == 0) end -= 8;
+    while (f[end - 1] == 0) --end;
+    return {first, end};
+}
+
+}  // namespace
+
 void Segmenter::segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &out) const {
     int rows = bgr.rows, cols = bgr.cols;
-    const bool flat = bgr.isContinuous() && out.isContinuous() && (fov.empty() || fov.isContinuous());
+    // Without a field of view a continuous image is one long row; with one, each row is looked up only
+    // between its first and last field-of-view pixel (the rest is 0 either way: the sheet fills about
+    // 60% of the bundled frames).
+    const bool flat = fov.empty() && bgr.isContinuous() && out.isContinuous();
     if (flat) {
         cols *= rows;
         rows = 1;
@@ -262,14 +289,25 @@ void Segmenter::segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &ou
         const std::uint8_t *p = bgr.ptr<std::uint8_t>(y);
         const std::uint8_t *f = fov.empty() ? nullptr : fov.ptr<std::uint8_t>(y);
         std::uint8_t *o = out.ptr<std::uint8_t>(y);
+        int from = 0, to = cols;
+        if (f != nullptr) {
+            std::tie(from, to) = nonzero_span(f, cols);
+            std::memset(o, 0, static_cast<std::size_t>(from));
+            std::memset(o + to, 0, static_cast<std::size_t>(cols - to));
+            if (from == to) continue;
+            p += 3 * from;
+            f += from;
+            o += from;
+        }
+        const int n = to - from;
         if (shift_ >= 0) {
             int done = 0;
 #if defined(__x86_64__) || defined(__i386__)
-            if (k <= 5 && __builtin_cpu_supports("ssse3")) done = row_shift_ssse3(p, f, o, cols, table_.data(), shift_, k);
+            if (k <= 5 && __builtin_cpu_supports("ssse3")) done = row_shift_ssse3(p, f, o, n, table_.data(), shift_, k);
 #endif
-            row_shift(p + 3 * done, f == nullptr ? nullptr : f + done, o + done, cols - done, table_.data(), shift_, k);
+            row_shift(p + 3 * done, f == nullptr ? nullptr : f + done, o + done, n - done, table_.data(), shift_, k);
         } else {
-            row_lut(p, f, o, cols, table_.data(), lut_b_.data(), lut_g_.data(), lut_r_.data());
+            row_lut(p, f, o, n, table_.data(), lut_b_.data(), lut_g_.data(), lut_r_.data());
         }
     }
 }
