@@ -37,7 +37,8 @@ background/fov.png for training, s*/ with image.png or image.jpg, fov.png, mask.
   * time per frame on one core (cv::setNumThreads(1)) for each, in the same run; brace's lookup is
     the median of N repeats per scene (default 20), its refinement is timed on its own;
   * components + contours + normals per frame;
-  * bytes touched per frame by brace's lookup / its time, beside a memcpy of the same bytes;
+  * bytes touched per frame by brace's lookup (fov and mask everywhere, colour inside each row's
+    field-of-view span) / its time, beside a memcpy of the same bytes;
   * calibration: both methods fitted to the 4 sheet corners of each scene, their error against the
     scene's true homography on a grid of table points.
 )";
@@ -195,10 +196,22 @@ int main(int argc, char **argv) {
         sk.f1.push_back(vision::score_mask(fg_of(m, s.fov), s.truth, s.fov).f1());
     }
 
-    // Memory bandwidth context: brace reads 3 B (colour) + 1 B (fov) and writes 1 B per pixel.
+    // Memory bandwidth context: brace reads 1 B of fov and writes 1 B per pixel, and reads 3 B of colour
+    // per pixel between each row's first and last field-of-view pixel (the mean over the scenes).
     const cv::Size sz = scenes.front().image.size();
     const double px = static_cast<double>(sz.area());
-    const double bytes = 5.0 * px;
+    double span_px = 0;
+    for (const auto &s : scenes) {
+        for (int y = 0; y < s.fov.rows; ++y) {
+            const std::uint8_t *f = s.fov.ptr<std::uint8_t>(y);
+            int a = 0, b = s.fov.cols;
+            while (a < b && f[a] == 0) ++a;
+            while (b > a && f[b - 1] == 0) --b;
+            span_px += b - a;
+        }
+    }
+    span_px /= static_cast<double>(scenes.size());
+    const double bytes = 2.0 * px + 3.0 * span_px;
     std::vector<char> big_src(static_cast<std::size_t>(bytes)), big_dst(static_cast<std::size_t>(bytes));
     std::memset(big_src.data(), 1, big_src.size());
     std::vector<double> copy_ms;
