@@ -217,7 +217,7 @@ TEST(Assembly, test_demo_plan_turns_held_objects_only_with_the_waist) {
     EXPECT_NEAR(pb.placement.x_mm, 260.0, 1.0);  // tools/brace_tools/scenes/generate.py DEMO_ARM_BASE_MM
     EXPECT_NEAR(pb.placement.y_mm, -40.0, 1.0);
     grasp::HandYaw yaw;
-    yaw.base = Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000;
+    yaw.base = pb.placement.waist_table_m();
     auto ap = planner::arm_plan(pb, r, "demo");
     ASSERT_TRUE(ap) << ap.error;
     const int waist = pincher().waist;

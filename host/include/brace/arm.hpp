@@ -112,6 +112,8 @@ struct ArmPlacement {
     double x_mm = 0, y_mm = 0, theta = 0;
     Eigen::Vector2d table_mm_to_arm_m(const Eigen::Vector2d &t) const;
     Eigen::Vector2d arm_m_to_table_mm(const Eigen::Vector2d &a) const;
+    // The waist axis on the table, table frame in metres (the planner's unit).
+    Eigen::Vector2d waist_table_m() const { return Eigen::Vector2d(x_mm, y_mm) / 1000.0; }
 };
 
 // The parameters of the motions a grasp becomes.

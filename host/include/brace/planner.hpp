@@ -95,6 +95,10 @@ std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Eig
 // planner checks that the waist's turn matches the object's before it slides.
 std::vector<Pose2> waist_slide(const Eigen::Vector2d &base, const Pose2 &a, const Pose2 &b, const Eigen::Vector2d &q, int n);
 
+// The fingertip centre's path during a move (table frame, m): from the grasp along the waist slides of
+// its legs to the release, consecutive points at most about `step` apart.
+std::vector<Eigen::Vector2d> hand_path(const Eigen::Vector2d &base, const Move &m, double step);
+
 // Candidate arm bases for a simulated work cell, best first. The hand cannot turn, so the insertion
 // must run along a radial line: the bases lie on the receiving object's axis (through its point
 // pairs), where the inserted object's axis crosses it (the inserted object is then grasped across

@@ -54,20 +54,10 @@ Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::stri
         auto closed = arm::gripper_angle(A, std::max(0.0, m.width - mp.squeeze));
         if (!open) return E::fail("opening the gripper for " + obj + ": " + open.error);
         if (!closed) return E::fail("closing the gripper on " + obj + ": " + closed.error);
-        const Vector2d mid0 = 0.5 * (m.finger1 + m.finger2);
         // The fingertip centre follows the object along the planner's waist slides (the hand cannot
         // turn): at most slide_step of travel between waypoints.
-        const Vector2d base = Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000.0, q = m.from.inverse().apply(mid0);
-        std::vector<Vector2d> way{mid0};
-        Pose2 prev = m.from;
-        for (const auto &P : m.path) {
-            const Vector2d a = prev.apply(q), b = P.apply(q);
-            const double arc = std::max((b - a).norm(), std::abs(assembly::angle_diff(P.theta, prev.theta)) *
-                                                            std::max((a - base).norm(), (b - base).norm()));
-            const int n = std::max(1, static_cast<int>(std::ceil(arc / mp.slide_step)));
-            for (const auto &X : waist_slide(base, prev, P, q, n)) way.push_back(X.apply(q));
-            prev = P;
-        }
+        const std::vector<Vector2d> way = hand_path(pb.placement.waist_table_m(), m, mp.slide_step);
+        const Vector2d mid0 = way.front();  // = (finger1 + finger2) / 2
         struct W {
             Vector2d p;
             double z, grip, speed, dur;

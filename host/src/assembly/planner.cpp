@@ -22,6 +22,12 @@ std::string mm(double m) {
     return b;
 }
 
+// How far the waist turns (rad, shortest way) while the fingertip centre q goes from pose a to pose b.
+double waist_turn(const Vector2d &base, const Pose2 &a, const Pose2 &b, const Vector2d &q) {
+    const Vector2d ra = a.apply(q) - base, rb = b.apply(q) - base;
+    return assembly::angle_diff(std::atan2(rb.y(), rb.x()), std::atan2(ra.y(), ra.x()));
+}
+
 std::string deg(double rad) {
     char b[32];
     std::snprintf(b, sizeof b, "%+.1f deg", rad * 180 / M_PI);
@@ -194,7 +200,7 @@ private:
 
     void log(const std::string &s) { res_.trace.push_back(s); }
 
-    Vector2d base_m() const { return Vector2d(pb_.placement.x_mm, pb_.placement.y_mm) / 1000.0; }
+    Vector2d base_m() const { return pb_.placement.waist_table_m(); }
 
     grasp::HandYaw hand_yaw() const {
         grasp::HandYaw y;
@@ -210,8 +216,7 @@ private:
     std::string turn_mismatch(const Pose2 &a, const Pose2 &b, const Vector2d &q) const {
         const Vector2d ra = a.apply(q) - base_m(), rb = b.apply(q) - base_m();
         if (ra.norm() < 1e-6 || rb.norm() < 1e-6) return "the fingertips would be on the waist axis";
-        const double turn = assembly::angle_diff(b.theta, a.theta);
-        const double waist = assembly::angle_diff(std::atan2(rb.y(), rb.x()), std::atan2(ra.y(), ra.x()));
+        const double turn = assembly::angle_diff(b.theta, a.theta), waist = waist_turn(base_m(), a, b, q);
         if (std::abs(assembly::angle_diff(waist, turn)) <= o_.yaw_tol) return "";
         return "the slide turns the object " + deg(turn) + " but the waist " + deg(waist) +
                " (the hand cannot turn: a push without a turn must run along a line through the waist)";
@@ -324,13 +329,14 @@ private:
         // Finger pads clear of the obstacle and the other object, at the end and at the start.
         std::vector<std::vector<Vector2d>> blockers{obstacle_->polygon};
         if (other != obstacle_->id) blockers.push_back(poly(other, Xo));
-        sp.finger_ok = pads_clear(A, blockers, X0 * X1.inverse());
+        const Pose2 back = X0 * X1.inverse();  // end pose -> start pose
+        sp.finger_ok = pads_clear(A, blockers, back);
         // ... and where the hand reaches them: at the start and the end from above (the approach and
         // the retreat) and at the table, and at the nearest pre-insertion pose.
         const Pose2 pre_near = Pose2::translation(-std::max(0.0, L) * dir);
         for (std::size_t i = 0; i < A.size(); ++i) {
             std::string unused;
-            const Vector2d end = A.points[i], start = (X0 * X1.inverse()).apply(end);
+            const Vector2d end = A.points[i], start = back.apply(end);
             for (const auto &[p, z] : {std::pair{end, o_.motion.grasp_height}, {end, o_.motion.approach_height},
                                        {start, o_.motion.grasp_height}, {start, o_.motion.approach_height},
                                        {pre_near.apply(end), o_.motion.grasp_height}}) {
@@ -383,7 +389,6 @@ private:
         int rank = 0;
         for (const auto &g : grasps) {
             ++rank;
-            const Pose2 back = X0 * X1.inverse();
             const Vector2d f1 = back.apply(A.points[static_cast<std::size_t>(g.i)]);
             const Vector2d f2 = back.apply(A.points[static_cast<std::size_t>(g.j)]);
             const Vector2d mid0 = 0.5 * (f1 + f2);
@@ -424,7 +429,7 @@ private:
                 }
             }
             if (ok && !reach(mid0, o_.motion.approach_height, &why)) ok = false;
-            if (ok && !reach((X1 * X0.inverse()).apply(mid0), o_.motion.approach_height, &why)) ok = false;
+            if (ok && !reach(X1.apply(q), o_.motion.approach_height, &why)) ok = false;
             if (!ok) {
                 char b[48];
                 std::snprintf(b, sizeof b, "grasp #%d (score %.2f): ", rank, g.score);
@@ -507,8 +512,7 @@ std::vector<Pose2> waist_slide(const Vector2d &base, const Pose2 &a, const Pose2
     n = std::max(1, n);
     const Vector2d ra = a.apply(q) - base, rb = b.apply(q) - base;
     const double pa = std::atan2(ra.y(), ra.x());
-    const double turn = assembly::angle_diff(b.theta, a.theta);
-    const double waist = assembly::angle_diff(std::atan2(rb.y(), rb.x()), pa);
+    const double turn = assembly::angle_diff(b.theta, a.theta), waist = waist_turn(base, a, b, q);
     std::vector<Pose2> out;
     for (int s = 1; s <= n; ++s) {
         const double u = static_cast<double>(s) / n;
@@ -519,6 +523,21 @@ std::vector<Pose2> waist_slide(const Vector2d &base, const Pose2 &a, const Pose2
         out.push_back(s == n ? b : X);
     }
     return out;
+}
+
+std::vector<Vector2d> hand_path(const Vector2d &base, const Move &m, double step) {
+    const Vector2d mid0 = 0.5 * (m.finger1 + m.finger2), q = m.from.inverse().apply(mid0);
+    std::vector<Vector2d> way{mid0};
+    Pose2 prev = m.from;
+    for (const auto &P : m.path) {
+        const Vector2d a = prev.apply(q), b = P.apply(q);
+        const double arc = std::max((b - a).norm(), std::abs(assembly::angle_diff(P.theta, prev.theta)) *
+                                                        std::max((a - base).norm(), (b - base).norm()));
+        const int n = std::max(1, static_cast<int>(std::ceil(arc / step)));
+        for (const auto &X : waist_slide(base, prev, P, q, n)) way.push_back(X.apply(q));
+        prev = P;
+    }
+    return way;
 }
 
 Result plan(const Problem &pb) {

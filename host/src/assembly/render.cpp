@@ -31,7 +31,7 @@ View fit_view(const Problem &pb) {
     for (const auto &o : pb.scene->objects) {
         for (const auto &p : o.polygon) box.extend(p);
     }
-    box.extend(Eigen::Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000.0);
+    box.extend(pb.placement.waist_table_m());
     const Eigen::Vector2d size = box.sizes().cwiseMax(1e-3);
     View v;
     v.px_per_m = std::min((kW - 24) / size.x(), (kH - 40) / size.y());
@@ -56,20 +56,15 @@ cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &
         cv::polylines(img, pts, true, c, 1, cv::LINE_AA);
     }
     // The arm's base (the waist axis): every held object turns about it.
-    const Eigen::Vector2d base = Eigen::Vector2d(pb.placement.x_mm, pb.placement.y_mm) / 1000.0;
+    const Eigen::Vector2d base = pb.placement.waist_table_m();
     cv::circle(img, to_px(base), 7, {60, 60, 60}, 2, cv::LINE_AA);
     cv::drawMarker(img, to_px(base), {60, 60, 60}, cv::MARKER_CROSS, 10, 1, cv::LINE_AA);
     cv::putText(img, "arm", to_px(base) + cv::Point(10, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, {60, 60, 60}, 1, cv::LINE_AA);
     if (m) {
         const Pose2 f = m->to * m->from.inverse();
         // The fingertip centre's path: the planner's waist slides (radius and bearing about the base).
-        const Eigen::Vector2d q = m->from.inverse().apply(0.5 * (m->finger1 + m->finger2));
-        std::vector<cv::Point> hand{to_px(m->from.apply(q))};
-        Pose2 prev = m->from;
-        for (const auto &P : m->path) {
-            for (const auto &X : waist_slide(base, prev, P, q, 24)) hand.push_back(to_px(X.apply(q)));
-            prev = P;
-        }
+        std::vector<cv::Point> hand;
+        for (const auto &p : hand_path(base, *m, 0.002)) hand.push_back(to_px(p));
         cv::polylines(img, hand, false, {0, 0, 160}, 1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger1)), 4, {0, 0, 220}, -1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger2)), 4, {0, 0, 220}, -1, cv::LINE_AA);
