@@ -176,11 +176,6 @@ def _unit(angle: float) -> np.ndarray:
     return np.array([np.cos(angle), np.sin(angle)])
 
 
-def _rotate_about(p: np.ndarray, c: np.ndarray, angle: float) -> np.ndarray:
-    d = p - c
-    return c + np.array([np.cos(angle) * d[0] - np.sin(angle) * d[1], np.sin(angle) * d[0] + np.cos(angle) * d[1]])
-
-
 def cell_layout(cell: Cell) -> list[Placed]:
     """The obstacle block, the receiving and the inserted object of `cell` (in that order)."""
     base, u = np.array(cell.base), _unit(cell.bearing)
@@ -197,9 +192,8 @@ def cell_layout(cell: Cell) -> list[Placed]:
     # Assembled: the inserted pose is the receiving pose times the inverse of `relative`.
     rx, ry, rt = a.relative
     ins_theta = rec_theta - rt
-    ins_xy = rec_xy - np.array([np.cos(ins_theta) * rx - np.sin(ins_theta) * ry,
-                                np.sin(ins_theta) * rx + np.cos(ins_theta) * ry])
-    ins_xy = _rotate_about(ins_xy + cell.out * u, base, cell.turn)
+    ins_xy = rec_xy - transform(np.array([[rx, ry]]), (0.0, 0.0, ins_theta))[0]
+    ins_xy = transform(np.array([ins_xy + cell.out * u - base]), (base[0], base[1], cell.turn))[0]  # about the base
     return [place(block, (float(block_xy[0]), float(block_xy[1]), cell.bearing - np.pi / 2)),
             place(rec, (float(rec_xy[0]), float(rec_xy[1]), rec_theta)),
             place(ins, (float(ins_xy[0]), float(ins_xy[1]), ins_theta + cell.turn))]
