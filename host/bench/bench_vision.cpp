@@ -203,10 +203,7 @@ int main(int argc, char **argv) {
     double span_px = 0;
     for (const auto &s : scenes) {
         for (int y = 0; y < s.fov.rows; ++y) {
-            const std::uint8_t *f = s.fov.ptr<std::uint8_t>(y);
-            int a = 0, b = s.fov.cols;
-            while (a < b && f[a] == 0) ++a;
-            while (b > a && f[b - 1] == 0) --b;
+            const auto [a, b] = vision::nonzero_span(s.fov.ptr<std::uint8_t>(y), s.fov.cols);
             span_px += b - a;
         }
     }

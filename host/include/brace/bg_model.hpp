@@ -17,6 +17,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "brace/expected.hpp"
@@ -105,6 +106,10 @@ struct RefineOptions {
 // everywhere); pixels outside the fov stay 0. Returns the number of pixels changed. Keeps its scratch
 // buffers per thread between calls (they grow to the largest area refined).
 int refine_mask(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &mask, const RefineOptions &opt = {});
+
+// [first, last + 1) of a row's nonzero bytes ({cols, cols} when there are none): the part of a
+// field-of-view row the lookup visits.
+std::pair<int, int> nonzero_span(const std::uint8_t *row, int cols);
 
 // The model's foreground table at a threshold, the per-pixel lookup and the boundary refinement.
 class Segmenter {

@@ -251,10 +251,7 @@ __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, cons
 
 }  // namespace
 
-namespace {
-
-// [first, last + 1) of the nonzero bytes of a row, or an empty span (first == last + 1 == cols) when
-// there are none. Eight bytes at a time: most of a row's outside part is zero.
+// Eight bytes at a time: most of a row's outside part is zero.
 std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
     auto word = [&](int x) {
         std::uint64_t w;
@@ -270,8 +267,6 @@ std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
     while (f[end - 1] == 0) --end;
     return {first, end};
 }
-
-}  // namespace
 
 void Segmenter::segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &out) const {
     int rows = bgr.rows, cols = bgr.cols;
