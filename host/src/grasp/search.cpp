@@ -329,6 +329,18 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         if (stats) *stats = st;
         return out;
     }
+    // The exhaustive search in place of the pruned one, its counts added to what was done so far.
+    auto as_exhaustive = [&] {
+        SearchOptions ex = opt;
+        ex.exhaustive = true;
+        SearchStats es;
+        auto r = search(pb, sc, ex, &es);
+        es.enumerated += st.enumerated;
+        es.scored += st.scored;
+        es.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (stats) *stats = es;
+        return r;
+    };
     FastScorer fs(sc, pb.limits.max_opening, torque_scale(a));
     const int sa = stride_for(a, opt.coarse_spacing), sb = stride_for(b, opt.coarse_spacing);
     std::vector<Cand> best;
@@ -349,11 +361,7 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
     } else if (few_feasible(pb, static_cast<std::uint64_t>(ks.size()), opt.few_triples)) {
         // The constraints (hand yaw, reach, pads) leave few finger pairs: score them all, which is
         // the exhaustive result and cheaper than sampling a mostly infeasible contour.
-        SearchOptions ex = opt;
-        ex.exhaustive = true;
-        auto r = search(pb, sc, ex, stats);
-        if (stats) stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        return r;
+        return as_exhaustive();
     } else {
         const double anti = -std::cos(opt.antipodal_deg * M_PI / 180.0);
         auto ok = [&](int i, int j) {
@@ -385,15 +393,7 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         if (coarse.empty()) {
             // Nothing survived the pre-filters: fall back to scoring every feasible triple, so the
             // pruned search never misses a grasp the exhaustive one would return.
-            SearchOptions ex = opt;
-            ex.exhaustive = true;
-            SearchStats es;
-            auto r = search(pb, sc, ex, &es);
-            es.enumerated += st.enumerated;
-            es.scored += st.scored;
-            es.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            if (stats) *stats = es;
-            return r;
+            return as_exhaustive();
         }
         // Refinement at full resolution, block coordinate ascent from each coarse candidate: the
         // best third contact over every allowed k for the current fingers, then the best finger
