@@ -20,7 +20,7 @@ import pytest
 from brace import (arm_state_t, command_t, controller_status_t, fault_t, link_stats_t, plan_status_t, plan_t,
                    segment_t)
 from brace_tools import paths
-from brace_tools.emu import Emulator
+from brace_tools.emu import EMULATED_WATCHDOG_MS, Emulator
 from brace_tools.lcm_env import ensure_multicast_route, unique_test_url
 
 from conftest import start_emulator
@@ -30,10 +30,6 @@ PS = plan_status_t
 TOLERANCE = 2 * 0.00511326929  # two AX-12 position units, rad
 CHANNELS = {"BRACE_PLAN_STATUS": plan_status_t, "BRACE_ARM_STATE": arm_state_t, "BRACE_FAULT": fault_t,
             "BRACE_LINK_STATS": link_stats_t}
-
-# The Python bus simulator can be descheduled for a while on a loaded machine: give the
-# firmware's reply timeouts more room than the default so that a busy CI host is not a missing servo.
-FW_ARGS = ["--bus-latency-us", "30000"]
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -131,7 +127,7 @@ def bus(url: str) -> Iterator[Bus]:
 
 @pytest.fixture
 def emu() -> Iterator[Emulator]:
-    e = start_emulator("native", fw_args=FW_ARGS)
+    e = start_emulator("native")
     try:
         yield e
     finally:
@@ -316,7 +312,7 @@ def test_daemon_restart_mid_plan_resumes_nothing(link: Path, url: str, bus: Bus,
 
 def test_controller_restart_mid_plan_fails_the_plan_and_reconnects(url: str, bus: Bus, tmp_path: Path) -> None:
     link = tmp_path / "brace-controller"
-    emu = start_emulator("native", fw_args=FW_ARGS)
+    emu = start_emulator("native")
     os.symlink(emu.link_path, link)
     d = Daemon(str(link), url)
     emu2: Emulator | None = None
@@ -330,7 +326,7 @@ def test_controller_restart_mid_plan_fails_the_plan_and_reconnects(url: str, bus
         assert failed.state == PS.FAILED and "interrupted" in failed.reason, failed.reason
         bus.wait("BRACE_ARM_STATE", lambda m: not m.link_up, 3)
         time.sleep(0.5)
-        emu2 = start_emulator("native", fw_args=FW_ARGS)
+        emu2 = start_emulator("native")
         tmp = tmp_path / "new-link"
         os.symlink(emu2.link_path, tmp)
         os.replace(tmp, link)  # the device reappears under its stable name
@@ -432,7 +428,7 @@ def test_arm_file_is_uploaded_and_brace_send_plan_runs_a_plan_to_the_end(link: P
                                                                          tmp_path: Path) -> None:
     arm = tmp_path / "arm.yaml"
     arm.write_text(ARM_YAML)
-    d = Daemon(str(link), url, "--arm", str(arm))
+    d = Daemon(str(link), url, "--arm", str(arm), "--watchdog-ms", str(EMULATED_WATCHDOG_MS))
     try:
         ready = wait_ready(bus)
         assert ready.joint_names == ["base", "shoulder", "elbow", "wrist", "gripper"]

@@ -8,6 +8,7 @@ import time
 import pytest
 
 from brace import command_t, controller_status_t, hello_t
+from brace_tools.emu import EMULATED_WATCHDOG_MS
 from brace_tools.link.client import (POSITION_UNIT_RAD, ControllerClient, RequestRefused, blank)
 from brace_tools.link.session import HandshakeError
 
@@ -134,13 +135,15 @@ def test_estop_holds_position_and_refuses_motion(client: ControllerClient) -> No
 
 def test_watchdog_stops_motion_when_host_goes_silent(client: ControllerClient) -> None:
     target = long_move(client)
-    time.sleep(0.6)  # no frames at all: longer than the 200 ms watchdog
+    # no frames at all for twice the boot watchdog: under QEMU on a loaded host the guest's clock
+    # (counted SysTick periods) was measured running ~20% slower than the wall clock
+    time.sleep(2 * EMULATED_WATCHDOG_MS / 1000)
     st = client.wait_status(2.0, lambda s: (s.faults & S.FAULT_WATCHDOG) != 0 and s.state == S.STATE_FAULT)
     keep_alive(client, 0.3)  # let it settle; the host stays alive (watchdog)
     st = client.wait_status(1.0)
     assert all(abs(v) < 0.05 for v in st.velocity[:5])
     assert abs(st.position[0] - target[0]) > 0.3
-    assert client.wait_fault(S.FAULT_WATCHDOG).detail == 200
+    assert client.wait_fault(S.FAULT_WATCHDOG).detail == EMULATED_WATCHDOG_MS  # the boot configuration's
 
 
 def test_overload_on_one_joint_stops_motion_and_names_the_servo(client: ControllerClient,

@@ -16,14 +16,14 @@ from brace_tools.link.client import ControllerClient, blank
 from brace_tools.link.session import Session
 from brace_tools.link.types import fill_fingerprints
 from brace_tools.linkproxy import LinkFaults, LinkProxy
-from brace_tools.bench.reliability import LINK_FW_ARGS, LinkRun, run_segments_through_proxy
+from brace_tools.bench.reliability import LinkRun, run_segments_through_proxy
 
 S = controller_status_t
 
 
 @pytest.fixture
 def native() -> Iterator[Emulator]:
-    emu = Emulator("native", fw_args=LINK_FW_ARGS).start()
+    emu = Emulator("native").start()
     try:
         yield emu
     finally:

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "ax12_table.h"
+#include "hal.h"
 
 #define DEG_TO_RAD 0.017453292519943295f
 /* Motion limits of the stock arm: well inside the AX-12's 59 rpm (6.2 rad/s) at 12 V. */
@@ -33,7 +34,7 @@ void joint_config_default(joint_config *cfg) {
     }
     cfg->control_hz = 200;
     cfg->telemetry_hz = 100;
-    cfg->watchdog_ms = 200;
+    cfg->watchdog_ms = hal_watchdog_default_ms();
     cfg->estop_mode = BRACE_JOINT_CONFIG_T_ESTOP_HOLD;
     cfg->return_delay = 0;
     cfg->status_return_level = 1;

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from . import lcm_env, paths
-from .emu import Emulator, EmulatorError
+from .emu import EMULATED_WATCHDOG_MS, Emulator, EmulatorError
 
 log = logging.getLogger("brace-demo")
 
@@ -52,11 +52,21 @@ class Timer:
         return result
 
 
-def run_cli(argv: list[str], what: str) -> subprocess.CompletedProcess:
+def failure_text(output: str, keep: int = 6) -> str:
+    """What a failed command said: its error lines, else its last lines (not its progress bars)."""
+    lines = [ln.strip() for ln in output.replace("\r", "\n").splitlines() if ln.strip()]
+    errors = [ln for ln in lines if "error:" in ln]
+    return "\n".join((errors or lines)[-keep:])
+
+
+def run_cli(argv: list[str], what: str, see: str = "", log_to: Path | None = None) -> subprocess.CompletedProcess:
     log.info("%s", " ".join(map(str, argv)))
     proc = subprocess.run([str(a) for a in argv], capture_output=True, text=True)
+    if log_to is not None:
+        log_to.write_text(proc.stdout + proc.stderr)
     if proc.returncode != 0:
-        raise DemoError(f"{what} failed (exit {proc.returncode}): {proc.stderr.strip() or proc.stdout.strip()}")
+        said = failure_text(proc.stderr) or failure_text(proc.stdout)
+        raise DemoError(f"{what} failed (exit {proc.returncode}): {said}" + (f"\n{see}" if see else ""))
     return proc
 
 
@@ -177,12 +187,14 @@ def demo(out: Path, mode: str) -> int:
             lcmlog.unlink()
         logger = shutil.which("lcm-logger", path=str(Path(sys.executable).parent)) or "lcm-logger"
         start(stack, [logger, f"--lcm-url={url}", "--quiet", str(lcmlog)], "lcm-logger", out)
-        braced = start(stack, [BRACED, "--port", emu.link_path, "--lcm-url", url, "--arm", ARM], "braced", out)
+        braced = start(stack, [BRACED, "--port", emu.link_path, "--lcm-url", url, "--arm", ARM,
+                               "--watchdog-ms", str(EMULATED_WATCHDOG_MS)], "braced", out)
         timer.run("braced handshake", wait_for_log, out, "braced", "ready", braced, 30.0)
-        run = timer.run("brace run (pipeline + execution)", run_cli,
+        timer.run("brace run (pipeline + execution)", run_cli,
                         [BRACE, "run", "--scene", SCENE, "--bg", bg, "--calib", calib, "--arm", ARM,
-                         "--lcm-url", url, "--execute", "--out", out], "brace run")
-        (out / "brace-run.log").write_text(run.stdout + run.stderr)
+                         "--lcm-url", url, "--execute", "--out", out], "brace run",
+                        f"logs: {out / 'brace-run.log'}, {out / 'braced.log'}, {out / 'emu-logs'}/, "
+                        f"{out / 'demo.lcmlog'}", out / "brace-run.log")
         time.sleep(0.5)  # the last arm states reach the log
     samples = timer.run("plot joints", plot_joints, lcmlog, out / "joints.png")
     result = json.loads((out / "run.json").read_text())

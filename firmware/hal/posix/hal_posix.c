@@ -20,8 +20,10 @@ static posix_port link_port = {-1, -1, ""};
 static posix_port bus_port = {-1, -1, ""};
 static struct timespec t0;
 static uint32_t bus_baud = 1000000u;
-static uint32_t bus_latency_us = 20000u; /* the simulator is a process the OS schedules: how late a
-                                            reply may be and still count (the tick never waits for it) */
+/* The simulator is a process the OS schedules (on a shared virtual machine it can be descheduled for
+ * 100-250 ms): how late a reply may be and still count. The tick never waits for it. */
+static uint32_t bus_latency_us = 150000u;
+static uint16_t watchdog_default_ms = 1000u; /* see hal_watchdog_default_ms in hal.h */
 static int bus_echo;              /* the bus echoes our own bytes (single-wire UART): discard them */
 static uint64_t tick_period_us;
 static uint64_t next_tick_us;
@@ -35,7 +37,7 @@ static void on_signal(int sig) {
 static void usage(FILE *out) {
     fprintf(out,
             "usage: brace-fw-emu --bus PORT [--link PORT] [--bus-baud N] [--bus-latency-us N] [--bus-echo]\n"
-            "                    [--feedback=tick|fill] [--announce-protocol N]\n"
+            "                    [--watchdog-ms N] [--feedback=tick|fill] [--announce-protocol N]\n"
             "\n"
             "The brace arm controller firmware, built as a native process.\n"
             "\n"
@@ -44,11 +46,13 @@ static void usage(FILE *out) {
             "  --bus PORT     AX-12 bus, same forms (e.g. the BUS= path printed by brace-ax12sim --pty)\n"
             "  --bus-baud N   bus bit rate used for reply timeouts (default 1000000)\n"
             "  --bus-latency-us N  extra time a reply may take beyond the wire and still count (default\n"
-            "                 20000: the simulator is a process; a real bus needs 0). The control tick\n"
+            "                 150000: the simulator is a process; a real bus needs 0). The control tick\n"
             "                 never waits for it: a READ still unanswered when the next tick needs the\n"
             "                 bus is a missed reply; a servo is missing after 3 misses in a row spanning\n"
             "                 3 reply deadlines (each including this allowance)\n"
             "  --bus-echo     the bus echoes what we send (single-wire half duplex): discard it\n"
+            "  --watchdog-ms N  the watchdog until a host configures one, 50..10000 (default 1000; the\n"
+            "                 board's is 200: an emulator's host may stall for hundreds of ms)\n"
             "  --feedback=M   tick: one READ per servo per control tick (default);\n"
             "                 fill: READ round-robin while the tick's bus budget lasts\n"
             "  --announce-protocol N  claim link protocol N in the hello (tests of the version check)\n");
@@ -77,6 +81,13 @@ brace_err hal_init(int argc, char **argv) {
             bus_baud = (uint32_t)strtoul(argv[++i], NULL, 10);
         } else if (strcmp(a, "--bus-latency-us") == 0 && i + 1 < argc) {
             bus_latency_us = (uint32_t)strtoul(argv[++i], NULL, 10);
+        } else if (strcmp(a, "--watchdog-ms") == 0 && i + 1 < argc) {
+            unsigned long ms = strtoul(argv[++i], NULL, 10);
+            if (ms < 50u || ms > 10000u) {
+                fprintf(stderr, "brace-fw-emu: error: --watchdog-ms %s out of range (50..10000)\n", argv[i]);
+                exit(2);
+            }
+            watchdog_default_ms = (uint16_t)ms;
         } else if (strcmp(a, "--bus-echo") == 0) {
             bus_echo = 1;
         } else {
@@ -197,6 +208,8 @@ void hal_bus_flush(void) {
 
 uint32_t hal_bus_baud(void) { return bus_baud; }
 uint32_t hal_bus_latency_us(void) { return bus_latency_us; }
+
+uint16_t hal_watchdog_default_ms(void) { return watchdog_default_ms; }
 
 brace_err hal_tick_start(uint32_t hz) {
     if (hz == 0 || hz > 10000u) {

@@ -25,9 +25,12 @@
 #define BUS_ECHO_SHORT_US (2u * BUS_BYTE_US + 20u)
 #define BUS_ECHO_LONG_US  1000u
 #define BUS_ECHO_LONG_EMU_US 20000u
-/* Under QEMU the bus peer is a simulator process behind a socket (and the launcher's pump thread),
- * both scheduled by the host OS: twice the native emulator's 5 ms. */
-#define BUS_EMU_LATENCY_US 20000u
+/* Under QEMU the bus peer is a simulator process behind a socket, scheduled by the host OS; on a
+ * shared virtual machine a process can be descheduled for 100-250 ms (measured: docs in README,
+ * "Timing in emulation"), so a reply may be that late and still count. */
+#define BUS_EMU_LATENCY_US 150000u
+#define BOARD_WATCHDOG_MS 200u
+#define BUS_EMU_WATCHDOG_MS 1000u /* for the same reason: see hal_watchdog_default_ms in hal.h */
 #define BUS_ECHO_ABSENT_AFTER 2u /* writes without echo before we stop waiting long for it */
 
 static uint8_t bus_rx_buf[BUS_RX_SIZE];
@@ -36,6 +39,7 @@ static hal_bus_echo_state bus_echo;
 static uint32_t bus_echo_absent_runs;
 static uint32_t bus_echo_long_us;
 static uint32_t bus_latency_us;
+static uint16_t watchdog_default_ms = BOARD_WATCHDOG_MS;
 
 void USART2_IRQHandler(void);
 void USART2_IRQHandler(void) {
@@ -85,6 +89,7 @@ void hal_bus_init(const board_clock *clock) {
     const bool emulated = clock->source == BOARD_CLOCK_EMULATED;
     bus_echo_long_us = emulated ? BUS_ECHO_LONG_EMU_US : BUS_ECHO_LONG_US;
     bus_latency_us = emulated ? BUS_EMU_LATENCY_US : 0u;
+    watchdog_default_ms = emulated ? BUS_EMU_WATCHDOG_MS : BOARD_WATCHDOG_MS;
     USART_BRR(USART2_BASE) = hal_usart_brr(clock->pclk1_hz, BUS_BAUD);
     USART_CR1(USART2_BASE) = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE;
     hal_nvic_enable(IRQ_USART2, HAL_PRIO_UART);
@@ -198,6 +203,8 @@ void hal_bus_flush(void) {
 uint32_t hal_bus_baud(void) { return BUS_BAUD; }
 
 uint32_t hal_bus_latency_us(void) { return bus_latency_us; }
+
+uint16_t hal_watchdog_default_ms(void) { return watchdog_default_ms; }
 
 bool hal_bus_rx_ready(void) { return stm32_ring_count(&bus_rx) != 0u; }
 

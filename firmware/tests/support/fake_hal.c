@@ -153,6 +153,8 @@ void hal_bus_flush(void) {
 uint32_t hal_bus_baud(void) { return 1000000u; }
 uint32_t hal_bus_latency_us(void) { return bus_latency_us; }
 
+uint16_t hal_watchdog_default_ms(void) { return 200u; }
+
 brace_err hal_tick_start(uint32_t hz) {
     if (hz == 0u) {
         return BRACE_ERR_RANGE;

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 #include <yaml-cpp/yaml.h>
+#include <unistd.h>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -237,12 +238,22 @@ const char *state_name(int8_t s) {
     }
 }
 
+// Redrawn in place on a terminal; into a log (not a tty) one line per change, so that the log stays
+// readable and the final error is not buried under thousands of identical bars.
 void progress_bar(const brace::plan_status_t &s) {
+    static int last_done = -1, last_state = -1;
+    if (s.segments_done == last_done && s.state == last_state) {
+        return;
+    }
+    last_done = s.segments_done;
+    last_state = s.state;
+    const bool tty = isatty(fileno(stderr)) != 0;
     const int width = 40;
     const int filled = static_cast<int>(std::lround(std::clamp(static_cast<double>(s.progress), 0.0, 1.0) * width));
-    std::fprintf(stderr, "\r[%s%s] %3d%% %d/%d segments, %s   ", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+    std::fprintf(stderr, "%s[%s%s] %3d%% %d/%d segments, %s%s", tty ? "\r" : "",
+                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
                  std::string(static_cast<std::size_t>(width - filled), '.').c_str(), static_cast<int>(s.progress * 100),
-                 s.segments_done, s.num_segments, state_name(s.state));
+                 s.segments_done, s.num_segments, state_name(s.state), tty ? "   " : "\n");
 }
 
 int run(const std::vector<std::string> &args) {
@@ -371,7 +382,7 @@ int run(const std::vector<std::string> &args) {
                 break;
             }
         }
-        std::fprintf(stderr, "\n");
+        if (isatty(fileno(stderr)) != 0) std::fprintf(stderr, "\n");  // end the redrawn bar
         timings["execution on the arm"] = ms_since(t);
         if (!follower.have) {
             status = "no answer from braced";

@@ -60,8 +60,11 @@ std::string describe_fault(int32_t fault, int joint, int servo_id, int error_bit
     const std::string clear = "; then send BRACE_COMMAND CLEAR_FAULTS";
     switch (fault) {
     case BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG:
-        return "watchdog: the controller heard nothing from the host for " + std::to_string(detail) +
-               " ms and stopped the arm; check the link and that braced is running" + clear;
+        // detail: the configured watchdog time (a fault message); < 0: unknown (from a status)
+        return "watchdog: the controller heard nothing from the host for " +
+               (detail >= 0 ? std::to_string(detail) + " ms" : std::string("longer than its watchdog time")) +
+               " and stopped the arm; check the link and that braced is running (an emulated controller on a "
+               "host that stalls needs braced --watchdog-ms)" + clear;
     case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM: {
         const int b = first_bit(error_bits);
         return "servo alarm" + where + ": " + servo_error_names(error_bits) + "; " +
@@ -70,8 +73,8 @@ std::string describe_fault(int32_t fault, int joint, int servo_id, int error_bit
     case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING:
         return "servo missing" + where + ": it does not answer on the bus; check its cable, power and ID" + clear;
     case BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT:
-        return "bus timeouts" + where + " (" + std::to_string(detail) +
-               " in a row); check the bus wiring and the servo's baud rate" + clear;
+        return "bus timeouts" + where + (detail >= 0 ? " (" + std::to_string(detail) + " in a row)" : std::string()) +
+               "; check the bus wiring and the servo's baud rate" + clear;
     case BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP:
         return "emergency stop: the arm holds still; when it is safe" + clear.substr(1);
     case BRACE_CONTROLLER_STATUS_T_FAULT_LIMIT:
@@ -92,7 +95,7 @@ std::string describe_status_faults(const brace_controller_status_t &st, const st
         if (st.faults & f) {
             const int j = st.fault_joint;
             const int id = j >= 0 && j < static_cast<int>(servo_ids.size()) ? servo_ids[j] : 0;
-            return "controller fault: " + describe_fault(f, j, id, st.fault_error_bits, 0, joint_names);
+            return "controller fault: " + describe_fault(f, j, id, st.fault_error_bits, -1, joint_names);
         }
     }
     return "controller fault";

@@ -21,7 +21,7 @@ void on_signal(int) {
 
 const char *const kUsage =
     "usage: braced --port PATH [--lcm-url URL] [--arm ARM.yaml] [--state-hz N] [--connect-timeout S]\n"
-    "              [--ledger FILE|none] [--link-fragment N]\n"
+    "              [--ledger FILE|none] [--link-fragment N] [--watchdog-ms N]\n"
     "\n"
     "Bridges LCM and the arm controller's serial link (protocol/LINK.md).\n"
     "  --port PATH          controller link: a tty, USB-serial adapter (/dev/brace-controller) or pty\n"
@@ -33,6 +33,9 @@ const char *const kUsage =
     "                       (default: $STATE_DIRECTORY/plan_ledger under systemd, else none: memory)\n"
     "  --link-fragment N    payload bytes per link frame braced sends, 16..320 (default 16; LINK.md\n"
     "                       'Fragments': small frames survive a noisy line, large ones cost less framing)\n"
+    "  --watchdog-ms N      replace the arm file's control.watchdog_ms, 50..10000 (needs --arm); for an\n"
+    "                       emulated controller on a host that can stall for hundreds of ms (README,\n"
+    "                       'Timing in emulation'); keep the arm file's value on a real arm\n"
     "\n"
     "Subscribes BRACE_PLAN (plan_t) and BRACE_COMMAND (command_t); publishes BRACE_ARM_STATE,\n"
     "BRACE_PLAN_STATUS, BRACE_FAULT and BRACE_LINK_STATS. SIGINT/SIGTERM stop the arm and exit 0.\n";
@@ -57,6 +60,7 @@ bool parse_number(const char *text, double lo, double hi, double *out) {
 int main(int argc, char **argv) {
     brace::daemon::Options opt;
     bool ledger_given = false;
+    double watchdog_ms = 0.0;  // 0: the arm file's
     for (int i = 1; i < argc; i++) {
         const std::string a = argv[i];
         if (a == "--help" || a == "-h") {
@@ -91,6 +95,10 @@ int main(int argc, char **argv) {
                                    std::to_string(LINK_FRAGMENT_MIN) + ".." + std::to_string(LINK_MAX_PAYLOAD) + ")");
             }
             opt.link_fragment = static_cast<size_t>(n);
+        } else if (a == "--watchdog-ms") {
+            if (!parse_number(value, 50.0, 10000.0, &watchdog_ms) || watchdog_ms != static_cast<double>(static_cast<int>(watchdog_ms))) {
+                return usage_error(std::string("--watchdog-ms ") + value + " (must be an integer in 50..10000)");
+            }
         } else {
             return usage_error("unknown option " + a);
         }
@@ -102,6 +110,9 @@ int main(int argc, char **argv) {
     if (const char *state = std::getenv("STATE_DIRECTORY"); !ledger_given && state != nullptr && *state != '\0') {
         opt.ledger_path = std::string(state) + "/plan_ledger";
     }
+    if (watchdog_ms > 0 && opt.arm_path.empty()) {
+        return usage_error("--watchdog-ms needs --arm (it replaces a value of the arm file's configuration)");
+    }
     if (!opt.arm_path.empty()) {
         const auto arm = brace::arm::load_arm_file(opt.arm_path);
         if (!arm) {
@@ -109,6 +120,9 @@ int main(int argc, char **argv) {
             return 1;
         }
         opt.arm = *arm;
+        if (watchdog_ms > 0) {
+            opt.arm->control.watchdog_ms = static_cast<int>(watchdog_ms);
+        }
     }
     struct sigaction sa {};
     sa.sa_handler = on_signal;

@@ -39,7 +39,7 @@ from tqdm import tqdm
 
 from .. import paths
 from ..ax12sim.control_client import SimControl
-from ..emu import Emulator
+from ..emu import EMULATED_WATCHDOG_MS, Emulator
 from ..link.client import ControllerClient, LinkError, blank, fault_names
 from ..linkproxy import LinkFaults, LinkProxy
 from . import format_table
@@ -50,16 +50,6 @@ STEP_RAD = 0.005          # tiny moves: one or two AX-12 position units
 STILL_RAD_S = 0.05        # "motion stopped": every joint slower than this
 FUZZ_SUMMARY = paths.FIRMWARE / "build" / "fuzz" / "summary.json"
 HOST_FUZZ_SUMMARY = paths.ROOT / "host" / "build-fuzz" / "summary.json"
-# The link runs are about the link: give the simulated bus 100 ms (default 20 ms) before a reply
-# counts as lost, so that the Python simulator, descheduled on a 2-core machine that also runs the
-# byte-level proxy and the client, is not taken for an unplugged servo halfway through 2,000 segments
-# (seen at 30 ms: "controller refused segment 1278: FAULTED" in a 1%+1% byte run whose link held).
-# The bus-fault runs keep the default.
-LINK_FW_ARGS = ("--bus-latency-us", "100000")
-# For the same reason the link runs configure a 1 s host watchdog (default 200 ms): this shared
-# 2-core machine overshoots a 20 ms sleep by up to ~65 ms, and a stall plus a corrupted keepalive
-# must not end a run that is about delivery. The watchdog has its own test and benchmark row.
-LINK_WATCHDOG_MS = 1000
 # Fast tiny moves: acceleration and jerk limits raised so that a 0.005 rad step takes ~45 ms
 # (stock limits: ~95 ms); the run is about the link, and 2,000 steps should not take 4 minutes.
 FAST = {"max_acceleration": [100.0] * 5 + [0.0] * 3, "max_jerk": [2000.0] * 5 + [0.0] * 3}
@@ -70,7 +60,8 @@ FAST = {"max_acceleration": [100.0] * 5 + [0.0] * 3, "max_jerk": [2000.0] * 5 + 
 def stock_config(**overrides: Any) -> joint_config_t:
     """The firmware's default joint configuration (firmware/core/joint_config.c: 5 joints on IDs 1-5,
     0 rad = position 512, the AX-12's full 300 degree range, 4 rad/s, 20 rad/s^2, 200 rad/s^3,
-    200 Hz control, 100 Hz telemetry, 200 ms watchdog), with fields replaced by overrides."""
+    200 Hz control, 100 Hz telemetry, the emulated controller's 1 s watchdog), with fields replaced
+    by overrides."""
     cfg = blank(joint_config_t)
     cfg.utime = time.time_ns() // 1000
     cfg.num_joints = 5
@@ -83,7 +74,7 @@ def stock_config(**overrides: Any) -> joint_config_t:
     cfg.max_velocity = [4.0] * 5 + [0.0] * 3
     cfg.max_acceleration = [20.0] * 5 + [0.0] * 3
     cfg.max_jerk = [200.0] * 5 + [0.0] * 3
-    cfg.control_hz, cfg.telemetry_hz, cfg.watchdog_ms = 200, 100, 200
+    cfg.control_hz, cfg.telemetry_hz, cfg.watchdog_ms = 200, 100, EMULATED_WATCHDOG_MS
     cfg.estop_mode = joint_config_t.ESTOP_HOLD
     cfg.return_delay = 0
     cfg.status_return_level = 1
@@ -181,7 +172,7 @@ def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults,
 
         try:
             hello_through(c)
-            c.configure(stock_config(watchdog_ms=LINK_WATCHDOG_MS, **FAST))
+            c.configure(stock_config(watchdog_ms=EMULATED_WATCHDOG_MS, **FAST))
             ready(c)
             c.on_status = watch
             result = c.run_segments(tiny_segments(c, segments), timeout_s=timeout_s or 60.0 + 0.5 * segments,
@@ -219,12 +210,10 @@ class BracedRun:
 
 
 def _arm_file(dir: Path) -> Path:
-    """data/arm/pincher.yaml with the link runs' settings: a 1 s watchdog and fast tiny moves (as
-    LINK_WATCHDOG_MS and FAST for the Python client)."""
+    """data/arm/pincher.yaml with the link runs' fast tiny moves (as FAST for the Python client)."""
     text = (paths.ROOT / "data" / "arm" / "pincher.yaml").read_text()
     text = re.sub(r"amax: [0-9.]+", "amax: 100.0", text)
     text = re.sub(r"jmax: [0-9.]+", "jmax: 2000.0", text)
-    text = re.sub(r"watchdog_ms: [0-9]+", f"watchdog_ms: {LINK_WATCHDOG_MS}", text)
     out = dir / "arm.yaml"
     out.write_text(text)
     return out
@@ -260,7 +249,7 @@ BRACED_PLAN_SEGMENTS = 100
 
 def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, seed: int,
                             timeout_s: float | None = None, progress: bool = False) -> BracedRun:
-    """braced on brace-linkproxy (faults from the first byte) with the arm file's 1 s watchdog;
+    """braced on brace-linkproxy (faults from the first byte) with the emulated controller's 1 s watchdog;
     `segments` tiny segments as consecutive BRACE_PLANs of BRACED_PLAN_SEGMENTS; then braced is stopped
     and the firmware's counters are read over the same faulty line (a new session: STATUS, answered
     reliably)."""
@@ -309,7 +298,8 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
         log = Path(tmp) / "braced.log"
         with log.open("w") as fh:
             proc = subprocess.Popen([str(braced), "--port", proxy.path, "--lcm-url", url, "--arm",
-                                     str(_arm_file(Path(tmp))), "--connect-timeout", "60", "--ledger", "none"],
+                                     str(_arm_file(Path(tmp))), "--watchdog-ms", str(EMULATED_WATCHDOG_MS),
+                                     "--connect-timeout", "60", "--ledger", "none"],
                                     stdout=fh, stderr=subprocess.STDOUT)
         try:
             start = time.monotonic()
@@ -356,7 +346,7 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
 
 
 def braced_row(segments: int, seed: int) -> tuple[str, str, str]:
-    with Emulator("native", fw_args=LINK_FW_ARGS) as emu:
+    with Emulator("native") as emu:
         run = run_plan_through_braced(emu, segments, LinkFaults(corrupt=0.01, drop=0.01), seed, progress=True)
     st, ls, p = run.status, run.link, run.proxy
     what = f"link via braced: 1% of bytes corrupted + 1% dropped, both directions, {segments} segments (seed {seed})"
@@ -686,7 +676,7 @@ LINK_CASES = (  # (what, faults): the issue's rates read per frame and per byte
 def link_rows(segments: int, seed: int) -> list[tuple[str, str, str]]:
     rows = []
     for what, faults in LINK_CASES:
-        with Emulator("native", fw_args=LINK_FW_ARGS) as emu:
+        with Emulator("native") as emu:
             run = run_segments_through_proxy(emu, segments, faults, seed, progress=True)
             after = run.status
             if after is None:        # the link went down: ask the controller directly what ran

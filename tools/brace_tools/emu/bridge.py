@@ -1,7 +1,10 @@
 """Byte pumps between file descriptors (QEMU's socket chardevs <-> ptys).
 
-Every peer of QEMU must keep reading its socket: a guest whose UART output is not drained freezes.
-A pump therefore reads both directions all the time and drops bytes only when the far side is gone.
+Every peer of QEMU must keep reading its socket: QEMU's UART model blocks the whole guest, clock
+included, while its chardev cannot take a byte, so a guest whose output is not drained freezes.
+A pump therefore reads both directions all the time. Towards a host that does not read (a full
+pty), it drops what does not fit at once, as a USB-serial adapter does when its buffer overflows;
+the link protocol recovers what mattered. Towards QEMU it waits a bounded time for room.
 """
 from __future__ import annotations
 
@@ -18,11 +21,15 @@ log = logging.getLogger(__name__)
 class Pump(threading.Thread):
     """Copy bytes both ways between pairs of fds until stopped."""
 
-    def __init__(self, pairs: list[tuple[int, int]], name: str = "pump") -> None:
+    def __init__(self, pairs: list[tuple[int, int]], name: str = "pump",
+                 lossy: frozenset[int] = frozenset()) -> None:
+        """lossy: destination fds that get what fits and lose the rest (a host side's pty)."""
         super().__init__(name=name, daemon=True)
         self._pairs = pairs
+        self._lossy = lossy
         self._stop_r, self._stop_w = os.pipe()
         self.bytes = {}  # (src, dst) -> count
+        self.dropped = {}  # dst -> bytes lost because dst was full
 
     def stop(self) -> None:
         try:
@@ -65,19 +72,24 @@ class Pump(threading.Thread):
                     sel.unregister(src)
                     continue
                 for dst in routes[src]:
-                    self._write_all(dst, data)
-                    self.bytes[(src, dst)] = self.bytes.get((src, dst), 0) + len(data)
+                    left = self._write(dst, data, attempts=1 if dst in self._lossy else 1000)
+                    self.bytes[(src, dst)] = self.bytes.get((src, dst), 0) + len(data) - left
+                    if left:
+                        self.dropped[dst] = self.dropped.get(dst, 0) + left
 
     @staticmethod
-    def _write_all(fd: int, data: bytes) -> None:
+    def _write(fd: int, data: bytes, attempts: int) -> int:
+        """Write data, retrying a full fd up to attempts times 0.5 ms apart; returns bytes not written."""
         view = memoryview(data)
-        for _ in range(1000):  # bounded: a stuck peer loses bytes rather than freezing the guest
+        for attempt in range(attempts):  # bounded: a stuck peer loses bytes rather than freezing the guest
             if not view:
-                return
+                return 0
             try:
                 n = os.write(fd, view)
                 view = view[n:]
             except BlockingIOError:
-                time.sleep(0.0005)
+                if attempt + 1 < attempts:
+                    time.sleep(0.0005)
             except OSError:
-                return
+                return len(view)
+        return len(view)

@@ -23,6 +23,11 @@ log = logging.getLogger(__name__)
 
 QEMU = "qemu-system-arm"
 START_TIMEOUT_S = 20.0
+# The host watchdog for an emulated controller (the board's default is 200 ms): the emulated
+# firmware boots with it (firmware/hal/hal.h, hal_watchdog_default_ms), and hosts that upload a
+# configuration use it too (braced --watchdog-ms, stock_config), because on a shared virtual
+# machine any of the processes can be descheduled for 100-250 ms (README, "Timing in emulation").
+EMULATED_WATCHDOG_MS = 1000
 
 
 class EmulatorError(RuntimeError):
@@ -204,7 +209,7 @@ class Emulator:
         tty.setraw(slave)
         self._fds += [master, slave]  # keep the slave open: a host closing it must not hang up the pty
         self.link_path = os.ttyname(slave)
-        pump = Pump([(link.fileno(), master)], name="qemu-link-pump")
+        pump = Pump([(link.fileno(), master)], name="qemu-link-pump", lossy=frozenset({master}))
         pump.start()
         self._pumps.append(pump)
 
