@@ -424,6 +424,32 @@ joints:
 """
 
 
+@pytest.mark.parametrize("watchdog_ms, trips", [(300, True), (1500, False)])
+def test_watchdog_ms_replaces_the_arm_files_value(link: Path, url: str, bus: Bus, tmp_path: Path,
+                                                  watchdog_ms: int, trips: bool) -> None:
+    """braced --watchdog-ms reaches the controller: braced frozen (SIGSTOP, a host that stalls) for
+    0.7 s trips a 300 ms watchdog, named with its value, and not a 1.5 s one."""
+    arm = tmp_path / "arm.yaml"
+    arm.write_text(ARM_YAML)
+    d = Daemon(str(link), url, "--arm", str(arm), "--watchdog-ms", str(watchdog_ms))
+    try:
+        wait_ready(bus)
+        t0 = time.monotonic()
+        d.proc.send_signal(signal.SIGSTOP)
+        time.sleep(0.7)
+        d.proc.send_signal(signal.SIGCONT)
+        bus.wait("BRACE_ARM_STATE", lambda m: m.link_up, 5, t0 + 0.7)
+        time.sleep(0.5)
+        faults = [m.message for m in bus.get("BRACE_FAULT", t0)]
+        if trips:
+            assert any(f"for {watchdog_ms} ms" in m for m in faults), faults
+        else:
+            assert not any("watchdog" in m for m in faults), faults
+    finally:
+        d.proc.send_signal(signal.SIGCONT)
+        assert d.stop() == 0, d.output()
+
+
 def test_arm_file_is_uploaded_and_brace_send_plan_runs_a_plan_to_the_end(link: Path, url: str, bus: Bus,
                                                                          tmp_path: Path) -> None:
     arm = tmp_path / "arm.yaml"
