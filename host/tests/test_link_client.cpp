@@ -166,14 +166,18 @@ TEST(ControllerClient, HandshakeRequestAckAndKeepalivesOverAPty) {
     ASSERT_TRUE(answer);
     EXPECT_EQ(answer->queue_free, 3);
 
-    // 300 ms of silence from the caller: the client keeps the link alive on its own (every <= 50 ms)
-    const uint64_t end = monotonic_us() + 300000;
-    while (monotonic_us() < end) {
+    // Silence from the caller: the client keeps the link alive on its own, one keepalive per
+    // kKeepaliveUs of quiet. Counted until 6 have come, not over a fixed time, so that a machine
+    // that deschedules this process for a while (seen: 180 ms) only makes the test take longer.
+    const uint64_t start = monotonic_us(), give_up = start + 5000000;
+    const int before = ctl.keepalives;
+    while (ctl.keepalives - before < 6 && monotonic_us() < give_up) {
         ctl.step();
         client.pump(2);
     }
-    EXPECT_GE(ctl.keepalives, 5);
-    EXPECT_LE(ctl.keepalives, 9);
+    const uint64_t took = monotonic_us() - start;
+    EXPECT_EQ(ctl.keepalives - before, 6);
+    EXPECT_GE(took, 5 * kKeepaliveUs);  // not more often than one per period
     const RttWindow rtt = client.take_rtt();
     EXPECT_GE(rtt.count, 5u);
     EXPECT_GT(rtt.max_ms, 0.0);
