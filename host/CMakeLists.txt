@@ -13,9 +13,14 @@ set(LCM_INCLUDE "" CACHE PATH "LCM headers (from the lcm wheel in .venv)")
 set(BRACE_SANITIZE "" CACHE STRING "e.g. address,undefined")
 set(FIRMWARE_CORE "${CMAKE_SOURCE_DIR}/../firmware/core")
 
+# The hot modules (vision, grasp search, planner, learning) are optimised whatever the build type.
+# Under the sanitizers -O1 (what ASan's documentation advises): -O3 with ASan+UBSan took 110 s to
+# compile suggest.cpp alone, -O1 62 s, and the sanitized build is only for the tests.
+set(BRACE_HOT_OPT -O3)
 if(BRACE_SANITIZE)
   add_compile_options(-fsanitize=${BRACE_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${BRACE_SANITIZE})
+  set(BRACE_HOT_OPT -O1)
 endif()
 add_compile_options(-Wall -Wextra)
 

@@ -8,13 +8,13 @@ add_library(brace_assembly STATIC geometry.cpp scene_io.cpp suggest.cpp planner.
 target_include_directories(brace_assembly PUBLIC "${CMAKE_SOURCE_DIR}/include" ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(brace_assembly PUBLIC brace_grasp brace_arm brace_calib Eigen3::Eigen yaml-cpp
                       nlohmann_json::nlohmann_json ${OpenCV_LIBS})
-target_compile_options(brace_assembly PRIVATE -O3)
+target_compile_options(brace_assembly PRIVATE ${BRACE_HOT_OPT})
 set(BRACE_MODULE_LIBS ${BRACE_MODULE_LIBS} brace_assembly PARENT_SCOPE)
 
 if(EXISTS "${CMAKE_SOURCE_DIR}/bench/bench_planner.cpp")
   add_executable(brace-bench-planner "${CMAKE_SOURCE_DIR}/bench/bench_planner.cpp")
   set_target_properties(brace-bench-planner PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
   target_link_libraries(brace-bench-planner PRIVATE brace_assembly)
-  target_compile_options(brace-bench-planner PRIVATE -O3)
+  target_compile_options(brace-bench-planner PRIVATE ${BRACE_HOT_OPT})
   target_compile_definitions(brace-bench-planner PRIVATE BRACE_ROOT="${CMAKE_SOURCE_DIR}/..")
 endif()

@@ -4,7 +4,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs highgui videoio v
 add_library(brace_vision STATIC bg_model.cpp bg_model_file.cpp bg_plot.cpp components.cpp image_io.cpp clicks.cpp refine.cpp)
 target_include_directories(brace_vision PUBLIC "${CMAKE_SOURCE_DIR}/include" "${PROTOCOL_GEN}/cpp" ${LCM_INCLUDE} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(brace_vision PUBLIC brace_calib lcm ${OpenCV_LIBS})
-target_compile_options(brace_vision PRIVATE -O3)
+target_compile_options(brace_vision PRIVATE ${BRACE_HOT_OPT})
 set(BRACE_MODULE_LIBS ${BRACE_MODULE_LIBS} brace_vision PARENT_SCOPE)
 
 add_executable(brace-bench-vision "${CMAKE_SOURCE_DIR}/bench/bench_vision.cpp")
