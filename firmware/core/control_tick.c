@@ -96,11 +96,15 @@ static void feedback_failed(controller *c, uint8_t i) {
         return;
     }
     bool long_enough = hal_micros() - st->failing_since_us >= controller_missing_after_us(c);
-    if (st->consecutive_timeouts >= SAFETY_MISSING_AFTER_TIMEOUTS && long_enough) {
+    /* Rejected answers in this run of failures. A servo that sent anything, even garbage, is on
+     * the bus: not missing. (Its corrupted answers that come after their READ was given up count
+     * as timeouts, so a run of garbage also collects timeouts; seen under QEMU.) */
+    uint32_t garbage = st->consecutive_failures - st->consecutive_timeouts;
+    if (garbage == 0u && st->consecutive_timeouts >= SAFETY_MISSING_AFTER_TIMEOUTS && long_enough) {
         c->servo_ok[i] = 0;
         controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING, (int8_t)i, 0,
                                (int32_t)st->consecutive_timeouts);
-    } else if (st->consecutive_timeouts == 0u || long_enough) {
+    } else if (garbage > 0u && (st->consecutive_timeouts == 0u || long_enough)) {
         /* it answers, but never with a valid status (corrupted checksums): its feedback is
          * frozen, so stop as for a missing servo (found by tests/test_reliability_bus.py) */
         c->servo_ok[i] = 0;

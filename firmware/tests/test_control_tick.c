@@ -194,6 +194,26 @@ static void test_garbage_fault_comes_after_three_answers_not_the_allowance(void 
     assert_int_equal(ctl.overruns, 0);
 }
 
+static void test_garbage_mixed_with_late_garbage_is_a_bus_fault_not_a_missing_servo(void **state) {
+    (void)state;
+    run_for(20000u, NULL);
+    /* every answer of servo 2 corrupted, and every other one so late that its READ is given up
+     * first (a timeout): the run holds timeouts, but the servo is on the bus */
+    bench.servo[1].corrupt_next = 100000;
+    uint64_t t0 = hal_micros();
+    for (uint32_t k = 0; k < 400u && !bus_fault() && !servo_missing(); k++) {
+        bench.servo[1].late_next = (k % 2u == 0u) ? 1 : 0;
+        bench.servo[1].late_us = 30000;
+        run_for(ctl.tick_period_us, NULL);
+    }
+    ax12_servo_stats *s2 = ax12_bus_servo(&ctl.bus, 2);
+    assert_true(s2->consecutive_timeouts >= SAFETY_MISSING_AFTER_TIMEOUTS);
+    assert_true(bus_fault());
+    assert_false(servo_missing());
+    assert_int_equal(ctl.fault_joint, 1);
+    assert_true(hal_micros() - t0 <= controller_missing_after_us(&ctl) + 4u * ctl.tick_period_us);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_late_replies_cost_feedback_never_tick_time, setup_emulated),
@@ -202,6 +222,7 @@ int main(void) {
         cmocka_unit_test_setup(test_silent_servo_on_an_emulated_bus_is_faulted_within_the_bound, setup_emulated),
         cmocka_unit_test_setup(test_silent_servo_on_a_real_bus_is_faulted_after_three_missed_reads, setup_real_bus),
         cmocka_unit_test_setup(test_garbage_fault_comes_after_three_answers_not_the_allowance, setup_emulated),
+        cmocka_unit_test_setup(test_garbage_mixed_with_late_garbage_is_a_bus_fault_not_a_missing_servo, setup_emulated),
     };
     return cmocka_run_group_tests_name("control_tick", tests, NULL, NULL);
 }
