@@ -82,6 +82,12 @@ def calibration_pairs(scene: dict[str, Any], out: Path) -> Path:
     return path
 
 
+def braced_command(port: str, url: str, arm: Path = ARM) -> list[str]:
+    """braced on an emulated controller: the arm file, with the emulated controller's watchdog."""
+    return [str(BRACED), "--port", port, "--lcm-url", url, "--arm", str(arm),
+            "--watchdog-ms", str(EMULATED_WATCHDOG_MS)]
+
+
 def check_prerequisites() -> None:
     for exe in (BRACE, BRACED):
         if not exe.exists():
@@ -187,8 +193,7 @@ def demo(out: Path, mode: str) -> int:
             lcmlog.unlink()
         logger = shutil.which("lcm-logger", path=str(Path(sys.executable).parent)) or "lcm-logger"
         start(stack, [logger, f"--lcm-url={url}", "--quiet", str(lcmlog)], "lcm-logger", out)
-        braced = start(stack, [BRACED, "--port", emu.link_path, "--lcm-url", url, "--arm", ARM,
-                               "--watchdog-ms", str(EMULATED_WATCHDOG_MS)], "braced", out)
+        braced = start(stack, braced_command(emu.link_path, url), "braced", out)
         timer.run("braced handshake", wait_for_log, out, "braced", "ready", braced, 30.0)
         timer.run("brace run (pipeline + execution)", run_cli,
                         [BRACE, "run", "--scene", SCENE, "--bg", bg, "--calib", calib, "--arm", ARM,

@@ -18,7 +18,7 @@ import lcm
 from brace import arm_state_t, link_stats_t, plan_status_t, plan_t, segment_t
 
 from .. import demo, lcm_env, paths
-from ..emu import EMULATED_WATCHDOG_MS, Emulator, qemu_available
+from ..emu import Emulator, qemu_available
 
 HEADER = ("end to end", "native controller", "QEMU controller", "target")
 
@@ -95,9 +95,7 @@ def controller_metrics(mode: str, out: Path, trials: int) -> dict[str, float]:
         emu = stack.enter_context(Emulator(mode))
         rec = Recorder(url)
         stack.callback(rec.close)
-        braced = demo.start(stack, [demo.BRACED, "--port", emu.link_path, "--lcm-url", url, "--arm", demo.ARM,
-                                    "--watchdog-ms", str(EMULATED_WATCHDOG_MS)],
-                            f"braced-{mode}", out)
+        braced = demo.start(stack, demo.braced_command(emu.link_path, url), f"braced-{mode}", out)
         demo.wait_for_log(out, f"braced-{mode}", "ready", braced, 30.0)
         pub = lcm.LCM(url)
         latencies = []

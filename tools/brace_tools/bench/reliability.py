@@ -37,7 +37,7 @@ from brace import (arm_state_t, command_t, controller_status_t, joint_config_t, 
                    segment_t)
 from tqdm import tqdm
 
-from .. import paths
+from .. import demo, paths
 from ..ax12sim.control_client import SimControl
 from ..emu import EMULATED_WATCHDOG_MS, Emulator
 from ..link.client import ControllerClient, LinkError, blank, fault_names
@@ -172,7 +172,7 @@ def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults,
 
         try:
             hello_through(c)
-            c.configure(stock_config(watchdog_ms=EMULATED_WATCHDOG_MS, **FAST))
+            c.configure(stock_config(**FAST))  # the emulated controller's watchdog, fast tiny moves
             ready(c)
             c.on_status = watch
             result = c.run_segments(tiny_segments(c, segments), timeout_s=timeout_s or 60.0 + 0.5 * segments,
@@ -257,7 +257,7 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
     from ..lcm_env import ensure_multicast_route, unique_test_url
     ensure_multicast_route()
     url = unique_test_url()
-    braced = paths.HOST_BUILD / "braced"
+    braced = demo.BRACED
     run = BracedRun(segments)
     if not braced.exists():
         run.outcome = f"not run: {braced} is missing (make host)"
@@ -297,9 +297,8 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
             LinkProxy(emu.link_path, faults, seed=seed) as proxy:
         log = Path(tmp) / "braced.log"
         with log.open("w") as fh:
-            proc = subprocess.Popen([str(braced), "--port", proxy.path, "--lcm-url", url, "--arm",
-                                     str(_arm_file(Path(tmp))), "--watchdog-ms", str(EMULATED_WATCHDOG_MS),
-                                     "--connect-timeout", "60", "--ledger", "none"],
+            proc = subprocess.Popen(demo.braced_command(proxy.path, url, _arm_file(Path(tmp))) +
+                                    ["--connect-timeout", "60", "--ledger", "none"],
                                     stdout=fh, stderr=subprocess.STDOUT)
         try:
             start = time.monotonic()
