@@ -1,8 +1,10 @@
 """Fixtures that start the real processes (AX-12 simulator + emulated controller, native or the
 STM32 ELF under QEMU) and always stop them."""
+
 from __future__ import annotations
 
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 import pytest
 

@@ -5,6 +5,7 @@ Each suite writes JUnit XML (cmocka via CMOCKA_XML_FILE, ctest --output-junit, p
 the counts below are read from those files, so what is printed is what ran.
 Exit status: 0 when every suite passed, 1 otherwise.
 """
+
 from __future__ import annotations
 
 import glob
@@ -26,26 +27,41 @@ class Suite:
     name: str
     command: list[str]
     xml_glob: str
-    env: dict[str, str] | None = None     # extra environment of the suite's command
+    env: dict[str, str] | None = None  # extra environment of the suite's command
 
 
 def suites() -> list[Suite]:
     fw_results = ROOT / "firmware" / "build" / "host" / "results"
     return [
         Suite("firmware (cmocka)", ["make", "-s", "-C", "firmware", "test"], str(fw_results / "*.xml")),
-        Suite("host (ctest)", ["ctest", "--test-dir", "host/build", "--output-on-failure",
-                               "--output-junit", str(RESULTS / "ctest.xml")], str(RESULTS / "ctest.xml")),
-        Suite("tools (pytest)", [PY, "-m", "pytest", "-q", "tools/tests",
-                                 f"--junitxml={RESULTS / 'tools.xml'}"], str(RESULTS / "tools.xml")),
-        Suite("integration (pytest)", [PY, "-m", "pytest", "-q", "tests",
-                                       f"--junitxml={RESULTS / 'integration.xml'}"],
-              str(RESULTS / "integration.xml")),
+        Suite(
+            "host (ctest)",
+            [
+                "ctest",
+                "--test-dir",
+                "host/build",
+                "--output-on-failure",
+                "--output-junit",
+                str(RESULTS / "ctest.xml"),
+            ],
+            str(RESULTS / "ctest.xml"),
+        ),
+        Suite(
+            "tools (pytest)",
+            [PY, "-m", "pytest", "-q", "tools/tests", f"--junitxml={RESULTS / 'tools.xml'}"],
+            str(RESULTS / "tools.xml"),
+        ),
+        Suite(
+            "integration (pytest)",
+            [PY, "-m", "pytest", "-q", "tests", f"--junitxml={RESULTS / 'integration.xml'}"],
+            str(RESULTS / "integration.xml"),
+        ),
         *sanitized_and_fuzz_suites(),
     ]
 
 
 SANITIZERS = "address,undefined"
-HOST_FUZZ_SMOKE_SECONDS = 5   # per host fuzz target in make test (12 targets; make fuzz runs 60 s)
+HOST_FUZZ_SMOKE_SECONDS = 5  # per host fuzz target in make test (12 targets; make fuzz runs 60 s)
 # Sanitizer reports are failures: UBSan stops at the first finding, ASan reports leaks too.
 SAN_ENV = {"UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1", "ASAN_OPTIONS": "detect_leaks=1"}
 
@@ -58,31 +74,49 @@ def sanitized_and_fuzz_suites() -> list[Suite]:
     lcm_include = os.environ.get("LCM_INCLUDE", str(site / "include"))
     lcm_cmake = os.environ.get("LCM_CMAKE_DIR", str(site / "lib" / "lcm" / "cmake"))
     host_asan = ROOT / "host" / "build-asan"
-    host_cmd = (f"set -e; cmake -S host -B {host_asan} -G Ninja -DCMAKE_BUILD_TYPE=Debug "
-                f"-DBRACE_SANITIZE={SANITIZERS} -Dlcm_DIR={lcm_cmake} -DPROTOCOL_GEN={gen} "
-                f"-DLCM_INCLUDE={lcm_include} >/dev/null; "
-                # only the test executables: the CLI tests run the normal build's brace binary
-                f"targets=$(ninja -C {host_asan} -t targets all | sed -n 's/^\\(test_[A-Za-z0-9_]*\\): .*/\\1/p' | sort -u); "
-                f"nice -n 10 ninja -C {host_asan} -j2 $targets; "
-                # The viewer test's LCM subscription callback (lcm-cpp's header dispatch into the wheel's
-                # liblcm, built without sanitizers) fails UBSan's vptr check and then reads garbage under
-                # ASan; it passes in the normal host suite. Excluded here until that is understood.
-                f"ctest --test-dir {host_asan} -E viewer_publishes_given_clicks --output-on-failure "
-                f"--output-junit {RESULTS / 'ctest-asan.xml'}")
+    host_cmd = (
+        f"set -e; cmake -S host -B {host_asan} -G Ninja -DCMAKE_BUILD_TYPE=Debug "
+        f"-DBRACE_SANITIZE={SANITIZERS} -Dlcm_DIR={lcm_cmake} -DPROTOCOL_GEN={gen} "
+        f"-DLCM_INCLUDE={lcm_include} >/dev/null; "
+        # only the test executables: the CLI tests run the normal build's brace binary
+        f"targets=$(ninja -C {host_asan} -t targets all | sed -n 's/^\\(test_[A-Za-z0-9_]*\\): .*/\\1/p' | sort -u); "
+        f"nice -n 10 ninja -C {host_asan} -j2 $targets; "
+        # The viewer test's LCM subscription callback (lcm-cpp's header dispatch into the wheel's
+        # liblcm, built without sanitizers) fails UBSan's vptr check and then reads garbage under
+        # ASan; it passes in the normal host suite. Excluded here until that is understood.
+        f"ctest --test-dir {host_asan} -E viewer_publishes_given_clicks --output-on-failure "
+        f"--output-junit {RESULTS / 'ctest-asan.xml'}"
+    )
     return [
-        Suite("firmware ASan+UBSan (cmocka)",
-              ["make", "-s", "-j2", "-C", "firmware", "test", "HB=build/host-asan",
-               f"SANITIZE=-fsanitize={SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer"],
-              str(ROOT / "firmware" / "build" / "host-asan" / "results" / "*.xml"), SAN_ENV),
+        Suite(
+            "firmware ASan+UBSan (cmocka)",
+            [
+                "make",
+                "-s",
+                "-j2",
+                "-C",
+                "firmware",
+                "test",
+                "HB=build/host-asan",
+                f"SANITIZE=-fsanitize={SANITIZERS} -fno-sanitize-recover=all -fno-omit-frame-pointer",
+            ],
+            str(ROOT / "firmware" / "build" / "host-asan" / "results" / "*.xml"),
+            SAN_ENV,
+        ),
         Suite("host ASan+UBSan (ctest)", ["bash", "-c", host_cmd], str(RESULTS / "ctest-asan.xml"), SAN_ENV),
         # Firmware: 5 targets x 10 s; host file parsers: 12 targets x HOST_FUZZ_SMOKE_SECONDS (build
         # of host/build-fuzz ~2 min from clean). Both run even if one crashes; fuzz.xml + fuzz-host.xml.
-        Suite("fuzz smoke (libFuzzer)",
-              ["bash", "-c",
-               f"rc=0; make -s -j2 -C firmware fuzz FUZZ_SECONDS=10 FUZZ_JUNIT={RESULTS / 'fuzz.xml'} || rc=1; "
-               f"make -s fuzz-host FUZZ_SECONDS={HOST_FUZZ_SMOKE_SECONDS} "
-               f"HOST_FUZZ_JUNIT={RESULTS / 'fuzz-host.xml'} || rc=1; exit $rc"],
-              str(RESULTS / "fuzz*.xml")),
+        Suite(
+            "fuzz smoke (libFuzzer)",
+            [
+                "bash",
+                "-c",
+                f"rc=0; make -s -j2 -C firmware fuzz FUZZ_SECONDS=10 FUZZ_JUNIT={RESULTS / 'fuzz.xml'} || rc=1; "
+                f"make -s fuzz-host FUZZ_SECONDS={HOST_FUZZ_SMOKE_SECONDS} "
+                f"HOST_FUZZ_JUNIT={RESULTS / 'fuzz-host.xml'} || rc=1; exit $rc",
+            ],
+            str(RESULTS / "fuzz*.xml"),
+        ),
     ]
 
 
@@ -123,8 +157,10 @@ def main() -> int:
             failed = 1  # the suite itself broke (build error, crash, collection error)
         total_pass += passed
         total_fail += failed
-        lines.append(f"{suite.name:30s} {passed:4d} passed, {failed:3d} failed, {skipped:3d} skipped"
-                     f"  ({elapsed:.1f} s){'' if rc == 0 else '  exit ' + str(rc)}")
+        lines.append(
+            f"{suite.name:30s} {passed:4d} passed, {failed:3d} failed, {skipped:3d} skipped"
+            f"  ({elapsed:.1f} s){'' if rc == 0 else '  exit ' + str(rc)}"
+        )
     print()
     for line in lines:
         print(line)

@@ -1,5 +1,6 @@
 """braced end to end: the real daemon, the emulated controller (native firmware + AX-12 simulator)
 and LCM on loopback, each test on its own LCM port (issue 8, braced part)."""
+
 from __future__ import annotations
 
 import json
@@ -11,25 +12,37 @@ import tempfile
 import threading
 import time
 from collections import defaultdict
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import lcm
 import pytest
+from conftest import start_emulator
 
-from brace import (arm_state_t, command_t, controller_status_t, fault_t, link_stats_t, plan_status_t, plan_t,
-                   segment_t)
+from brace import (
+    arm_state_t,
+    command_t,
+    controller_status_t,
+    fault_t,
+    link_stats_t,
+    plan_status_t,
+    plan_t,
+    segment_t,
+)
 from brace_tools import paths
 from brace_tools.emu import EMULATED_WATCHDOG_MS, Emulator
 from brace_tools.lcm_env import ensure_multicast_route, unique_test_url
 
-from conftest import start_emulator
-
 BRACED = paths.HOST_BUILD / "braced"
 PS = plan_status_t
 TOLERANCE = 2 * 0.00511326929  # two AX-12 position units, rad
-CHANNELS = {"BRACE_PLAN_STATUS": plan_status_t, "BRACE_ARM_STATE": arm_state_t, "BRACE_FAULT": fault_t,
-            "BRACE_LINK_STATS": link_stats_t}
+CHANNELS = {
+    "BRACE_PLAN_STATUS": plan_status_t,
+    "BRACE_ARM_STATE": arm_state_t,
+    "BRACE_FAULT": fault_t,
+    "BRACE_LINK_STATS": link_stats_t,
+}
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -79,21 +92,25 @@ class Bus:
                 if predicate(m):
                     return m
             time.sleep(0.02)
-        raise AssertionError(f"no matching {channel} within {timeout} s; last: {self.get(channel, since)[-3:]}")
+        raise AssertionError(
+            f"no matching {channel} within {timeout} s; last: {self.get(channel, since)[-3:]}"
+        )
 
     def statuses(self, plan_id: int) -> list[plan_status_t]:
         return [m for m in self.get("BRACE_PLAN_STATUS") if m.plan_id == plan_id]
 
     def final(self, plan_id: int, timeout: float) -> plan_status_t:
-        return self.wait("BRACE_PLAN_STATUS", lambda m: m.plan_id == plan_id and m.state in (PS.DONE, PS.FAILED),
-                         timeout)
+        return self.wait(
+            "BRACE_PLAN_STATUS", lambda m: m.plan_id == plan_id and m.state in (PS.DONE, PS.FAILED), timeout
+        )
 
 
 class Daemon:
     def __init__(self, port: str, url: str, *args: str) -> None:
         self.log = tempfile.NamedTemporaryFile(prefix="braced-", suffix=".log", delete=False)
-        self.proc = subprocess.Popen([str(BRACED), "--port", port, "--lcm-url", url, *args],
-                                     stdout=self.log, stderr=subprocess.STDOUT)
+        self.proc = subprocess.Popen(
+            [str(BRACED), "--port", port, "--lcm-url", url, *args], stdout=self.log, stderr=subprocess.STDOUT
+        )
 
     def output(self) -> str:
         return Path(self.log.name).read_text(errors="replace")
@@ -143,9 +160,12 @@ def link(emu: Emulator, tmp_path: Path) -> Path:
 
 
 def wait_ready(bus: Bus, timeout: float = 10.0, since: float = 0.0) -> arm_state_t:
-    return bus.wait("BRACE_ARM_STATE", lambda m: m.link_up and m.controller_state == controller_status_t.STATE_IDLE
-                    and m.faults == 0,
-                    timeout, since)
+    return bus.wait(
+        "BRACE_ARM_STATE",
+        lambda m: m.link_up and m.controller_state == controller_status_t.STATE_IDLE and m.faults == 0,
+        timeout,
+        since,
+    )
 
 
 @pytest.fixture
@@ -184,8 +204,14 @@ def make_plan(plan_id: int, targets: list[list[float]], min_duration: float = 0.
     return p
 
 
-ZIGZAG = [[0.3, -0.2, 0.2, 0.1, 0.0], [-0.2, 0.3, -0.1, 0.2, 0.1], [0.1, 0.1, 0.1, -0.1, 0.2],
-          [0.25, -0.15, 0.05, 0.15, -0.05], [0.0, 0.2, -0.2, 0.0, 0.1], [0.2, 0.0, 0.1, 0.1, 0.0]]
+ZIGZAG = [
+    [0.3, -0.2, 0.2, 0.1, 0.0],
+    [-0.2, 0.3, -0.1, 0.2, 0.1],
+    [0.1, 0.1, 0.1, -0.1, 0.2],
+    [0.25, -0.15, 0.05, 0.15, -0.05],
+    [0.0, 0.2, -0.2, 0.0, 0.1],
+    [0.2, 0.0, 0.1, 0.1, 0.0],
+]
 LONG = [[1.5, -1.5, 1.2, -1.2, 0.8]]
 
 
@@ -194,6 +220,7 @@ def at(state: arm_state_t, target: list[float], tol: float = TOLERANCE) -> bool:
 
 
 # ---- tests ------------------------------------------------------------------------------------------
+
 
 def test_plan_executes_accepted_executing_done_with_joints_at_goal(daemon: Daemon, bus: Bus) -> None:
     plan = make_plan(1001, ZIGZAG)
@@ -259,8 +286,14 @@ def test_stop_mid_plan_halts_the_arm_and_reports_failed(daemon: Daemon, bus: Bus
     bus.publish("BRACE_COMMAND", cmd)
     failed = bus.final(3003, 5)
     assert failed.state == PS.FAILED and "stopped by BRACE_COMMAND STOP" in failed.reason
-    rest = bus.wait("BRACE_ARM_STATE", lambda m: m.controller_state == controller_status_t.STATE_IDLE
-                    and all(abs(v) < 0.05 for v in m.velocity), 5, t_stop)
+    rest = bus.wait(
+        "BRACE_ARM_STATE",
+        lambda m: (
+            m.controller_state == controller_status_t.STATE_IDLE and all(abs(v) < 0.05 for v in m.velocity)
+        ),
+        5,
+        t_stop,
+    )
     stopping_time = time.monotonic() - t_stop
     assert stopping_time < 2.0  # a controlled stop within the joints' limits, not the rest of the move
     assert abs(rest.position[0] - LONG[0][0]) > 0.3  # it stopped short of the goal
@@ -282,15 +315,24 @@ def test_daemon_restart_mid_plan_resumes_nothing(link: Path, url: str, bus: Bus,
     second = Daemon(str(link), url, "--ledger", ledger)
     try:
         bus.wait("BRACE_ARM_STATE", lambda m: m.link_up, 10, t0)
-        notice = bus.wait("BRACE_FAULT", lambda m: "not resumed" in m.message or "watchdog" in m.message, 5, t0)
+        notice = bus.wait(
+            "BRACE_FAULT", lambda m: "not resumed" in m.message or "watchdog" in m.message, 5, t0
+        )
         assert notice.message
-        rest = bus.wait("BRACE_ARM_STATE", lambda m: m.link_up and all(abs(v) < 0.05 for v in m.velocity)
-                        and m.controller_state in (controller_status_t.STATE_IDLE, controller_status_t.STATE_FAULT),
-                        10, t0)
+        rest = bus.wait(
+            "BRACE_ARM_STATE",
+            lambda m: (
+                m.link_up
+                and all(abs(v) < 0.05 for v in m.velocity)
+                and m.controller_state in (controller_status_t.STATE_IDLE, controller_status_t.STATE_FAULT)
+            ),
+            10,
+            t0,
+        )
         time.sleep(1.0)
         later = bus.get("BRACE_ARM_STATE")[-1]
-        assert at(later, rest.position, 0.02)                 # not moving again
-        assert abs(later.position[0] - LONG[0][0]) > 0.3      # the plan was not finished
+        assert at(later, rest.position, 0.02)  # not moving again
+        assert abs(later.position[0] - LONG[0][0]) > 0.3  # the plan was not finished
         assert later.controller_state != controller_status_t.STATE_RUNNING
         # nothing about plan 4004 comes from the new daemon, and it works: clear, run a new plan
         assert not [m for m in bus.get("BRACE_PLAN_STATUS", t0) if m.plan_id == 4004]
@@ -310,7 +352,9 @@ def test_daemon_restart_mid_plan_resumes_nothing(link: Path, url: str, bus: Bus,
         assert second.stop() == 0, second.output()
 
 
-def test_controller_restart_mid_plan_fails_the_plan_and_reconnects(url: str, bus: Bus, tmp_path: Path) -> None:
+def test_controller_restart_mid_plan_fails_the_plan_and_reconnects(
+    url: str, bus: Bus, tmp_path: Path
+) -> None:
     link = tmp_path / "brace-controller"
     emu = start_emulator("native")
     os.symlink(emu.link_path, link)
@@ -320,7 +364,7 @@ def test_controller_restart_mid_plan_fails_the_plan_and_reconnects(url: str, bus
         wait_ready(bus)
         bus.publish("BRACE_PLAN", make_plan(5005, LONG, min_duration=4.0))
         bus.wait("BRACE_ARM_STATE", moving, 10)
-        os.unlink(link)   # the device disappears (udev removes the name), then the controller dies
+        os.unlink(link)  # the device disappears (udev removes the name), then the controller dies
         emu.stop()
         failed = bus.final(5005, 5)
         assert failed.state == PS.FAILED and "interrupted" in failed.reason, failed.reason
@@ -359,16 +403,24 @@ def test_firmware_protocol_mismatch_is_refused_naming_both_versions(url: str) ->
     assert "this host speaks 2 with schema" in out and "(make flash)" in out
 
 
-def test_junk_on_brace_plan_is_rejected_and_counted_while_the_daemon_keeps_working(daemon: Daemon,
-                                                                                 bus: Bus) -> None:
+def test_junk_on_brace_plan_is_rejected_and_counted_while_the_daemon_keeps_working(
+    daemon: Daemon, bus: Bus
+) -> None:
     good = make_plan(6006, ZIGZAG[:2])
     raw = good.encode()
     absurd = bytearray(raw)
     # num_segments of a 5-joint plan sits after fingerprint, utime, plan_id, name, num_joints, 5 names
     off = 8 + 8 + 8 + 4 + len(good.name) + 1 + 4 + 5 * (4 + 3)
-    assert int.from_bytes(absurd[off:off + 4], "big") == 2
-    absurd[off:off + 4] = (0x7FFFFFF0).to_bytes(4, "big")
-    junk = [b"", b"\x00" * 3, os.urandom(200), raw[:40], bytes(absurd), b"\xff" * 60_000]  # fragmented; bigger may exceed the kernel UDP buffer
+    assert int.from_bytes(absurd[off : off + 4], "big") == 2
+    absurd[off : off + 4] = (0x7FFFFFF0).to_bytes(4, "big")
+    junk = [
+        b"",
+        b"\x00" * 3,
+        os.urandom(200),
+        raw[:40],
+        bytes(absurd),
+        b"\xff" * 60_000,
+    ]  # fragmented; bigger may exceed the kernel UDP buffer
     for j in junk:
         bus.publish("BRACE_PLAN", j)
     t0 = time.monotonic()
@@ -384,8 +436,9 @@ def test_junk_on_brace_plan_is_rejected_and_counted_while_the_daemon_keeps_worki
     assert len(bus.get("BRACE_ARM_STATE", t0)) > 50
 
 
-def test_flood_of_junk_and_other_version_plans_is_counted_and_the_daemon_stays_responsive(daemon: Daemon,
-                                                                                          bus: Bus) -> None:
+def test_flood_of_junk_and_other_version_plans_is_counted_and_the_daemon_stays_responsive(
+    daemon: Daemon, bus: Bus
+) -> None:
     """2,000 messages on BRACE_PLAN in about a second: plans of another schema version (fingerprint
     changed, plan id 6106 inside), random bytes, 20 kB blobs. Each one received is refused and counted, none is answered or executed, BRACE_ARM_STATE keeps its rate throughout, and a
     good plan runs afterwards."""
@@ -408,25 +461,35 @@ def test_flood_of_junk_and_other_version_plans_is_counted_and_the_daemon_stays_r
     # flood before the daemon sees them (measured 1,896..1,905 of 2,000)
     assert 0.9 * sent <= counted <= sent, (counted, sent)
     assert stats.connected
-    assert not bus.statuses(6106)                            # the other version's plan id is never answered
+    assert not bus.statuses(6106)  # the other version's plan id is never answered
     states = bus.get("BRACE_ARM_STATE", t0)
-    assert len(states) >= 0.5 * 100 * (time.monotonic() - t0)  # --state-hz 100: at least half of it, flood included
+    assert len(states) >= 0.5 * 100 * (
+        time.monotonic() - t0
+    )  # --state-hz 100: at least half of it, flood included
     bus.publish("BRACE_PLAN", good)
     assert bus.final(6106, 30).state == PS.DONE
 
 
-ARM_YAML = """version: 1
+ARM_YAML = (
+    """version: 1
 name: five AX-12
 joints:
-""" + "".join(f"""  - {{name: {n}, id: {i + 1}, center: 512, direction: 1, min: -2.0, max: 2.0,
-     vmax: 3.0, amax: 15.0, jmax: 150.0}}
-""" for i, n in enumerate(["base", "shoulder", "elbow", "wrist", "gripper"])) + """gripper: {joint: gripper, closed_at: -0.6666666666666666, opening_per_rad: 0.03}
 """
+    + "".join(
+        f"""  - {{name: {n}, id: {i + 1}, center: 512, direction: 1, min: -2.0, max: 2.0,
+     vmax: 3.0, amax: 15.0, jmax: 150.0}}
+"""
+        for i, n in enumerate(["base", "shoulder", "elbow", "wrist", "gripper"])
+    )
+    + """gripper: {joint: gripper, closed_at: -0.6666666666666666, opening_per_rad: 0.03}
+"""
+)
 
 
 @pytest.mark.parametrize("watchdog_ms, trips", [(300, True), (1500, False)])
-def test_watchdog_ms_replaces_the_arm_files_value(link: Path, url: str, bus: Bus, tmp_path: Path,
-                                                  watchdog_ms: int, trips: bool) -> None:
+def test_watchdog_ms_replaces_the_arm_files_value(
+    link: Path, url: str, bus: Bus, tmp_path: Path, watchdog_ms: int, trips: bool
+) -> None:
     """braced --watchdog-ms reaches the controller: braced frozen (SIGSTOP, a host that stalls) for
     0.7 s trips a 300 ms watchdog, named with its value, and not a 1.5 s one."""
     arm = tmp_path / "arm.yaml"
@@ -450,8 +513,9 @@ def test_watchdog_ms_replaces_the_arm_files_value(link: Path, url: str, bus: Bus
         assert d.stop() == 0, d.output()
 
 
-def test_arm_file_is_uploaded_and_brace_send_plan_runs_a_plan_to_the_end(link: Path, url: str, bus: Bus,
-                                                                         tmp_path: Path) -> None:
+def test_arm_file_is_uploaded_and_brace_send_plan_runs_a_plan_to_the_end(
+    link: Path, url: str, bus: Bus, tmp_path: Path
+) -> None:
     arm = tmp_path / "arm.yaml"
     arm.write_text(ARM_YAML)
     d = Daemon(str(link), url, "--arm", str(arm), "--watchdog-ms", str(EMULATED_WATCHDOG_MS))
@@ -459,9 +523,14 @@ def test_arm_file_is_uploaded_and_brace_send_plan_runs_a_plan_to_the_end(link: P
         ready = wait_ready(bus)
         assert ready.joint_names == ["base", "shoulder", "elbow", "wrist", "gripper"]
         target = [0.2, -0.1, 0.3, 0.0, 0.5]
-        plan = {"version": 1, "plan_id": 7007, "name": "cli", "joint_names": ready.joint_names,
-                "segments": [{"position": [0.1] * 5, "min_duration": 0.2}, {"position": target}],
-                "steps": [{"name": "move", "first_segment": 0}]}
+        plan = {
+            "version": 1,
+            "plan_id": 7007,
+            "name": "cli",
+            "joint_names": ready.joint_names,
+            "segments": [{"position": [0.1] * 5, "min_duration": 0.2}, {"position": target}],
+            "steps": [{"name": "move", "first_segment": 0}],
+        }
         (tmp_path / "plan.json").write_text(json.dumps(plan))
         send = [str(Path(sys.executable).parent / "brace-send-plan"), "--lcm-url", url]
         res = subprocess.run([*send, str(tmp_path / "plan.json")], capture_output=True, text=True, timeout=60)

@@ -1,18 +1,18 @@
 """The emulated controller (native and the real ELF under QEMU) against the AX-12 simulator:
 handshake, bus scan, trajectories, stop/estop, watchdog, servo faults and recovery (issue 4)."""
+
 from __future__ import annotations
 
 import math
 import time
 
 import pytest
+from conftest import SimControl, start_emulator
 
 from brace import command_t, controller_status_t, hello_t
 from brace_tools.emu import EMULATED_WATCHDOG_MS
-from brace_tools.link.client import (POSITION_UNIT_RAD, ControllerClient, RequestRefused, blank)
+from brace_tools.link.client import POSITION_UNIT_RAD, ControllerClient, RequestRefused
 from brace_tools.link.session import HandshakeError
-
-from conftest import SimControl, start_emulator
 
 S = controller_status_t
 TWO_UNITS = 2 * POSITION_UNIT_RAD
@@ -26,7 +26,7 @@ def keep_alive(client: ControllerClient, seconds: float) -> None:
 
 
 def positions(st: controller_status_t) -> list[float]:
-    return list(st.position[:st.num_joints])
+    return list(st.position[: st.num_joints])
 
 
 def test_handshake_reports_protocol_and_every_simulated_servo(client: ControllerClient) -> None:
@@ -146,8 +146,9 @@ def test_watchdog_stops_motion_when_host_goes_silent(client: ControllerClient) -
     assert client.wait_fault(S.FAULT_WATCHDOG).detail == EMULATED_WATCHDOG_MS  # the boot configuration's
 
 
-def test_overload_on_one_joint_stops_motion_and_names_the_servo(client: ControllerClient,
-                                                                  sim: SimControl) -> None:
+def test_overload_on_one_joint_stops_motion_and_names_the_servo(
+    client: ControllerClient, sim: SimControl
+) -> None:
     client.command(command_t.TORQUE_ON)
     sim(cmd="fault", id=3, kind="block")
     client.queue_segment(client.segment([0.5, 0.5, 1.5, 0.5, 0.5], min_duration=3.0))
@@ -170,8 +171,9 @@ def test_overload_on_one_joint_stops_motion_and_names_the_servo(client: Controll
     assert result.ok, result.reason
 
 
-def test_disconnected_servo_is_reported_and_recovers_after_clear(client: ControllerClient,
-                                                                   sim: SimControl) -> None:
+def test_disconnected_servo_is_reported_and_recovers_after_clear(
+    client: ControllerClient, sim: SimControl
+) -> None:
     sim(cmd="fault", id=4, kind="disconnect")
     st = client.wait_status(5.0, lambda s: (s.faults & S.FAULT_SERVO_MISSING) != 0)
     assert st.fault_joint == 3
@@ -198,7 +200,9 @@ def test_controller_announcing_another_protocol_is_refused_naming_both_versions(
     emu = start_emulator("native", fw_args=["--announce-protocol", "7"])
     try:
         with ControllerClient.open(emu.link_path) as c:
-            with pytest.raises(HandshakeError, match=r"controller speaks link protocol 7 .* this host speaks 2"):
+            with pytest.raises(
+                HandshakeError, match=r"controller speaks link protocol 7 .* this host speaks 2"
+            ):
                 c.hello()
     finally:
         emu.stop()

@@ -1,9 +1,11 @@
 """The `make demo` path end to end (issue 8): background model, calibration, emulated controller,
 braced, lcm-logger, brace run --execute on the bundled demo scene; the arm carries out the whole
 plan and every output is written."""
+
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
 import lcm
@@ -46,10 +48,12 @@ def test_demo_assembles_pen_and_cap_on_the_emulated_arm(mode: str, tmp_path: Pat
     assert last is not None and all(abs(last.position[j] - final[j]) < 0.03 for j in range(last.num_joints))
 
 
-def _brace(*args: str) -> "subprocess.CompletedProcess[str]":
-    import subprocess
+def _brace(*args: str) -> subprocess.CompletedProcess[str]:
     from brace_tools import paths
-    return subprocess.run([str(paths.HOST_BUILD / "brace"), *args], capture_output=True, text=True, timeout=60)
+
+    return subprocess.run(
+        [str(paths.HOST_BUILD / "brace"), *args], capture_output=True, text=True, timeout=60
+    )
 
 
 def test_brace_run_refuses_bad_arguments_with_usage_errors(tmp_path: Path) -> None:
@@ -61,7 +65,16 @@ def test_brace_run_refuses_bad_arguments_with_usage_errors(tmp_path: Path) -> No
 
 def test_brace_run_with_a_missing_model_fails_cleanly_and_writes_nothing(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    r = _brace("run", "--scene", "data/scenes/demo", "--bg", str(tmp_path / "none.yml"), "--calib",
-               str(tmp_path / "none.yml"), "--out", str(out))
+    r = _brace(
+        "run",
+        "--scene",
+        "data/scenes/demo",
+        "--bg",
+        str(tmp_path / "none.yml"),
+        "--calib",
+        str(tmp_path / "none.yml"),
+        "--out",
+        str(out),
+    )
     assert r.returncode == 1 and r.stderr.startswith("brace: error:")
     assert not out.exists()

@@ -1,5 +1,6 @@
 """Every link message type through encode -> frame -> unframe -> decode, in both directions, between
 the C codec (firmware/build/host/brace-link-codec) and the Python codec (brace_tools.link)."""
+
 from __future__ import annotations
 
 import json
@@ -12,8 +13,20 @@ from typing import Any
 import pytest
 
 from brace_tools import paths
-from brace_tools.link import (FLAG_DATA, FLAG_DATAGRAM, FLAG_RESET, TYPES, Frame, FrameDecoder, LinkType,
-                              decode_frame, decode_message, encode_frame, encode_message, new_message)
+from brace_tools.link import (
+    FLAG_DATA,
+    FLAG_DATAGRAM,
+    FLAG_RESET,
+    TYPES,
+    Frame,
+    FrameDecoder,
+    LinkType,
+    decode_frame,
+    decode_message,
+    encode_frame,
+    encode_message,
+    new_message,
+)
 
 CODEC = paths.FIRMWARE_HOST_BUILD / "brace-link-codec"
 VECTORS = json.loads((paths.VECTORS / "frames.json").read_text())
@@ -32,6 +45,7 @@ def run(codec: Path, *args: str, data: bytes = b"") -> subprocess.CompletedProce
 
 
 # ---- the sample pattern of brace-link-codec (documented in protocol/vectors/README.md) ----------
+
 
 def _store(typename: str, v: int) -> Any:
     if typename == "int8_t":
@@ -89,6 +103,7 @@ def random_message(lt: LinkType, rnd: random.Random) -> Any:
     msg = new_message(lt.cls)
     bits = {"int8_t": 8, "int16_t": 16, "int32_t": 32, "int64_t": 64}
     for name, typename, dims in zip(lt.cls.__slots__, lt.cls.__typenames__, lt.cls.__dimensions__):
+
         def one() -> Any:
             if typename == "byte":
                 return rnd.randrange(256)
@@ -96,6 +111,7 @@ def random_message(lt: LinkType, rnd: random.Random) -> Any:
                 return struct.unpack(">f", struct.pack(">f", rnd.uniform(-1e6, 1e6)))[0]
             b = bits[typename]
             return rnd.randrange(-(1 << (b - 1)), 1 << (b - 1))
+
         if not dims:
             setattr(msg, name, one())
         elif typename == "byte":
@@ -106,6 +122,7 @@ def random_message(lt: LinkType, rnd: random.Random) -> Any:
 
 
 # ---- C -> Python ---------------------------------------------------------------------------------
+
 
 def test_c_sample_frames_decode_in_python_to_the_documented_pattern(codec: Path) -> None:
     out = run(codec, "sample")
@@ -121,21 +138,26 @@ def test_c_sample_frames_decode_in_python_to_the_documented_pattern(codec: Path)
 
 
 def test_c_sample_matches_python_encoding_byte_for_byte(codec: Path) -> None:
-    want = b"".join(encode_frame(Frame(*sample_header(lt), encode_message(sample_message(lt)))) for lt in TYPES)
+    want = b"".join(
+        encode_frame(Frame(*sample_header(lt), encode_message(sample_message(lt)))) for lt in TYPES
+    )
     assert run(codec, "sample").stdout == want
 
 
 # ---- Python -> C ---------------------------------------------------------------------------------
 
+
 def test_python_encoded_pattern_passes_the_c_field_check(codec: Path) -> None:
-    wire = b"\x00".join(encode_frame(Frame(*sample_header(lt), encode_message(sample_message(lt)))) for lt in TYPES)
+    wire = b"\x00".join(
+        encode_frame(Frame(*sample_header(lt), encode_message(sample_message(lt)))) for lt in TYPES
+    )
     out = run(codec, "check", data=wire)
     assert out.returncode == 0, out.stdout + out.stderr
     assert out.stdout.decode().split("\n")[:-1] == [f"ok {lt.name}" for lt in TYPES]
 
 
 def test_c_check_notices_a_single_changed_field(codec: Path) -> None:
-    lt = TYPES[2]   # segment_t
+    lt = TYPES[2]  # segment_t
     msg = sample_message(lt)
     msg.position = list(msg.position)
     msg.position[3] += 0.25
@@ -145,17 +167,22 @@ def test_c_check_notices_a_single_changed_field(codec: Path) -> None:
 
 # ---- both directions, any values -------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("lt", TYPES, ids=[t.name for t in TYPES])
-def test_random_messages_survive_python_to_c_to_python_with_every_field_equal(codec: Path, lt: LinkType) -> None:
+def test_random_messages_survive_python_to_c_to_python_with_every_field_equal(
+    codec: Path, lt: LinkType
+) -> None:
     rnd = random.Random(1000 + lt.index)
     msgs = [random_message(lt, rnd) for _ in range(40)]
     flags = FLAG_DATAGRAM if lt.name == "controller_status_t" else FLAG_DATA
-    sent = [Frame(0 if flags == FLAG_DATAGRAM else i, (7 * i) & 0xFF, flags, encode_message(m))
-            for i, m in enumerate(msgs)]
+    sent = [
+        Frame(0 if flags == FLAG_DATAGRAM else i, (7 * i) & 0xFF, flags, encode_message(m))
+        for i, m in enumerate(msgs)
+    ]
     wire = b"".join(encode_frame(f) for f in sent)
     out = run(codec, "--stats", "echo", data=wire)
     assert out.returncode == 0, out.stderr
-    assert out.stdout == wire                      # C re-encoded every message byte for byte
+    assert out.stdout == wire  # C re-encoded every message byte for byte
     back = FrameDecoder().feed(out.stdout)
     assert [(f.seq, f.ack, f.flags) for f in back] == [(f.seq, f.ack, f.flags) for f in sent]
     for f, m in zip(back, msgs):
@@ -185,6 +212,6 @@ def test_c_echo_drops_corrupt_frames_and_counts_each_reason(codec: Path) -> None
         # valid one-fragment DATA frame) with the other undecodable messages
         want = {reason, "message_size"} if reason == "decode" else {reason}
         assert stats[reason] == sum(c["reason"] in want for c in cases), reason
-    assert out.stdout == good * len(cases)         # only the pure acks between them came back
+    assert out.stdout == good * len(cases)  # only the pure acks between them came back
     for f in FrameDecoder().feed(out.stdout):
         assert decode_frame(encode_frame(f)[:-1]) == f

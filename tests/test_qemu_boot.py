@@ -6,6 +6,7 @@ The self-test (firmware/board/stm32f405/selftest.c) prints a banner, times 200 c
 link. These tests check what it prints and the byte path both ways, with a bus peer that echoes
 (as a real single-wire half-duplex line does) and one that does not (QEMU models no HDSEL).
 """
+
 from __future__ import annotations
 
 import re
@@ -15,8 +16,8 @@ import subprocess
 import tempfile
 import threading
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Callable, Iterator
 
 import pytest
 
@@ -30,9 +31,12 @@ pytestmark = pytest.mark.skipif(QEMU is None, reason="qemu-system-arm is not ins
 BANNER = re.compile(
     rb"brace-selftest clock=(?P<clock>[a-z-]+) sysclk=(?P<sysclk>\d+) dwt=(?P<dwt>[01]) "
     rb"boot_id=(?P<boot_id>[0-9a-f]{8}) boots=(?P<boots>\d+) faults=(?P<faults>\d+) "
-    rb"last_fault=(?P<exc>\d+)@(?P<pc>[0-9a-f]{8})\r\n")
-TICKS = re.compile(rb"ticks=(?P<ticks>\d+) missed=(?P<missed>\d+) us=(?P<us>\d+) "
-                   rb"cycles=(?P<cycles>\d+)\r\n")
+    rb"last_fault=(?P<exc>\d+)@(?P<pc>[0-9a-f]{8})\r\n"
+)
+TICKS = re.compile(
+    rb"ticks=(?P<ticks>\d+) missed=(?P<missed>\d+) us=(?P<us>\d+) "
+    rb"cycles=(?P<cycles>\d+)\r\n"
+)
 FORWARDING = b"forwarding\r\n"
 
 # AX-12 protocol 1.0 PING of ID 1 and the status reply, from the ROBOTIS e-Manual.
@@ -111,8 +115,7 @@ def connect_unix(path: Path, proc: subprocess.Popen[bytes], timeout: float = 10.
 
 
 class Board:
-    def __init__(self, proc: subprocess.Popen[bytes], link: Drained, bus: Drained,
-                 started: float) -> None:
+    def __init__(self, proc: subprocess.Popen[bytes], link: Drained, bus: Drained, started: float) -> None:
         self.proc, self.link, self.bus, self.started = proc, link, bus, started
 
 
@@ -120,10 +123,24 @@ def qemu_command(elf: Path, link_sock: Path, bus_sock: Path, icount: bool = Fals
     """The command line a launcher uses: first -serial is USART1 (link), second USART2 (bus).
     wait=on on both: QEMU starts the guest only once both peers are connected, so nothing the
     firmware sends early is lost; connect in this order (link, then bus)."""
-    cmd = [str(QEMU), "-M", "netduinoplus2", "-nographic", "-monitor", "none",
-           "-chardev", f"socket,id=link,path={link_sock},server=on,wait=on",
-           "-chardev", f"socket,id=bus,path={bus_sock},server=on,wait=on",
-           "-serial", "chardev:link", "-serial", "chardev:bus", "-kernel", str(elf)]
+    cmd = [
+        str(QEMU),
+        "-M",
+        "netduinoplus2",
+        "-nographic",
+        "-monitor",
+        "none",
+        "-chardev",
+        f"socket,id=link,path={link_sock},server=on,wait=on",
+        "-chardev",
+        f"socket,id=bus,path={bus_sock},server=on,wait=on",
+        "-serial",
+        "chardev:link",
+        "-serial",
+        "chardev:bus",
+        "-kernel",
+        str(elf),
+    ]
     if icount:
         cmd[1:1] = ["-icount", "shift=0"]
     return cmd
@@ -138,9 +155,12 @@ def selftest_elf() -> Path:
 
 def start_board(elf: Path, echo: bool, tmp: Path, icount: bool = False) -> Board:
     link_sock, bus_sock = tmp / "link.sock", tmp / "bus.sock"
-    proc = subprocess.Popen(qemu_command(elf, link_sock, bus_sock, icount),
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        qemu_command(elf, link_sock, bus_sock, icount),
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     link = Drained(connect_unix(link_sock, proc))
     bus = Drained(connect_unix(bus_sock, proc), echo=echo)
     return Board(proc, link, bus, time.monotonic())
@@ -190,7 +210,7 @@ def test_selftest_boots_with_emulated_clock_and_no_fault(booting: Board) -> None
     # QEMU has no RCC: the clock polls time out and the firmware knows it runs on QEMU's 168 MHz.
     assert m["clock"] == b"emulated"
     assert int(m["sysclk"]) == 168_000_000
-    assert m["dwt"] == b"0"                      # QEMU models no DWT: cycles come from SysTick
+    assert m["dwt"] == b"0"  # QEMU models no DWT: cycles come from SysTick
     assert int(m["faults"]) == 0 and int(m["exc"]) == 0
     assert int(m["boots"]) >= 1
     assert m["boot_id"] != b"00000000"
@@ -205,7 +225,7 @@ def test_control_tick_and_micros_follow_wall_clock(booting: Board) -> None:
     assert m is not None
     ticks, missed, us, cycles = (int(m[k]) for k in ("ticks", "missed", "us", "cycles"))
     assert ticks == 200
-    assert missed <= 2                        # a loaded host may delay the guest a little
+    assert missed <= 2  # a loaded host may delay the guest a little
     # 200 ticks at 200 Hz = 1 s by hal_micros, and the same by SysTick counts at 168 MHz.
     assert 995_000 <= us <= 1_010_000, us
     assert abs(cycles / 168 - us) < 2_000, (cycles, us)
@@ -216,8 +236,7 @@ def test_control_tick_and_micros_follow_wall_clock(booting: Board) -> None:
 
 def test_link_bytes_go_out_on_the_bus_and_the_reply_comes_back(board: Board) -> None:
     board.link.take()
-    for request, reply in ((PING_1, PING_1_STATUS), (READ_TEMP, READ_TEMP_STATUS),
-                           (PING_1, PING_1_STATUS)):
+    for request, reply in ((PING_1, PING_1_STATUS), (READ_TEMP, READ_TEMP_STATUS), (PING_1, PING_1_STATUS)):
         board.link.send(request)
         board.bus.wait_for(lambda d, r=request: d == r, timeout=5)
         board.bus.take()
@@ -246,7 +265,7 @@ def test_a_burst_longer_than_one_read_crosses_intact(board: Board) -> None:
     got = board.bus.wait_for(lambda d: len(d) >= len(packet), timeout=5)
     assert got == packet
     time.sleep(0.1)
-    assert board.link.take() == b""          # nothing of the echo leaked back to the host
+    assert board.link.take() == b""  # nothing of the echo leaked back to the host
 
 
 def test_cycle_count_under_icount_is_instruction_time(selftest_elf: Path, tmp_sock_dir: Path) -> None:

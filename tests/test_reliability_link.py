@@ -2,21 +2,22 @@
 byte drops, from the first byte: handshake included), a run of segments, every one executed exactly
 once and in order according to the firmware's own counters (read over the same faulty line); and the
 client bugs such runs found (regression tests)."""
+
 from __future__ import annotations
 
 import threading
 import time
-from typing import Iterator
+from collections.abc import Iterator
 
 import pytest
 
 from brace import command_t, controller_status_t, hello_t, link_ack_t
+from brace_tools.bench.reliability import LinkRun, run_segments_through_proxy
 from brace_tools.emu import Emulator
 from brace_tools.link.client import ControllerClient, blank
 from brace_tools.link.session import Session
 from brace_tools.link.types import fill_fingerprints
 from brace_tools.linkproxy import LinkFaults, LinkProxy
-from brace_tools.bench.reliability import LinkRun, run_segments_through_proxy
 
 S = controller_status_t
 
@@ -38,14 +39,14 @@ def test_keepalive_acks_never_answer_a_later_request_after_seq_wraps(native: Emu
     with ControllerClient.open(native.link_path) as c:
         c.hello()
         time.sleep(0.08)
-        c.pump(0.05)                     # > 50 ms since the last frame: the client sends a keepalive
+        c.pump(0.05)  # > 50 ms since the last frame: the client sends a keepalive
         c.pump(0.05)
-        for _ in range(300):             # more than 256 frames: every seq is reused at least once
+        for _ in range(300):  # more than 256 frames: every seq is reused at least once
             ack = c.command(command_t.STATUS)
             assert ack.ref == command_t.STATUS
             assert ack.request_type == int.from_bytes(command_t._get_packed_fingerprint(), "big", signed=True)
         stale = [e for e in c.link.events if isinstance(e.msg, link_ack_t)]
-        assert stale == []               # no ack is left behind to be matched later
+        assert stale == []  # no ack is left behind to be matched later
 
 
 def test_request_outlives_a_3_s_blackout_shorter_than_the_links_give_up_time(native: Emulator) -> None:
@@ -55,7 +56,7 @@ def test_request_outlives_a_3_s_blackout_shorter_than_the_links_give_up_time(nat
     in the 2,000-segment runs: 'no answer to segment 1980 within 2 s')."""
     with LinkProxy(native.link_path) as proxy, ControllerClient.open(proxy.path) as c:
         c.hello()
-        proxy.set_faults(LinkFaults(drop=1.0))                  # nothing gets through, either way
+        proxy.set_faults(LinkFaults(drop=1.0))  # nothing gets through, either way
         threading.Timer(3.0, lambda: proxy.set_faults(LinkFaults())).start()
         start = time.monotonic()
         ack = c.command(command_t.STATUS)
@@ -80,53 +81,59 @@ def test_resent_controller_hello_is_a_duplicate_not_a_new_session() -> None:
     answer.protocol_version = hello_t.PROTOCOL_VERSION
     ctl.send_hello(answer, 0)
     ack = blank(link_ack_t)
-    ctl.send(ack, 0)                                    # the controller's seq 1
+    ctl.send(ack, 0)  # the controller's seq 1
     wire = ctl.take_tx()
     first = host.receive(wire, 10)
     assert [type(e.msg).__name__ for e in first] == ["hello_t", "link_ack_t"]
     expected = host.rx_expected
-    host.take_tx()                                      # the host's acknowledgement is lost
-    ctl.poll(25_000)                                    # RTO: the controller resends its oldest frame
+    host.take_tx()  # the host's acknowledgement is lost
+    ctl.poll(25_000)  # RTO: the controller resends its oldest frame
     again = host.receive(ctl.take_tx(), 25_010)
-    assert again == []                                  # nothing delivered twice, no new session
+    assert again == []  # nothing delivered twice, no new session
     assert host.rx_expected == expected and host.counters["rx_duplicates"] == 1
 
 
 def check_exactly_once(run: LinkRun) -> None:
     st = run.status
-    assert run.ok, run.reason                  # run_segments raises on any refusal (DUPLICATE included)
+    assert run.ok, run.reason  # run_segments raises on any refusal (DUPLICATE included)
     assert st.faults == 0
     assert st.segments_done == run.segments, "a segment ran twice or not at all"
     assert st.last_done_segment == run.segments, "the last segment to run is not the last one sent"
     assert run.in_order, f"segments completed out of order: {run.order_violations[:5]}"
 
 
-def test_150_segments_through_1pct_frame_corruption_and_drops_run_exactly_once_in_order(native: Emulator) -> None:
+def test_150_segments_through_1pct_frame_corruption_and_drops_run_exactly_once_in_order(
+    native: Emulator,
+) -> None:
     """1% of the frames on both directions lose a byte to corruption, 1% are dropped whole."""
-    run = run_segments_through_proxy(native, segments=150, faults=LinkFaults(corrupt=0.01, drop=0.01, unit="frame"),
-                                     seed=11)
+    run = run_segments_through_proxy(
+        native, segments=150, faults=LinkFaults(corrupt=0.01, drop=0.01, unit="frame"), seed=11
+    )
     check_exactly_once(run)
     p = run.proxy
     assert p["to_controller"]["corrupted"] > 0 and p["to_controller"]["dropped"] > 0
     assert p["to_host"]["corrupted"] > 0 and p["to_host"]["dropped"] > 0
     assert run.status.rx_crc_errors + run.status.rx_cobs_errors + run.status.rx_size_errors > 0
-    assert run.host_retransmits > 0                   # the link layer repaired what the line broke
+    assert run.host_retransmits > 0  # the link layer repaired what the line broke
     print(f"\n150 segments, 1%/1% of frames: {run.summary()}")
 
 
 def test_150_segments_through_1pct_byte_corruption_and_1pct_byte_drops_run_exactly_once_in_order(
-        native: Emulator) -> None:
+    native: Emulator,
+) -> None:
     """Issue 9's rates read per byte, both directions, from the first byte: 2% of the bytes are bad,
     so about half of the 24-byte fragments and nearly every telemetry datagram are lost. Link v2
     (fragments, selective repeat, a reliable STATUS) still runs every segment once, in order, and the
     firmware's own counters say so over the same line."""
-    run = run_segments_through_proxy(native, segments=150, faults=LinkFaults(corrupt=0.01, drop=0.01), seed=13)
+    run = run_segments_through_proxy(
+        native, segments=150, faults=LinkFaults(corrupt=0.01, drop=0.01), seed=13
+    )
     check_exactly_once(run)
     p = run.proxy
     assert p["to_controller"]["corrupted"] > 100 and p["to_controller"]["dropped"] > 100
     assert p["to_host"]["corrupted"] > 100 and p["to_host"]["dropped"] > 100
     assert run.host_retransmits > 0 and run.status.retransmits > 0
-    assert run.status.rx_out_of_order > 0                          # frames after gaps were held
+    assert run.status.rx_out_of_order > 0  # frames after gaps were held
     print(f"\n150 segments, 1%/1% of bytes: {run.summary()}")
 
 

@@ -1,6 +1,7 @@
 """Process faults on the controller side: the host killed mid-move (the firmware's watchdog stops the
 arm within its configured time) and the controller restarted mid-move (the host client learns of it:
 a RESET answer, then a new boot_id, and nothing of the old plan runs)."""
+
 from __future__ import annotations
 
 import pytest
@@ -21,7 +22,7 @@ def test_host_killed_mid_move_watchdog_stops_the_arm_within_its_configured_time(
     assert r.faults & S.FAULT_WATCHDOG, r.reason
     # not before the watchdog (less the up to 50 ms since the host's last keepalive), and soon after it
     assert watchdog_ms / 1000 - 0.06 <= r.still_s <= watchdog_ms / 1000 + STOP_BUDGET_S, r.still_s
-    assert r.short_of_target_rad > 0.3          # it stopped; it did not finish the 4 s move
+    assert r.short_of_target_rad > 0.3  # it stopped; it did not finish the 4 s move
     print(f"\nwatchdog {watchdog_ms} ms: servos at rest {r.still_s * 1e3:.0f} ms after the host was killed")
 
 
@@ -29,9 +30,9 @@ def test_controller_restart_mid_move_is_detected_by_the_host_and_the_plan_is_not
     with Emulator("native") as emu:
         r = measure_controller_restart(emu)
     assert r.detect_s == r.detect_s, r.reason
-    assert "reset" in r.how                      # PEER_RESET: the new controller has no session
+    assert "reset" in r.how  # PEER_RESET: the new controller has no session
     assert r.detect_s < 1.0
-    assert r.boot_ids[0] != r.boot_ids[1]        # and the next hello names another boot
+    assert r.boot_ids[0] != r.boot_ids[1]  # and the next hello names another boot
     after = r.after
     assert after.state == S.STATE_IDLE and after.queue_depth == 0 and after.segments_done == 0
     assert after.active_segment == -1

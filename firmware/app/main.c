@@ -13,7 +13,7 @@ static controller the_controller;
 
 typedef struct {
     feedback_mode feedback;
-    int announce_protocol;  /* -1: the real one */
+    int announce_protocol; /* -1: the real one */
 } app_options;
 
 static int parse_uint(const char *s) {
@@ -36,7 +36,7 @@ static int take_app_options(int argc, char **argv, app_options *opt, char **hal_
         } else if (strcmp(argv[i], "--feedback=tick") == 0) {
             opt->feedback = FEEDBACK_PER_TICK;
         } else if (strcmp(argv[i], "--announce-protocol") == 0 && i + 1 < argc) {
-            opt->announce_protocol = parse_uint(argv[++i]);  /* test hook: claim another version */
+            opt->announce_protocol = parse_uint(argv[++i]); /* test hook: claim another version */
         } else {
             hal_argv[n++] = argv[i];
         }

@@ -35,185 +35,176 @@ typedef struct {
     int32_t i;
 } pattern;
 
-static int32_t pattern_next(pattern *p)
-{
+static int32_t pattern_next(pattern *p) {
     const int32_t n = (p->k + 1) * 1000 + p->i;
     const int32_t v = (p->i % 2 == 0) ? n : -n;
     p->i++;
     return v;
 }
-static void fill_i8(pattern *p, int8_t *d, size_t count)
-{
+static void fill_i8(pattern *p, int8_t *d, size_t count) {
     for (size_t j = 0; j < count; j++) {
         d[j] = (int8_t)(uint8_t)((uint32_t)pattern_next(p) & 0xFFu);
     }
 }
-static void fill_u8(pattern *p, uint8_t *d, size_t count)
-{
+static void fill_u8(pattern *p, uint8_t *d, size_t count) {
     for (size_t j = 0; j < count; j++) {
         d[j] = (uint8_t)((uint32_t)pattern_next(p) & 0xFFu);
     }
 }
-static void fill_i16(pattern *p, int16_t *d, size_t count)
-{
+static void fill_i16(pattern *p, int16_t *d, size_t count) {
     for (size_t j = 0; j < count; j++) {
         d[j] = (int16_t)pattern_next(p);
     }
 }
-static void fill_i32(pattern *p, int32_t *d, size_t count)
-{
+static void fill_i32(pattern *p, int32_t *d, size_t count) {
     for (size_t j = 0; j < count; j++) {
         d[j] = pattern_next(p) * 65537;
     }
 }
-static void fill_i64(pattern *p, int64_t *d, size_t count)
-{
+static void fill_i64(pattern *p, int64_t *d, size_t count) {
     for (size_t j = 0; j < count; j++) {
         d[j] = (int64_t)pattern_next(p) * INT64_C(4294967297);
     }
 }
-static void fill_f32(pattern *p, float *d, size_t count)
-{
+static void fill_f32(pattern *p, float *d, size_t count) {
     for (size_t j = 0; j < count; j++) {
         d[j] = (float)pattern_next(p) / 4.0f;
     }
 }
 #define N(a) (sizeof(a) / sizeof((a)[0]))
 
-static void sample_message(link_type t, link_message *m)
-{
+static void sample_message(link_type t, link_message *m) {
     pattern p = {(int32_t)t, 0};
     memset(m, 0, sizeof(*m));
     switch (t) {
-    case LINK_TYPE_HELLO: {
-        brace_hello_t *h = &m->hello;
-        fill_i64(&p, &h->utime, 1);
-        fill_i8(&p, &h->role, 1);
-        fill_i16(&p, &h->protocol_version, 1);
-        fill_i32(&p, &h->firmware_version, 1);
-        fill_i32(&p, &h->boot_id, 1);
-        fill_i8(&p, &h->num_types, 1);
-        fill_i64(&p, h->type_fingerprint, N(h->type_fingerprint));
-        fill_i8(&p, &h->num_joints, 1);
-        fill_u8(&p, h->servo_id, N(h->servo_id));
-        fill_u8(&p, h->servo_found, N(h->servo_found));
-        fill_i16(&p, &h->control_hz, 1);
-        fill_i16(&p, &h->queue_capacity, 1);
-        break;
-    }
-    case LINK_TYPE_JOINT_CONFIG: {
-        brace_joint_config_t *c = &m->joint_config;
-        fill_i64(&p, &c->utime, 1);
-        fill_i8(&p, &c->num_joints, 1);
-        fill_u8(&p, c->servo_id, N(c->servo_id));
-        fill_i16(&p, c->center, N(c->center));
-        fill_i8(&p, c->direction, N(c->direction));
-        fill_f32(&p, c->min_position, N(c->min_position));
-        fill_f32(&p, c->max_position, N(c->max_position));
-        fill_f32(&p, c->max_velocity, N(c->max_velocity));
-        fill_f32(&p, c->max_acceleration, N(c->max_acceleration));
-        fill_f32(&p, c->max_jerk, N(c->max_jerk));
-        fill_i16(&p, &c->control_hz, 1);
-        fill_i16(&p, &c->telemetry_hz, 1);
-        fill_i16(&p, &c->watchdog_ms, 1);
-        fill_i8(&p, &c->estop_mode, 1);
-        fill_u8(&p, &c->return_delay, 1);
-        fill_u8(&p, &c->status_return_level, 1);
-        break;
-    }
-    case LINK_TYPE_SEGMENT: {
-        brace_segment_t *s = &m->segment;
-        fill_i64(&p, &s->utime, 1);
-        fill_i32(&p, &s->segment_id, 1);
-        fill_i32(&p, &s->plan_id, 1);
-        fill_i8(&p, &s->num_joints, 1);
-        fill_f32(&p, s->position, N(s->position));
-        fill_f32(&p, s->max_velocity, N(s->max_velocity));
-        fill_f32(&p, s->max_acceleration, N(s->max_acceleration));
-        fill_f32(&p, s->max_jerk, N(s->max_jerk));
-        fill_f32(&p, &s->min_duration, 1);
-        break;
-    }
-    case LINK_TYPE_COMMAND: {
-        brace_command_t *c = &m->command;
-        fill_i64(&p, &c->utime, 1);
-        fill_i8(&p, &c->op, 1);
-        fill_i32(&p, &c->arg, 1);
-        break;
-    }
-    case LINK_TYPE_LINK_ACK: {
-        brace_link_ack_t *a = &m->link_ack;
-        fill_i64(&p, &a->utime, 1);
-        fill_i8(&p, &a->request_seq, 1);
-        fill_i64(&p, &a->request_type, 1);
-        fill_i32(&p, &a->ref, 1);
-        fill_i8(&p, &a->code, 1);
-        fill_i8(&p, &a->joint, 1);
-        fill_f32(&p, &a->value, 1);
-        fill_i16(&p, &a->queue_free, 1);
-        break;
-    }
-    case LINK_TYPE_STATUS: {
-        brace_controller_status_t *s = &m->status;
-        fill_i64(&p, &s->utime, 1);
-        fill_i8(&p, &s->state, 1);
-        fill_i32(&p, &s->faults, 1);
-        fill_i8(&p, &s->fault_joint, 1);
-        fill_u8(&p, &s->fault_error_bits, 1);
-        fill_u8(&p, &s->torque_on, 1);
-        fill_i8(&p, &s->num_joints, 1);
-        fill_f32(&p, s->position, N(s->position));
-        fill_f32(&p, s->velocity, N(s->velocity));
-        fill_f32(&p, s->load, N(s->load));
-        fill_f32(&p, s->goal, N(s->goal));
-        fill_u8(&p, s->temperature, N(s->temperature));
-        fill_u8(&p, s->voltage, N(s->voltage));
-        fill_u8(&p, s->error_bits, N(s->error_bits));
-        fill_u8(&p, s->servo_ok, N(s->servo_ok));
-        fill_i16(&p, &s->queue_depth, 1);
-        fill_i16(&p, &s->queue_capacity, 1);
-        fill_i32(&p, &s->active_segment, 1);
-        fill_f32(&p, &s->segment_progress, 1);
-        fill_i32(&p, &s->segments_done, 1);
-        fill_i32(&p, &s->last_done_segment, 1);
-        fill_i32(&p, &s->rx_frames, 1);
-        fill_i32(&p, &s->tx_frames, 1);
-        fill_i32(&p, &s->rx_crc_errors, 1);
-        fill_i32(&p, &s->rx_cobs_errors, 1);
-        fill_i32(&p, &s->rx_size_errors, 1);
-        fill_i32(&p, &s->rx_duplicates, 1);
-        fill_i32(&p, &s->rx_out_of_order, 1);
-        fill_i32(&p, &s->rx_unknown_type, 1);
-        fill_i32(&p, &s->retransmits, 1);
-        fill_i32(&p, &s->bus_packets, 1);
-        fill_i32(&p, &s->bus_timeouts, 1);
-        fill_i32(&p, &s->bus_checksum_errors, 1);
-        fill_i32(&p, &s->bus_retries, 1);
-        fill_i16(&p, s->servo_timeouts, N(s->servo_timeouts));
-        fill_i32(&p, &s->ticks, 1);
-        fill_i32(&p, &s->tick_overruns, 1);
-        fill_i32(&p, &s->tick_cycles_max, 1);
-        fill_i32(&p, &s->tick_cycles_last, 1);
-        fill_i16(&p, &s->control_hz, 1);
-        break;
-    }
-    case LINK_TYPE_FAULT: {
-        brace_controller_fault_t *f = &m->fault;
-        fill_i64(&p, &f->utime, 1);
-        fill_i32(&p, &f->fault, 1);
-        fill_i8(&p, &f->joint, 1);
-        fill_u8(&p, &f->servo_id, 1);
-        fill_u8(&p, &f->error_bits, 1);
-        fill_i32(&p, &f->detail, 1);
-        break;
-    }
-    case LINK_TYPE_COUNT:
-        break;
+        case LINK_TYPE_HELLO: {
+            brace_hello_t *h = &m->hello;
+            fill_i64(&p, &h->utime, 1);
+            fill_i8(&p, &h->role, 1);
+            fill_i16(&p, &h->protocol_version, 1);
+            fill_i32(&p, &h->firmware_version, 1);
+            fill_i32(&p, &h->boot_id, 1);
+            fill_i8(&p, &h->num_types, 1);
+            fill_i64(&p, h->type_fingerprint, N(h->type_fingerprint));
+            fill_i8(&p, &h->num_joints, 1);
+            fill_u8(&p, h->servo_id, N(h->servo_id));
+            fill_u8(&p, h->servo_found, N(h->servo_found));
+            fill_i16(&p, &h->control_hz, 1);
+            fill_i16(&p, &h->queue_capacity, 1);
+            break;
+        }
+        case LINK_TYPE_JOINT_CONFIG: {
+            brace_joint_config_t *c = &m->joint_config;
+            fill_i64(&p, &c->utime, 1);
+            fill_i8(&p, &c->num_joints, 1);
+            fill_u8(&p, c->servo_id, N(c->servo_id));
+            fill_i16(&p, c->center, N(c->center));
+            fill_i8(&p, c->direction, N(c->direction));
+            fill_f32(&p, c->min_position, N(c->min_position));
+            fill_f32(&p, c->max_position, N(c->max_position));
+            fill_f32(&p, c->max_velocity, N(c->max_velocity));
+            fill_f32(&p, c->max_acceleration, N(c->max_acceleration));
+            fill_f32(&p, c->max_jerk, N(c->max_jerk));
+            fill_i16(&p, &c->control_hz, 1);
+            fill_i16(&p, &c->telemetry_hz, 1);
+            fill_i16(&p, &c->watchdog_ms, 1);
+            fill_i8(&p, &c->estop_mode, 1);
+            fill_u8(&p, &c->return_delay, 1);
+            fill_u8(&p, &c->status_return_level, 1);
+            break;
+        }
+        case LINK_TYPE_SEGMENT: {
+            brace_segment_t *s = &m->segment;
+            fill_i64(&p, &s->utime, 1);
+            fill_i32(&p, &s->segment_id, 1);
+            fill_i32(&p, &s->plan_id, 1);
+            fill_i8(&p, &s->num_joints, 1);
+            fill_f32(&p, s->position, N(s->position));
+            fill_f32(&p, s->max_velocity, N(s->max_velocity));
+            fill_f32(&p, s->max_acceleration, N(s->max_acceleration));
+            fill_f32(&p, s->max_jerk, N(s->max_jerk));
+            fill_f32(&p, &s->min_duration, 1);
+            break;
+        }
+        case LINK_TYPE_COMMAND: {
+            brace_command_t *c = &m->command;
+            fill_i64(&p, &c->utime, 1);
+            fill_i8(&p, &c->op, 1);
+            fill_i32(&p, &c->arg, 1);
+            break;
+        }
+        case LINK_TYPE_LINK_ACK: {
+            brace_link_ack_t *a = &m->link_ack;
+            fill_i64(&p, &a->utime, 1);
+            fill_i8(&p, &a->request_seq, 1);
+            fill_i64(&p, &a->request_type, 1);
+            fill_i32(&p, &a->ref, 1);
+            fill_i8(&p, &a->code, 1);
+            fill_i8(&p, &a->joint, 1);
+            fill_f32(&p, &a->value, 1);
+            fill_i16(&p, &a->queue_free, 1);
+            break;
+        }
+        case LINK_TYPE_STATUS: {
+            brace_controller_status_t *s = &m->status;
+            fill_i64(&p, &s->utime, 1);
+            fill_i8(&p, &s->state, 1);
+            fill_i32(&p, &s->faults, 1);
+            fill_i8(&p, &s->fault_joint, 1);
+            fill_u8(&p, &s->fault_error_bits, 1);
+            fill_u8(&p, &s->torque_on, 1);
+            fill_i8(&p, &s->num_joints, 1);
+            fill_f32(&p, s->position, N(s->position));
+            fill_f32(&p, s->velocity, N(s->velocity));
+            fill_f32(&p, s->load, N(s->load));
+            fill_f32(&p, s->goal, N(s->goal));
+            fill_u8(&p, s->temperature, N(s->temperature));
+            fill_u8(&p, s->voltage, N(s->voltage));
+            fill_u8(&p, s->error_bits, N(s->error_bits));
+            fill_u8(&p, s->servo_ok, N(s->servo_ok));
+            fill_i16(&p, &s->queue_depth, 1);
+            fill_i16(&p, &s->queue_capacity, 1);
+            fill_i32(&p, &s->active_segment, 1);
+            fill_f32(&p, &s->segment_progress, 1);
+            fill_i32(&p, &s->segments_done, 1);
+            fill_i32(&p, &s->last_done_segment, 1);
+            fill_i32(&p, &s->rx_frames, 1);
+            fill_i32(&p, &s->tx_frames, 1);
+            fill_i32(&p, &s->rx_crc_errors, 1);
+            fill_i32(&p, &s->rx_cobs_errors, 1);
+            fill_i32(&p, &s->rx_size_errors, 1);
+            fill_i32(&p, &s->rx_duplicates, 1);
+            fill_i32(&p, &s->rx_out_of_order, 1);
+            fill_i32(&p, &s->rx_unknown_type, 1);
+            fill_i32(&p, &s->retransmits, 1);
+            fill_i32(&p, &s->bus_packets, 1);
+            fill_i32(&p, &s->bus_timeouts, 1);
+            fill_i32(&p, &s->bus_checksum_errors, 1);
+            fill_i32(&p, &s->bus_retries, 1);
+            fill_i16(&p, s->servo_timeouts, N(s->servo_timeouts));
+            fill_i32(&p, &s->ticks, 1);
+            fill_i32(&p, &s->tick_overruns, 1);
+            fill_i32(&p, &s->tick_cycles_max, 1);
+            fill_i32(&p, &s->tick_cycles_last, 1);
+            fill_i16(&p, &s->control_hz, 1);
+            break;
+        }
+        case LINK_TYPE_FAULT: {
+            brace_controller_fault_t *f = &m->fault;
+            fill_i64(&p, &f->utime, 1);
+            fill_i32(&p, &f->fault, 1);
+            fill_i8(&p, &f->joint, 1);
+            fill_u8(&p, &f->servo_id, 1);
+            fill_u8(&p, &f->error_bits, 1);
+            fill_i32(&p, &f->detail, 1);
+            break;
+        }
+        case LINK_TYPE_COUNT:
+            break;
     }
 }
 
-static void sample_header(link_type t, link_frame *f)
-{
+static void sample_header(link_type t, link_frame *f) {
     f->seq = (uint8_t)t;
     f->ack = (uint8_t)(0x80u + (unsigned)t);
     f->flags = LINK_FLAG_DATA;
@@ -227,8 +218,7 @@ static void sample_header(link_type t, link_frame *f)
 }
 
 /* ---- I/O ---- */
-static int write_all(const uint8_t *b, size_t n)
-{
+static int write_all(const uint8_t *b, size_t n) {
     while (n > 0u) {
         const ssize_t w = write(STDOUT_FILENO, b, n);
         if (w < 0) {
@@ -244,20 +234,18 @@ static int write_all(const uint8_t *b, size_t n)
     return 0;
 }
 
-static int write_frame(const link_frame *f)
-{
+static int write_frame(const link_frame *f) {
     uint8_t wire[LINK_MAX_WIRE];
     const size_t n = link_frame_encode(f, wire, sizeof(wire));
     if (n == 0u) {
-        fprintf(stderr, "brace: error: cannot encode a frame (flags %#x, %zu-byte payload); this is a bug\n",
-                f->flags, f->payload_len);
+        fprintf(stderr, "brace: error: cannot encode a frame (flags %#x, %zu-byte payload); this is a bug\n", f->flags,
+                f->payload_len);
         return 1;
     }
     return write_all(wire, n);
 }
 
-static int cmd_sample(void)
-{
+static int cmd_sample(void) {
     for (unsigned t = 0; t < (unsigned)LINK_TYPE_COUNT; t++) {
         link_message m;
         uint8_t payload[LINK_MAX_PAYLOAD];
@@ -278,8 +266,7 @@ typedef struct {
 } tool_counts;
 
 /* One valid frame: echo it, or check it against the sample. */
-static int handle(const link_frame *f, bool check, tool_counts *c)
-{
+static int handle(const link_frame *f, bool check, tool_counts *c) {
     link_type t = LINK_TYPE_COUNT;
     link_message m;
     uint8_t payload[LINK_MAX_PAYLOAD];
@@ -333,8 +320,7 @@ static int handle(const link_frame *f, bool check, tool_counts *c)
     return 0;
 }
 
-static int cmd_stream(bool check, bool stats)
-{
+static int cmd_stream(bool check, bool stats) {
     static link_rx rx;
     tool_counts c = {0, 0, 0, 0, 0};
     uint8_t buf[4096];
@@ -361,7 +347,8 @@ static int cmd_stream(bool check, bool stats)
     }
     if (stats) {
         const link_rx_counters *k = &rx.counters;
-        fprintf(stderr, "{\"frames\": %u, \"size\": %u, \"cobs\": %u, \"crc\": %u, \"flags\": %u, "
+        fprintf(stderr,
+                "{\"frames\": %u, \"size\": %u, \"cobs\": %u, \"crc\": %u, \"flags\": %u, "
                 "\"unknown_type\": %u, \"decode\": %u, \"echoed\": %u, \"matched\": %u, \"mismatched\": %u}\n",
                 (unsigned)k->frames, (unsigned)k->size_errors, (unsigned)k->cobs_errors, (unsigned)k->crc_errors,
                 (unsigned)k->flag_errors, (unsigned)c.unknown_type, (unsigned)c.decode, (unsigned)c.echoed,
@@ -375,19 +362,18 @@ static int cmd_stream(bool check, bool stats)
     return 0;
 }
 
-static void usage(FILE *to)
-{
+static void usage(FILE *to) {
     fputs("usage: brace-link-codec [--stats] {sample|echo|check}\n"
           "  sample   write one frame of every link type (LINK.md order) with the documented pattern\n"
           "  echo     decode each frame on stdin with the C codec and write it back re-encoded by C\n"
           "  check    verify each frame on stdin carries what `sample` writes for its type\n"
           "  --stats  print the receiver's counters (JSON) on stderr at the end\n"
           "  --help   this text\n"
-          "The pattern is described in protocol/vectors/README.md.\n", to);
+          "The pattern is described in protocol/vectors/README.md.\n",
+          to);
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     bool stats = false;
     const char *cmd = NULL;
     for (int i = 1; i < argc; i++) {
@@ -399,8 +385,10 @@ int main(int argc, char **argv)
         } else if (cmd == NULL && argv[i][0] != '-') {
             cmd = argv[i];
         } else {
-            fprintf(stderr, "brace: error: unexpected argument '%s' (see --help); "
-                    "run brace-link-codec {sample|echo|check}\n", argv[i]);
+            fprintf(stderr,
+                    "brace: error: unexpected argument '%s' (see --help); "
+                    "run brace-link-codec {sample|echo|check}\n",
+                    argv[i]);
             return 2;
         }
     }

@@ -10,8 +10,8 @@
 #include "traj.h"
 
 #define TOOL_MAX_SAMPLES 1000000.0 /* per move: T / dt above this is refused */
-#define TOOL_FINE_MIN 2000u        /* fine evaluation points for max_abs_* at least ... */
-#define TOOL_FINE_MAX 2000000u     /* ... and at most */
+#define TOOL_FINE_MIN    2000u     /* fine evaluation points for max_abs_* at least ... */
+#define TOOL_FINE_MAX    2000000u  /* ... and at most */
 #define TOOL_TIMING_REPS 16u       /* planning is timed over this many repetitions */
 
 static const char tool_usage[] =
@@ -48,13 +48,12 @@ typedef struct {
     char key[32];    /* key being parsed, for messages */
 } tool_json;
 
-static void tool_skip_ws(tool_json *j)
-{
-    while (*j->s == ' ' || *j->s == '\t' || *j->s == '\r' || *j->s == '\n') j->s++;
+static void tool_skip_ws(tool_json *j) {
+    while (*j->s == ' ' || *j->s == '\t' || *j->s == '\r' || *j->s == '\n')
+        j->s++;
 }
 
-static int tool_expect(tool_json *j, char c, const char *err)
-{
+static int tool_expect(tool_json *j, char c, const char *err) {
     tool_skip_ws(j);
     if (*j->s != c) {
         j->err = err;
@@ -64,9 +63,9 @@ static int tool_expect(tool_json *j, char c, const char *err)
     return 1;
 }
 
-static int tool_parse_key(tool_json *j)
-{
-    if (!tool_expect(j, '"', "expected a quoted key")) return 0;
+static int tool_parse_key(tool_json *j) {
+    if (!tool_expect(j, '"', "expected a quoted key"))
+        return 0;
     size_t len = 0;
     while (*j->s && *j->s != '"') {
         if (*j->s == '\\' || len + 1u >= sizeof j->key) {
@@ -85,8 +84,7 @@ static int tool_parse_key(tool_json *j)
     return tool_expect(j, ':', "expected ':' after the key");
 }
 
-static int tool_parse_number(tool_json *j, double *out)
-{
+static int tool_parse_number(tool_json *j, double *out) {
     tool_skip_ws(j);
     const char c = *j->s;
     if (!(c == '-' || (c >= '0' && c <= '9'))) { /* also refuses strtod's nan, inf and hex */
@@ -106,9 +104,9 @@ static int tool_parse_number(tool_json *j, double *out)
 }
 
 /* [x, ...] with 1..TRAJ_MAX_JOINTS numbers; returns the count, 0 on error. */
-static uint32_t tool_parse_array(tool_json *j, float *out)
-{
-    if (!tool_expect(j, '[', "expected an array of numbers")) return 0;
+static uint32_t tool_parse_array(tool_json *j, float *out) {
+    if (!tool_expect(j, '[', "expected an array of numbers"))
+        return 0;
     uint32_t n = 0;
     for (;;) {
         double v;
@@ -116,7 +114,8 @@ static uint32_t tool_parse_array(tool_json *j, float *out)
             j->err = "more than 8 joints";
             return 0;
         }
-        if (!tool_parse_number(j, &v)) return 0;
+        if (!tool_parse_number(j, &v))
+            return 0;
         if (fabs(v) > 3.0e38) {
             j->err = "number too large for a float";
             return 0;
@@ -127,7 +126,8 @@ static uint32_t tool_parse_array(tool_json *j, float *out)
             j->s++;
             continue;
         }
-        if (!tool_expect(j, ']', "expected ',' or ']' in the array")) return 0;
+        if (!tool_expect(j, ']', "expected ',' or ']' in the array"))
+            return 0;
         return n;
     }
 }
@@ -136,8 +136,7 @@ enum { TOOL_K_Q0, TOOL_K_Q1, TOOL_K_VMAX, TOOL_K_AMAX, TOOL_K_JMAX, TOOL_K_DT, T
 static const char *const tool_keys[TOOL_K_COUNT] = {"q0", "q1", "vmax", "amax", "jmax", "dt", "min_duration"};
 
 /* Parses one line into m; on failure returns 0 with a reason in why (static text) and the key. */
-static int tool_parse_move(const char *line, tool_move *m, const char **why, char *key, size_t key_size)
-{
+static int tool_parse_move(const char *line, tool_move *m, const char **why, char *key, size_t key_size) {
     tool_json j = {.s = line, .err = NULL, .key = ""};
     uint32_t seen = 0, counts[TOOL_K_COUNT] = {0};
     float *arrays[5] = {m->q0, m->q1, m->lim.vmax, m->lim.amax, m->lim.jmax};
@@ -149,9 +148,11 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
     } else {
         while (ok) {
             ok = tool_parse_key(&j);
-            if (!ok) break;
+            if (!ok)
+                break;
             uint32_t k = 0;
-            while (k < TOOL_K_COUNT && strcmp(j.key, tool_keys[k]) != 0) k++;
+            while (k < TOOL_K_COUNT && strcmp(j.key, tool_keys[k]) != 0)
+                k++;
             if (k == TOOL_K_COUNT) {
                 j.err = "unknown key";
                 ok = 0;
@@ -169,7 +170,8 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
             } else {
                 ok = tool_parse_number(&j, k == TOOL_K_DT ? &m->dt : &m->min_duration);
             }
-            if (!ok) break;
+            if (!ok)
+                break;
             tool_skip_ws(&j);
             if (*j.s == ',') {
                 j.s++;
@@ -226,15 +228,13 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
 
 /* ---- output ---- */
 
-static double tool_now_us(void)
-{
+static double tool_now_us(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec * 1e-3;
 }
 
-static void tool_track_max(const traj_plan *plan, float t, float *mv, float *ma, float *mj)
-{
+static void tool_track_max(const traj_plan *plan, float t, float *mv, float *ma, float *mj) {
     float v[TRAJ_MAX_JOINTS], a[TRAJ_MAX_JOINTS], j[TRAJ_MAX_JOINTS];
     traj_eval(plan, t, NULL, v, a);
     traj_eval_jerk(plan, t, j);
@@ -245,40 +245,44 @@ static void tool_track_max(const traj_plan *plan, float t, float *mv, float *ma,
     }
 }
 
-static void tool_print_array(const char *name, const float *x, uint32_t n)
-{
+static void tool_print_array(const char *name, const float *x, uint32_t n) {
     printf(",\"%s\":[", name);
-    for (uint32_t i = 0; i < n; i++) printf(i ? ",%.9g" : "%.9g", (double)x[i]);
+    for (uint32_t i = 0; i < n; i++)
+        printf(i ? ",%.9g" : "%.9g", (double)x[i]);
     putchar(']');
 }
 
-static void tool_print_samples(const traj_plan *plan, double dt)
-{
+static void tool_print_samples(const traj_plan *plan, double dt) {
     const double T = plan->duration;
     const double steps = floor(T / dt);
     float q[TRAJ_MAX_JOINTS];
     fputs(",\"samples\":[", stdout);
     for (double k = 0.0; k <= steps + 1.0; k += 1.0) {
         double t = k * dt;
-        if (t > T || k > steps) t = T;
+        if (t > T || k > steps)
+            t = T;
         const float tf = (float)t;
         traj_eval(plan, tf, q, NULL, NULL);
         printf(k > 0.0 ? ",[%.9g" : "[%.9g", (double)tf);
-        for (uint32_t i = 0; i < plan->n; i++) printf(",%.9g", (double)q[i]);
+        for (uint32_t i = 0; i < plan->n; i++)
+            printf(",%.9g", (double)q[i]);
         putchar(']');
-        if (t >= T) break;
+        if (t >= T)
+            break;
     }
     putchar(']');
 }
 
-static void tool_print_plan(const traj_plan *plan, double dt, double plan_us)
-{
+static void tool_print_plan(const traj_plan *plan, double dt, double plan_us) {
     float mv[TRAJ_MAX_JOINTS] = {0}, ma[TRAJ_MAX_JOINTS] = {0}, mj[TRAJ_MAX_JOINTS] = {0};
     const float T = plan->duration;
     double nf = ceil(10.0 * (double)T / dt);
-    if (nf < TOOL_FINE_MIN) nf = TOOL_FINE_MIN;
-    if (nf > TOOL_FINE_MAX) nf = TOOL_FINE_MAX;
-    for (double k = 0.0; k <= nf; k += 1.0) tool_track_max(plan, (float)((double)T * k / nf), mv, ma, mj);
+    if (nf < TOOL_FINE_MIN)
+        nf = TOOL_FINE_MIN;
+    if (nf > TOOL_FINE_MAX)
+        nf = TOOL_FINE_MAX;
+    for (double k = 0.0; k <= nf; k += 1.0)
+        tool_track_max(plan, (float)((double)T * k / nf), mv, ma, mj);
     for (uint32_t i = 0; i < plan->n; i++) {
         const traj_profile *p = &plan->joint[i];
         for (uint32_t k = 0; k < TRAJ_PHASES; k++) {
@@ -294,18 +298,19 @@ static void tool_print_plan(const traj_plan *plan, double dt, double plan_us)
     printf(",\"plan_time_us\":%.4g}\n", plan_us);
 }
 
-static const char *tool_err_name(brace_err e)
-{
+static const char *tool_err_name(brace_err e) {
     switch (e) {
-    case BRACE_ERR_BAD_ARG: return "a limit is not > 0 or a value is not finite";
-    case BRACE_ERR_RANGE: return "the duration would not fit a float";
-    default: return "planning failed";
+        case BRACE_ERR_BAD_ARG:
+            return "a limit is not > 0 or a value is not finite";
+        case BRACE_ERR_RANGE:
+            return "the duration would not fit a float";
+        default:
+            return "planning failed";
     }
 }
 
 /* Handles one input line; returns 1 when a plan was printed, 0 when the line was rejected. */
-static int tool_handle_line(const char *line, unsigned long lineno)
-{
+static int tool_handle_line(const char *line, unsigned long lineno) {
     tool_move m;
     const char *why = NULL;
     char key[32];
@@ -338,8 +343,7 @@ static int tool_handle_line(const char *line, unsigned long lineno)
     return 0;
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     int stop_on_error = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -361,7 +365,8 @@ int main(int argc, char **argv)
     ssize_t len;
     while ((len = getline(&line, &cap, stdin)) >= 0) {
         lineno++;
-        if (strspn(line, " \t\r\n") == (size_t)len) continue;
+        if (strspn(line, " \t\r\n") == (size_t)len)
+            continue;
         if (strlen(line) != (size_t)len) {
             fprintf(stderr, "brace: error: line %lu: move rejected (NUL byte in the line); send JSON text\n", lineno);
             printf("{\"error\":\"line %lu: NUL byte\"}\n", lineno);
@@ -369,7 +374,8 @@ int main(int argc, char **argv)
         } else if (!tool_handle_line(line, lineno)) {
             failed = 1;
         }
-        if (failed && stop_on_error) break;
+        if (failed && stop_on_error)
+            break;
     }
     if (ferror(stdin)) {
         fprintf(stderr, "brace: error: cannot read stdin (%s); check the input pipe\n", strerror(errno));

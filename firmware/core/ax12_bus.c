@@ -6,8 +6,8 @@
 #include "hal.h"
 
 #define BITS_PER_BYTE 10u /* start + 8 data + stop */
-#define US_PER_S 1000000u
-#define RX_CHUNK 32u
+#define US_PER_S      1000000u
+#define RX_CHUNK      32u
 
 /* What a transaction waits for after its packet left the wire. */
 typedef enum {
@@ -27,8 +27,8 @@ typedef struct {
 /* Errors in a status byte that mean "this write was not taken". */
 #define WRITE_REJECTED_BITS (AX12_ERR_RANGE | AX12_ERR_INSTRUCTION | AX12_ERR_CHECKSUM)
 
-void ax12_bus_init(ax12_bus *bus, uint32_t baud, uint32_t return_delay_us, uint8_t max_retries,
-                   const uint8_t *ids, uint8_t n_ids) {
+void ax12_bus_init(ax12_bus *bus, uint32_t baud, uint32_t return_delay_us, uint8_t max_retries, const uint8_t *ids,
+                   uint8_t n_ids) {
     memset(bus, 0, sizeof *bus);
     bus->baud = baud != 0u ? baud : hal_bus_baud();
     bus->return_delay_us = return_delay_us;
@@ -360,8 +360,7 @@ static brace_err write_inst(ax12_bus *bus, uint8_t inst, uint8_t id, uint8_t add
     return run(bus, &t, &st, error_out);
 }
 
-brace_err ax12_bus_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n,
-                         uint8_t *error_out) {
+brace_err ax12_bus_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *error_out) {
     return write_inst(bus, AX12_INST_WRITE, id, addr, data, n, write_wait_mode(bus, id), error_out);
 }
 
@@ -387,8 +386,8 @@ brace_err ax12_bus_action(ax12_bus *bus) {
     return run(bus, &t, &st, NULL);
 }
 
-brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, const uint8_t *ids,
-                              const uint8_t *data, uint8_t n) {
+brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, const uint8_t *ids, const uint8_t *data,
+                              uint8_t n) {
     uint8_t tx[AX12_MAX_PACKET];
     size_t len = ax12_build_sync_write(addr, data_len, ids, data, n, tx, sizeof tx);
     if (len == 0) {
@@ -401,7 +400,9 @@ brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, con
 
 /* ---- non-blocking READ ------------------------------------------------------------------------ */
 
-bool ax12_bus_read_pending(const ax12_bus *bus) { return bus->pending.active; }
+bool ax12_bus_read_pending(const ax12_bus *bus) {
+    return bus->pending.active;
+}
 
 brace_err ax12_bus_read_start(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len) {
     if (bus->pending.active || bus->status_return_level < AX12_SRL_READ) {

@@ -14,8 +14,8 @@
 #include "ax12_packet.h"
 
 #define AX12_BUS_MAX_SERVOS 8u
-#ifndef AX12_BUS_DEFAULT_MARGIN_US        /* a build may override it (-D): ptys and simulators are slower */
-#define AX12_BUS_DEFAULT_MARGIN_US 100u   /* servo turnaround + HAL latency on a real bus */
+#ifndef AX12_BUS_DEFAULT_MARGIN_US      /* a build may override it (-D): ptys and simulators are slower */
+#define AX12_BUS_DEFAULT_MARGIN_US 100u /* servo turnaround + HAL latency on a real bus */
 #endif
 #define AX12_BUS_MAX_RETURN_DELAY_US 508u /* Return Delay Time 254 x 2 us: safe before servos are configured */
 
@@ -25,51 +25,51 @@
 #define AX12_SRL_ALL       2u
 
 typedef struct {
-    uint32_t packets;          /* instruction packets sent */
+    uint32_t packets; /* instruction packets sent */
     uint32_t timeouts;
     uint32_t checksum_errors;
     uint32_t bad_packets;
     uint32_t retries;
-    uint32_t servo_errors;     /* status packets with error bits */
-    uint32_t missed;           /* non-blocking READs given up before their deadline (also in timeouts) */
-    uint32_t late_answers;     /* answers to given-up READs that still came within their deadline */
+    uint32_t servo_errors; /* status packets with error bits */
+    uint32_t missed;       /* non-blocking READs given up before their deadline (also in timeouts) */
+    uint32_t late_answers; /* answers to given-up READs that still came within their deadline */
 } ax12_bus_counters;
 
 typedef struct {
     uint8_t id;
-    uint8_t last_error;        /* error byte of its last status packet */
+    uint8_t last_error; /* error byte of its last status packet */
     uint32_t timeouts;
     uint32_t checksum_errors;
     uint32_t consecutive_timeouts;
     uint32_t consecutive_failures; /* attempts in a row without a valid status: timeouts, bad checksums,
                                       wrong lengths (a servo that answers only garbage is as unusable
                                       as a silent one) */
-    uint32_t missed;           /* non-blocking READs given up before their deadline (also in timeouts) */
-    uint64_t failing_since_us; /* hal_micros when the first attempt of the current run of failures
+    uint32_t missed;               /* non-blocking READs given up before their deadline (also in timeouts) */
+    uint64_t failing_since_us;     /* hal_micros when the first attempt of the current run of failures
                                   was sent; meaningful while consecutive_failures > 0 */
-    uint32_t late_answers;     /* valid answers to a given-up READ that came within its deadline */
-    uint64_t late_until_us;    /* a given-up READ's answer still counts until then (0: none) */
-    uint8_t late_len;          /* its data length */
+    uint32_t late_answers;         /* valid answers to a given-up READ that came within its deadline */
+    uint64_t late_until_us;        /* a given-up READ's answer still counts until then (0: none) */
+    uint8_t late_len;              /* its data length */
 } ax12_servo_stats;
 
-#define AX12_READ_PACKET_LEN 8u   /* FF FF ID 04 02 ADDR LEN CHK */
+#define AX12_READ_PACKET_LEN 8u /* FF FF ID 04 02 ADDR LEN CHK */
 
 /* The non-blocking READ in flight (at most one: the bus is half duplex). */
 typedef struct {
     bool active;
     uint8_t id;
-    uint8_t len;               /* data bytes expected */
+    uint8_t len; /* data bytes expected */
     uint8_t tx[AX12_READ_PACKET_LEN];
-    bool first_packet;         /* nothing parsed yet (an echo can only be the first packet) */
-    brace_err failure;         /* BRACE_ERR_TIMEOUT until a rejected packet says otherwise */
-    uint64_t sent_us;          /* hal_micros after the packet left the wire */
-    uint64_t deadline_us;      /* sent_us + ax12_bus_reply_timeout_us */
+    bool first_packet;    /* nothing parsed yet (an echo can only be the first packet) */
+    brace_err failure;    /* BRACE_ERR_TIMEOUT until a rejected packet says otherwise */
+    uint64_t sent_us;     /* hal_micros after the packet left the wire */
+    uint64_t deadline_us; /* sent_us + ax12_bus_reply_timeout_us */
 } ax12_pending_read;
 
 typedef struct {
-    uint32_t baud;             /* bits per second on the bus */
-    uint32_t return_delay_us;  /* servos' Return Delay Time, us */
-    uint32_t margin_us;        /* added to every reply deadline (turnaround, jitter) */
+    uint32_t baud;            /* bits per second on the bus */
+    uint32_t return_delay_us; /* servos' Return Delay Time, us */
+    uint32_t margin_us;       /* added to every reply deadline (turnaround, jitter) */
     uint8_t max_retries;
     uint8_t status_return_level; /* 0: PING only, 1: PING and READ, 2: all (never for broadcast) */
     uint8_t n_servos;
@@ -83,8 +83,8 @@ typedef struct {
  * baud 0: take hal_bus_baud(). Sets margin_us = AX12_BUS_DEFAULT_MARGIN_US and status_return_level =
  * 2 (factory default); the caller may change the fields afterwards. Until every servo has been
  * configured, pass return_delay_us = AX12_BUS_MAX_RETURN_DELAY_US (factory default is 500 us). */
-void ax12_bus_init(ax12_bus *bus, uint32_t baud, uint32_t return_delay_us, uint8_t max_retries,
-                   const uint8_t *ids, uint8_t n_ids);
+void ax12_bus_init(ax12_bus *bus, uint32_t baud, uint32_t return_delay_us, uint8_t max_retries, const uint8_t *ids,
+                   uint8_t n_ids);
 /* Deadline for a reply of reply_len bytes after our packet left the wire, us:
  * reply_len x 10 bits / baud (rounded up) + return_delay_us + margin_us. */
 uint32_t ax12_bus_reply_timeout_us(const ax12_bus *bus, size_t reply_len);
@@ -105,16 +105,15 @@ brace_err ax12_bus_ping(ax12_bus *bus, uint8_t id, uint8_t *error_out);
  * (nothing would answer; not sent); BRACE_ERR_BAD_ARG for broadcast. */
 brace_err ax12_bus_read(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len, uint8_t *data, uint8_t *error_out);
 /* WRITE waits for a status only when status_return_level == 2 and id is not broadcast. */
-brace_err ax12_bus_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n,
-                         uint8_t *error_out);
+brace_err ax12_bus_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *error_out);
 brace_err ax12_bus_write_u8(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t value, uint8_t *error_out);
 brace_err ax12_bus_write_u16(ax12_bus *bus, uint8_t id, uint8_t addr, uint16_t value, uint8_t *error_out);
 brace_err ax12_bus_reg_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n,
                              uint8_t *error_out);
 brace_err ax12_bus_action(ax12_bus *bus);
 /* SYNC_WRITE never has a reply. */
-brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, const uint8_t *ids,
-                              const uint8_t *data, uint8_t n);
+brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, const uint8_t *ids, const uint8_t *data,
+                              uint8_t n);
 
 /* Non-blocking READ of len bytes (1..8): one attempt, no retries (the next round is the retry).
  * Start: flushes stale rx, sends, returns at once. BRACE_ERR_STATE if a READ is already in flight or

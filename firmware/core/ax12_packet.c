@@ -4,15 +4,7 @@
 #include <string.h>
 
 /* Parser states: where the next byte goes. */
-enum {
-    PARSE_HEADER1 = 0,
-    PARSE_HEADER2,
-    PARSE_ID,
-    PARSE_LENGTH,
-    PARSE_ERROR,
-    PARSE_PARAMS,
-    PARSE_CHECKSUM
-};
+enum { PARSE_HEADER1 = 0, PARSE_HEADER2, PARSE_ID, PARSE_LENGTH, PARSE_ERROR, PARSE_PARAMS, PARSE_CHECKSUM };
 
 #define AX12_ERR_BIT7 0x80u /* always 0 on an AX-12 (e-Manual); set means "not a status packet" */
 
@@ -72,8 +64,7 @@ size_t ax12_build_write(uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n
     return build_addressed_write(AX12_INST_WRITE, id, addr, data, n, out, out_size);
 }
 
-size_t ax12_build_reg_write(uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *out,
-                            size_t out_size) {
+size_t ax12_build_reg_write(uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *out, size_t out_size) {
     return build_addressed_write(AX12_INST_REG_WRITE, id, addr, data, n, out, out_size);
 }
 
@@ -81,8 +72,8 @@ size_t ax12_build_action(uint8_t id, uint8_t *out, size_t out_size) {
     return build_packet(id, AX12_INST_ACTION, NULL, 0, NULL, 0, out, out_size);
 }
 
-size_t ax12_build_sync_write(uint8_t addr, uint8_t data_len, const uint8_t *ids, const uint8_t *data,
-                             uint8_t n, uint8_t *out, size_t out_size) {
+size_t ax12_build_sync_write(uint8_t addr, uint8_t data_len, const uint8_t *ids, const uint8_t *data, uint8_t n,
+                             uint8_t *out, size_t out_size) {
     if (ids == NULL || data == NULL || data_len == 0 || n == 0 || out == NULL) {
         return 0;
     }
@@ -127,66 +118,66 @@ static brace_err parser_reject(ax12_parser *p, uint8_t byte, brace_err why) {
 
 brace_err ax12_parser_feed(ax12_parser *p, uint8_t byte, ax12_status *out) {
     switch (p->state) {
-    case PARSE_HEADER1:
-        if (byte == AX12_HEADER_BYTE) {
-            p->state = PARSE_HEADER2;
-        }
-        return BRACE_ERR_EMPTY;
-    case PARSE_HEADER2:
-        p->state = (byte == AX12_HEADER_BYTE) ? PARSE_ID : PARSE_HEADER1;
-        return BRACE_ERR_EMPTY;
-    case PARSE_ID:
-        if (byte == AX12_HEADER_BYTE) {
-            return BRACE_ERR_EMPTY; /* FF FF FF ..: still in the header */
-        }
-        if (byte > AX12_MAX_ID) {
-            return parser_reject(p, byte, BRACE_ERR_BAD_PACKET); /* 0xFE never answers */
-        }
-        p->id = byte;
-        p->sum = byte;
-        p->state = PARSE_LENGTH;
-        return BRACE_ERR_EMPTY;
-    case PARSE_LENGTH:
-        if (byte < 2u || (uint32_t)byte - 2u > AX12_MAX_PARAMS) {
-            return parser_reject(p, byte, BRACE_ERR_BAD_PACKET);
-        }
-        p->len = byte;
-        p->sum = (uint8_t)(p->sum + byte);
-        p->state = PARSE_ERROR;
-        return BRACE_ERR_EMPTY;
-    case PARSE_ERROR:
-        p->error = byte;
-        p->sum = (uint8_t)(p->sum + byte);
-        p->idx = 0;
-        p->state = (p->len > 2u) ? PARSE_PARAMS : PARSE_CHECKSUM;
-        return BRACE_ERR_EMPTY;
-    case PARSE_PARAMS:
-        p->params[p->idx++] = byte;
-        p->sum = (uint8_t)(p->sum + byte);
-        if (p->idx >= (uint8_t)(p->len - 2u)) {
-            p->state = PARSE_CHECKSUM;
-        }
-        return BRACE_ERR_EMPTY;
-    case PARSE_CHECKSUM:
-    default: {
-        uint8_t expect = (uint8_t)~p->sum;
-        if (byte != expect || p->state != PARSE_CHECKSUM) {
-            return parser_reject(p, byte, BRACE_ERR_CHECKSUM);
-        }
-        if ((p->error & AX12_ERR_BIT7) != 0u) {
-            /* Checksum fine, but a servo never sets bit 7: not a status packet. */
+        case PARSE_HEADER1:
+            if (byte == AX12_HEADER_BYTE) {
+                p->state = PARSE_HEADER2;
+            }
+            return BRACE_ERR_EMPTY;
+        case PARSE_HEADER2:
+            p->state = (byte == AX12_HEADER_BYTE) ? PARSE_ID : PARSE_HEADER1;
+            return BRACE_ERR_EMPTY;
+        case PARSE_ID:
+            if (byte == AX12_HEADER_BYTE) {
+                return BRACE_ERR_EMPTY; /* FF FF FF ..: still in the header */
+            }
+            if (byte > AX12_MAX_ID) {
+                return parser_reject(p, byte, BRACE_ERR_BAD_PACKET); /* 0xFE never answers */
+            }
+            p->id = byte;
+            p->sum = byte;
+            p->state = PARSE_LENGTH;
+            return BRACE_ERR_EMPTY;
+        case PARSE_LENGTH:
+            if (byte < 2u || (uint32_t)byte - 2u > AX12_MAX_PARAMS) {
+                return parser_reject(p, byte, BRACE_ERR_BAD_PACKET);
+            }
+            p->len = byte;
+            p->sum = (uint8_t)(p->sum + byte);
+            p->state = PARSE_ERROR;
+            return BRACE_ERR_EMPTY;
+        case PARSE_ERROR:
+            p->error = byte;
+            p->sum = (uint8_t)(p->sum + byte);
+            p->idx = 0;
+            p->state = (p->len > 2u) ? PARSE_PARAMS : PARSE_CHECKSUM;
+            return BRACE_ERR_EMPTY;
+        case PARSE_PARAMS:
+            p->params[p->idx++] = byte;
+            p->sum = (uint8_t)(p->sum + byte);
+            if (p->idx >= (uint8_t)(p->len - 2u)) {
+                p->state = PARSE_CHECKSUM;
+            }
+            return BRACE_ERR_EMPTY;
+        case PARSE_CHECKSUM:
+        default: {
+            uint8_t expect = (uint8_t)~p->sum;
+            if (byte != expect || p->state != PARSE_CHECKSUM) {
+                return parser_reject(p, byte, BRACE_ERR_CHECKSUM);
+            }
+            if ((p->error & AX12_ERR_BIT7) != 0u) {
+                /* Checksum fine, but a servo never sets bit 7: not a status packet. */
+                ax12_parser_reset(p);
+                return BRACE_ERR_BAD_PACKET;
+            }
+            if (out != NULL) {
+                out->id = p->id;
+                out->error = p->error;
+                out->n_params = (uint8_t)(p->len - 2u);
+                memcpy(out->params, p->params, out->n_params);
+            }
             ax12_parser_reset(p);
-            return BRACE_ERR_BAD_PACKET;
+            return BRACE_OK;
         }
-        if (out != NULL) {
-            out->id = p->id;
-            out->error = p->error;
-            out->n_params = (uint8_t)(p->len - 2u);
-            memcpy(out->params, p->params, out->n_params);
-        }
-        ax12_parser_reset(p);
-        return BRACE_OK;
-    }
     }
 }
 

@@ -9,9 +9,9 @@
 #include "brace_err.h"
 #include "ax12_table.h"
 
-#define AX12_MAX_PARAMS  64u                      /* enough for SYNC_WRITE of 8 servos x 6 bytes */
-#define AX12_MAX_PACKET  (AX12_MAX_PARAMS + 6u)
-#define AX12_STATUS_OVERHEAD 6u                    /* FF FF ID LEN ERR .. CHK */
+#define AX12_MAX_PARAMS      64u /* enough for SYNC_WRITE of 8 servos x 6 bytes */
+#define AX12_MAX_PACKET      (AX12_MAX_PARAMS + 6u)
+#define AX12_STATUS_OVERHEAD 6u /* FF FF ID LEN ERR .. CHK */
 
 /* Checksum over ID, LEN, INST/ERR and params: bytes[0..n-1] start at the ID byte. */
 uint8_t ax12_checksum(const uint8_t *from_id, size_t n);
@@ -21,12 +21,11 @@ uint8_t ax12_checksum(const uint8_t *from_id, size_t n);
 size_t ax12_build_ping(uint8_t id, uint8_t *out, size_t out_size);
 size_t ax12_build_read(uint8_t id, uint8_t addr, uint8_t len, uint8_t *out, size_t out_size);
 size_t ax12_build_write(uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *out, size_t out_size);
-size_t ax12_build_reg_write(uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *out,
-                            size_t out_size);
+size_t ax12_build_reg_write(uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *out, size_t out_size);
 size_t ax12_build_action(uint8_t id, uint8_t *out, size_t out_size);
 /* SYNC_WRITE to broadcast: for each of n servos, ids[i] then data[i*data_len .. +data_len). */
-size_t ax12_build_sync_write(uint8_t addr, uint8_t data_len, const uint8_t *ids, const uint8_t *data,
-                             uint8_t n, uint8_t *out, size_t out_size);
+size_t ax12_build_sync_write(uint8_t addr, uint8_t data_len, const uint8_t *ids, const uint8_t *data, uint8_t n,
+                             uint8_t *out, size_t out_size);
 
 /* A parsed status packet. error is the servo's error byte (AX12_ERR_* bits). */
 typedef struct {

@@ -7,13 +7,15 @@
 
 #include "ax12_table.h"
 
-#define UNITS_PI 3.14159265358979323846
+#define UNITS_PI              3.14159265358979323846
 #define RAD_PER_POSITION_UNIT ((float)(AX12_DEGREES_PER_UNIT * UNITS_PI / 180.0))
-#define RAD_S_PER_SPEED_UNIT ((float)(AX12_RPM_PER_SPEED_UNIT * 2.0 * UNITS_PI / 60.0))
-#define MAGNITUDE_MASK 0x3FFu
-#define SPEED_ROUND_SLACK 1e-3f /* absorbs float error so an exact unit does not round up */
+#define RAD_S_PER_SPEED_UNIT  ((float)(AX12_RPM_PER_SPEED_UNIT * 2.0 * UNITS_PI / 60.0))
+#define MAGNITUDE_MASK        0x3FFu
+#define SPEED_ROUND_SLACK     1e-3f /* absorbs float error so an exact unit does not round up */
 
-static float sign_of(int8_t direction) { return direction < 0 ? -1.0f : 1.0f; }
+static float sign_of(int8_t direction) {
+    return direction < 0 ? -1.0f : 1.0f;
+}
 
 uint16_t ax12_position_from_rad(float rad, int16_t center, int8_t direction) {
     float raw = (float)center;

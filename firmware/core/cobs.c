@@ -2,14 +2,13 @@
  * 254-byte run (the Wikipedia form); the decoder accepts both forms. */
 #include "cobs.h"
 
-size_t cobs_encode(const uint8_t *in, size_t len, uint8_t *out, size_t out_size)
-{
+size_t cobs_encode(const uint8_t *in, size_t len, uint8_t *out, size_t out_size) {
     if (out_size == 0u) {
         return 0;
     }
-    size_t code_at = 0;   /* where the current block's code byte goes (always < out_size) */
-    size_t o = 1;         /* next output index */
-    uint8_t code = 1;     /* 1 + data bytes in the current block */
+    size_t code_at = 0; /* where the current block's code byte goes (always < out_size) */
+    size_t o = 1;       /* next output index */
+    uint8_t code = 1;   /* 1 + data bytes in the current block */
     for (size_t i = 0; i < len; i++) {
         if (in[i] != 0u) {
             if (o >= out_size) {
@@ -32,8 +31,7 @@ size_t cobs_encode(const uint8_t *in, size_t len, uint8_t *out, size_t out_size)
 }
 
 /* First pass: structure only. Returns BRACE_OK and the decoded length, or BRACE_ERR_COBS. */
-static brace_err cobs_measure(const uint8_t *in, size_t len, size_t *decoded)
-{
+static brace_err cobs_measure(const uint8_t *in, size_t len, size_t *decoded) {
     size_t n = 0;
     size_t i = 0;
     while (i < len) {
@@ -49,15 +47,14 @@ static brace_err cobs_measure(const uint8_t *in, size_t len, size_t *decoded)
         n += code - 1u;
         i += code;
         if (code != 0xFFu && i < len) {
-            n++;   /* the block ended at a zero */
+            n++; /* the block ended at a zero */
         }
     }
     *decoded = n;
     return BRACE_OK;
 }
 
-brace_err cobs_decode(const uint8_t *in, size_t len, uint8_t *out, size_t out_size, size_t *out_len)
-{
+brace_err cobs_decode(const uint8_t *in, size_t len, uint8_t *out, size_t out_size, size_t *out_len) {
     size_t n = 0;
     const brace_err err = cobs_measure(in, len, &n);
     if (err != BRACE_OK) {

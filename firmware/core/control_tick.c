@@ -19,10 +19,10 @@
 #include "hal.h"
 #include "safety.h"
 
-#define TEMP_EVERY 20u             /* temperature/voltage in one of this many READ rounds */
+#define TEMP_EVERY 20u /* temperature/voltage in one of this many READ rounds */
 /* Moving speed = planned speed x 1.25 + 0.5 rad/s: fast enough that the servo's own speed ramp
  * never lags the plan, slow enough that a goal step is not taken at full speed. */
-#define SPEED_GAIN 1.25f
+#define SPEED_GAIN  1.25f
 #define SPEED_FLOOR 0.5f
 
 static void advance_motion(controller *c) {
@@ -79,7 +79,7 @@ static void build_goals(const controller *c, goal_packet *g) {
 }
 
 #define FEEDBACK_REPLY_LEN (AX12_STATUS_OVERHEAD + 8u) /* the longest feedback READ's status */
-#define FEEDBACK_READ_LEN AX12_READ_PACKET_LEN
+#define FEEDBACK_READ_LEN  AX12_READ_PACKET_LEN
 
 uint32_t controller_missing_after_us(const controller *c) {
     return SAFETY_MISSING_AFTER_TIMEOUTS * ax12_bus_reply_timeout_us(&c->bus, FEEDBACK_REPLY_LEN);
@@ -160,8 +160,8 @@ static bool feedback_start_next(controller *c) {
         }
         bool with_temperature = (c->reads / n) % TEMP_EVERY == 0u;
         c->reads++;
-        brace_err e = ax12_bus_read_start(&c->bus, c->cfg.id[i], AX12_ADDR_PRESENT_POSITION,
-                                          with_temperature ? 8u : 6u);
+        brace_err e =
+            ax12_bus_read_start(&c->bus, c->cfg.id[i], AX12_ADDR_PRESENT_POSITION, with_temperature ? 8u : 6u);
         if (e != BRACE_OK) {
             c->reads_left = 0; /* level 0 or a HAL error: no feedback this tick */
             return false;
@@ -243,8 +243,8 @@ void controller_send_status(controller *c) {
     s->queue_depth = (int16_t)seg_queue_count(&c->queue);
     s->queue_capacity = (int16_t)SEG_QUEUE_CAPACITY;
     s->active_segment = c->have_current ? c->current.segment_id : -1;
-    s->segment_progress = (c->plan_active && !c->plan_is_stop && c->plan.duration > 0.0f)
-                              ? c->plan_t / c->plan.duration : 0.0f;
+    s->segment_progress =
+        (c->plan_active && !c->plan_is_stop && c->plan.duration > 0.0f) ? c->plan_t / c->plan.duration : 0.0f;
     s->segments_done = c->segments_done;
     s->last_done_segment = c->last_done_segment;
     const link_rx_counters *rx = &c->link.rx.counters;

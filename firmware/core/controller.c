@@ -64,7 +64,9 @@ static void reply(controller *c, const link_event *ev, int8_t code, int32_t ref,
 
 /* ---- motion state machine ------------------------------------------------------------------- */
 
-static bool moving(const controller *c) { return c->plan_active; }
+static bool moving(const controller *c) {
+    return c->plan_active;
+}
 
 static void hold_position(controller *c) {
     for (uint8_t i = 0; i < c->cfg.n; i++) {
@@ -101,7 +103,7 @@ void controller_start_stop(controller *c, int8_t next_state) {
 
 void controller_raise_fault(controller *c, int32_t fault, int8_t joint, uint8_t bits, int32_t detail) {
     if ((c->faults & fault) != 0) {
-        return;  /* already reported; the status keeps showing it */
+        return; /* already reported; the status keeps showing it */
     }
     c->faults |= fault;
     if (c->fault_joint < 0) {
@@ -132,7 +134,7 @@ void controller_raise_fault(controller *c, int32_t fault, int8_t joint, uint8_t 
 
 static void set_torque(controller *c, bool on) {
     if (on) {
-        hold_position(c);  /* the servos must not jump to a stale goal */
+        hold_position(c); /* the servos must not jump to a stale goal */
     }
     for (uint8_t i = 0; i < c->cfg.n; i++) {
         if (c->servo_ok[i]) {
@@ -230,8 +232,8 @@ static void handle_segment(controller *c, const link_event *ev, const brace_segm
      * segment that could not cross its joint's whole range within MAX_MIN_DURATION_S, so every plan
      * it gets is short and finite (found by fuzz/fuzz_controller.c). */
     for (uint8_t i = 0; i < c->cfg.n; i++) {
-        float t = traj_min_time_1d(c->cfg.max_position[i] - c->cfg.min_position[i], lim.vmax[i], lim.amax[i],
-                                   lim.jmax[i]);
+        float t =
+            traj_min_time_1d(c->cfg.max_position[i] - c->cfg.min_position[i], lim.vmax[i], lim.amax[i], lim.jmax[i]);
         if (!isfinite(t) || t > MAX_MIN_DURATION_S) {
             reply(c, ev, BRACE_LINK_ACK_T_BAD_LIMITS, id, (int8_t)i, t);
             return;
@@ -261,7 +263,7 @@ static void begin_segment(controller *c) {
 
 void controller_next_segment(controller *c) {
     if (c->have_current) {
-        begin_segment(c);  /* resumed after a pause: re-plan from where we stopped */
+        begin_segment(c); /* resumed after a pause: re-plan from where we stopped */
         return;
     }
     if (seg_queue_pop(&c->queue, &c->current) == BRACE_OK) {
@@ -272,108 +274,108 @@ void controller_next_segment(controller *c) {
 
 static int8_t handle_command_op(controller *c, int8_t op) {
     switch (op) {
-    case BRACE_COMMAND_T_STATUS:
-        /* LINK.md v2: the telemetry datagram, and the same status reliably (fragmented DATA, ahead
+        case BRACE_COMMAND_T_STATUS:
+            /* LINK.md v2: the telemetry datagram, and the same status reliably (fragmented DATA, ahead
          * of this command's link_ack_t) so that a host can read the counters over a bad line. */
-        controller_send_status(c);
-        outbox_put(c, LINK_TYPE_STATUS, &c->scratch);
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_KEEPALIVE:
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_TORQUE_ON:
-        if (c->state == ST_ESTOP) {
-            return BRACE_LINK_ACK_T_FAULTED;
-        }
-        set_torque(c, true);
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_TORQUE_OFF:
-        if (moving(c) && !c->plan_is_stop) {
-            return BRACE_LINK_ACK_T_BAD_STATE;
-        }
-        set_torque(c, false);
-        c->plan_active = false;
-        if (c->state == ST_RUNNING || c->state == ST_PAUSED || c->state == ST_STOPPING) {
-            c->state = c->faults ? ST_FAULT : ST_IDLE;
-        }
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_START:
-        if (c->faults != 0 || c->state == ST_ESTOP) {
-            return BRACE_LINK_ACK_T_FAULTED;
-        }
-        if (!c->torque_on || c->state == ST_STOPPING) {
-            return BRACE_LINK_ACK_T_BAD_STATE;
-        }
-        c->state = ST_RUNNING;  /* from IDLE, or PAUSED (same as RESUME) */
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_RESUME:
-        if (c->state != ST_PAUSED) {
-            return BRACE_LINK_ACK_T_BAD_STATE;
-        }
-        c->state = ST_RUNNING;
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_PAUSE:
-        if (c->state != ST_RUNNING) {
-            return BRACE_LINK_ACK_T_BAD_STATE;
-        }
-        controller_start_stop(c, ST_PAUSED);
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_STOP:
-        drop_pending_motion(c);
-        if (c->state == ST_FAULT || c->state == ST_ESTOP) {
+            controller_send_status(c);
+            outbox_put(c, LINK_TYPE_STATUS, &c->scratch);
             return BRACE_LINK_ACK_T_OK;
-        }
-        if (moving(c) && !c->plan_is_stop) {
-            controller_start_stop(c, ST_IDLE);
-        } else if (moving(c)) {
-            c->stop_next_state = c->faults ? ST_FAULT : ST_IDLE;
-        } else {
-            c->state = ST_IDLE;
-        }
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_ESTOP:
-        drop_pending_motion(c);
-        c->plan_active = false;
-        if (c->cfg.estop_mode == BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF) {
+        case BRACE_COMMAND_T_KEEPALIVE:
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_TORQUE_ON:
+            if (c->state == ST_ESTOP) {
+                return BRACE_LINK_ACK_T_FAULTED;
+            }
+            set_torque(c, true);
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_TORQUE_OFF:
+            if (moving(c) && !c->plan_is_stop) {
+                return BRACE_LINK_ACK_T_BAD_STATE;
+            }
             set_torque(c, false);
-        } else {
+            c->plan_active = false;
+            if (c->state == ST_RUNNING || c->state == ST_PAUSED || c->state == ST_STOPPING) {
+                c->state = c->faults ? ST_FAULT : ST_IDLE;
+            }
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_START:
+            if (c->faults != 0 || c->state == ST_ESTOP) {
+                return BRACE_LINK_ACK_T_FAULTED;
+            }
+            if (!c->torque_on || c->state == ST_STOPPING) {
+                return BRACE_LINK_ACK_T_BAD_STATE;
+            }
+            c->state = ST_RUNNING; /* from IDLE, or PAUSED (same as RESUME) */
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_RESUME:
+            if (c->state != ST_PAUSED) {
+                return BRACE_LINK_ACK_T_BAD_STATE;
+            }
+            c->state = ST_RUNNING;
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_PAUSE:
+            if (c->state != ST_RUNNING) {
+                return BRACE_LINK_ACK_T_BAD_STATE;
+            }
+            controller_start_stop(c, ST_PAUSED);
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_STOP:
+            drop_pending_motion(c);
+            if (c->state == ST_FAULT || c->state == ST_ESTOP) {
+                return BRACE_LINK_ACK_T_OK;
+            }
+            if (moving(c) && !c->plan_is_stop) {
+                controller_start_stop(c, ST_IDLE);
+            } else if (moving(c)) {
+                c->stop_next_state = c->faults ? ST_FAULT : ST_IDLE;
+            } else {
+                c->state = ST_IDLE;
+            }
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_ESTOP:
+            drop_pending_motion(c);
+            c->plan_active = false;
+            if (c->cfg.estop_mode == BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF) {
+                set_torque(c, false);
+            } else {
+                hold_position(c);
+            }
+            controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP, -1, 0, 0);
+            c->state = ST_ESTOP;
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_CLEAR_FAULTS:
+            if (moving(c)) {
+                return BRACE_LINK_ACK_T_BAD_STATE; /* let the stop finish first */
+            }
+            for (uint8_t i = 0; i < c->cfg.n; i++) {
+                ax12_servo_stats *st = ax12_bus_servo(&c->bus, c->cfg.id[i]);
+                if (st != NULL) {
+                    st->consecutive_timeouts = 0;
+                    st->consecutive_failures = 0;
+                }
+                uint8_t err = 0;
+                if (!c->servo_ok[i] && ax12_bus_ping(&c->bus, c->cfg.id[i], &err) == BRACE_OK) {
+                    c->servo_ok[i] = 1;
+                }
+                /* Alarm Shutdown dropped the torque limit to 0: only this command restores it. */
+                if (c->servo_ok[i]) {
+                    (void)ax12_bus_write_u16(&c->bus, c->cfg.id[i], AX12_ADDR_TORQUE_LIMIT, AX12_POSITION_MAX, &err);
+                }
+                c->error_bits[i] = 0;
+            }
+            c->faults = 0;
+            c->fault_joint = -1;
+            c->fault_bits = 0;
+            c->watchdog_tripped = false;
             hold_position(c);
-        }
-        controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP, -1, 0, 0);
-        c->state = ST_ESTOP;
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_CLEAR_FAULTS:
-        if (moving(c)) {
-            return BRACE_LINK_ACK_T_BAD_STATE;  /* let the stop finish first */
-        }
-        for (uint8_t i = 0; i < c->cfg.n; i++) {
-            ax12_servo_stats *st = ax12_bus_servo(&c->bus, c->cfg.id[i]);
-            if (st != NULL) {
-                st->consecutive_timeouts = 0;
-                st->consecutive_failures = 0;
-            }
-            uint8_t err = 0;
-            if (!c->servo_ok[i] && ax12_bus_ping(&c->bus, c->cfg.id[i], &err) == BRACE_OK) {
-                c->servo_ok[i] = 1;
-            }
-            /* Alarm Shutdown dropped the torque limit to 0: only this command restores it. */
-            if (c->servo_ok[i]) {
-                (void)ax12_bus_write_u16(&c->bus, c->cfg.id[i], AX12_ADDR_TORQUE_LIMIT, AX12_POSITION_MAX, &err);
-            }
-            c->error_bits[i] = 0;
-        }
-        c->faults = 0;
-        c->fault_joint = -1;
-        c->fault_bits = 0;
-        c->watchdog_tripped = false;
-        hold_position(c);
-        c->state = ST_IDLE;
-        return BRACE_LINK_ACK_T_OK;
-    case BRACE_COMMAND_T_FLUSH_QUEUE:
-        seg_queue_clear(&c->queue);
-        c->any_accepted = false;
-        return BRACE_LINK_ACK_T_OK;
-    default:
-        return BRACE_LINK_ACK_T_BAD_MESSAGE;
+            c->state = ST_IDLE;
+            return BRACE_LINK_ACK_T_OK;
+        case BRACE_COMMAND_T_FLUSH_QUEUE:
+            seg_queue_clear(&c->queue);
+            c->any_accepted = false;
+            return BRACE_LINK_ACK_T_OK;
+        default:
+            return BRACE_LINK_ACK_T_BAD_MESSAGE;
     }
 }
 
@@ -384,35 +386,35 @@ static void on_link_event(void *ctx, const link_event *ev) {
          * and is answered UNKNOWN_TYPE or BAD_MESSAGE (it was silently dropped before, leaving the
          * host to time out; found by tests/test_reliability_bad_input.py). Datagrams get no answer. */
         if ((ev->flags & LINK_FLAG_DATA) != 0u) {
-            const int8_t code = ev->error == BRACE_ERR_UNKNOWN_TYPE ? BRACE_LINK_ACK_T_UNKNOWN_TYPE
-                                                                    : BRACE_LINK_ACK_T_BAD_MESSAGE;
+            const int8_t code =
+                ev->error == BRACE_ERR_UNKNOWN_TYPE ? BRACE_LINK_ACK_T_UNKNOWN_TYPE : BRACE_LINK_ACK_T_BAD_MESSAGE;
             reply(c, ev, code, 0, -1, 0.0f);
         }
         return;
     }
     if (ev->kind != LINK_EVENT_MESSAGE) {
-        return;  /* LINK_DOWN: the watchdog takes care of motion */
+        return; /* LINK_DOWN: the watchdog takes care of motion */
     }
     switch (ev->type) {
-    case LINK_TYPE_HELLO:
-        if (ev->msg->hello.role == BRACE_HELLO_T_ROLE_HOST) {
-            handle_hello(c, &ev->msg->hello);
+        case LINK_TYPE_HELLO:
+            if (ev->msg->hello.role == BRACE_HELLO_T_ROLE_HOST) {
+                handle_hello(c, &ev->msg->hello);
+            }
+            break;
+        case LINK_TYPE_JOINT_CONFIG:
+            handle_config(c, ev, &ev->msg->joint_config);
+            break;
+        case LINK_TYPE_SEGMENT:
+            handle_segment(c, ev, &ev->msg->segment);
+            break;
+        case LINK_TYPE_COMMAND: {
+            int8_t code = handle_command_op(c, ev->msg->command.op);
+            reply(c, ev, code, ev->msg->command.op, -1, 0.0f);
+            break;
         }
-        break;
-    case LINK_TYPE_JOINT_CONFIG:
-        handle_config(c, ev, &ev->msg->joint_config);
-        break;
-    case LINK_TYPE_SEGMENT:
-        handle_segment(c, ev, &ev->msg->segment);
-        break;
-    case LINK_TYPE_COMMAND: {
-        int8_t code = handle_command_op(c, ev->msg->command.op);
-        reply(c, ev, code, ev->msg->command.op, -1, 0.0f);
-        break;
-    }
-    default:
-        reply(c, ev, BRACE_LINK_ACK_T_UNKNOWN_TYPE, 0, -1, 0.0f);
-        break;
+        default:
+            reply(c, ev, BRACE_LINK_ACK_T_UNKNOWN_TYPE, 0, -1, 0.0f);
+            break;
     }
 }
 
@@ -426,7 +428,7 @@ static bool servo_configured(controller *c, uint8_t id, uint8_t rdt, uint8_t srl
     if (ax12_bus_read(&c->bus, id, AX12_ADDR_RETURN_DELAY_TIME, (uint8_t)sizeof(d), d, &err) != BRACE_OK) {
         return false;
     }
-#define AT(addr) d[(addr) - AX12_ADDR_RETURN_DELAY_TIME]
+#define AT(addr) d[(addr)-AX12_ADDR_RETURN_DELAY_TIME]
     return AT(AX12_ADDR_RETURN_DELAY_TIME) == rdt && AT(AX12_ADDR_STATUS_RETURN_LEVEL) == srl &&
            (AT(AX12_ADDR_CW_ANGLE_LIMIT) | (AT(AX12_ADDR_CW_ANGLE_LIMIT + 1) << 8)) == cw &&
            (AT(AX12_ADDR_CCW_ANGLE_LIMIT) | (AT(AX12_ADDR_CCW_ANGLE_LIMIT + 1) << 8)) == ccw;
@@ -456,8 +458,7 @@ void controller_apply_config(controller *c) {
     for (uint8_t i = 0; i < cfg->n; i++) {
         uint8_t d[2], err = 0;
         c->servo_ok[i] = c->servo_found[i];
-        if (c->servo_ok[i] &&
-            ax12_bus_read(&c->bus, cfg->id[i], AX12_ADDR_PRESENT_POSITION, 2, d, &err) == BRACE_OK) {
+        if (c->servo_ok[i] && ax12_bus_read(&c->bus, cfg->id[i], AX12_ADDR_PRESENT_POSITION, 2, d, &err) == BRACE_OK) {
             c->position[i] = ax12_position_to_rad((uint16_t)(d[0] | (d[1] << 8)), cfg->center[i], cfg->direction[i]);
         }
     }
@@ -516,7 +517,7 @@ void controller_step(controller *c) {
         link_session_receive(&c->link, buf, n, hal_micros(), on_link_event, c);
     }
     link_session_poll(&c->link, hal_micros(), on_link_event, c);
-    controller_bus_service(c);  /* feedback READs in flight: never waits */
+    controller_bus_service(c); /* feedback READs in flight: never waits */
     uint32_t missed = 0;
     if (hal_tick_take(&missed)) {
         controller_tick(c, missed);

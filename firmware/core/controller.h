@@ -12,16 +12,16 @@
 #include "seg_queue.h"
 #include "traj.h"
 
-#define BRACE_FW_VERSION ((0u << 16) | (1u << 8) | 0u) /* 0.1.0 */
-#define CONTROLLER_OUTBOX 8u
-#define CONTROLLER_RTO_US 20000u
+#define BRACE_FW_VERSION       ((0u << 16) | (1u << 8) | 0u) /* 0.1.0 */
+#define CONTROLLER_OUTBOX      8u
+#define CONTROLLER_RTO_US      20000u
 #define CONTROLLER_BUS_RETRIES 1u
 /* Fraction of a tick the bus schedule may fill (the rest is for the link and jitter). */
 #define CONTROLLER_BUS_BUDGET_PERCENT 70u
 
 typedef enum {
-    FEEDBACK_PER_TICK = 0,  /* one READ per servo per tick */
-    FEEDBACK_FILL = 1       /* keep reading, round-robin, while the tick's bus budget lasts */
+    FEEDBACK_PER_TICK = 0, /* one READ per servo per tick */
+    FEEDBACK_FILL = 1      /* keep reading, round-robin, while the tick's bus budget lasts */
 } feedback_mode;
 
 typedef struct {
@@ -35,20 +35,20 @@ typedef struct {
     link_session link;
     seg_queue queue;
     /* state */
-    int8_t state;                 /* BRACE_CONTROLLER_STATUS_T_STATE_* */
-    int32_t faults;               /* BRACE_CONTROLLER_STATUS_T_FAULT_* bits */
+    int8_t state;   /* BRACE_CONTROLLER_STATUS_T_STATE_* */
+    int32_t faults; /* BRACE_CONTROLLER_STATUS_T_FAULT_* bits */
     int8_t fault_joint;
     uint8_t fault_bits;
     bool torque_on;
-    bool session;                 /* a host hello arrived since boot */
-    int16_t protocol_version;     /* what the hello announces (tests may change it) */
+    bool session;             /* a host hello arrived since boot */
+    int16_t protocol_version; /* what the hello announces (tests may change it) */
     /* motion */
     traj_plan plan;
     bool plan_active;
     bool plan_is_stop;
     int8_t stop_next_state;
-    float plan_t;                 /* s into the plan */
-    bool have_current;            /* a segment is running or paused */
+    float plan_t;      /* s into the plan */
+    bool have_current; /* a segment is running or paused */
     brace_segment_t current;
     traj_limits current_limits;
     float goal[JOINTS_MAX], goal_v[JOINTS_MAX], goal_a[JOINTS_MAX];
@@ -57,13 +57,13 @@ typedef struct {
     uint8_t temperature[JOINTS_MAX], voltage[JOINTS_MAX], error_bits[JOINTS_MAX];
     uint8_t servo_ok[JOINTS_MAX], servo_found[JOINTS_MAX];
     uint8_t rr_next;
-    uint32_t reads;               /* feedback READs started since boot */
+    uint32_t reads; /* feedback READs started since boot */
     feedback_mode feedback;
     /* this tick's feedback READs (control_tick.c): non-blocking, polled from the main loop */
-    uint64_t read_window_end_us;  /* hal_micros after which no READ may end: the tick's bus budget */
-    uint32_t reads_left;          /* READ slots this tick still has */
-    uint8_t reading;              /* joint of the READ in flight (c->bus.pending) */
-    bool reading_temperature;     /* that READ includes voltage and temperature */
+    uint64_t read_window_end_us; /* hal_micros after which no READ may end: the tick's bus budget */
+    uint32_t reads_left;         /* READ slots this tick still has */
+    uint8_t reading;             /* joint of the READ in flight (c->bus.pending) */
+    bool reading_temperature;    /* that READ includes voltage and temperature */
     /* segment bookkeeping */
     int32_t segments_done, last_done_segment, last_accepted_segment;
     bool any_accepted;

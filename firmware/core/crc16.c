@@ -7,8 +7,7 @@ static const uint16_t crc16_nibble[16] = {
     0x8108u, 0x9129u, 0xA14Au, 0xB16Bu, 0xC18Cu, 0xD1ADu, 0xE1CEu, 0xF1EFu,
 };
 
-uint16_t crc16_update(uint16_t crc, const uint8_t *data, size_t len)
-{
+uint16_t crc16_update(uint16_t crc, const uint8_t *data, size_t len) {
     for (size_t i = 0; i < len; i++) {
         crc = (uint16_t)((uint16_t)(crc << 4) ^ crc16_nibble[((crc >> 12) ^ (data[i] >> 4)) & 0x0Fu]);
         crc = (uint16_t)((uint16_t)(crc << 4) ^ crc16_nibble[((crc >> 12) ^ (data[i] & 0x0Fu)) & 0x0Fu]);
@@ -16,7 +15,6 @@ uint16_t crc16_update(uint16_t crc, const uint8_t *data, size_t len)
     return crc;
 }
 
-uint16_t crc16_ccitt(const uint8_t *data, size_t len)
-{
+uint16_t crc16_ccitt(const uint8_t *data, size_t len) {
     return crc16_update((uint16_t)CRC16_INIT, data, len);
 }

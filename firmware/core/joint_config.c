@@ -8,9 +8,9 @@
 
 #define DEG_TO_RAD 0.017453292519943295f
 /* Motion limits of the stock arm: well inside the AX-12's 59 rpm (6.2 rad/s) at 12 V. */
-#define DEFAULT_VMAX 4.0f
-#define DEFAULT_AMAX 20.0f
-#define DEFAULT_JMAX 200.0f
+#define DEFAULT_VMAX   4.0f
+#define DEFAULT_AMAX   20.0f
+#define DEFAULT_JMAX   200.0f
 #define MIN_CONTROL_HZ 10u
 #define MAX_CONTROL_HZ 1000u
 
@@ -40,7 +40,9 @@ void joint_config_default(joint_config *cfg) {
     cfg->status_return_level = 1;
 }
 
-static int positive_finite(float x) { return isfinite(x) && x > 0.0f; }
+static int positive_finite(float x) {
+    return isfinite(x) && x > 0.0f;
+}
 
 brace_err joint_config_from_msg(joint_config *cfg, const brace_joint_config_t *msg, int8_t *bad_joint) {
     *bad_joint = -1;
@@ -50,7 +52,8 @@ brace_err joint_config_from_msg(joint_config *cfg, const brace_joint_config_t *m
     if (msg->control_hz < (int16_t)MIN_CONTROL_HZ || msg->control_hz > (int16_t)MAX_CONTROL_HZ ||
         msg->telemetry_hz < 1 || msg->telemetry_hz > msg->control_hz || msg->watchdog_ms < 0 ||
         msg->status_return_level > 2 ||
-        (msg->estop_mode != BRACE_JOINT_CONFIG_T_ESTOP_HOLD && msg->estop_mode != BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF)) {
+        (msg->estop_mode != BRACE_JOINT_CONFIG_T_ESTOP_HOLD &&
+         msg->estop_mode != BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF)) {
         return BRACE_ERR_RANGE;
     }
     joint_config next;
@@ -64,7 +67,7 @@ brace_err joint_config_from_msg(joint_config *cfg, const brace_joint_config_t *m
         }
         for (uint8_t k = 0; k < i; k++) {
             if (msg->servo_id[k] == msg->servo_id[i]) {
-                return BRACE_ERR_BAD_ARG;  /* two joints on one servo */
+                return BRACE_ERR_BAD_ARG; /* two joints on one servo */
             }
         }
         if (msg->center[i] < 0 || msg->center[i] > AX12_POSITION_MAX ||

@@ -7,22 +7,22 @@
 #include "brace_joint_config_t.h"
 #include "traj.h"
 
-#define JOINTS_MAX 8u
+#define JOINTS_MAX       8u
 #define JOINTS_DEFAULT_N 5u
 
 typedef struct {
     uint8_t n;
     uint8_t id[JOINTS_MAX];
-    int16_t center[JOINTS_MAX];      /* AX-12 raw position at 0 rad */
-    int8_t direction[JOINTS_MAX];    /* +1 or -1 */
-    float min_position[JOINTS_MAX];  /* rad */
-    float max_position[JOINTS_MAX];  /* rad */
-    traj_limits limits;              /* vmax, amax, jmax per joint */
+    int16_t center[JOINTS_MAX];     /* AX-12 raw position at 0 rad */
+    int8_t direction[JOINTS_MAX];   /* +1 or -1 */
+    float min_position[JOINTS_MAX]; /* rad */
+    float max_position[JOINTS_MAX]; /* rad */
+    traj_limits limits;             /* vmax, amax, jmax per joint */
     uint16_t control_hz;
     uint16_t telemetry_hz;
-    uint16_t watchdog_ms;            /* 0 = off */
-    uint8_t estop_mode;              /* BRACE_JOINT_CONFIG_T_ESTOP_* */
-    uint8_t return_delay;            /* AX-12 Return Delay Time register value */
+    uint16_t watchdog_ms; /* 0 = off */
+    uint8_t estop_mode;   /* BRACE_JOINT_CONFIG_T_ESTOP_* */
+    uint8_t return_delay; /* AX-12 Return Delay Time register value */
     uint8_t status_return_level;
 } joint_config;
 

@@ -10,8 +10,7 @@
  * a payload exactly with DATA or DATAGRAM: a DATAGRAM carries a whole message (at least a
  * fingerprint), a DATA frame one fragment of one (at least a byte; the 8-byte minimum applies to
  * the reassembled message). */
-static bool link_flags_valid(uint8_t flags, size_t payload_len)
-{
+static bool link_flags_valid(uint8_t flags, size_t payload_len) {
     const bool data = (flags & LINK_FLAG_DATA) != 0u;
     const bool datagram = (flags & LINK_FLAG_DATAGRAM) != 0u;
     if ((flags & LINK_FLAGS_RESERVED) != 0u || (data && datagram)) {
@@ -29,11 +28,10 @@ static bool link_flags_valid(uint8_t flags, size_t payload_len)
     return payload_len == 0u;
 }
 
-size_t link_frame_encode(const link_frame *f, uint8_t *out, size_t out_size)
-{
+size_t link_frame_encode(const link_frame *f, uint8_t *out, size_t out_size) {
     uint8_t raw[LINK_MAX_FRAME];
-    if (f == NULL || out == NULL || f->payload_len > LINK_MAX_PAYLOAD ||
-        (f->payload_len > 0u && f->payload == NULL) || !link_flags_valid(f->flags, f->payload_len)) {
+    if (f == NULL || out == NULL || f->payload_len > LINK_MAX_PAYLOAD || (f->payload_len > 0u && f->payload == NULL) ||
+        !link_flags_valid(f->flags, f->payload_len)) {
         return 0;
     }
     raw[0] = f->seq;
@@ -57,9 +55,7 @@ size_t link_frame_encode(const link_frame *f, uint8_t *out, size_t out_size)
     return n + 1u;
 }
 
-brace_err link_frame_decode(const uint8_t *stuffed, size_t len, uint8_t *scratch, size_t scratch_size,
-                            link_frame *f)
-{
+brace_err link_frame_decode(const uint8_t *stuffed, size_t len, uint8_t *scratch, size_t scratch_size, link_frame *f) {
     size_t n = 0;
     if (stuffed == NULL || scratch == NULL || f == NULL) {
         return BRACE_ERR_BAD_ARG;
@@ -91,24 +87,31 @@ brace_err link_frame_decode(const uint8_t *stuffed, size_t len, uint8_t *scratch
     return BRACE_OK;
 }
 
-void link_rx_init(link_rx *rx)
-{
+void link_rx_init(link_rx *rx) {
     memset(rx, 0, sizeof(*rx));
 }
 
-static void link_rx_count(link_rx *rx, brace_err err)
-{
+static void link_rx_count(link_rx *rx, brace_err err) {
     switch (err) {
-    case BRACE_OK:      rx->counters.frames++; break;
-    case BRACE_ERR_COBS: rx->counters.cobs_errors++; break;
-    case BRACE_ERR_CRC: rx->counters.crc_errors++; break;
-    case BRACE_ERR_BAD_ARG: rx->counters.flag_errors++; break;
-    default:            rx->counters.size_errors++; break;
+        case BRACE_OK:
+            rx->counters.frames++;
+            break;
+        case BRACE_ERR_COBS:
+            rx->counters.cobs_errors++;
+            break;
+        case BRACE_ERR_CRC:
+            rx->counters.crc_errors++;
+            break;
+        case BRACE_ERR_BAD_ARG:
+            rx->counters.flag_errors++;
+            break;
+        default:
+            rx->counters.size_errors++;
+            break;
     }
 }
 
-brace_err link_rx_feed(link_rx *rx, uint8_t byte, link_frame *f)
-{
+brace_err link_rx_feed(link_rx *rx, uint8_t byte, link_frame *f) {
     if (byte != 0u) {
         if (rx->overflow) {
             return BRACE_ERR_EMPTY;

@@ -7,8 +7,7 @@
  * carries it first: half of LINK_ACK_DELAY_US, leaving the other half for poll latency. */
 #define LINK_ACK_HOLD_US (LINK_ACK_DELAY_US / 2u)
 
-void link_session_init(link_session *s, bool is_host, uint32_t rto_us)
-{
+void link_session_init(link_session *s, bool is_host, uint32_t rto_us) {
     memset(s, 0, sizeof(*s));
     s->is_host = is_host;
     s->rto_us = rto_us != 0u ? rto_us : (is_host ? LINK_RTO_HOST_US : LINK_RTO_CONTROLLER_US);
@@ -16,8 +15,7 @@ void link_session_init(link_session *s, bool is_host, uint32_t rto_us)
     link_rx_init(&s->rx);
 }
 
-brace_err link_session_set_fragment(link_session *s, size_t fragment)
-{
+brace_err link_session_set_fragment(link_session *s, size_t fragment) {
     if (fragment < LINK_FRAGMENT_MIN || fragment > LINK_MAX_PAYLOAD) {
         return BRACE_ERR_BAD_ARG;
     }
@@ -25,15 +23,13 @@ brace_err link_session_set_fragment(link_session *s, size_t fragment)
     return BRACE_OK;
 }
 
-size_t link_session_fragments(const link_session *s, size_t len)
-{
+size_t link_session_fragments(const link_session *s, size_t len) {
     return (len + s->fragment - 1u) / s->fragment;
 }
 
 /* ---- tx ring buffer ------------------------------------------------------------------------ */
 
-static bool link_tx_push(link_session *s, const uint8_t *bytes, size_t n)
-{
+static bool link_tx_push(link_session *s, const uint8_t *bytes, size_t n) {
     if (LINK_TX_BUFFER - s->tx_len < n) {
         s->counters.tx_overflows++;
         return false;
@@ -47,15 +43,13 @@ static bool link_tx_push(link_session *s, const uint8_t *bytes, size_t n)
     return true;
 }
 
-size_t link_session_tx_peek(const link_session *s, const uint8_t **data)
-{
+size_t link_session_tx_peek(const link_session *s, const uint8_t **data) {
     const size_t contiguous = LINK_TX_BUFFER - s->tx_head;
     *data = &s->txbuf[s->tx_head];
     return s->tx_len < contiguous ? s->tx_len : contiguous;
 }
 
-void link_session_tx_consume(link_session *s, size_t n)
-{
+void link_session_tx_consume(link_session *s, size_t n) {
     if (n > s->tx_len) {
         n = s->tx_len;
     }
@@ -71,8 +65,7 @@ void link_session_tx_consume(link_session *s, size_t n)
 /* Queue a frame carrying ack = rx_expected (so any pending ack is now sent), as 0x00, frame, 0x00:
  * the leading delimiter ends whatever a lost trailing one left open, so a dropped 0x00 costs one
  * frame, not two (LINK.md v2 "Frame"). */
-static bool link_emit(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len)
-{
+static bool link_emit(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len) {
     uint8_t wire[LINK_MAX_WIRE + 1u];
     const link_frame f = {seq, s->rx_expected, flags, payload, len};
     wire[0] = 0u;
@@ -85,8 +78,7 @@ static bool link_emit(link_session *s, uint8_t seq, uint8_t flags, const uint8_t
     return true;
 }
 
-static void link_window_clear(link_session *s)
-{
+static void link_window_clear(link_session *s) {
     s->win_head = 0;
     s->win_count = 0;
     s->msg_head = 0;
@@ -94,8 +86,7 @@ static void link_window_clear(link_session *s)
     s->timeouts = 0;
 }
 
-static void link_rx_clear(link_session *s)
-{
+static void link_rx_clear(link_session *s) {
     for (uint32_t i = 0; i < LINK_WINDOW; i++) {
         s->rx_slots[i].full = false;
     }
@@ -104,8 +95,7 @@ static void link_rx_clear(link_session *s)
 }
 
 /* Keep a DATA frame that came after a gap (or before its hello's first fragment). */
-static bool link_hold(link_session *s, const link_frame *f)
-{
+static bool link_hold(link_session *s, const link_frame *f) {
     link_rx_slot *slot = &s->rx_slots[f->seq % LINK_WINDOW];
     if (slot->full || f->payload_len > LINK_HOLD_MAX) {
         return false;
@@ -118,13 +108,11 @@ static bool link_hold(link_session *s, const link_frame *f)
     return true;
 }
 
-static link_tx_slot *link_slot(link_session *s, uint8_t i)
-{
+static link_tx_slot *link_slot(link_session *s, uint8_t i) {
     return &s->window[(s->win_head + i) % LINK_WINDOW];
 }
 
-bool link_session_can_send(const link_session *s, link_type type)
-{
+bool link_session_can_send(const link_session *s, link_type type) {
     const size_t k = link_session_fragments(s, link_type_size(type) + LINK_MSG_CHECK_SIZE);
     return k > 0u && s->win_count + k <= LINK_WINDOW && s->msg_count < LINK_TX_MESSAGES;
 }
@@ -132,8 +120,7 @@ bool link_session_can_send(const link_session *s, link_type type)
 /* Encode msg and send it as consecutive DATA frames from tx_seq, each kept in the window. first_flags
  * (RESET for a hello) goes on the first fragment only; MORE on every fragment but the last. */
 static brace_err link_send_data(link_session *s, uint8_t first_flags, link_type type, const link_message *msg,
-                                uint64_t now_us, uint8_t *seq_out)
-{
+                                uint64_t now_us, uint8_t *seq_out) {
     if (s->msg_count >= LINK_TX_MESSAGES) {
         return BRACE_ERR_FULL;
     }
@@ -178,16 +165,14 @@ static brace_err link_send_data(link_session *s, uint8_t first_flags, link_type 
 }
 
 brace_err link_session_send(link_session *s, link_type type, const link_message *msg, uint64_t now_us,
-                            uint8_t *seq_out)
-{
+                            uint8_t *seq_out) {
     if (!s->in_session) {
         return BRACE_ERR_STATE;
     }
     return link_send_data(s, 0u, type, msg, now_us, seq_out);
 }
 
-brace_err link_session_send_datagram(link_session *s, link_type type, const link_message *msg)
-{
+brace_err link_session_send_datagram(link_session *s, link_type type, const link_message *msg) {
     const size_t n = link_message_encode(type, msg, s->enc, sizeof(s->enc));
     if (n == 0u) {
         return BRACE_ERR_SIZE;
@@ -201,8 +186,7 @@ brace_err link_session_send_datagram(link_session *s, link_type type, const link
     return ok ? BRACE_OK : BRACE_ERR_FULL;
 }
 
-brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, uint64_t now_us)
-{
+brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, uint64_t now_us) {
     /* A union may be addressed through any member (C11 6.7.2.1p16); only .hello is read. */
     const link_message *msg = (const link_message *)(const void *)hello;
     if (s->is_host) {
@@ -211,12 +195,12 @@ brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, u
         s->tx_seq = 0;
         s->rx_expected = 0;
         s->in_session = false;
-        s->rx_open = true;       /* the controller's answer may come in any order */
+        s->rx_open = true; /* the controller's answer may come in any order */
         s->hello_start_len = 0;
         s->ack_pending = false;
     } else {
         if (!s->in_session) {
-            return BRACE_ERR_STATE;   /* the controller only answers a host hello */
+            return BRACE_ERR_STATE; /* the controller only answers a host hello */
         }
         link_window_clear(s);
         s->tx_seq = 0;
@@ -226,8 +210,7 @@ brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, u
 
 /* Selective repeat: resend one frame (the oldest unacknowledged, the only one a NAK or a timeout can
  * name), re-encoded with the current ack. */
-static void link_resend_oldest(link_session *s, uint64_t now_us)
-{
+static void link_resend_oldest(link_session *s, uint64_t now_us) {
     const link_tx_slot *slot = link_slot(s, 0u);
     if (link_emit(s, slot->seq, slot->flags, &s->tx_msgs[slot->msg][slot->off], slot->len)) {
         s->counters.retransmits++;
@@ -237,17 +220,16 @@ static void link_resend_oldest(link_session *s, uint64_t now_us)
 
 /* ---- receiving ----------------------------------------------------------------------------- */
 
-static void link_apply_ack(link_session *s, uint8_t ack, uint64_t now_us)
-{
+static void link_apply_ack(link_session *s, uint8_t ack, uint64_t now_us) {
     if (s->win_count == 0u) {
         return;
     }
     const uint8_t released = (uint8_t)(ack - link_slot(s, 0u)->seq);
     if (released == 0u || released > s->win_count) {
-        return;   /* nothing new, or not within the window (stale) */
+        return; /* nothing new, or not within the window (stale) */
     }
     for (uint8_t i = 0; i < released; i++) {
-        if (link_slot(s, i)->last) {   /* its message is acknowledged whole: free its buffer */
+        if (link_slot(s, i)->last) { /* its message is acknowledged whole: free its buffer */
             s->msg_head = (uint8_t)((s->msg_head + 1u) % LINK_TX_MESSAGES);
             s->msg_count--;
         }
@@ -259,8 +241,7 @@ static void link_apply_ack(link_session *s, uint8_t ack, uint64_t now_us)
     s->progress_us = now_us;
 }
 
-static void link_schedule_ack(link_session *s, uint64_t now_us)
-{
+static void link_schedule_ack(link_session *s, uint64_t now_us) {
     if (!s->ack_pending) {
         s->ack_pending = true;
         s->ack_due_us = now_us + LINK_ACK_HOLD_US;
@@ -268,16 +249,14 @@ static void link_schedule_ack(link_session *s, uint64_t now_us)
 }
 
 /* Ask for exactly the frame rx_expected, once per value of rx_expected (the NAK carries the ack). */
-static void link_nak(link_session *s)
-{
+static void link_nak(link_session *s) {
     if (!s->nak_sent && link_emit(s, 0u, LINK_FLAG_NAK, NULL, 0u)) {
         s->nak_sent = true;
         s->counters.tx_naks++;
     }
 }
 
-static void link_emit_event(link_event_fn fn, void *ctx, link_event_kind kind, const link_frame *f)
-{
+static void link_emit_event(link_event_fn fn, void *ctx, link_event_kind kind, const link_frame *f) {
     link_event ev;
     memset(&ev, 0, sizeof(ev));
     ev.kind = kind;
@@ -291,9 +270,8 @@ static void link_emit_event(link_event_fn fn, void *ctx, link_event_kind kind, c
 }
 
 /* Report a whole message (decoded into s->scratch when err is BRACE_OK), or why it cannot be used. */
-static void link_deliver(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len,
-                         brace_err err, link_type type, link_event_fn fn, void *ctx)
-{
+static void link_deliver(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len, brace_err err,
+                         link_type type, link_event_fn fn, void *ctx) {
     link_event ev;
     memset(&ev, 0, sizeof(ev));
     ev.seq = seq;
@@ -308,9 +286,9 @@ static void link_deliver(link_session *s, uint8_t seq, uint8_t flags, const uint
         if (err == BRACE_ERR_UNKNOWN_TYPE) {
             s->counters.rx_unknown_type++;
         } else if (err == BRACE_ERR_CRC) {
-            s->rx.counters.crc_errors++;    /* counted with the frames' (controller_status_t.rx_crc_errors) */
+            s->rx.counters.crc_errors++; /* counted with the frames' (controller_status_t.rx_crc_errors) */
         } else if (err == BRACE_ERR_SIZE) {
-            s->rx.counters.size_errors++;   /* LINK.md reason size: too short, or reassembled too long */
+            s->rx.counters.size_errors++; /* LINK.md reason size: too short, or reassembled too long */
         } else {
             s->counters.rx_decode_errors++;
             err = BRACE_ERR_DECODE;
@@ -326,15 +304,14 @@ static void link_deliver(link_session *s, uint8_t seq, uint8_t flags, const uint
 }
 
 /* A reassembled message whose first fragment was DATA|RESET seq 0: the handshake if it is a hello. */
-static void link_complete_hello(link_session *s, brace_err err, link_type type, link_event_fn fn, void *ctx)
-{
+static void link_complete_hello(link_session *s, brace_err err, link_type type, link_event_fn fn, void *ctx) {
     const link_reassembly *r = &s->reasm;
     if (err != BRACE_OK || type != LINK_TYPE_HELLO) {
         if (s->in_session) {
-            link_deliver(s, r->seq, r->flags, r->buf, r->len, err == BRACE_OK ? BRACE_ERR_DECODE : err,
-                         LINK_TYPE_COUNT, fn, ctx);
+            link_deliver(s, r->seq, r->flags, r->buf, r->len, err == BRACE_OK ? BRACE_ERR_DECODE : err, LINK_TYPE_COUNT,
+                         fn, ctx);
         } else {
-            s->counters.rx_decode_errors++;   /* a broken hello: no session; the host says hello again */
+            s->counters.rx_decode_errors++; /* a broken hello: no session; the host says hello again */
         }
         return;
     }
@@ -353,8 +330,7 @@ static void link_complete_hello(link_session *s, brace_err err, link_type type, 
 
 /* Append one in-order fragment; when it ends the message, decode and report it. */
 static void link_take_fragment(link_session *s, uint8_t seq, uint8_t flags, const uint8_t *payload, size_t len,
-                               link_event_fn fn, void *ctx)
-{
+                               link_event_fn fn, void *ctx) {
     link_reassembly *r = &s->reasm;
     if (!r->active) {
         r->active = true;
@@ -398,8 +374,7 @@ static void link_take_fragment(link_session *s, uint8_t seq, uint8_t flags, cons
 
 /* Deliver frame f (seq == rx_expected), then every buffered frame that now follows without a gap.
  * The callback may restart the session (a host answering PEER_RESET...), so state is re-read. */
-static void link_deliver_run(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn, void *ctx)
-{
+static void link_deliver_run(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn, void *ctx) {
     s->rx_expected++;
     s->nak_sent = false;
     link_schedule_ack(s, now_us);
@@ -416,24 +391,22 @@ static void link_deliver_run(link_session *s, const link_frame *f, uint64_t now_
     }
     for (uint32_t i = 0; i < LINK_WINDOW; i++) {
         if (s->rx_slots[i].full) {
-            link_nak(s);   /* another gap before frames we hold: ask for it now */
+            link_nak(s); /* another gap before frames we hold: ask for it now */
             break;
         }
     }
 }
 
-static void link_handle_data(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn,
-                             void *ctx)
-{
+static void link_handle_data(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn, void *ctx) {
     const uint8_t behind = (uint8_t)(s->rx_expected - f->seq);
     const uint8_t ahead = (uint8_t)(f->seq - s->rx_expected);
     if (behind == 0u) {
         link_deliver_run(s, f, now_us, fn, ctx);
     } else if (behind <= 128u) {
-        s->counters.rx_duplicates++;   /* our ack was lost: drop, acknowledge again */
+        s->counters.rx_duplicates++; /* our ack was lost: drop, acknowledge again */
         link_schedule_ack(s, now_us);
     } else {
-        s->counters.rx_out_of_order++;   /* a frame before it was lost */
+        s->counters.rx_out_of_order++; /* a frame before it was lost */
         if (ahead < LINK_WINDOW) {
             if (link_hold(s, f)) {
                 s->counters.rx_buffered++;
@@ -448,8 +421,7 @@ static void link_handle_data(link_session *s, const link_frame *f, uint64_t now_
 /* DATA|RESET seq 0: the first fragment of a hello. A resend of the one already taken is a duplicate;
  * a new one restarts the receiver (and, on the controller, ends the old session). Returns false if
  * it is a duplicate (acknowledged again, nothing else). */
-static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_us)
-{
+static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_us) {
     const size_t keep = f->payload_len < LINK_HOLD_MAX ? f->payload_len : LINK_HOLD_MAX;
     const bool same = s->hello_start_len == f->payload_len && memcmp(s->hello_start, f->payload, keep) == 0;
     if (same || (s->is_host && s->in_session)) {
@@ -468,9 +440,9 @@ static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_
         s->tx_seq = 0;
         s->in_session = false;
         if (s->rx_open) {
-            link_rx_clear(s);          /* the old session's frames */
+            link_rx_clear(s); /* the old session's frames */
         } else {
-            s->reasm.active = false;   /* no session: later fragments of this hello may be held already */
+            s->reasm.active = false; /* no session: later fragments of this hello may be held already */
             s->nak_sent = false;
         }
         s->rx_open = true;
@@ -485,9 +457,7 @@ static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_
     return true;
 }
 
-static void link_handle_frame(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn,
-                              void *ctx)
-{
+static void link_handle_frame(link_session *s, const link_frame *f, uint64_t now_us, link_event_fn fn, void *ctx) {
     const bool data = (f->flags & LINK_FLAG_DATA) != 0u;
     const bool datagram = (f->flags & LINK_FLAG_DATAGRAM) != 0u;
     const bool pure_reset = f->flags == LINK_FLAG_RESET && f->payload_len == 0u;
@@ -534,16 +504,15 @@ static void link_handle_frame(link_session *s, const link_frame *f, uint64_t now
             s->ack_pending = false;
             link_emit_event(fn, ctx, LINK_EVENT_PEER_RESET, f);
         }
-        return;   /* a host handshaking ignores it: it may answer a frame from before our hello */
+        return; /* a host handshaking ignores it: it may answer a frame from before our hello */
     }
     if (data) {
         link_handle_data(s, f, now_us, fn, ctx);
     }
 }
 
-void link_session_receive(link_session *s, const uint8_t *bytes, size_t n, uint64_t now_us,
-                          link_event_fn fn, void *ctx)
-{
+void link_session_receive(link_session *s, const uint8_t *bytes, size_t n, uint64_t now_us, link_event_fn fn,
+                          void *ctx) {
     for (size_t i = 0; i < n; i++) {
         link_frame f;
         if (link_rx_feed(&s->rx, bytes[i], &f) == BRACE_OK) {
@@ -554,13 +523,11 @@ void link_session_receive(link_session *s, const uint8_t *bytes, size_t n, uint6
 
 /* ---- timers -------------------------------------------------------------------------------- */
 
-uint32_t link_session_current_rto_us(const link_session *s)
-{
+uint32_t link_session_current_rto_us(const link_session *s) {
     return s->rto_us;
 }
 
-void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void *ctx)
-{
+void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void *ctx) {
     if (s->win_count > 0u && now_us - s->oldest_sent_us >= link_session_current_rto_us(s)) {
         s->timeouts++;
         if (now_us - s->progress_us >= LINK_DOWN_US) {
@@ -578,12 +545,10 @@ void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void 
     }
 }
 
-bool link_session_window_full(const link_session *s)
-{
+bool link_session_window_full(const link_session *s) {
     return s->win_count >= LINK_WINDOW;
 }
 
-bool link_session_idle(const link_session *s)
-{
+bool link_session_idle(const link_session *s) {
     return s->win_count == 0u;
 }

@@ -2,7 +2,9 @@
 
 #include <string.h>
 
-void seg_queue_init(seg_queue *q) { memset(q, 0, sizeof(*q)); }
+void seg_queue_init(seg_queue *q) {
+    memset(q, 0, sizeof(*q));
+}
 
 brace_err seg_queue_push(seg_queue *q, const brace_segment_t *s) {
     if (q->count >= SEG_QUEUE_CAPACITY) {
@@ -23,8 +25,12 @@ brace_err seg_queue_pop(seg_queue *q, brace_segment_t *out) {
     return BRACE_OK;
 }
 
-uint8_t seg_queue_count(const seg_queue *q) { return q->count; }
-uint8_t seg_queue_free(const seg_queue *q) { return (uint8_t)(SEG_QUEUE_CAPACITY - q->count); }
+uint8_t seg_queue_count(const seg_queue *q) {
+    return q->count;
+}
+uint8_t seg_queue_free(const seg_queue *q) {
+    return (uint8_t)(SEG_QUEUE_CAPACITY - q->count);
+}
 void seg_queue_clear(seg_queue *q) {
     q->head = 0;
     q->count = 0;

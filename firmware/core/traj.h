@@ -9,28 +9,28 @@
 #include "brace_err.h"
 
 #define TRAJ_MAX_JOINTS 8u
-#define TRAJ_PHASES 7u
+#define TRAJ_PHASES     7u
 
 typedef struct {
     uint8_t n;
-    float vmax[TRAJ_MAX_JOINTS];   /* rad/s, > 0 */
-    float amax[TRAJ_MAX_JOINTS];   /* rad/s^2, > 0 */
-    float jmax[TRAJ_MAX_JOINTS];   /* rad/s^3, > 0 */
+    float vmax[TRAJ_MAX_JOINTS]; /* rad/s, > 0 */
+    float amax[TRAJ_MAX_JOINTS]; /* rad/s^2, > 0 */
+    float jmax[TRAJ_MAX_JOINTS]; /* rad/s^3, > 0 */
 } traj_limits;
 
 /* One joint: piecewise-constant jerk over up to 7 phases from a start state. */
 typedef struct {
-    float p0, v0, a0;              /* state at t = 0 */
-    float t[TRAJ_PHASES];          /* phase durations, s (>= 0) */
-    float j[TRAJ_PHASES];          /* jerk in each phase */
+    float p0, v0, a0;     /* state at t = 0 */
+    float t[TRAJ_PHASES]; /* phase durations, s (>= 0) */
+    float j[TRAJ_PHASES]; /* jerk in each phase */
     /* state at the start of each phase, precomputed so evaluation is O(1) per phase */
     float ps[TRAJ_PHASES], vs[TRAJ_PHASES], as[TRAJ_PHASES], ts[TRAJ_PHASES];
-    float p1;                      /* final position (held after the last phase) */
+    float p1; /* final position (held after the last phase) */
 } traj_profile;
 
 typedef struct {
     uint8_t n;
-    float duration;                /* s, the same for every joint */
+    float duration; /* s, the same for every joint */
     traj_profile joint[TRAJ_MAX_JOINTS];
 } traj_plan;
 
@@ -69,8 +69,7 @@ void traj_profile_hold(traj_profile *p, float q);
 /* Rest-to-rest from q0 to q1 arriving exactly at duration (s) with |v|,|a|,|j| within the limits.
  * BRACE_ERR_RANGE if duration is below traj_min_time_1d for this move (beyond float rounding).
  * Limits and arguments are not validated here (traj_plan_rest_to_rest does). */
-brace_err traj_profile_rest(traj_profile *p, float q0, float q1, float vmax, float amax, float jmax,
-                            float duration);
+brace_err traj_profile_rest(traj_profile *p, float q0, float q1, float vmax, float amax, float jmax, float duration);
 
 /* Fastest jerk-limited stop from (q, v, a); returns its duration (s). See traj_plan_stop. */
 float traj_profile_stop(traj_profile *p, float q, float v, float a, float amax, float jmax);

@@ -19,11 +19,12 @@ typedef struct {
     float tv; /* cruise, s */
 } traj_shape;
 
-static float traj_shape_duration(const traj_shape *s) { return 2.0f * (2.0f * s->tj + s->tc) + s->tv; }
+static float traj_shape_duration(const traj_shape *s) {
+    return 2.0f * (2.0f * s->tj + s->tc) + s->tv;
+}
 
 /* Acceleration part (tj, tc) that takes the joint from rest to peak velocity vp and back to a = 0. */
-static void traj_accel_part(float vp, float amax, float jmax, traj_shape *s)
-{
+static void traj_accel_part(float vp, float amax, float jmax, traj_shape *s) {
     const float v_tri = amax * amax / jmax; /* peak velocity of a pulse that just touches amax */
     if (vp >= v_tri) {
         s->tj = amax / jmax;
@@ -32,17 +33,18 @@ static void traj_accel_part(float vp, float amax, float jmax, traj_shape *s)
         s->tj = sqrtf(vp / jmax);
         s->tc = 0.0f;
     }
-    if (s->tc < 0.0f) s->tc = 0.0f;
+    if (s->tc < 0.0f)
+        s->tc = 0.0f;
 }
 
 /* The time-optimal shape for distance d > 0. */
-static void traj_min_shape(float d, float vmax, float amax, float jmax, traj_shape *s)
-{
+static void traj_min_shape(float d, float vmax, float amax, float jmax, traj_shape *s) {
     traj_accel_part(vmax, amax, jmax, s);
     const float ta = 2.0f * s->tj + s->tc; /* time from rest to vmax */
     if (vmax * ta <= d) {                  /* vmax reached: cruise for the rest of the distance */
         s->tv = d / vmax - ta;
-        if (s->tv < 0.0f) s->tv = 0.0f;
+        if (s->tv < 0.0f)
+            s->tv = 0.0f;
         return;
     }
     s->tv = 0.0f;
@@ -52,16 +54,17 @@ static void traj_min_shape(float d, float vmax, float amax, float jmax, traj_sha
         const float vp = 2.0f * amax * d / (b + sqrtf(b * b + 4.0f * amax * d));
         s->tj = tj;
         s->tc = vp / amax - tj;
-        if (s->tc < 0.0f) s->tc = 0.0f;
+        if (s->tc < 0.0f)
+            s->tc = 0.0f;
     } else { /* neither reached: d = 2 J tj^3 */
         s->tj = cbrtf(d / (2.0f * jmax));
         s->tc = 0.0f;
     }
 }
 
-float traj_min_time_1d(float d, float vmax, float amax, float jmax)
-{
-    if (!(d > 0.0f)) return 0.0f;
+float traj_min_time_1d(float d, float vmax, float amax, float jmax) {
+    if (!(d > 0.0f))
+        return 0.0f;
     traj_shape s;
     traj_min_shape(d, vmax, amax, jmax, &s);
     return traj_shape_duration(&s);
@@ -71,8 +74,7 @@ float traj_min_time_1d(float d, float vmax, float amax, float jmax)
  * peak velocity vp. The duration d / vp + (accel time of vp) falls strictly as vp grows over the
  * feasible range, so there is exactly one vp. Where vp reaches amax it is a quadratic (closed form);
  * below, with s = tj = sqrt(vp / J), it is the cubic s^2 (T - 2 s) = d / J, solved by bisection. */
-static void traj_sync_shape(float d, float vmax, float amax, float jmax, float T, traj_shape *s)
-{
+static void traj_sync_shape(float d, float vmax, float amax, float jmax, float T, traj_shape *s) {
     const float tj_a = amax / jmax;
     const float v_tri = amax * tj_a;
     /* Constant-acceleration branch: d / vp + vp / A + A / J = T, smaller root. */
@@ -81,12 +83,15 @@ static void traj_sync_shape(float d, float vmax, float amax, float jmax, float T
     if (c > 0.0f && disc >= 0.0f) {
         float vp = 2.0f * d / (c + sqrtf(disc));
         if (vp >= v_tri) {
-            if (vp > vmax) vp = vmax;
+            if (vp > vmax)
+                vp = vmax;
             s->tj = tj_a;
             s->tc = vp / amax - tj_a;
-            if (s->tc < 0.0f) s->tc = 0.0f;
+            if (s->tc < 0.0f)
+                s->tc = 0.0f;
             s->tv = T - 2.0f * (2.0f * s->tj + s->tc);
-            if (s->tv < 0.0f) s->tv = 0.0f;
+            if (s->tv < 0.0f)
+                s->tv = 0.0f;
             return;
         }
     }
@@ -98,23 +103,29 @@ static void traj_sync_shape(float d, float vmax, float amax, float jmax, float T
     float hi = sqrtf(2.0f * dj / T);
     const float caps[3] = {tj_a, sqrtf(vmax / jmax), cbrtf(dj * 0.5f)};
     for (uint32_t i = 0; i < 3u; i++) {
-        if (hi > caps[i]) hi = caps[i];
+        if (hi > caps[i])
+            hi = caps[i];
     }
-    if (lo > hi) lo = hi;
+    if (lo > hi)
+        lo = hi;
     for (uint32_t i = 0; i < TRAJ_BISECT_MAX; i++) {
         const float mid = 0.5f * (lo + hi);
-        if (mid <= lo || mid >= hi) break;
-        if (mid * mid * (T - 2.0f * mid) < dj) lo = mid; else hi = mid;
+        if (mid <= lo || mid >= hi)
+            break;
+        if (mid * mid * (T - 2.0f * mid) < dj)
+            lo = mid;
+        else
+            hi = mid;
     }
     s->tj = 0.5f * (lo + hi);
     s->tc = 0.0f;
     s->tv = T - 4.0f * s->tj;
-    if (s->tv < 0.0f) s->tv = 0.0f;
+    if (s->tv < 0.0f)
+        s->tv = 0.0f;
 }
 
 /* Fill the per-phase start states by integrating from (p0, v0, a0). */
-static void traj_profile_integrate(traj_profile *p)
-{
+static void traj_profile_integrate(traj_profile *p) {
     float pos = p->p0, vel = p->v0, acc = p->a0, t0 = 0.0f;
     for (uint32_t k = 0; k < TRAJ_PHASES; k++) {
         const float dt = p->t[k], jk = p->j[k];
@@ -130,8 +141,7 @@ static void traj_profile_integrate(traj_profile *p)
     p->p1 = pos;
 }
 
-void traj_profile_hold(traj_profile *p, float q)
-{
+void traj_profile_hold(traj_profile *p, float q) {
     p->p0 = q;
     p->v0 = 0.0f;
     p->a0 = 0.0f;
@@ -142,9 +152,7 @@ void traj_profile_hold(traj_profile *p, float q)
     traj_profile_integrate(p);
 }
 
-brace_err traj_profile_rest(traj_profile *p, float q0, float q1, float vmax, float amax, float jmax,
-                            float duration)
-{
+brace_err traj_profile_rest(traj_profile *p, float q0, float q1, float vmax, float amax, float jmax, float duration) {
     const float d = fabsf(q1 - q0);
     if (!(d > 0.0f)) {
         traj_profile_hold(p, q0);
@@ -153,13 +161,15 @@ brace_err traj_profile_rest(traj_profile *p, float q0, float q1, float vmax, flo
     traj_shape s;
     traj_min_shape(d, vmax, amax, jmax, &s);
     const float tmin = traj_shape_duration(&s);
-    if (!(duration >= tmin * (1.0f - 8.0f * FLT_EPSILON))) return BRACE_ERR_RANGE;
+    if (!(duration >= tmin * (1.0f - 8.0f * FLT_EPSILON)))
+        return BRACE_ERR_RANGE;
     if (duration > tmin) {
         traj_sync_shape(d, vmax, amax, jmax, duration, &s);
     }
     /* Whatever rounding left over goes into the cruise, so the phases add up to the duration. */
     s.tv = duration - 2.0f * (2.0f * s.tj + s.tc);
-    if (s.tv < 0.0f) s.tv = 0.0f;
+    if (s.tv < 0.0f)
+        s.tv = 0.0f;
     const float jerk = d / (s.tj * (s.tj + s.tc) * (2.0f * s.tj + s.tc + s.tv));
     if (!(s.tj > 0.0f) || !isfinite(jerk)) {
         /* d so small (a denormal, ~1e-44 rad) that d / jmax underflows and the shape degenerates to
@@ -184,8 +194,7 @@ brace_err traj_profile_rest(traj_profile *p, float q0, float q1, float vmax, flo
     return BRACE_OK;
 }
 
-float traj_profile_stop(traj_profile *p, float q, float v, float a, float amax, float jmax)
-{
+float traj_profile_stop(traj_profile *p, float q, float v, float a, float amax, float jmax) {
     /* Velocity left if the acceleration is ramped to 0 at once; its sign says which way to push. */
     const float v_after = v + a * fabsf(a) / (2.0f * jmax);
     const float sg = (v_after < 0.0f) ? -1.0f : 1.0f;
@@ -198,7 +207,8 @@ float traj_profile_stop(traj_profile *p, float q, float v, float a, float amax, 
         t2 = sg * v_after / amax;
     } else {
         float ap2 = jmax * v0 + 0.5f * a0 * a0; /* |a| at the turn when amax is not reached */
-        if (ap2 < 0.0f) ap2 = 0.0f;
+        if (ap2 < 0.0f)
+            ap2 = 0.0f;
         if (ap2 <= amax * amax) {
             ap = -sqrtf(ap2);
             t2 = 0.0f;
@@ -209,8 +219,10 @@ float traj_profile_stop(traj_profile *p, float q, float v, float a, float amax, 
         t1 = (a0 - ap) / jmax;
         j1 = -jmax;
     }
-    if (t1 < 0.0f) t1 = 0.0f;
-    if (t2 < 0.0f) t2 = 0.0f;
+    if (t1 < 0.0f)
+        t1 = 0.0f;
+    if (t2 < 0.0f)
+        t2 = 0.0f;
     p->p0 = q;
     p->v0 = v;
     p->a0 = a;
@@ -227,40 +239,46 @@ float traj_profile_stop(traj_profile *p, float q, float v, float a, float amax, 
     return traj_profile_end(p);
 }
 
-float traj_profile_end(const traj_profile *p) { return p->ts[TRAJ_PHASES - 1u] + p->t[TRAJ_PHASES - 1u]; }
+float traj_profile_end(const traj_profile *p) {
+    return p->ts[TRAJ_PHASES - 1u] + p->t[TRAJ_PHASES - 1u];
+}
 
 /* Index of the phase holding t (t inside [0, end)); later phase at a boundary, skipping empty ones. */
-static uint32_t traj_phase_at(const traj_profile *p, float t)
-{
+static uint32_t traj_phase_at(const traj_profile *p, float t) {
     uint32_t k = 0;
-    while (k + 1u < TRAJ_PHASES && t >= p->ts[k + 1u]) k++;
+    while (k + 1u < TRAJ_PHASES && t >= p->ts[k + 1u])
+        k++;
     return k;
 }
 
-void traj_profile_eval(const traj_profile *p, float t, float *q, float *v, float *a)
-{
+void traj_profile_eval(const traj_profile *p, float t, float *q, float *v, float *a) {
     float pq, pv, pa;
     if (t >= traj_profile_end(p)) {
         pq = p->p1;
         pv = 0.0f;
         pa = 0.0f;
     } else {
-        if (t < 0.0f) t = 0.0f;
+        if (t < 0.0f)
+            t = 0.0f;
         const uint32_t k = traj_phase_at(p, t);
         float tau = t - p->ts[k];
-        if (tau > p->t[k]) tau = p->t[k]; /* float time rounding: never run past the phase's end */
+        if (tau > p->t[k])
+            tau = p->t[k]; /* float time rounding: never run past the phase's end */
         const float jk = p->j[k], ak = p->as[k], vk = p->vs[k];
         pq = p->ps[k] + tau * (vk + tau * (0.5f * ak + tau * (jk * (1.0f / 6.0f))));
         pv = vk + tau * (ak + tau * (0.5f * jk));
         pa = ak + tau * jk;
     }
-    if (q) *q = pq;
-    if (v) *v = pv;
-    if (a) *a = pa;
+    if (q)
+        *q = pq;
+    if (v)
+        *v = pv;
+    if (a)
+        *a = pa;
 }
 
-float traj_profile_jerk(const traj_profile *p, float t)
-{
-    if (t < 0.0f || t >= traj_profile_end(p)) return 0.0f;
+float traj_profile_jerk(const traj_profile *p, float t) {
+    if (t < 0.0f || t >= traj_profile_end(p))
+        return 0.0f;
     return p->j[traj_phase_at(p, t)];
 }

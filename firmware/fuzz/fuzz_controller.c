@@ -31,24 +31,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 static controller ctl;
 static link_session host;
 
-static void on_host_event(void *ctx, const link_event *ev)
-{
+static void on_host_event(void *ctx, const link_event *ev) {
     (void)ctx;
     (void)ev;
 }
 
 /* One controller iteration and the host side of the link (so the controller's window drains). */
-static void step(void)
-{
+static void step(void) {
     test_rig_step(&ctl, &host, on_host_event, NULL);
 }
 
-static void check_invariants(int32_t *done_before)
-{
+static void check_invariants(int32_t *done_before) {
     if (ctl.state < BRACE_CONTROLLER_STATUS_T_STATE_BOOT || ctl.state > BRACE_CONTROLLER_STATUS_T_STATE_ESTOP ||
         seg_queue_count(&ctl.queue) > SEG_QUEUE_CAPACITY || ctl.out_count > CONTROLLER_OUTBOX ||
-        ctl.link.win_count > LINK_WINDOW || ctl.link.tx_len > LINK_TX_BUFFER ||
-        ctl.segments_done < *done_before || ctl.cfg.n > JOINTS_MAX) {
+        ctl.link.win_count > LINK_WINDOW || ctl.link.tx_len > LINK_TX_BUFFER || ctl.segments_done < *done_before ||
+        ctl.cfg.n > JOINTS_MAX) {
         abort();
     }
     for (uint8_t i = 0; i < ctl.cfg.n; i++) {
@@ -59,8 +56,7 @@ static void check_invariants(int32_t *done_before)
     *done_before = ctl.segments_done;
 }
 
-static void inject_data(uint8_t op, uint8_t type, const uint8_t *body, size_t len)
-{
+static void inject_data(uint8_t op, uint8_t type, const uint8_t *body, size_t len) {
     uint8_t payload[LINK_MAX_PAYLOAD];
     uint8_t wire[LINK_MAX_WIRE];
     const uint64_t fp = (uint64_t)link_type_fingerprint((link_type)(type % (uint8_t)LINK_TYPE_COUNT));
@@ -80,26 +76,25 @@ static void inject_data(uint8_t op, uint8_t type, const uint8_t *body, size_t le
     }
     size_t n = link_frame_encode(&f, wire, sizeof(wire));
     if (n == 0u) {
-        f.flags = LINK_FLAG_DATA;   /* flags the encoder refuses: send the frame as plain DATA */
+        f.flags = LINK_FLAG_DATA; /* flags the encoder refuses: send the frame as plain DATA */
         n = link_frame_encode(&f, wire, sizeof(wire));
     }
     if (n == 0u) {
         return;
     }
     if ((f.flags & LINK_FLAG_DATA) != 0u && f.seq == host.tx_seq) {
-        host.tx_seq++;   /* the controller now expects the next one */
+        host.tx_seq++; /* the controller now expects the next one */
     }
     fake_hal_link_inject(wire, n);
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
-{
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     test_rig_start(&ctl, &host, 7u);
     for (int i = 0; i < 4; i++) {
         step();
     }
     if (!host.in_session) {
-        abort();   /* the handshake itself must work */
+        abort(); /* the handshake itself must work */
     }
     int32_t done = 0;
     size_t i = 0;
@@ -107,36 +102,36 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         const uint8_t op = data[i++];
         const uint8_t arg = i < size ? data[i++] : 0u;
         switch (op & 3u) {
-        case 0u: {
-            size_t len = i < size ? data[i++] : 0u;
-            if (len > size - i) {
-                len = size - i;
-            }
-            inject_data(op, arg, data + i, len);
-            i += len;
-            step();
-            break;
-        }
-        case 1u: {
-            size_t len = arg;
-            if (len > size - i) {
-                len = size - i;
-            }
-            fake_hal_link_inject(data + i, len);
-            i += len;
-            step();
-            break;
-        }
-        case 2u:
-            for (uint8_t k = 0; k <= (uint8_t)(arg % 8u); k++) {
-                fake_hal_tick_fire(1);
+            case 0u: {
+                size_t len = i < size ? data[i++] : 0u;
+                if (len > size - i) {
+                    len = size - i;
+                }
+                inject_data(op, arg, data + i, len);
+                i += len;
                 step();
+                break;
             }
-            break;
-        default:
-            fake_hal_advance_us((uint64_t)arg * 1000u);
-            step();
-            break;
+            case 1u: {
+                size_t len = arg;
+                if (len > size - i) {
+                    len = size - i;
+                }
+                fake_hal_link_inject(data + i, len);
+                i += len;
+                step();
+                break;
+            }
+            case 2u:
+                for (uint8_t k = 0; k <= (uint8_t)(arg % 8u); k++) {
+                    fake_hal_tick_fire(1);
+                    step();
+                }
+                break;
+            default:
+                fake_hal_advance_us((uint64_t)arg * 1000u);
+                step();
+                break;
         }
         check_invariants(&done);
     }

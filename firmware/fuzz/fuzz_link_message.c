@@ -14,8 +14,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static link_message msg;
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
-{
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     uint8_t payload[LINK_MAX_PAYLOAD + 64u];
     uint8_t again[LINK_MAX_PAYLOAD];
     size_t len = 0;
@@ -51,7 +50,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         const size_t n = link_message_encode(type, &msg, again, sizeof(again));
         if (n != len || memcmp(again, exact, len) != 0) {
-            abort();   /* LCM is canonical for the fixed-size link types: decode . encode = id */
+            abort(); /* LCM is canonical for the fixed-size link types: decode . encode = id */
         }
     } else if (err != BRACE_ERR_SIZE && err != BRACE_ERR_UNKNOWN_TYPE && err != BRACE_ERR_DECODE) {
         abort();

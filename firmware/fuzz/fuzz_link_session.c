@@ -15,8 +15,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static link_session sessions[2];
 
-static void on_event(void *ctx, const link_event *ev)
-{
+static void on_event(void *ctx, const link_event *ev) {
     link_session *s = ctx;
     if (ev->kind == LINK_EVENT_MESSAGE && (ev->msg == NULL || ev->type >= LINK_TYPE_COUNT)) {
         abort();
@@ -38,8 +37,7 @@ static void on_event(void *ctx, const link_event *ev)
     }
 }
 
-static void check(const link_session *s)
-{
+static void check(const link_session *s) {
     uint32_t held = 0;
     for (uint32_t i = 0; i < LINK_WINDOW; i++) {
         held += s->rx_slots[i].full ? 1u : 0u;
@@ -53,8 +51,7 @@ static void check(const link_session *s)
     }
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
-{
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     for (int role = 0; role < 2; role++) {
         link_session *s = &sessions[role];
         link_session_init(s, role == 1, 0);
@@ -77,7 +74,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             const uint8_t *p;
             size_t k;
             while ((k = link_session_tx_peek(s, &p)) > 0u) {
-                link_session_tx_consume(s, k);   /* the line takes everything */
+                link_session_tx_consume(s, k); /* the line takes everything */
             }
         }
     }

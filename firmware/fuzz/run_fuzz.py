@@ -7,6 +7,7 @@ per target, passed when neither a regression nor the fuzzing crashed). Exit 1 if
 
 A crash leaves its input in BUILD/artifacts/<target>-crash-*: reproduce with `BUILD/fuzz_<target> FILE`,
 fix the bug, and commit the input under regressions/<target>/ so every later run replays it."""
+
 from __future__ import annotations
 
 import argparse
@@ -48,7 +49,9 @@ def run_target(build: Path, target: str, seconds: float, regressions: Path = HER
     res = Result(target, seconds)
     regress = sorted(p for p in (regressions / target).glob("*") if p.is_file())
     if regress:
-        proc = subprocess.run([str(exe), "-timeout=10", *map(str, regress)], capture_output=True, text=True, errors="replace")
+        proc = subprocess.run(
+            [str(exe), "-timeout=10", *map(str, regress)], capture_output=True, text=True, errors="replace"
+        )
         res.regressions = len(regress)
         if proc.returncode != 0:
             res.crashes += 1
@@ -60,8 +63,16 @@ def run_target(build: Path, target: str, seconds: float, regressions: Path = HER
     corpus.mkdir(parents=True, exist_ok=True)
     artifacts.mkdir(parents=True, exist_ok=True)
     before = set(artifacts.glob(f"{target}-*"))
-    argv = [str(exe), f"-max_total_time={seconds:g}", "-print_final_stats=1", "-timeout=10",
-            "-rss_limit_mb=2048", f"-artifact_prefix={artifacts}/{target}-", str(corpus), str(seeds)]
+    argv = [
+        str(exe),
+        f"-max_total_time={seconds:g}",
+        "-print_final_stats=1",
+        "-timeout=10",
+        "-rss_limit_mb=2048",
+        f"-artifact_prefix={artifacts}/{target}-",
+        str(corpus),
+        str(seeds),
+    ]
     dictionary = build / "dicts" / f"{target}.dict"
     if dictionary.is_file():
         argv.insert(1, f"-dict={dictionary}")
@@ -78,13 +89,16 @@ def run_target(build: Path, target: str, seconds: float, regressions: Path = HER
 
 
 def write_junit(results: list[Result], path: Path, name: str = "fuzz smoke (libFuzzer)") -> None:
-    suite = ET.Element("testsuite", name=name, tests=str(len(results)),
-                       failures=str(sum(1 for r in results if r.crashes)))
+    suite = ET.Element(
+        "testsuite", name=name, tests=str(len(results)), failures=str(sum(1 for r in results if r.crashes))
+    )
     for r in results:
-        case = ET.SubElement(suite, "testcase", classname="fuzz", name=f"fuzz_{r.target}_no_crash",
-                             time=f"{r.seconds:g}")
-        ET.SubElement(case, "system-out").text = (f"executions {r.executions}, regressions replayed "
-                                                  f"{r.regressions}, corpus {r.corpus}")
+        case = ET.SubElement(
+            suite, "testcase", classname="fuzz", name=f"fuzz_{r.target}_no_crash", time=f"{r.seconds:g}"
+        )
+        ET.SubElement(case, "system-out").text = (
+            f"executions {r.executions}, regressions replayed {r.regressions}, corpus {r.corpus}"
+        )
         if r.crashes:
             ET.SubElement(case, "failure", message="crash").text = r.failure
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -97,10 +111,17 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--build", type=Path, required=True, help="directory with fuzz_<target> and seeds/")
     p.add_argument("--seconds", type=float, default=60.0, help="fuzzing time per target (default 60)")
-    p.add_argument("--targets", default=",".join(TARGETS),
-                   help="comma-separated subset, or other targets whose fuzz_<target> is in --build")
-    p.add_argument("--regressions", type=Path, default=HERE / "regressions",
-                   help="committed crash inputs, <dir>/<target>/* (default: the firmware's)")
+    p.add_argument(
+        "--targets",
+        default=",".join(TARGETS),
+        help="comma-separated subset, or other targets whose fuzz_<target> is in --build",
+    )
+    p.add_argument(
+        "--regressions",
+        type=Path,
+        default=HERE / "regressions",
+        help="committed crash inputs, <dir>/<target>/* (default: the firmware's)",
+    )
     p.add_argument("--junit", type=Path, help="write JUnit XML here")
     p.add_argument("--suite", default="fuzz smoke (libFuzzer)", help="JUnit testsuite name")
     args = p.parse_args(argv)
@@ -108,8 +129,11 @@ def main(argv: list[str] | None = None) -> int:
     targets = [t for t in args.targets.split(",") if t]
     unknown = {t for t in targets if t not in TARGETS and not (args.build / f"fuzz_{t}").is_file()}
     if unknown or args.seconds <= 0:
-        print(f"brace: error: bad arguments ({', '.join(sorted(unknown)) or 'seconds <= 0'}); "
-              f"targets are {', '.join(TARGETS)}", file=sys.stderr)
+        print(
+            f"brace: error: bad arguments ({', '.join(sorted(unknown)) or 'seconds <= 0'}); "
+            f"targets are {', '.join(TARGETS)}",
+            file=sys.stderr,
+        )
         return 2
     results = []
     for t in targets:
@@ -117,12 +141,18 @@ def main(argv: list[str] | None = None) -> int:
         r = run_target(args.build, t, args.seconds, args.regressions)
         r.seconds = round(time.monotonic() - start, 1)
         results.append(r)
-        print(f"fuzz_{t:14s} executions {r.executions:9d}  crashes {r.crashes}  regressions replayed "
-              f"{r.regressions}  corpus {r.corpus}  ({r.seconds:.1f} s)", flush=True)
+        print(
+            f"fuzz_{t:14s} executions {r.executions:9d}  crashes {r.crashes}  regressions replayed "
+            f"{r.regressions}  corpus {r.corpus}  ({r.seconds:.1f} s)",
+            flush=True,
+        )
         if r.failure:
             print(r.failure, file=sys.stderr)
-    summary = {"utime": time.time_ns() // 1000, "seconds_per_target": args.seconds,
-               "targets": [asdict(r) for r in results]}
+    summary = {
+        "utime": time.time_ns() // 1000,
+        "seconds_per_target": args.seconds,
+        "targets": [asdict(r) for r in results],
+    }
     tmp = args.build / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=1))
     os.replace(tmp, args.build / "summary.json")

@@ -242,7 +242,7 @@ static void test_noise_before_the_status_is_skipped(void **state) {
 static void test_stale_bytes_are_flushed_before_a_transaction(void **state) {
     (void)state;
     /* A late status of an earlier transaction (temperature 99) is still in the receiver. */
-    const uint8_t stale[] = {0xFF, 0xFF, 0x01, 0x03, 0x00, 99, (uint8_t)~(0x01 + 0x03 + 99)};
+    const uint8_t stale[] = {0xFF, 0xFF, 0x01, 0x03, 0x00, 99, (uint8_t) ~(0x01 + 0x03 + 99)};
     fake_hal_bus_reply(stale, sizeof stale);
     uint8_t t = 0;
     assert_int_equal(ax12_bus_read(&bus, 1, AX12_ADDR_PRESENT_TEMPERATURE, 1, &t, NULL), BRACE_OK);
@@ -309,8 +309,8 @@ static void test_sync_write_sends_emanual_vector_and_moves_both_servos(void **st
     const uint8_t sids[] = {0, 1};
     const uint8_t data[] = {0x10, 0x00, 0x50, 0x01, 0x20, 0x02, 0x60, 0x03};
     assert_int_equal(ax12_bus_sync_write(&bus, AX12_ADDR_GOAL_POSITION, 4, sids, data, 2), BRACE_OK);
-    const uint8_t want[] = {0xFF, 0xFF, 0xFE, 0x0E, 0x83, 0x1E, 0x04, 0x00, 0x10, 0x00,
-                            0x50, 0x01, 0x01, 0x20, 0x02, 0x60, 0x03, 0x67};
+    const uint8_t want[] = {0xFF, 0xFF, 0xFE, 0x0E, 0x83, 0x1E, 0x04, 0x00, 0x10,
+                            0x00, 0x50, 0x01, 0x01, 0x20, 0x02, 0x60, 0x03, 0x67};
     const uint8_t *b;
     assert_int_equal(written(&b), sizeof want);
     assert_memory_equal(b, want, sizeof want);

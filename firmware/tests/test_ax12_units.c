@@ -10,9 +10,9 @@
 
 #include "ax12_units.h"
 
-#define PI_F 3.14159265358979f
-#define DEG(d) ((float)(d) * PI_F / 180.0f)
-#define RPM_TO_RAD_S(r) ((float)(r) * 2.0f * PI_F / 60.0f)
+#define PI_F            3.14159265358979f
+#define DEG(d)          ((float)(d)*PI_F / 180.0f)
+#define RPM_TO_RAD_S(r) ((float)(r)*2.0f * PI_F / 60.0f)
 
 static void assert_near(float got, float want, float tol) {
     if (!(fabsf(got - want) <= tol)) {

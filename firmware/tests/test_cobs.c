@@ -9,8 +9,7 @@
 #include "cobs.h"
 #include "../build/host/gen/link_vectors.h"
 
-static void test_cobs_encode_matches_published_examples(void **state)
-{
+static void test_cobs_encode_matches_published_examples(void **state) {
     (void)state;
     uint8_t out[600];
     for (size_t i = 0; i < LV_COBS_CASES_COUNT; i++) {
@@ -24,8 +23,7 @@ static void test_cobs_encode_matches_published_examples(void **state)
     }
 }
 
-static void test_cobs_decode_matches_published_examples(void **state)
-{
+static void test_cobs_decode_matches_published_examples(void **state) {
     (void)state;
     uint8_t out[600];
     for (size_t i = 0; i < LV_COBS_CASES_COUNT + LV_COBS_DECODE_ONLY_COUNT; i++) {
@@ -38,8 +36,7 @@ static void test_cobs_decode_matches_published_examples(void **state)
     }
 }
 
-static void test_cobs_decode_rejects_malformed_vectors(void **state)
-{
+static void test_cobs_decode_rejects_malformed_vectors(void **state) {
     (void)state;
     uint8_t out[600];
     size_t n = 0;
@@ -51,18 +48,16 @@ static void test_cobs_decode_rejects_malformed_vectors(void **state)
     }
 }
 
-static void test_cobs_encode_returns_zero_when_output_too_small(void **state)
-{
+static void test_cobs_encode_returns_zero_when_output_too_small(void **state) {
     (void)state;
     const uint8_t in[4] = {0x11, 0x22, 0x00, 0x33};
     uint8_t out[8];
     assert_int_equal(cobs_encode(in, sizeof(in), out, 4), 0);
     assert_int_equal(cobs_encode(in, sizeof(in), out, 0), 0);
-    assert_int_equal(cobs_encode(in, sizeof(in), out, 5), 5);   /* exact fit */
+    assert_int_equal(cobs_encode(in, sizeof(in), out, 5), 5); /* exact fit */
 }
 
-static void test_cobs_decode_size_error_when_output_too_small_and_structure_checked_first(void **state)
-{
+static void test_cobs_decode_size_error_when_output_too_small_and_structure_checked_first(void **state) {
     (void)state;
     const uint8_t good[5] = {0x03, 0x11, 0x22, 0x02, 0x33};
     const uint8_t bad[5] = {0x03, 0x11, 0x22, 0x09, 0x33};
@@ -72,15 +67,16 @@ static void test_cobs_decode_size_error_when_output_too_small_and_structure_chec
     assert_int_equal(cobs_decode(bad, sizeof(bad), out, sizeof(out), &n), BRACE_ERR_COBS);
 }
 
-static void test_cobs_round_trips_every_length_and_zero_pattern(void **state)
-{
+static void test_cobs_round_trips_every_length_and_zero_pattern(void **state) {
     (void)state;
     static uint8_t in[700], enc[720], dec[700];
     for (size_t len = 0; len <= sizeof(in); len += (len < 520u ? 1u : 37u)) {
         for (uint32_t pattern = 0; pattern < 4u; pattern++) {
             for (size_t i = 0; i < len; i++) {
-                in[i] = (uint8_t)((pattern == 0u) ? 0u : (pattern == 1u) ? (i % 255u) + 1u
-                                  : (pattern == 2u) ? ((i % 97u) == 0u ? 0u : 0x5Au) : (uint8_t)(i * 7u));
+                in[i] = (uint8_t)((pattern == 0u)   ? 0u
+                                  : (pattern == 1u) ? (i % 255u) + 1u
+                                  : (pattern == 2u) ? ((i % 97u) == 0u ? 0u : 0x5Au)
+                                                    : (uint8_t)(i * 7u));
             }
             const size_t n = cobs_encode(in, len, enc, sizeof(enc));
             assert_true(n >= 1u && n <= COBS_MAX_ENCODED(len));
@@ -93,8 +89,7 @@ static void test_cobs_round_trips_every_length_and_zero_pattern(void **state)
     }
 }
 
-int main(void)
-{
+int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_cobs_encode_matches_published_examples),
         cmocka_unit_test(test_cobs_decode_matches_published_examples),

@@ -24,7 +24,9 @@ static controller ctl;
 static link_session host;
 static test_rig_heard heard;
 
-static void step(void) { test_rig_step(&ctl, &host, test_rig_record, &heard); }
+static void step(void) {
+    test_rig_step(&ctl, &host, test_rig_record, &heard);
+}
 
 static void torque_on(void) {
     link_message m;
@@ -74,7 +76,9 @@ static void run_for(uint64_t us, bool (*stop)(void)) {
     }
 }
 
-static bool servo_missing(void) { return (ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING) != 0; }
+static bool servo_missing(void) {
+    return (ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING) != 0;
+}
 
 static void test_late_replies_cost_feedback_never_tick_time(void **state) {
     (void)state;
@@ -150,11 +154,11 @@ static void test_silent_servo_on_an_emulated_bus_is_faulted_within_the_bound(voi
     run_for(1000000u, servo_missing);
     uint64_t elapsed = hal_micros() - t0;
     assert_true(servo_missing());
-    assert_true(elapsed >= bound_lo);   /* not before the latency allowance says so */
-    assert_true(elapsed <= bound_hi);   /* and not later than the documented bound */
+    assert_true(elapsed >= bound_lo); /* not before the latency allowance says so */
+    assert_true(elapsed <= bound_hi); /* and not later than the documented bound */
     assert_int_equal(ctl.fault_joint, 4);
     assert_int_equal(ctl.servo_ok[4], 0);
-    assert_int_equal(ctl.overruns, 0);  /* ten-odd missed replies of 20 ms allowance: no late tick */
+    assert_int_equal(ctl.overruns, 0); /* ten-odd missed replies of 20 ms allowance: no late tick */
     for (int i = 0; i < 4; i++) {
         assert_int_equal(ctl.servo_ok[i], 1);
     }
@@ -179,7 +183,9 @@ static void test_silent_servo_on_a_real_bus_is_faulted_after_three_missed_reads(
     assert_int_equal(ctl.overruns, 0);
 }
 
-static bool bus_fault(void) { return (ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT) != 0; }
+static bool bus_fault(void) {
+    return (ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT) != 0;
+}
 
 static void test_garbage_fault_comes_after_three_answers_not_the_allowance(void **state) {
     (void)state;

@@ -17,12 +17,13 @@
 #include "support/test_servos.h"
 #include "support/test_rig.h"
 
-
 static controller ctl;
 static link_session host;
 static test_rig_heard heard;
 
-static void step(void) { test_rig_step(&ctl, &host, test_rig_record, &heard); }
+static void step(void) {
+    test_rig_step(&ctl, &host, test_rig_record, &heard);
+}
 
 static void steps(int k) {
     for (int i = 0; i < k; i++) {
@@ -72,7 +73,9 @@ static int segment(int32_t id, const float *q) {
     return request(LINK_TYPE_SEGMENT, &m);
 }
 
-static uint16_t mem16(const test_servo *s, uint8_t addr) { return (uint16_t)(s->mem[addr] | (s->mem[addr + 1] << 8)); }
+static uint16_t mem16(const test_servo *s, uint8_t addr) {
+    return (uint16_t)(s->mem[addr] | (s->mem[addr + 1] << 8));
+}
 
 static void test_boot_scan_configures_every_servo_and_hello_lists_them(void **state) {
     (void)state;
@@ -135,7 +138,7 @@ static void test_start_needs_torque_then_runs_segment_to_its_target(void **state
 static void test_watchdog_raises_fault_when_host_is_silent(void **state) {
     (void)state;
     assert_int_equal(command(BRACE_COMMAND_T_TORQUE_ON), BRACE_LINK_ACK_T_OK);
-    fake_hal_advance_us(250000);  /* longer than the 200 ms watchdog, no frame from the host */
+    fake_hal_advance_us(250000); /* longer than the 200 ms watchdog, no frame from the host */
     fake_hal_tick_fire(1);
     controller_step(&ctl);
     assert_true(ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG);
@@ -154,7 +157,7 @@ static void test_servo_overload_faults_names_joint_and_clear_restores_torque_lim
     (void)state;
     assert_int_equal(command(BRACE_COMMAND_T_TORQUE_ON), BRACE_LINK_ACK_T_OK);
     bench.servo[2].error = AX12_ERR_OVERLOAD;
-    bench.servo[2].mem[AX12_ADDR_TORQUE_LIMIT] = 0;  /* alarm shutdown */
+    bench.servo[2].mem[AX12_ADDR_TORQUE_LIMIT] = 0; /* alarm shutdown */
     bench.servo[2].mem[AX12_ADDR_TORQUE_LIMIT + 1] = 0;
     ticks(2);
     assert_true(ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM);
@@ -196,7 +199,7 @@ static void test_new_hello_drops_queued_segments(void **state) {
     brace_hello_t h;
     memset(&h, 0, sizeof h);
     h.role = BRACE_HELLO_T_ROLE_HOST;
-    h.utime = 1;   /* link v2: a new hello differs from the last in its first fragment (hosts: their clock) */
+    h.utime = 1; /* link v2: a new hello differs from the last in its first fragment (hosts: their clock) */
     link_session_send_hello(&host, &h, hal_micros());
     steps(4);
     assert_int_equal(heard.hellos, 2);

@@ -8,14 +8,12 @@
 #include "crc16.h"
 #include "../build/host/gen/link_vectors.h"
 
-static void test_crc16_check_value_of_123456789_is_29b1(void **state)
-{
+static void test_crc16_check_value_of_123456789_is_29b1(void **state) {
     (void)state;
     assert_int_equal(crc16_ccitt((const uint8_t *)"123456789", 9), 0x29B1);
 }
 
-static void test_crc16_matches_every_vector(void **state)
-{
+static void test_crc16_matches_every_vector(void **state) {
     (void)state;
     for (size_t i = 0; i < LV_CRCS_COUNT; i++) {
         const lv_crc *c = &lv_crcs[i];
@@ -25,8 +23,7 @@ static void test_crc16_matches_every_vector(void **state)
     }
 }
 
-static void test_crc16_update_in_pieces_equals_whole(void **state)
-{
+static void test_crc16_update_in_pieces_equals_whole(void **state) {
     (void)state;
     const uint8_t *d = (const uint8_t *)"123456789";
     uint16_t crc = CRC16_INIT;
@@ -36,8 +33,7 @@ static void test_crc16_update_in_pieces_equals_whole(void **state)
     assert_int_equal(crc, 0x29B1);
 }
 
-static void test_crc16_detects_every_single_bit_flip(void **state)
-{
+static void test_crc16_detects_every_single_bit_flip(void **state) {
     (void)state;
     uint8_t buf[16] = {0x01, 0x02, 0x01, 0xa0, 0xa3, 0x95, 0x6f, 0x99, 0x5d, 0x23, 0x5e, 0, 0, 0, 0, 7};
     const uint16_t good = crc16_ccitt(buf, sizeof(buf));
@@ -48,8 +44,7 @@ static void test_crc16_detects_every_single_bit_flip(void **state)
     }
 }
 
-int main(void)
-{
+int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc16_check_value_of_123456789_is_29b1),
         cmocka_unit_test(test_crc16_matches_every_vector),

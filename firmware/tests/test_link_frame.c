@@ -10,13 +10,11 @@
 #include "link_frame.h"
 #include "../build/host/gen/link_vectors.h"
 
-static int frame_level(const lv_reject *v)
-{
+static int frame_level(const lv_reject *v) {
     return !v->message;
 }
 
-static void test_link_frame_encode_matches_every_vector(void **state)
-{
+static void test_link_frame_encode_matches_every_vector(void **state) {
     (void)state;
     uint8_t out[LINK_MAX_WIRE];
     for (size_t i = 0; i < LV_FRAMES_COUNT; i++) {
@@ -29,8 +27,7 @@ static void test_link_frame_encode_matches_every_vector(void **state)
     }
 }
 
-static void test_fragment_frames_encode_and_decode_byte_exact(void **state)
-{
+static void test_fragment_frames_encode_and_decode_byte_exact(void **state) {
     (void)state;
     uint8_t out[LINK_MAX_WIRE];
     uint8_t scratch[LINK_MAX_FRAME];
@@ -51,8 +48,7 @@ static void test_fragment_frames_encode_and_decode_byte_exact(void **state)
     }
 }
 
-static void test_more_flag_is_refused_without_data_and_with_datagram(void **state)
-{
+static void test_more_flag_is_refused_without_data_and_with_datagram(void **state) {
     (void)state;
     uint8_t out[LINK_MAX_WIRE];
     const uint8_t payload[8] = {1, 2, 3, 4, 5, 6, 7, 8};
@@ -65,11 +61,10 @@ static void test_more_flag_is_refused_without_data_and_with_datagram(void **stat
     assert_int_equal(link_frame_encode(&more_alone, out, sizeof(out)), 0);
     assert_int_equal(link_frame_encode(&more_nak, out, sizeof(out)), 0);
     assert_int_equal(link_frame_encode(&datagram_short, out, sizeof(out)), 0);
-    assert_true(link_frame_encode(&data_one_byte, out, sizeof(out)) > 0u);   /* a fragment may be 1 byte */
+    assert_true(link_frame_encode(&data_one_byte, out, sizeof(out)) > 0u); /* a fragment may be 1 byte */
 }
 
-static void test_link_frame_decode_matches_every_vector(void **state)
-{
+static void test_link_frame_decode_matches_every_vector(void **state) {
     (void)state;
     uint8_t scratch[LINK_MAX_FRAME];
     for (size_t i = 0; i < LV_FRAMES_COUNT; i++) {
@@ -89,8 +84,7 @@ static void test_link_frame_decode_matches_every_vector(void **state)
     }
 }
 
-static void test_link_frame_decode_rejects_every_corrupt_vector_for_its_reason(void **state)
-{
+static void test_link_frame_decode_rejects_every_corrupt_vector_for_its_reason(void **state) {
     (void)state;
     uint8_t scratch[LINK_MAX_FRAME];
     for (size_t i = 0; i < LV_REJECTS_COUNT; i++) {
@@ -105,8 +99,7 @@ static void test_link_frame_decode_rejects_every_corrupt_vector_for_its_reason(v
 }
 
 /* Feed bytes, return the number of valid frames seen. */
-static size_t feed(link_rx *rx, const uint8_t *b, size_t n, link_frame *last)
-{
+static size_t feed(link_rx *rx, const uint8_t *b, size_t n, link_frame *last) {
     size_t frames = 0;
     for (size_t i = 0; i < n; i++) {
         if (link_rx_feed(rx, b[i], last) == BRACE_OK) {
@@ -116,8 +109,7 @@ static size_t feed(link_rx *rx, const uint8_t *b, size_t n, link_frame *last)
     return frames;
 }
 
-static void test_link_rx_counts_each_corrupt_vector_once_by_reason(void **state)
-{
+static void test_link_rx_counts_each_corrupt_vector_once_by_reason(void **state) {
     (void)state;
     for (size_t i = 0; i < LV_REJECTS_COUNT; i++) {
         const lv_reject *v = &lv_rejects[i];
@@ -132,9 +124,10 @@ static void test_link_rx_counts_each_corrupt_vector_once_by_reason(void **state)
         const link_rx_counters *c = &rx.counters;
         const uint32_t rejected = c->size_errors + c->cobs_errors + c->crc_errors + c->flag_errors;
         if (frame_level(v)) {
-            const uint32_t want = v->reason == BRACE_ERR_SIZE ? c->size_errors
-                                : v->reason == BRACE_ERR_COBS ? c->cobs_errors
-                                : v->reason == BRACE_ERR_CRC ? c->crc_errors : c->flag_errors;
+            const uint32_t want = v->reason == BRACE_ERR_SIZE   ? c->size_errors
+                                  : v->reason == BRACE_ERR_COBS ? c->cobs_errors
+                                  : v->reason == BRACE_ERR_CRC  ? c->crc_errors
+                                                                : c->flag_errors;
             if (frames != 0u || rejected != 1u || want != 1u) {
                 fail_msg("%s: frames %zu, rejections %u", v->name, frames, (unsigned)rejected);
             }
@@ -144,8 +137,7 @@ static void test_link_rx_counts_each_corrupt_vector_once_by_reason(void **state)
     }
 }
 
-static void test_link_rx_finds_frames_between_garbage_and_empty_frames(void **state)
-{
+static void test_link_rx_finds_frames_between_garbage_and_empty_frames(void **state) {
     (void)state;
     static uint8_t stream[4096];
     size_t n = 0;
@@ -153,7 +145,7 @@ static void test_link_rx_finds_frames_between_garbage_and_empty_frames(void **st
     for (size_t i = 0; i < LV_FRAMES_COUNT; i++) {
         memcpy(&stream[n], garbage, sizeof(garbage));
         n += sizeof(garbage);
-        stream[n++] = 0x00;   /* resynchronise after the garbage */
+        stream[n++] = 0x00; /* resynchronise after the garbage */
         memcpy(&stream[n], lv_frames[i].wire, lv_frames[i].wire_len);
         n += lv_frames[i].wire_len;
     }
@@ -165,8 +157,7 @@ static void test_link_rx_finds_frames_between_garbage_and_empty_frames(void **st
     assert_true(rx.counters.cobs_errors + rx.counters.size_errors + rx.counters.crc_errors > 0u);
 }
 
-static void test_link_rx_skips_oversized_input_to_the_next_delimiter(void **state)
-{
+static void test_link_rx_skips_oversized_input_to_the_next_delimiter(void **state) {
     (void)state;
     link_rx rx;
     link_frame f;
@@ -174,7 +165,7 @@ static void test_link_rx_skips_oversized_input_to_the_next_delimiter(void **stat
     uint8_t junk[1000];
     memset(junk, 0x55, sizeof(junk));
     assert_int_equal(feed(&rx, junk, sizeof(junk), &f), 0);
-    assert_int_equal(rx.counters.size_errors, 1);   /* once, not once per byte */
+    assert_int_equal(rx.counters.size_errors, 1); /* once, not once per byte */
     const uint8_t zero = 0;
     assert_int_equal(feed(&rx, &zero, 1, &f), 0);
     assert_int_equal(feed(&rx, lv_frames[0].wire, lv_frames[0].wire_len, &f), 1);
@@ -182,8 +173,7 @@ static void test_link_rx_skips_oversized_input_to_the_next_delimiter(void **stat
     assert_int_equal(rx.counters.size_errors, 1);
 }
 
-static void test_link_rx_accepts_the_largest_frame_of_328_wire_bytes(void **state)
-{
+static void test_link_rx_accepts_the_largest_frame_of_328_wire_bytes(void **state) {
     (void)state;
     uint8_t payload[LINK_MAX_PAYLOAD];
     uint8_t wire[LINK_MAX_WIRE];
@@ -201,8 +191,7 @@ static void test_link_rx_accepts_the_largest_frame_of_328_wire_bytes(void **stat
     assert_memory_equal(f.payload, payload, LINK_MAX_PAYLOAD);
 }
 
-static void test_link_frame_encode_refuses_invalid_frames(void **state)
-{
+static void test_link_frame_encode_refuses_invalid_frames(void **state) {
     (void)state;
     uint8_t payload[LINK_MAX_PAYLOAD + 1u] = {0};
     uint8_t out[LINK_MAX_WIRE + 8u];
@@ -210,19 +199,18 @@ static void test_link_frame_encode_refuses_invalid_frames(void **state)
     const link_frame reserved = {0, 0, 0x20, NULL, 0};
     const link_frame both = {0, 0, LINK_FLAG_DATA | LINK_FLAG_DATAGRAM, payload, 8};
     const link_frame no_flag = {0, 0, 0, payload, 8};
-    const link_frame short_data = {0, 0, LINK_FLAG_DATA, payload, 0};   /* a fragment needs a byte */
+    const link_frame short_data = {0, 0, LINK_FLAG_DATA, payload, 0}; /* a fragment needs a byte */
     const link_frame ack = {0, 1, 0, NULL, 0};
     assert_int_equal(link_frame_encode(&too_long, out, sizeof(out)), 0);
     assert_int_equal(link_frame_encode(&reserved, out, sizeof(out)), 0);
     assert_int_equal(link_frame_encode(&both, out, sizeof(out)), 0);
     assert_int_equal(link_frame_encode(&no_flag, out, sizeof(out)), 0);
     assert_int_equal(link_frame_encode(&short_data, out, sizeof(out)), 0);
-    assert_int_equal(link_frame_encode(&ack, out, 6), 0);      /* needs 7 */
+    assert_int_equal(link_frame_encode(&ack, out, 6), 0); /* needs 7 */
     assert_int_equal(link_frame_encode(&ack, out, 7), 7);
 }
 
-static void test_link_rx_never_accepts_a_single_bit_error(void **state)
-{
+static void test_link_rx_never_accepts_a_single_bit_error(void **state) {
     (void)state;
     const lv_frame *v = &lv_frames[3];
     uint8_t wire[LINK_MAX_WIRE];
@@ -241,8 +229,7 @@ static void test_link_rx_never_accepts_a_single_bit_error(void **state)
     }
 }
 
-int main(void)
-{
+int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_link_frame_encode_matches_every_vector),
         cmocka_unit_test(test_link_frame_decode_matches_every_vector),

@@ -43,19 +43,19 @@ static void test_resent_controller_hello_is_a_duplicate_not_a_new_session(void *
     link_types_fill_fingerprints(&m.hello);
     assert_int_equal(link_session_send_hello(&host, &m.hello, 0), BRACE_OK);
     carry(&host, &ctl, 0, 0);
-    memset(delivered, 0, sizeof delivered);            /* from here on: what the host delivers */
+    memset(delivered, 0, sizeof delivered); /* from here on: what the host delivers */
     m.hello.role = BRACE_HELLO_T_ROLE_CONTROLLER;
     assert_int_equal(link_session_send_hello(&ctl, &m.hello, 0), BRACE_OK);
     memset(&m, 0, sizeof m);
-    assert_int_equal(link_session_send(&ctl, LINK_TYPE_LINK_ACK, &m, 0, NULL), BRACE_OK);   /* after the hello */
+    assert_int_equal(link_session_send(&ctl, LINK_TYPE_LINK_ACK, &m, 0, NULL), BRACE_OK); /* after the hello */
     carry(&ctl, &host, 10, 0);
     assert_int_equal(delivered[LINK_TYPE_HELLO], 1);
     assert_int_equal(delivered[LINK_TYPE_LINK_ACK], 1);
     link_session_poll(&host, 2000, count_event, NULL);
     carry(&host, &ctl, 2000, 1);                       /* the host's acknowledgement is lost */
-    link_session_poll(&ctl, 25000, count_event, NULL);  /* RTO: the oldest frame (the hello's first) again */
+    link_session_poll(&ctl, 25000, count_event, NULL); /* RTO: the oldest frame (the hello's first) again */
     carry(&ctl, &host, 25010, 0);
-    assert_int_equal(delivered[LINK_TYPE_HELLO], 1);   /* not a new session ... */
+    assert_int_equal(delivered[LINK_TYPE_HELLO], 1);    /* not a new session ... */
     assert_int_equal(delivered[LINK_TYPE_LINK_ACK], 1); /* ... and nothing delivered twice */
     /* (v2: the hello and the link_ack_t are fragmented; selective repeat resends one frame) */
     const size_t frames = link_session_fragments(&ctl, link_type_size(LINK_TYPE_HELLO)) +

@@ -67,7 +67,8 @@ static void test_alarm_bits_map_to_faults(void **state) {
     (void)state;
     assert_int_equal(safety_fault_from_servo_error(AX12_ERR_OVERLOAD), BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM);
     assert_int_equal(safety_fault_from_servo_error(AX12_ERR_OVERHEATING), BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM);
-    assert_int_equal(safety_fault_from_servo_error(AX12_ERR_INPUT_VOLTAGE), BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM);
+    assert_int_equal(safety_fault_from_servo_error(AX12_ERR_INPUT_VOLTAGE),
+                     BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM);
     assert_int_equal(safety_fault_from_servo_error(AX12_ERR_ANGLE_LIMIT), BRACE_CONTROLLER_STATUS_T_FAULT_LIMIT);
     assert_int_equal(safety_fault_from_servo_error(AX12_ERR_CHECKSUM), 0);
     assert_int_equal(safety_fault_from_servo_error(0), 0);

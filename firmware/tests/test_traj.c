@@ -15,14 +15,15 @@
 
 #include "traj.h"
 
-#define TOL_REL 1e-5
+#define TOL_REL    1e-5
 #define FINE_STEPS 1500u
 
 /* ---- deterministic random numbers (xorshift32, fixed seeds) ---- */
 static uint32_t rng_state;
-static void rng_seed(uint32_t s) { rng_state = s ? s : 1u; }
-static uint32_t rng_u32(void)
-{
+static void rng_seed(uint32_t s) {
+    rng_state = s ? s : 1u;
+}
+static uint32_t rng_u32(void) {
     uint32_t x = rng_state;
     x ^= x << 13;
     x ^= x >> 17;
@@ -30,11 +31,14 @@ static uint32_t rng_u32(void)
     rng_state = x;
     return x;
 }
-static double rng_uniform(double lo, double hi) { return lo + (hi - lo) * (double)rng_u32() / 4294967296.0; }
-static double rng_log_uniform(double lo, double hi) { return exp(rng_uniform(log(lo), log(hi))); }
+static double rng_uniform(double lo, double hi) {
+    return lo + (hi - lo) * (double)rng_u32() / 4294967296.0;
+}
+static double rng_log_uniform(double lo, double hi) {
+    return exp(rng_uniform(log(lo), log(hi)));
+}
 
-static void assert_close(double got, double want, double tol)
-{
+static void assert_close(double got, double want, double tol) {
     if (fabs(got - want) > tol) {
         print_error("got %.9g want %.9g (tol %.3g)\n", got, want, tol);
         fail();
@@ -45,18 +49,20 @@ static void assert_close(double got, double want, double tol)
  * Duration as a function of peak velocity vp: d / vp + (time from rest to vp). It falls with vp, so
  * the optimum is the largest feasible vp (vp <= vmax and the two ramps fit into d), found here by
  * bisection on feasibility instead of the planner's case-by-case closed forms. */
-static double ref_ramp_time(double vp, double a, double j)
-{
+static double ref_ramp_time(double vp, double a, double j) {
     return (vp >= a * a / j) ? vp / a + a / j : 2.0 * sqrt(vp / j);
 }
-static double ref_min_time(double d, double v, double a, double j)
-{
-    if (d <= 0.0) return 0.0;
+static double ref_min_time(double d, double v, double a, double j) {
+    if (d <= 0.0)
+        return 0.0;
     double lo = 0.0, hi = v;
     if (hi * ref_ramp_time(hi, a, j) > d) {
         for (int i = 0; i < 200; i++) {
             const double mid = 0.5 * (lo + hi);
-            if (mid * ref_ramp_time(mid, a, j) <= d) lo = mid; else hi = mid;
+            if (mid * ref_ramp_time(mid, a, j) <= d)
+                lo = mid;
+            else
+                hi = mid;
         }
     } else {
         lo = hi;
@@ -64,8 +70,7 @@ static double ref_min_time(double d, double v, double a, double j)
     return d / lo + ref_ramp_time(lo, a, j);
 }
 
-static traj_limits limits_all(uint8_t n, float v, float a, float j)
-{
+static traj_limits limits_all(uint8_t n, float v, float a, float j) {
     traj_limits lim = {.n = n};
     for (uint8_t i = 0; i < n; i++) {
         lim.vmax[i] = v;
@@ -77,8 +82,7 @@ static traj_limits limits_all(uint8_t n, float v, float a, float j)
 
 /* ---- known closed-form cases (computed by hand) ---- */
 
-static void test_min_time_is_d_over_v_plus_v_over_a_plus_a_over_j_when_both_limits_reached(void **state)
-{
+static void test_min_time_is_d_over_v_plus_v_over_a_plus_a_over_j_when_both_limits_reached(void **state) {
     (void)state;
     /* d = 10, v = 1, a = 2, j = 10: T = 10/1 + 1/2 + 2/10 = 10.7 */
     assert_close(traj_min_time_1d(10.0f, 1.0f, 2.0f, 10.0f), 10.7, 1e-5);
@@ -86,15 +90,13 @@ static void test_min_time_is_d_over_v_plus_v_over_a_plus_a_over_j_when_both_limi
     assert_close(traj_min_time_1d(100.0f, 3.0f, 1.5f, 6.0f), 100.0 / 3.0 + 2.25, 1e-4);
 }
 
-static void test_min_time_when_amax_reached_but_not_vmax(void **state)
-{
+static void test_min_time_when_amax_reached_but_not_vmax(void **state) {
     (void)state;
     /* a = j = 1 (ramp 1 s), d = 6: vp^2 + vp - 6 = 0 -> vp = 2, accel time vp/a + a/j = 3, T = 6 */
     assert_close(traj_min_time_1d(6.0f, 10.0f, 1.0f, 1.0f), 6.0, 1e-5);
 }
 
-static void test_min_time_when_neither_vmax_nor_amax_reached(void **state)
-{
+static void test_min_time_when_neither_vmax_nor_amax_reached(void **state) {
     (void)state;
     /* four jerk phases of tj: d = 2 j tj^3; j = 1, d = 2 -> tj = 1, T = 4 (peak a = 1 < 10) */
     assert_close(traj_min_time_1d(2.0f, 10.0f, 10.0f, 1.0f), 4.0, 1e-5);
@@ -102,21 +104,18 @@ static void test_min_time_when_neither_vmax_nor_amax_reached(void **state)
     assert_close(traj_min_time_1d(0.25f, 10.0f, 10.0f, 8.0f), 1.0, 1e-5);
 }
 
-static void test_min_time_when_vmax_reached_but_not_amax(void **state)
-{
+static void test_min_time_when_vmax_reached_but_not_amax(void **state) {
     (void)state;
     /* v = 1 < a^2/j = 100: tj = sqrt(v/j) = 1, accel 2 s over 1 m each way; d = 5 -> T = 5/1 + 2 = 7 */
     assert_close(traj_min_time_1d(5.0f, 1.0f, 10.0f, 1.0f), 7.0, 1e-5);
 }
 
-static void test_min_time_of_zero_distance_is_zero(void **state)
-{
+static void test_min_time_of_zero_distance_is_zero(void **state) {
     (void)state;
     assert_true(traj_min_time_1d(0.0f, 1.0f, 1.0f, 1.0f) == 0.0f);
 }
 
-static void test_min_time_matches_independent_reference_over_many_cases(void **state)
-{
+static void test_min_time_matches_independent_reference_over_many_cases(void **state) {
     (void)state;
     rng_seed(12345u);
     for (int i = 0; i < 2000; i++) {
@@ -127,8 +126,7 @@ static void test_min_time_matches_independent_reference_over_many_cases(void **s
     }
 }
 
-static void test_planned_peak_states_match_hand_computed_trapezoid(void **state)
-{
+static void test_planned_peak_states_match_hand_computed_trapezoid(void **state) {
     (void)state;
     /* d = 10, v = 1, a = 2, j = 10: a ramps to 2 in 0.2 s, holds 0.3 s, ramps down by t = 0.7
      * (v = 1), cruises to 10.0, mirrors. Mid-move: v = 1, a = 0. At t = 0.2: a = 2, v = 0.2. */
@@ -148,8 +146,7 @@ static void test_planned_peak_states_match_hand_computed_trapezoid(void **state)
     assert_close(q, 6.0, 1e-5); /* symmetric: half way at half time */
 }
 
-static void test_stretched_joint_uses_hand_computed_reduced_velocity_with_acceleration_plateau(void **state)
-{
+static void test_stretched_joint_uses_hand_computed_reduced_velocity_with_acceleration_plateau(void **state) {
     (void)state;
     /* a = j = 1, d = 14, forced to T = 10 by min_duration: vp = 2 gives ramps of 1 s, plateau 1 s
      * (3 s to vp), cruise 4 s, distance 2 * (3 + 4) = 14, duration 3 + 4 + 3 = 10. */
@@ -169,8 +166,7 @@ static void test_stretched_joint_uses_hand_computed_reduced_velocity_with_accele
     assert_true(q == -14.0f && v == 0.0f && a == 0.0f);
 }
 
-static void test_stretched_joint_uses_hand_computed_reduced_velocity_without_plateau(void **state)
-{
+static void test_stretched_joint_uses_hand_computed_reduced_velocity_without_plateau(void **state) {
     (void)state;
     /* j = 1, d = 2, T = 9, amax large: tj = 0.5 solves tj^2 (T - 2 tj) = d / j (0.25 * 8 = 2);
      * vp = j tj^2 = 0.25, peak a = 0.5 at t = 0.5, cruise 9 - 4 * 0.5 = 7 s. */
@@ -187,8 +183,7 @@ static void test_stretched_joint_uses_hand_computed_reduced_velocity_without_pla
     assert_close(q, 1.5, 1e-5);
 }
 
-static void test_duration_is_the_slowest_joints_minimum_and_others_arrive_with_it(void **state)
-{
+static void test_duration_is_the_slowest_joints_minimum_and_others_arrive_with_it(void **state) {
     (void)state;
     /* joint 0: 7 s (vmax reached, amax not, see above); joint 1: 4 s; joint 2: stays put. */
     traj_limits lim = {.n = 3, .vmax = {1.0f, 10.0f, 1.0f}, .amax = {10.0f, 10.0f, 1.0f}, .jmax = {1.0f, 1.0f, 1.0f}};
@@ -202,11 +197,11 @@ static void test_duration_is_the_slowest_joints_minimum_and_others_arrive_with_i
     assert_true(fabsf(v[1]) > 0.0f); /* still moving just before the end */
     assert_true(q[2] == 0.3f && v[2] == 0.0f);
     traj_eval(&plan, 7.0f, q, v, NULL);
-    for (int i = 0; i < 3; i++) assert_true(q[i] == q1[i] && v[i] == 0.0f);
+    for (int i = 0; i < 3; i++)
+        assert_true(q[i] == q1[i] && v[i] == 0.0f);
 }
 
-static void test_eval_clamps_time_to_the_plan(void **state)
-{
+static void test_eval_clamps_time_to_the_plan(void **state) {
     (void)state;
     traj_limits lim = limits_all(2, 1.0f, 1.0f, 1.0f);
     const float q0[2] = {0.0f, 1.0f}, q1[2] = {1.0f, -1.0f};
@@ -226,8 +221,7 @@ static void test_eval_clamps_time_to_the_plan(void **state)
     assert_true(j[1] < 0.0f);
 }
 
-static void test_min_duration_stretches_every_joint(void **state)
-{
+static void test_min_duration_stretches_every_joint(void **state) {
     (void)state;
     traj_limits lim = limits_all(2, 1.0f, 2.0f, 10.0f);
     const float q0[2] = {0.0f, 0.0f}, q1[2] = {10.0f, 1.0f};
@@ -243,8 +237,7 @@ static void test_min_duration_stretches_every_joint(void **state)
     assert_close(traj_profile_end(&plan.joint[1]), 20.0, 1e-5);
 }
 
-static void test_rejects_bad_arguments(void **state)
-{
+static void test_rejects_bad_arguments(void **state) {
     (void)state;
     traj_limits lim = limits_all(2, 1.0f, 1.0f, 1.0f);
     const float q0[2] = {0.0f, 0.0f}, q1[2] = {1.0f, 1.0f}, bad[2] = {0.0f, NAN};
@@ -268,8 +261,7 @@ static void test_rejects_bad_arguments(void **state)
     assert_int_equal(traj_plan_stop(&l2, q0, q0, q0, &plan), BRACE_ERR_BAD_ARG);
 }
 
-static void test_rejects_a_duration_that_is_not_a_finite_float(void **state)
-{
+static void test_rejects_a_duration_that_is_not_a_finite_float(void **state) {
     (void)state;
     traj_limits lim = limits_all(1, 1e-30f, 1.0f, 1.0f);
     const float q0 = -1e30f, q1 = 1e30f;
@@ -287,23 +279,31 @@ typedef struct {
 
 /* One joint's move of a given kind: 0 ordinary, 1 tiny, 2 zero, 3 vmax not reached (huge vmax),
  * 4 amax not reached (huge amax), 5 extreme limits (spread over 4 decades). */
-static void random_joint(move_case *m, uint32_t i)
-{
+static void random_joint(move_case *m, uint32_t i) {
     const uint32_t kind = rng_u32() % 6u;
     float v = (float)rng_log_uniform(0.3, 8.0), a = (float)rng_log_uniform(1.0, 60.0);
     float j = (float)rng_log_uniform(5.0, 600.0);
     float q0 = (float)rng_uniform(-2.6, 2.6), q1 = (float)rng_uniform(-2.6, 2.6);
     switch (kind) {
-    case 1: q1 = q0 + (float)(rng_log_uniform(1e-6, 1e-3) * ((rng_u32() & 1u) ? 1.0 : -1.0)); break;
-    case 2: q1 = q0; break;
-    case 3: v = 1e4f; break;
-    case 4: a = 1e5f; break;
-    case 5:
-        v = (float)rng_log_uniform(0.01, 100.0);
-        a = (float)rng_log_uniform(0.01, 1000.0);
-        j = (float)rng_log_uniform(0.1, 1e5);
-        break;
-    default: break;
+        case 1:
+            q1 = q0 + (float)(rng_log_uniform(1e-6, 1e-3) * ((rng_u32() & 1u) ? 1.0 : -1.0));
+            break;
+        case 2:
+            q1 = q0;
+            break;
+        case 3:
+            v = 1e4f;
+            break;
+        case 4:
+            a = 1e5f;
+            break;
+        case 5:
+            v = (float)rng_log_uniform(0.01, 100.0);
+            a = (float)rng_log_uniform(0.01, 1000.0);
+            j = (float)rng_log_uniform(0.1, 1e5);
+            break;
+        default:
+            break;
     }
     m->lim.vmax[i] = v;
     m->lim.amax[i] = a;
@@ -312,23 +312,21 @@ static void random_joint(move_case *m, uint32_t i)
     m->q1[i] = q1;
 }
 
-static void random_move(move_case *m)
-{
+static void random_move(move_case *m) {
     m->lim.n = (uint8_t)(1u + rng_u32() % TRAJ_MAX_JOINTS);
-    for (uint32_t i = 0; i < m->lim.n; i++) random_joint(m, i);
+    for (uint32_t i = 0; i < m->lim.n; i++)
+        random_joint(m, i);
     m->min_duration = (rng_u32() % 8u == 0u) ? (float)rng_uniform(0.0, 6.0) : 0.0f;
 }
 
-static int over(double value, double limit)
-{
+static int over(double value, double limit) {
     return fabs(value) > limit * (1.0 + TOL_REL);
 }
 
 /* Limits at t, and that the step from the previous sample (h earlier) is no bigger than the next
  * derivative's bound allows: a jump in q, v or a anywhere would fail this. */
-static void check_sample(const move_case *m, const traj_plan *plan, float t, float h, const float *pq,
-                         const float *pv, const float *pa, float *q, float *v, float *a)
-{
+static void check_sample(const move_case *m, const traj_plan *plan, float t, float h, const float *pq, const float *pv,
+                         const float *pa, float *q, float *v, float *a) {
     float j[TRAJ_MAX_JOINTS];
     traj_eval(plan, t, q, v, a);
     traj_eval_jerk(plan, t, j);
@@ -358,8 +356,7 @@ static void check_sample(const move_case *m, const traj_plan *plan, float t, flo
     }
 }
 
-static void check_move(const move_case *m, const traj_plan *plan)
-{
+static void check_move(const move_case *m, const traj_plan *plan) {
     /* duration: max(min_duration, slowest joint's minimum), against the double reference */
     double want = m->min_duration;
     for (uint32_t i = 0; i < m->lim.n; i++) {
@@ -370,13 +367,15 @@ static void check_move(const move_case *m, const traj_plan *plan)
     const float T = plan->duration;
     /* every moving joint's profile ends at T */
     for (uint32_t i = 0; i < m->lim.n; i++) {
-        if (m->q0[i] != m->q1[i]) assert_close(traj_profile_end(&plan->joint[i]), T, 4e-6 * T);
+        if (m->q0[i] != m->q1[i])
+            assert_close(traj_profile_end(&plan->joint[i]), T, 4e-6 * T);
     }
     float q[TRAJ_MAX_JOINTS], v[TRAJ_MAX_JOINTS], a[TRAJ_MAX_JOINTS];
     float pq[TRAJ_MAX_JOINTS], pv[TRAJ_MAX_JOINTS], pa[TRAJ_MAX_JOINTS];
     const float h = T / (float)FINE_STEPS;
     check_sample(m, plan, 0.0f, 0.0f, NULL, NULL, NULL, pq, pv, pa);
-    for (uint32_t i = 0; i < m->lim.n; i++) assert_true(pq[i] == m->q0[i] && pv[i] == 0.0f && pa[i] == 0.0f);
+    for (uint32_t i = 0; i < m->lim.n; i++)
+        assert_true(pq[i] == m->q0[i] && pv[i] == 0.0f && pa[i] == 0.0f);
     for (uint32_t k = 1; k <= FINE_STEPS; k++) {
         const float t = (k == FINE_STEPS) ? T : h * (float)k;
         check_sample(m, plan, t, t - h * (float)(k - 1u), pq, pv, pa, q, v, a);
@@ -390,7 +389,8 @@ static void check_move(const move_case *m, const traj_plan *plan)
     for (uint32_t i = 0; i < m->lim.n; i++) {
         for (uint32_t k = 1; k < TRAJ_PHASES; k++) {
             const float tb = plan->joint[i].ts[k], eps = 2e-6f * T + 1e-7f;
-            if (tb - eps <= 0.0f || tb >= T) continue;
+            if (tb - eps <= 0.0f || tb >= T)
+                continue;
             check_sample(m, plan, tb - eps, 0.0f, NULL, NULL, NULL, pq, pv, pa);
             check_sample(m, plan, tb, eps, pq, pv, pa, q, v, a);
         }
@@ -412,8 +412,7 @@ static void check_move(const move_case *m, const traj_plan *plan)
     }
 }
 
-static void test_random_moves_keep_limits_arrive_together_and_are_continuous(void **state)
-{
+static void test_random_moves_keep_limits_arrive_together_and_are_continuous(void **state) {
     (void)state;
     rng_seed(20261213u);
     for (int c = 0; c < 600; c++) {
@@ -425,8 +424,7 @@ static void test_random_moves_keep_limits_arrive_together_and_are_continuous(voi
     }
 }
 
-static void test_random_moves_with_one_limit_regime_per_move(void **state)
-{
+static void test_random_moves_with_one_limit_regime_per_move(void **state) {
     (void)state;
     /* all joints in the same regime at once, so a move where nothing reaches amax (or vmax) is seen */
     rng_seed(777u);
@@ -436,9 +434,12 @@ static void test_random_moves_with_one_limit_regime_per_move(void **state)
         const uint32_t regime = (uint32_t)c % 3u;
         for (uint32_t i = 0; i < m.lim.n; i++) {
             random_joint(&m, i);
-            if (regime == 0u) m.lim.vmax[i] = 1e4f;
-            if (regime == 1u) m.lim.amax[i] = 1e5f;
-            if (regime == 2u) m.q1[i] = m.q0[i] + (float)rng_log_uniform(1e-6, 1e-2);
+            if (regime == 0u)
+                m.lim.vmax[i] = 1e4f;
+            if (regime == 1u)
+                m.lim.amax[i] = 1e5f;
+            if (regime == 2u)
+                m.q1[i] = m.q0[i] + (float)rng_log_uniform(1e-6, 1e-2);
         }
         traj_plan plan;
         assert_int_equal(traj_plan_rest_to_rest(&m.lim, m.q0, m.q1, 0.0f, &plan), BRACE_OK);
@@ -446,8 +447,7 @@ static void test_random_moves_with_one_limit_regime_per_move(void **state)
     }
 }
 
-static void test_all_joints_at_their_start_is_a_zero_length_plan(void **state)
-{
+static void test_all_joints_at_their_start_is_a_zero_length_plan(void **state) {
     (void)state;
     traj_limits lim = limits_all(4, 1.0f, 1.0f, 1.0f);
     const float q[4] = {0.1f, -0.2f, 0.3f, 2.0f};
@@ -456,13 +456,13 @@ static void test_all_joints_at_their_start_is_a_zero_length_plan(void **state)
     assert_true(plan.duration == 0.0f);
     float out[4], v[4];
     traj_eval(&plan, 0.0f, out, v, NULL);
-    for (int i = 0; i < 4; i++) assert_true(out[i] == q[i] && v[i] == 0.0f);
+    for (int i = 0; i < 4; i++)
+        assert_true(out[i] == q[i] && v[i] == 0.0f);
 }
 
 /* ---- stops ---- */
 
-static void test_stop_from_cruise_without_reaching_amax_matches_hand_computation(void **state)
-{
+static void test_stop_from_cruise_without_reaching_amax_matches_hand_computation(void **state) {
     (void)state;
     /* v = 1, a = 0, j = 1, amax = 10: a ramps to -1 in 1 s and back in 1 s: T = 2, distance 1 */
     traj_limits lim = limits_all(1, 2.0f, 10.0f, 1.0f);
@@ -480,8 +480,7 @@ static void test_stop_from_cruise_without_reaching_amax_matches_hand_computation
     assert_true(ve == 0.0f && ae == 0.0f);
 }
 
-static void test_stop_with_amax_plateau_matches_hand_computation(void **state)
-{
+static void test_stop_with_amax_plateau_matches_hand_computation(void **state) {
     (void)state;
     /* v = -4, a = 0, amax = j = 1: 1 s ramp (0.5), 3 s at amax (3), 1 s ramp (0.5): T = 5 */
     traj_limits lim = limits_all(1, 5.0f, 1.0f, 1.0f);
@@ -499,8 +498,7 @@ static void test_stop_with_amax_plateau_matches_hand_computation(void **state)
     assert_close(qe, -10.0, 1e-4);
 }
 
-static void test_stop_brings_excess_acceleration_back_to_amax_first(void **state)
-{
+static void test_stop_brings_excess_acceleration_back_to_amax_first(void **state) {
     (void)state;
     /* v = 10, a = -3 > amax = 1, j = 1: +j for 2 s (a -> -1, v -> 6), 5.5 s at -1, 1 s ramp: T = 8.5 */
     traj_limits lim = limits_all(1, 10.0f, 1.0f, 1.0f);
@@ -516,8 +514,7 @@ static void test_stop_brings_excess_acceleration_back_to_amax_first(void **state
     assert_close(ae, -2.0, 1e-5);
 }
 
-static void test_stop_when_acceleration_alone_overshoots_reverses_it(void **state)
-{
+static void test_stop_when_acceleration_alone_overshoots_reverses_it(void **state) {
     (void)state;
     /* v = 0.1, a = -1, j = 1: ramping a to 0 directly would end at v = 0.1 - 0.5 < 0, so the stop
      * must push positive: a goes on up past 0. Final state at rest, jerk +j first. */
@@ -536,8 +533,7 @@ static void test_stop_when_acceleration_alone_overshoots_reverses_it(void **stat
     assert_true(ve == 0.0f && ae == 0.0f);
 }
 
-static void test_stop_from_rest_is_immediate(void **state)
-{
+static void test_stop_from_rest_is_immediate(void **state) {
     (void)state;
     traj_limits lim = limits_all(2, 1.0f, 1.0f, 1.0f);
     const float q[2] = {0.25f, -1.0f}, z[2] = {0.0f, 0.0f};
@@ -549,8 +545,7 @@ static void test_stop_from_rest_is_immediate(void **state)
     assert_true(out[0] == 0.25f && out[1] == -1.0f);
 }
 
-static void test_random_stops_respect_limits_and_end_at_rest(void **state)
-{
+static void test_random_stops_respect_limits_and_end_at_rest(void **state) {
     (void)state;
     rng_seed(4242u);
     for (int c = 0; c < 400; c++) {
@@ -569,7 +564,8 @@ static void test_random_stops_respect_limits_and_end_at_rest(void **state)
         const float T = plan.duration, h = T / (float)FINE_STEPS;
         float pq[TRAJ_MAX_JOINTS], pv[TRAJ_MAX_JOINTS], pa[TRAJ_MAX_JOINTS];
         traj_eval(&plan, 0.0f, pq, pv, pa);
-        for (uint32_t i = 0; i < lim.n; i++) assert_true(pq[i] == q[i] && pv[i] == v[i] && pa[i] == a[i]);
+        for (uint32_t i = 0; i < lim.n; i++)
+            assert_true(pq[i] == q[i] && pv[i] == v[i] && pa[i] == a[i]);
         for (uint32_t k = 1; k <= FINE_STEPS; k++) {
             const float t = h * (float)k;
             float qs[TRAJ_MAX_JOINTS], vs[TRAJ_MAX_JOINTS], as[TRAJ_MAX_JOINTS], js[TRAJ_MAX_JOINTS];
@@ -583,7 +579,8 @@ static void test_random_stops_respect_limits_and_end_at_rest(void **state)
                 assert_false(over(js[i], jm));
                 assert_false(over(as[i], abound));
                 const double hq = h + 4.0 * FLT_EPSILON * t; /* see check_sample */
-                assert_true(fabs((double)vs[i] - pv[i]) <= fmax(abound, a0) * hq * (1.0 + TOL_REL) + 1e-5 * lim.vmax[i]);
+                assert_true(fabs((double)vs[i] - pv[i]) <=
+                            fmax(abound, a0) * hq * (1.0 + TOL_REL) + 1e-5 * lim.vmax[i]);
                 assert_true(fabs((double)as[i] - pa[i]) <= jm * hq * (1.0 + TOL_REL) + 1e-5 * am);
                 pv[i] = vs[i];
                 pa[i] = as[i];
@@ -591,12 +588,14 @@ static void test_random_stops_respect_limits_and_end_at_rest(void **state)
         }
         float vs[TRAJ_MAX_JOINTS], as[TRAJ_MAX_JOINTS];
         traj_eval(&plan, T, NULL, vs, as);
-        for (uint32_t i = 0; i < lim.n; i++) assert_true(vs[i] == 0.0f && as[i] == 0.0f);
+        for (uint32_t i = 0; i < lim.n; i++)
+            assert_true(vs[i] == 0.0f && as[i] == 0.0f);
         /* each joint's own stop ends with v, a near 0 as it runs into its hold */
         for (uint32_t i = 0; i < lim.n; i++) {
             const traj_profile *p = &plan.joint[i];
             const float te = traj_profile_end(p);
-            if (te <= 0.0f) continue;
+            if (te <= 0.0f)
+                continue;
             float ve, ae;
             traj_profile_eval(p, te * (1.0f - 1e-6f), NULL, &ve, &ae);
             assert_true(fabs(ve) <= 1e-4 * lim.vmax[i] + lim.amax[i] * 2e-6 * te);
@@ -605,8 +604,7 @@ static void test_random_stops_respect_limits_and_end_at_rest(void **state)
     }
 }
 
-int main(void)
-{
+int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_min_time_is_d_over_v_plus_v_over_a_plus_a_over_j_when_both_limits_reached),
         cmocka_unit_test(test_min_time_when_amax_reached_but_not_vmax),

@@ -46,7 +46,8 @@ std::string reason_class(const std::string &f) {
         {"no contact with the obstacle", "no bracing placement"},
     };
     for (const auto &[key, name] : classes) {
-        if (f.find(key) != std::string::npos) return name;
+        if (f.find(key) != std::string::npos)
+            return name;
     }
     return "other: " + f.substr(0, 60);
 }
@@ -56,7 +57,7 @@ struct Loaded {
     planner::Problem pb;
 };
 
-}  // namespace
+} // namespace
 
 int main(int argc, char **argv) {
     Args a;
@@ -74,30 +75,41 @@ int main(int argc, char **argv) {
                         "                           [--model MODEL] [--arm FILE] [--json FILE] [--skip-exhaustive]\n"
                         "defaults: --scene data/scenes/demo, --scenes data/scenes, --points 1000, --repeats 20\n");
             return 0;
-        } else if (s == "--scene") a.scene = next();
-        else if (s == "--scenes") a.scene_roots.push_back(next());
-        else if (s == "--points") a.points = std::stoi(next());
-        else if (s == "--repeats") a.repeats = std::stoi(next());
-        else if (s == "--model") a.model = next();
-        else if (s == "--arm") a.arm = next();
-        else if (s == "--json") a.json = next();
-        else if (s == "--skip-exhaustive") a.skip_exhaustive = true;
+        } else if (s == "--scene")
+            a.scene = next();
+        else if (s == "--scenes")
+            a.scene_roots.push_back(next());
+        else if (s == "--points")
+            a.points = std::stoi(next());
+        else if (s == "--repeats")
+            a.repeats = std::stoi(next());
+        else if (s == "--model")
+            a.model = next();
+        else if (s == "--arm")
+            a.arm = next();
+        else if (s == "--json")
+            a.json = next();
+        else if (s == "--skip-exhaustive")
+            a.skip_exhaustive = true;
         else {
             std::fprintf(stderr, "brace: error: unknown option %s; see --help\n", s.c_str());
             return 2;
         }
     }
-    if (a.scene_roots.empty()) a.scene_roots.push_back(std::string(BRACE_ROOT) + "/data/scenes");
+    if (a.scene_roots.empty())
+        a.scene_roots.push_back(std::string(BRACE_ROOT) + "/data/scenes");
     auto arm = arm::load_arm_model(a.arm);
     auto model = learn::Model::load(a.model);
     if (!arm || !model) {
-        std::fprintf(stderr, "brace: error: %s; run make host and check data/\n", (!arm ? arm.error : model.error).c_str());
+        std::fprintf(stderr, "brace: error: %s; run make host and check data/\n",
+                     (!arm ? arm.error : model.error).c_str());
         return 1;
     }
     const grasp::Scorer scorer{&*model, *grasp::parse_feature_set(model->feature_set())};
     auto setup = [&](const std::string &folder, int index, Loaded &L) -> std::string {
         auto sc = assembly::load_scene_folder(folder, 0.001, arm->gripper.finger_width, index);
-        if (!sc) return sc.error;
+        if (!sc)
+            return sc.error;
         L.scene = std::move(*sc);
         L.pb.scene = &L.scene;
         L.pb.arm = &*arm;
@@ -105,7 +117,8 @@ int main(int argc, char **argv) {
         L.pb.options.fingers.max_opening = arm->gripper.max_opening;
         L.pb.options.fingers.finger_width = arm->gripper.finger_width;
         const auto bases = planner::auto_placements(L.scene, *arm, L.pb.options.motion);
-        if (!bases.empty()) L.pb.placement = bases.front();
+        if (!bases.empty())
+            L.pb.placement = bases.front();
         return "";
     };
     nlohmann::json out;
@@ -118,20 +131,25 @@ int main(int argc, char **argv) {
     }
     const auto res = planner::plan(L.pb);
     if (!res.ok) {
-        std::fprintf(stderr, "brace: error: no plan for %s (%s); the search benchmark needs a planned scene\n", a.scene.c_str(), res.failure.c_str());
+        std::fprintf(stderr, "brace: error: no plan for %s (%s); the search benchmark needs a planned scene\n",
+                     a.scene.c_str(), res.failure.c_str());
         return 1;
     }
     const planner::Move *ins = nullptr;
     for (const auto &m : res.moves) {
-        if (m.purpose == "insert") ins = &m;
+        if (m.purpose == "insert")
+            ins = &m;
     }
     const auto sim = planner::simulate(L.pb, res);
     std::map<int, assembly::Pose2> pose;
-    for (const auto &[id, p] : sim.after_move.back()) pose[id] = p;
+    for (const auto &[id, p] : sim.after_move.back())
+        pose[id] = p;
     const int other = ins->object == L.scene.spec.inserted ? L.scene.spec.receiving : L.scene.spec.inserted;
     const double fw = arm->gripper.finger_width;
-    const grasp::Contour A = assembly::transformed(grasp::resample_count(L.scene.object(ins->object)->contour, a.points, fw), ins->to);
-    const grasp::Contour B = assembly::transformed(grasp::resample_count(L.scene.object(other)->contour, a.points, fw), pose[other]);
+    const grasp::Contour A =
+        assembly::transformed(grasp::resample_count(L.scene.object(ins->object)->contour, a.points, fw), ins->to);
+    const grasp::Contour B =
+        assembly::transformed(grasp::resample_count(L.scene.object(other)->contour, a.points, fw), pose[other]);
     const auto &last = ins->path.size() >= 2 ? ins->path[ins->path.size() - 2] : ins->from;
     const Eigen::Vector2d dir = (ins->to.t - last.t).normalized();
     grasp::SearchProblem sp;
@@ -145,26 +163,34 @@ int main(int argc, char **argv) {
     grasp::SearchStats ps, es;
     const auto pg = grasp::search(sp, scorer, po, &ps);
     std::vector<grasp::Grasp> eg;
-    if (!a.skip_exhaustive) eg = grasp::search(sp, scorer, eo, &es);
-    const bool same = !a.skip_exhaustive && !pg.empty() && !eg.empty() && pg[0].i == eg[0].i && pg[0].j == eg[0].j && pg[0].k == eg[0].k;
+    if (!a.skip_exhaustive)
+        eg = grasp::search(sp, scorer, eo, &es);
+    const bool same = !a.skip_exhaustive && !pg.empty() && !eg.empty() && pg[0].i == eg[0].i && pg[0].j == eg[0].j &&
+                      pg[0].k == eg[0].k;
     std::printf("\n## grasp search, %s final insertion, %d contour points per object (%d braced third contacts)\n\n",
                 L.scene.id.c_str(), a.points, n_third);
-    std::printf("| search | triples enumerated | candidates scored | time (ms) | best (i, j, k) | score |\n|---|---|---|---|---|---|\n");
+    std::printf("| search | triples enumerated | candidates scored | time (ms) | best (i, j, k) | score "
+                "|\n|---|---|---|---|---|---|\n");
     auto row = [&](const char *name, const grasp::SearchStats &s, const std::vector<grasp::Grasp> &g) {
-        std::printf("| %s | %llu | %llu | %.1f | (%d, %d, %d) | %.4f |\n", name, static_cast<unsigned long long>(s.enumerated),
-                    static_cast<unsigned long long>(s.scored), s.seconds * 1000,
-                    g.empty() ? -1 : g[0].i, g.empty() ? -1 : g[0].j, g.empty() ? -1 : g[0].k, g.empty() ? 0.0 : g[0].score);
+        std::printf("| %s | %llu | %llu | %.1f | (%d, %d, %d) | %.4f |\n", name,
+                    static_cast<unsigned long long>(s.enumerated), static_cast<unsigned long long>(s.scored),
+                    s.seconds * 1000, g.empty() ? -1 : g[0].i, g.empty() ? -1 : g[0].j, g.empty() ? -1 : g[0].k,
+                    g.empty() ? 0.0 : g[0].score);
     };
-    if (!a.skip_exhaustive) row("exhaustive", es, eg);
+    if (!a.skip_exhaustive)
+        row("exhaustive", es, eg);
     row("pruned", ps, pg);
     if (!a.skip_exhaustive) {
         std::printf("\nscored ratio exhaustive/pruned: %.0fx (target >= 100x); time ratio %.0fx; same best grasp: %s\n",
-                    static_cast<double>(es.scored) / std::max<double>(1, static_cast<double>(ps.scored)), es.seconds / std::max(1e-9, ps.seconds),
-                    same ? "yes" : "NO");
+                    static_cast<double>(es.scored) / std::max<double>(1, static_cast<double>(ps.scored)),
+                    es.seconds / std::max(1e-9, ps.seconds), same ? "yes" : "NO");
     }
-    out["search"] = {{"scene", L.scene.id}, {"points", a.points}, {"third_contacts", n_third},
+    out["search"] = {{"scene", L.scene.id},
+                     {"points", a.points},
+                     {"third_contacts", n_third},
                      {"pruned", {{"scored", ps.scored}, {"seconds", ps.seconds}}},
-                     {"exhaustive", {{"scored", es.scored}, {"seconds", es.seconds}}}, {"same_best", same}};
+                     {"exhaustive", {{"scored", es.scored}, {"seconds", es.seconds}}},
+                     {"same_best", same}};
 
     std::vector<double> times, cpu;
     for (int r = 0; r < a.repeats; ++r) {
@@ -176,10 +202,14 @@ int main(int argc, char **argv) {
     std::sort(cpu.begin(), cpu.end());
     const double med = times[times.size() / 2] * 1000, med_cpu = cpu[cpu.size() / 2] * 1000;
     std::printf("\n## whole plan, %s (default pruned search, 1 mm contour spacing)\n\n", L.scene.id.c_str());
-    std::printf("| moves | grasp searches | candidates scored | median time (ms) | max (ms) | median CPU (ms) | target |\n|---|---|---|---|---|---|---|\n");
+    std::printf("| moves | grasp searches | candidates scored | median time (ms) | max (ms) | median CPU (ms) | target "
+                "|\n|---|---|---|---|---|---|---|\n");
     std::printf("| %zu | %d | %llu | %.2f | %.2f | %.2f | <= 20 ms |\n", res.moves.size(), res.stats.searches,
                 static_cast<unsigned long long>(res.stats.search.scored), med, times.back() * 1000, med_cpu);
-    out["plan"] = {{"scene", L.scene.id}, {"median_ms", med}, {"max_ms", times.back() * 1000}, {"median_cpu_ms", med_cpu},
+    out["plan"] = {{"scene", L.scene.id},
+                   {"median_ms", med},
+                   {"max_ms", times.back() * 1000},
+                   {"median_cpu_ms", med_cpu},
                    {"moves", res.moves.size()}};
 
     // (3) success over every scene folder (each assembly of each scene).
@@ -190,7 +220,8 @@ int main(int argc, char **argv) {
         }
         std::vector<std::string> folders;
         for (const auto &e : fs::directory_iterator(root)) {
-            if (fs::exists(e.path() / "scene.json")) folders.push_back(e.path().string());
+            if (fs::exists(e.path() / "scene.json"))
+                folders.push_back(e.path().string());
         }
         std::sort(folders.begin(), folders.end());
         int total = 0, ok = 0, within = 0;
@@ -225,14 +256,19 @@ int main(int argc, char **argv) {
                 within += s.within_tolerance;
             }
         }
-        std::printf("\n## success over %s (%zu scene folders, %d assemblies, arm base auto-placed)\n\n", root.c_str(), folders.size(), total);
-        std::printf("| planned | final within tolerance | success rate | mean / worst plan time (ms) |\n|---|---|---|---|\n");
-        std::printf("| %d / %d | %d | %.1f%% | %.1f / %.1f |\n\n", ok, total, within, total ? 100.0 * within / total : 0.0,
-                    total ? sum_ms / total : 0.0, worst_ms);
+        std::printf("\n## success over %s (%zu scene folders, %d assemblies, arm base auto-placed)\n\n", root.c_str(),
+                    folders.size(), total);
+        std::printf(
+            "| planned | final within tolerance | success rate | mean / worst plan time (ms) |\n|---|---|---|---|\n");
+        std::printf("| %d / %d | %d | %.1f%% | %.1f / %.1f |\n\n", ok, total, within,
+                    total ? 100.0 * within / total : 0.0, total ? sum_ms / total : 0.0, worst_ms);
         std::printf("| failure reason | count |\n|---|---|\n");
-        for (const auto &[k, v] : reasons) std::printf("| %s | %d |\n", k.c_str(), v);
-        out["success"][root] = {{"assemblies", total}, {"planned", ok}, {"within_tolerance", within}, {"reasons", reasons}};
+        for (const auto &[k, v] : reasons)
+            std::printf("| %s | %d |\n", k.c_str(), v);
+        out["success"][root] = {
+            {"assemblies", total}, {"planned", ok}, {"within_tolerance", within}, {"reasons", reasons}};
     }
-    if (!a.json.empty()) calib::write_file_atomic(a.json, out.dump(1) + "\n");
+    if (!a.json.empty())
+        calib::write_file_atomic(a.json, out.dump(1) + "\n");
     return 0;
 }

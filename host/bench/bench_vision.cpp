@@ -43,7 +43,9 @@ background/fov.png for training, s*/ with image.png or image.jpg, fov.png, mask.
     scene's true homography on a grid of table points.
 )";
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -63,7 +65,8 @@ struct Stats {
     std::vector<double> f1, ms;
     double mean_f1() const {
         double s = 0;
-        for (double v : f1) s += v;
+        for (double v : f1)
+            s += v;
         return f1.empty() ? 0 : s / static_cast<double>(f1.size());
     }
     double worst_f1() const { return f1.empty() ? 0 : *std::min_element(f1.begin(), f1.end()); }
@@ -86,7 +89,8 @@ Scene load_scene(const fs::path &d) {
     const auto j = nlohmann::json::parse(in);
     const auto &cam = j.at("camera");
     for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) s.table_to_image(r, c) = cam.at("homography_table_to_image").at(r).at(c).get<double>();
+        for (int c = 0; c < 3; ++c)
+            s.table_to_image(r, c) = cam.at("homography_table_to_image").at(r).at(c).get<double>();
     }
     for (int i = 0; i < 4; ++i) {
         const auto &p = cam.at("correspondences").at(i);
@@ -97,12 +101,12 @@ Scene load_scene(const fs::path &d) {
 }
 
 cv::Mat fg_of(const cv::Mat &subtractor_out, const cv::Mat &fov) {
-    cv::Mat fg = subtractor_out == 255;  // 127 = shadow: background
+    cv::Mat fg = subtractor_out == 255; // 127 = shadow: background
     fg.setTo(0, fov == 0);
     return fg;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char **argv) {
     fs::path root = fs::path(BRACE_ROOT) / "data" / "scenes";
@@ -125,7 +129,8 @@ int main(int argc, char **argv) {
     const auto frames = need(vision::expand_glob((root / "background" / "[0-9]*.png").string()), "background frames");
     const cv::Mat bg_fov = need(vision::read_mask((root / "background" / "fov.png").string()), "background fov");
     std::vector<cv::Mat> bg;
-    for (const auto &f : frames) bg.push_back(need(vision::read_colour_image(f, bg_fov.size()), f));
+    for (const auto &f : frames)
+        bg.push_back(need(vision::read_colour_image(f, bg_fov.size()), f));
     std::vector<fs::path> dirs;
     for (const auto &e : fs::directory_iterator(root)) {
         if (e.is_directory() && e.path().filename().string().rfind("s", 0) == 0 && fs::exists(e.path() / "mask.png")) {
@@ -138,12 +143,14 @@ int main(int argc, char **argv) {
         return 1;
     }
     std::vector<Scene> scenes;
-    for (const auto &d : dirs) scenes.push_back(load_scene(d));
+    for (const auto &d : dirs)
+        scenes.push_back(load_scene(d));
 
     // Training, the same frames for all three.
     auto t0 = Clock::now();
     vision::BgHistogram hist;
-    for (const auto &f : bg) need(hist.add(f, bg_fov), "training");
+    for (const auto &f : bg)
+        need(hist.add(f, bg_fov), "training");
     const vision::BgModel model = need(vision::fit_bg_model(hist, 0), "training");
     const double brace_train_ms = ms_since(t0);
     const vision::Segmenter seg(model);
@@ -214,7 +221,7 @@ int main(int argc, char **argv) {
     std::vector<double> copy_ms;
     for (int r = 0; r < 50; ++r) {
         t0 = Clock::now();
-        std::memcpy(big_dst.data(), big_src.data(), big_src.size() / 2);  // read + write = bytes touched
+        std::memcpy(big_dst.data(), big_src.data(), big_src.size() / 2); // read + write = bytes touched
         copy_ms.push_back(ms_since(t0));
     }
     const double brace_ms = median(brace_all);
@@ -242,28 +249,35 @@ int main(int argc, char **argv) {
             }
         }
     }
-    for (auto &c : ce) c.rms = std::sqrt(c.rms / c.n);
+    for (auto &c : ce)
+        c.rms = std::sqrt(c.rms / c.n);
 
     const double mog2_ms = median(sm.ms), knn_ms = median(sk.ms);
-    std::printf("vision benchmark: %zu scenes (%dx%d), %zu background frames, one core; brace %d bins, auto threshold %.3g "
-                "(Mahalanobis %.2f), trained in %.0f ms\n\n",
-                scenes.size(), sz.width, sz.height, bg.size(), model.bins, model.threshold,
-                vision::BgModel::distance_of(model.threshold), brace_train_ms);
+    std::printf(
+        "vision benchmark: %zu scenes (%dx%d), %zu background frames, one core; brace %d bins, auto threshold %.3g "
+        "(Mahalanobis %.2f), trained in %.0f ms\n\n",
+        scenes.size(), sz.width, sz.height, bg.size(), model.bins, model.threshold,
+        vision::BgModel::distance_of(model.threshold), brace_train_ms);
     std::printf("| metric | brace | MOG2 | KNN | target |\n|---|---|---|---|---|\n");
     std::printf("| mask F1, mean | %.4f (lookup alone, --no-refine: %.4f) | %.4f | %.4f | brace >= 0.99 |\n",
                 sr.mean_f1(), sb.mean_f1(), sm.mean_f1(), sk.mean_f1());
     std::printf("| mask F1, worst scene | %.4f (lookup alone: %.4f) | %.4f | %.4f | |\n", sr.worst_f1(), sb.worst_f1(),
                 sm.worst_f1(), sk.worst_f1());
     const double brace_total = brace_ms + median(refine_all);
-    std::printf("| time per frame (median), ms | lookup %.3f + refinement %.2f = %.2f (sum of the medians) | %.2f | %.2f | brace <= 1 ms |\n",
+    std::printf("| time per frame (median), ms | lookup %.3f + refinement %.2f = %.2f (sum of the medians) | %.2f | "
+                "%.2f | brace <= 1 ms |\n",
                 brace_ms, median(refine_all), brace_total, mog2_ms, knn_ms);
-    std::printf("| speed-up of brace (lookup; lookup + refinement) | 1 | %.0fx; %.0fx | %.0fx; %.0fx | >= 10x vs MOG2 |\n",
-                mog2_ms / brace_ms, mog2_ms / brace_total, knn_ms / brace_ms, knn_ms / brace_total);
+    std::printf(
+        "| speed-up of brace (lookup; lookup + refinement) | 1 | %.0fx; %.0fx | %.0fx; %.0fx | >= 10x vs MOG2 |\n",
+        mog2_ms / brace_ms, mog2_ms / brace_total, knn_ms / brace_ms, knn_ms / brace_total);
     std::printf("| components + contours + normals per frame (median), ms | %.2f (%.1f components/scene) | | | |\n",
                 median(comp_ms), static_cast<double>(comps_total) / static_cast<double>(scenes.size()));
-    std::printf("| bytes touched per frame / time | %.2f MB / %.3f ms = %.1f GB/s | | | memcpy of the same bytes: %.3f ms = %.1f GB/s |\n",
+    std::printf("| bytes touched per frame / time | %.2f MB / %.3f ms = %.1f GB/s | | | memcpy of the same bytes: %.3f "
+                "ms = %.1f GB/s |\n",
                 bytes / 1e6, brace_ms, bytes / (brace_ms * 1e6), copy, bytes / (copy * 1e6));
-    std::printf("| calibration error vs true mapping, bilinear | rms %.3f mm, max %.3f mm | | | |\n", ce[0].rms, ce[0].max);
-    std::printf("| calibration error vs true mapping, homography | rms %.2g mm, max %.2g mm | | | |\n", ce[1].rms, ce[1].max);
+    std::printf("| calibration error vs true mapping, bilinear | rms %.3f mm, max %.3f mm | | | |\n", ce[0].rms,
+                ce[0].max);
+    std::printf("| calibration error vs true mapping, homography | rms %.2g mm, max %.2g mm | | | |\n", ce[1].rms,
+                ce[1].max);
     return 0;
 }

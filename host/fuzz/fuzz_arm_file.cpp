@@ -23,12 +23,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         FUZZ_CHECK(j.min < j.max && j.min >= -6.2832 && j.max <= 6.2832);
         FUZZ_CHECK(j.vmax > 0 && j.vmax <= 1e6 && j.amax > 0 && j.amax <= 1e6 && j.jmax > 0 && j.jmax <= 1e6);
     }
-    if (arm->gripper) FUZZ_CHECK(arm->gripper->joint >= 0 && arm->gripper->joint < static_cast<int>(arm->joints.size()));
+    if (arm->gripper)
+        FUZZ_CHECK(arm->gripper->joint >= 0 && arm->gripper->joint < static_cast<int>(arm->joints.size()));
     const brace_joint_config_t c = daemon::to_joint_config(*arm);
     FUZZ_CHECK(c.num_joints == static_cast<int>(arm->joints.size()));
     for (int i = 0; i < c.num_joints; ++i) {
-        FUZZ_CHECK(std::isfinite(c.min_position[i]) && std::isfinite(c.max_position[i]) && std::isfinite(c.max_velocity[i]) &&
-                   std::isfinite(c.max_acceleration[i]) && std::isfinite(c.max_jerk[i]));
+        FUZZ_CHECK(std::isfinite(c.min_position[i]) && std::isfinite(c.max_position[i]) &&
+                   std::isfinite(c.max_velocity[i]) && std::isfinite(c.max_acceleration[i]) &&
+                   std::isfinite(c.max_jerk[i]));
     }
     fuzz::accepted("arm_file");
     return 0;

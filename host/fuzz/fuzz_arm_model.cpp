@@ -26,7 +26,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     FUZZ_CHECK(positive(m->gripper.opening_per_rad) && positive(m->gripper.max_opening) &&
                positive(m->gripper.finger_width));
     const int n = static_cast<int>(m->joints.size());
-    for (int i : {m->waist, m->shoulder, m->elbow, m->wrist, m->grip}) FUZZ_CHECK(i >= 0 && i < n);
+    for (int i : {m->waist, m->shoulder, m->elbow, m->wrist, m->grip})
+        FUZZ_CHECK(i >= 0 && i < n);
     fuzz::accepted("arm_model");
     return 0;
 }

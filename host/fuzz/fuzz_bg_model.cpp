@@ -18,7 +18,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     FUZZ_CHECK(m->bins >= 1 && m->bins <= 256);
     FUZZ_CHECK(m->threshold > 0 && m->threshold < 1);
     FUZZ_CHECK(m->pixels > 0);
-    for (const auto &mg : m->marginals) FUZZ_CHECK(mg.size() == static_cast<size_t>(m->bins));
+    for (const auto &mg : m->marginals)
+        FUZZ_CHECK(mg.size() == static_cast<size_t>(m->bins));
     const auto again = vision::bg_model_from_yaml(vision::bg_model_to_yaml(*m));
     FUZZ_CHECK(again);
     FUZZ_CHECK(again->bins == m->bins && again->pixels == m->pixels && again->threshold == m->threshold);

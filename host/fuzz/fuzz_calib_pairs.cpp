@@ -15,7 +15,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         return 0;
     }
     FUZZ_CHECK(pairs->size() >= 4);
-    for (const auto &p : *pairs) FUZZ_CHECK(p.image_px.allFinite() && p.table_mm.allFinite());
+    for (const auto &p : *pairs)
+        FUZZ_CHECK(p.image_px.allFinite() && p.table_mm.allFinite());
     fuzz::accepted("calib_pairs");
     return 0;
 }

@@ -17,7 +17,7 @@ void remove_dir() {
     fs::remove_all(temp_dir(), ec);
 }
 
-}  // namespace
+} // namespace
 
 const std::string &temp_dir() {
     static const std::string dir = [] {
@@ -25,7 +25,8 @@ const std::string &temp_dir() {
         // every close, which made the file-reading targets wait on I/O ~30x longer than they ran.
         std::error_code ec;
         const fs::path base = std::getenv("TMPDIR") == nullptr && fs::is_directory("/dev/shm", ec)
-                                  ? fs::path("/dev/shm") : fs::temp_directory_path();
+                                  ? fs::path("/dev/shm")
+                                  : fs::temp_directory_path();
         std::string tmpl = (base / "brace-fuzz-XXXXXX").string();
         if (::mkdtemp(tmpl.data()) == nullptr) {
             std::perror("brace fuzz: mkdtemp");
@@ -66,15 +67,18 @@ bool verbose() {
     return v;
 }
 
-}  // namespace
+} // namespace
 
 void rejected(const std::string &why) {
-    if (why.empty()) fail(__FILE__, __LINE__, "an input was refused with no reason");
-    if (verbose()) std::fprintf(stderr, "refused: %s\n", why.c_str());
+    if (why.empty())
+        fail(__FILE__, __LINE__, "an input was refused with no reason");
+    if (verbose())
+        std::fprintf(stderr, "refused: %s\n", why.c_str());
 }
 
 void accepted(const char *what) {
-    if (verbose()) std::fprintf(stderr, "accepted: %s\n", what);
+    if (verbose())
+        std::fprintf(stderr, "accepted: %s\n", what);
 }
 
-}  // namespace brace::fuzz
+} // namespace brace::fuzz

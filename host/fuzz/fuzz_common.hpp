@@ -32,9 +32,10 @@ void accepted(const char *what);
     std::abort();
 }
 
-}  // namespace brace::fuzz
+} // namespace brace::fuzz
 
-#define FUZZ_CHECK(cond) \
-    do { \
-        if (!(cond)) ::brace::fuzz::fail(__FILE__, __LINE__, #cond); \
+#define FUZZ_CHECK(cond)                                                                                               \
+    do {                                                                                                               \
+        if (!(cond))                                                                                                   \
+            ::brace::fuzz::fail(__FILE__, __LINE__, #cond);                                                            \
     } while (0)

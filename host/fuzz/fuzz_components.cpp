@@ -11,7 +11,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         fuzz::rejected(objs.error);
         return 0;
     }
-    for (const auto &o : *objs) FUZZ_CHECK(o.contour.points.size() == o.contour.normals.size());
+    for (const auto &o : *objs)
+        FUZZ_CHECK(o.contour.points.size() == o.contour.normals.size());
     fuzz::accepted("components");
     return 0;
 }

@@ -31,7 +31,7 @@ const daemon::PlanLimits &pincher_limits() {
     return limits;
 }
 
-}  // namespace
+} // namespace
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (auto why = daemon::precheck_plan_bytes(data, size)) {
@@ -45,7 +45,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
             return 0;
         }
     } catch (const std::exception &e) {
-        fuzz::rejected(e.what());  // braced reports these as junk too
+        fuzz::rejected(e.what()); // braced reports these as junk too
         return 0;
     }
     if (auto why = daemon::validate_plan(p, pincher_limits())) {

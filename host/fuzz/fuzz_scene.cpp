@@ -12,7 +12,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         fuzz::rejected(s.error);
         return 0;
     }
-    for (const auto &o : s->objects) FUZZ_CHECK(o.contour.points.size() == o.contour.normals.size());
+    for (const auto &o : s->objects)
+        FUZZ_CHECK(o.contour.points.size() == o.contour.normals.size());
     fuzz::accepted("scene");
     return 0;
 }

@@ -27,12 +27,14 @@ void put(const std::string &target, const std::string &name, const std::string &
     fs::create_directories(dir);
     std::ofstream f(dir / name, std::ios::binary | std::ios::trunc);
     f << bytes;
-    if (!f) throw std::runtime_error("cannot write " + (dir / name).string());
+    if (!f)
+        throw std::runtime_error("cannot write " + (dir / name).string());
 }
 
 std::string slurp(const fs::path &p) {
     std::ifstream f(p, std::ios::binary);
-    if (!f) throw std::runtime_error("cannot read " + p.string());
+    if (!f)
+        throw std::runtime_error("cannot read " + p.string());
     std::stringstream ss;
     ss << f.rdbuf();
     return ss.str();
@@ -40,7 +42,8 @@ std::string slurp(const fs::path &p) {
 
 std::string first_lines(const std::string &text, int n) {
     size_t at = 0;
-    for (int i = 0; i < n && at != std::string::npos; ++i) at = text.find('\n', at + 1);
+    for (int i = 0; i < n && at != std::string::npos; ++i)
+        at = text.find('\n', at + 1);
     return at == std::string::npos ? text : text.substr(0, at + 1);
 }
 
@@ -69,10 +72,11 @@ void calibrations() {
     std::array<calib::PointPair, 4> corners;
     const double img[4][2] = {{145.2, 674.7}, {1112.9, 690.3}, {1098.4, 108.6}, {160.1, 95.2}};
     const double tab[4][2] = {{0, 0}, {520, 0}, {520, 310}, {0, 310}};
-    for (int i = 0; i < 4; ++i) corners[i] = {{img[i][0], img[i][1]}, {tab[i][0], tab[i][1]}};
+    for (int i = 0; i < 4; ++i)
+        corners[i] = {{img[i][0], img[i][1]}, {tab[i][0], tab[i][1]}};
     std::string pairs = R"({"version": 1, "pairs": [)";
     for (int i = 0; i < 5; ++i) {
-        const int k = i % 4;  // the quad, then one held-out pair inside it
+        const int k = i % 4; // the quad, then one held-out pair inside it
         const double u = i < 4 ? img[k][0] : 620.5, v = i < 4 ? img[k][1] : 390.25;
         const double x = i < 4 ? tab[k][0] : 260.0, y = i < 4 ? tab[k][1] : 155.0;
         pairs += std::string(i ? ", " : "") + R"({"image_px": [)" + std::to_string(u) + ", " + std::to_string(v) +
@@ -81,7 +85,8 @@ void calibrations() {
     put("calib_pairs", "five_pairs.json", pairs + "]}\n");
     for (auto method : {calib::Method::Homography, calib::Method::Bilinear}) {
         auto c = calib::Calibration::fit(corners, method);
-        if (!c) throw std::runtime_error("calibration fit: " + c.error);
+        if (!c)
+            throw std::runtime_error("calibration fit: " + c.error);
         put("calib", std::string(calib::method_name(method)) + ".yml",
             calib::calibration_to_yaml(*c, calib::Reprojection{2, 0.4, 0.6, 0.8, 1.1}));
     }
@@ -95,7 +100,8 @@ void grasp_models(const fs::path &root) {
     const std::string range = slurp(root / "data/grasps/bundled.model.range");
     put("svm_range", "bundled.model.range", range);
     auto d = learn::parse_libsvm(first_lines(svm, 60), "bundled.svm");
-    if (!d) throw std::runtime_error(d.error);
+    if (!d)
+        throw std::runtime_error(d.error);
     const learn::Model m = learn::Model::train(*d, learn::SvmParams{8.0, 0.125});
     const fs::path tmp = g_out / "tmp-model";
     fs::create_directories(tmp);
@@ -109,19 +115,22 @@ void grasp_models(const fs::path &root) {
 
 std::string encoded(const brace::plan_t &p) {
     std::string buf(static_cast<size_t>(p.getEncodedSize()), '\0');
-    if (p.encode(buf.data(), 0, static_cast<int>(buf.size())) < 0) throw std::runtime_error("plan_t encode");
+    if (p.encode(buf.data(), 0, static_cast<int>(buf.size())) < 0)
+        throw std::runtime_error("plan_t encode");
     return buf;
 }
 
 void plans(const fs::path &root) {
     const auto arm = arm::load_arm_file((root / "data/arm/pincher.yaml").string());
-    if (!arm) throw std::runtime_error(arm.error);
+    if (!arm)
+        throw std::runtime_error(arm.error);
     brace::plan_t p{};
     p.utime = 1700000000000000;
     p.plan_id = 17;
     p.name = "pen into cap";
     p.num_joints = static_cast<int32_t>(arm->joints.size());
-    for (const auto &j : arm->joints) p.joint_names.push_back(j.name);
+    for (const auto &j : arm->joints)
+        p.joint_names.push_back(j.name);
     const char *steps[] = {"approach", "grasp", "slide"};
     for (int i = 0; i < 3; ++i) {
         brace::segment_t s{};
@@ -131,7 +140,7 @@ void plans(const fs::path &root) {
         s.num_joints = static_cast<int8_t>(p.num_joints);
         for (int j = 0; j < p.num_joints; ++j) {
             s.position[j] = 0.1f * static_cast<float>(i + j) - 0.2f;
-            s.max_velocity[j] = i == 1 ? 0.0f : 1.5f;  // 0 = the arm's limit
+            s.max_velocity[j] = i == 1 ? 0.0f : 1.5f; // 0 = the arm's limit
             s.max_acceleration[j] = 5.0f;
             s.max_jerk[j] = i == 2 ? 0.0f : 50.0f;
         }
@@ -148,7 +157,7 @@ void plans(const fs::path &root) {
     p.step_names.clear();
     p.step_first_segment.clear();
     p.num_steps = 0;
-    p.joint_names.assign(static_cast<size_t>(p.num_joints), "");  // unnamed joints are not checked
+    p.joint_names.assign(static_cast<size_t>(p.num_joints), ""); // unnamed joints are not checked
     put("plan", "one_segment_unnamed", encoded(p));
 }
 
@@ -161,17 +170,20 @@ void copies(const fs::path &root) {
         "version: 1\nscene: ../scenes/s011\ninserted: 2\nreceiving: 3\nobstacle: 1\nassembly: 0\n"
         "point_pairs:\n  - {inserted: [281.6, 151.7], receiving: [351.3, 169.5]}\n"
         "  - {inserted: [283.8, 143.0], receiving: [353.6, 160.8]}\narm_base: {x: 260, y: -60, theta: 0.1}\n");
-    put("spec", "components_spec.json", R"({"version": 1, "components": "components.json", "inserted": 1, "receiving": 2})");
+    put("spec", "components_spec.json",
+        R"({"version": 1, "components": "components.json", "inserted": 1, "receiving": 2})");
     put("scene", "s011_scene.json", slurp(root / "data/scenes/s011/scene.json"));
     // brace segment's components.json: a square of 12 samples (kept) and a 5-sample one (too few: dropped)
     std::string comps = R"({"version": 1, "components": [{"id": 1, "obstacle": false, "contour_table_mm": [)";
-    const double sq[12][2] = {{0, 0}, {10, 0}, {20, 0}, {30, 0}, {30, 10}, {30, 20}, {30, 30}, {20, 30}, {10, 30}, {0, 30}, {0, 20}, {0, 10}};
-    for (int i = 0; i < 12; ++i) comps += (i ? ", [" : "[") + std::to_string(sq[i][0] + 100) + ", " + std::to_string(sq[i][1] + 50) + "]";
+    const double sq[12][2] = {{0, 0},   {10, 0},  {20, 0},  {30, 0}, {30, 10}, {30, 20},
+                              {30, 30}, {20, 30}, {10, 30}, {0, 30}, {0, 20},  {0, 10}};
+    for (int i = 0; i < 12; ++i)
+        comps += (i ? ", [" : "[") + std::to_string(sq[i][0] + 100) + ", " + std::to_string(sq[i][1] + 50) + "]";
     comps += R"(]}, {"id": 2, "obstacle": true, "contour_table_mm": [[0, 0], [5, 0], [5, 5], [0, 5], [0, 2]]}]})";
     put("components", "two_components.json", comps);
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char **argv) {
     if (argc != 2 || std::string(argv[1]) == "--help") {

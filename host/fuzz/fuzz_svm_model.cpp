@@ -15,7 +15,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     std::string parts[3];
     int n = 0;
     for (; n < 3; ++n) {
-        const char *nul = n < 2 ? static_cast<const char *>(std::memchr(p, '\0', static_cast<size_t>(end - p))) : nullptr;
+        const char *nul =
+            n < 2 ? static_cast<const char *>(std::memchr(p, '\0', static_cast<size_t>(end - p))) : nullptr;
         parts[n].assign(p, nul ? nul : end);
         if (!nul) {
             ++n;

@@ -20,7 +20,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     FUZZ_CHECK(again);
     FUZZ_CHECK(again->lower == s->lower && again->upper == s->upper && again->min.size() <= s->min.size());
     for (size_t i = 0; i < s->min.size(); ++i) {
-        if (s->min[i] == s->max[i]) continue;
+        if (s->min[i] == s->max[i])
+            continue;
         FUZZ_CHECK(i < again->min.size() && again->min[i] == s->min[i] && again->max[i] == s->max[i]);
     }
     fuzz::accepted("svm_range");

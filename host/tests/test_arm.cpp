@@ -15,7 +15,7 @@ ArmModel pincher() {
     EXPECT_TRUE(m) << m.error;
     return *m;
 }
-}  // namespace
+} // namespace
 
 TEST(Arm, test_pincher_yaml_loads_the_five_joints_and_gripper) {
     const auto m = pincher();
@@ -63,7 +63,8 @@ TEST(Arm, test_ik_of_the_right_angle_pose_gives_its_joint_angles) {
     EXPECT_NEAR((fk(m, q0) - p).norm(), 0, 1e-12);
     auto q = ik_top_down(m, p, 0.0);
     ASSERT_TRUE(q) << q.error;
-    for (int i = 0; i < 4; ++i) EXPECT_NEAR((*q)[static_cast<std::size_t>(i)], q0[static_cast<std::size_t>(i)], 1e-9) << i;
+    for (int i = 0; i < 4; ++i)
+        EXPECT_NEAR((*q)[static_cast<std::size_t>(i)], q0[static_cast<std::size_t>(i)], 1e-9) << i;
 }
 
 TEST(Arm, test_ik_round_trips_through_fk_with_the_hand_pointing_down) {
@@ -72,7 +73,8 @@ TEST(Arm, test_ik_round_trips_through_fk_with_the_hand_pointing_down) {
         for (double y : {0.08, 0.12, 0.16}) {
             const Eigen::Vector3d p(x, y, 0.008);
             auto q = ik_top_down(m, p, 0.1);
-            if (!q) continue;  // some are beyond a limit; refusal is tested below
+            if (!q)
+                continue; // some are beyond a limit; refusal is tested below
             double pitch = 0;
             EXPECT_NEAR((fk(m, *q, &pitch) - p).norm(), 0, 1e-9);
             EXPECT_NEAR(pitch, M_PI, 1e-9);
@@ -97,7 +99,7 @@ TEST(Arm, test_unreachable_target_is_refused_with_distance_and_reach) {
 
 TEST(Arm, test_target_beyond_a_joint_limit_names_the_joint_and_amount) {
     const auto m = pincher();
-    auto q = ik_top_down(m, {0, 0.03, 0.01}, 0);  // close to the base: the elbow folds beyond 2.30
+    auto q = ik_top_down(m, {0, 0.03, 0.01}, 0); // close to the base: the elbow folds beyond 2.30
     ASSERT_FALSE(q);
     EXPECT_NE(q.error.find("elbow"), std::string::npos) << q.error;
     EXPECT_NE(q.error.find("beyond its max 2.30"), std::string::npos) << q.error;
@@ -107,7 +109,7 @@ TEST(Arm, test_gripper_angle_from_separation_and_its_limit) {
     const auto m = pincher();
     auto g = gripper_angle(m, 0.012);
     ASSERT_TRUE(g);
-    EXPECT_NEAR(*g, 0.4, 1e-12);  // 0.012 m / 0.030 m per rad
+    EXPECT_NEAR(*g, 0.4, 1e-12); // 0.012 m / 0.030 m per rad
     auto bad = gripper_angle(m, 0.04);
     ASSERT_FALSE(bad);
     EXPECT_NE(bad.error.find("max opening"), std::string::npos);
@@ -117,6 +119,6 @@ TEST(Arm, test_placement_maps_table_mm_to_arm_m_and_back) {
     ArmPlacement p{260, -50, 0.3};
     const Eigen::Vector2d t(300, 100);
     EXPECT_NEAR((p.arm_m_to_table_mm(p.table_mm_to_arm_m(t)) - t).norm(), 0, 1e-9);
-    ArmPlacement q{100, 0, M_PI / 2};  // arm +y along table -x
+    ArmPlacement q{100, 0, M_PI / 2}; // arm +y along table -x
     EXPECT_NEAR((q.table_mm_to_arm_m({0, 0}) - Eigen::Vector2d(0, 0.1)).norm(), 0, 1e-12);
 }

@@ -17,11 +17,14 @@ using assembly::Pose2;
 using Eigen::Vector2d;
 
 namespace {
-std::string root() { return BRACE_ROOT; }
+std::string root() {
+    return BRACE_ROOT;
+}
 const learn::Model &model() {
     // BRACE_GRASP_MODEL: another model (e.g. a candidate before it replaces the bundled one).
-    static auto m = learn::Model::load(std::getenv("BRACE_GRASP_MODEL") ? std::string(std::getenv("BRACE_GRASP_MODEL"))
-                                                                        : std::string(BRACE_ROOT) + "/data/grasps/bundled.model");
+    static auto m =
+        learn::Model::load(std::getenv("BRACE_GRASP_MODEL") ? std::string(std::getenv("BRACE_GRASP_MODEL"))
+                                                            : std::string(BRACE_ROOT) + "/data/grasps/bundled.model");
     EXPECT_TRUE(m) << m.error;
     return *m;
 }
@@ -41,10 +44,11 @@ planner::Problem problem(const assembly::Scene &s, bool exhaustive) {
     pb.scorer = {&model(), *grasp::parse_feature_set(model().feature_set())};
     pb.options.search.exhaustive = exhaustive;
     const auto bases = planner::auto_placements(s, pincher(), pb.options.motion);
-    if (!bases.empty()) pb.placement = bases.front();
+    if (!bases.empty())
+        pb.placement = bases.front();
     return pb;
 }
-}  // namespace
+} // namespace
 
 TEST(Assembly, test_rigid_fit_recovers_a_known_transform_from_two_pairs) {
     Pose2 T;
@@ -80,7 +84,7 @@ TEST(Assembly, test_pose_composition_and_inverse) {
 TEST(Assembly, test_penetration_depth_and_touching_is_not_a_collision) {
     const std::vector<Vector2d> A{{0, 0}, {2, 0}, {2, 2}, {0, 2}};
     const std::vector<Vector2d> B{{1.5, 0.5}, {3.5, 0.5}, {3.5, 1.5}, {1.5, 1.5}};
-    EXPECT_NEAR(assembly::penetration(A, B), 0.5, 1e-12);  // B's corner (1.5, 0.5) is 0.5 inside A
+    EXPECT_NEAR(assembly::penetration(A, B), 0.5, 1e-12); // B's corner (1.5, 0.5) is 0.5 inside A
     const std::vector<Vector2d> C{{3, 0}, {4, 0}, {4, 1}, {3, 1}};
     EXPECT_EQ(assembly::penetration(A, C), 0.0);
 }
@@ -109,14 +113,15 @@ TEST(Assembly, test_assembly_transform_agrees_with_the_scene_generator) {
     auto pose = [&](int id) {
         for (const auto &o : d["objects"]) {
             if (o["id"] == id) {
-                return Pose2{Vector2d(o["pose"]["x"].get<double>(), o["pose"]["y"].get<double>()) / 1000.0, o["pose"]["theta"].get<double>()};
+                return Pose2{Vector2d(o["pose"]["x"].get<double>(), o["pose"]["y"].get<double>()) / 1000.0,
+                             o["pose"]["theta"].get<double>()};
             }
         }
         return Pose2{};
     };
     const auto &rp = d["assemblies"][0]["relative_pose"];
     const Pose2 rel{Vector2d(rp["x"].get<double>(), rp["y"].get<double>()) / 1000.0, rp["theta"].get<double>()};
-    const Pose2 want = pose(2) * rel;     // where the cap belongs with the pen where it is
+    const Pose2 want = pose(2) * rel; // where the cap belongs with the pen where it is
     const Pose2 got = *M * pose(3);
     EXPECT_NEAR((want.t - got.t).norm(), 0, 2e-6);
     EXPECT_NEAR(assembly::angle_diff(want.theta, got.theta), 0, 1e-5);
@@ -124,9 +129,10 @@ TEST(Assembly, test_assembly_transform_agrees_with_the_scene_generator) {
 
 TEST(Assembly, test_spec_file_yaml_with_scene_and_point_pairs) {
     const std::string path = "/tmp/brace_test_spec.yaml";
-    std::ofstream(path) << "version: 1\nscene: " << root() << "/data/scenes/demo\ninserted: 2\nreceiving: 3\n"
-                        << "point_pairs:\n  - {inserted: [1, 2], receiving: [3, 4]}\n  - {inserted: [5, 6], receiving: [7, 8]}\n"
-                        << "arm_base: {x: 260, y: -40}\n";
+    std::ofstream(path)
+        << "version: 1\nscene: " << root() << "/data/scenes/demo\ninserted: 2\nreceiving: 3\n"
+        << "point_pairs:\n  - {inserted: [1, 2], receiving: [3, 4]}\n  - {inserted: [5, 6], receiving: [7, 8]}\n"
+        << "arm_base: {x: 260, y: -40}\n";
     auto s = assembly::load_spec_file(path);
     ASSERT_TRUE(s) << s.error;
     EXPECT_EQ(*s->inserted, 2);
@@ -144,9 +150,11 @@ TEST(Assembly, test_suggestion_ranks_the_pen_into_its_cap_on_the_demo) {
     const auto sug = assembly::suggest(s->objects, s->obstacle);
     ASSERT_FALSE(sug.empty());
     bool pen_cap_ranked = false;
-    for (std::size_t i = 0; i < sug.size() && i < 3; ++i) pen_cap_ranked |= sug[i].spec.inserted == 2 && sug[i].spec.receiving == 3;
+    for (std::size_t i = 0; i < sug.size() && i < 3; ++i)
+        pen_cap_ranked |= sug[i].spec.inserted == 2 && sug[i].spec.receiving == 3;
     EXPECT_TRUE(pen_cap_ranked);
-    for (std::size_t i = 1; i < sug.size(); ++i) EXPECT_GE(sug[i - 1].fit, sug[i].fit);
+    for (std::size_t i = 1; i < sug.size(); ++i)
+        EXPECT_GE(sug[i - 1].fit, sug[i].fit);
 }
 
 TEST(Assembly, test_demo_plan_assembles_within_tolerance_with_a_braced_third_contact) {
@@ -170,7 +178,8 @@ TEST(Assembly, test_demo_plan_assembles_within_tolerance_with_a_braced_third_con
     // Joint segments within the arm's limits, gripper opened wider than the object.
     auto ap = planner::arm_plan(pb, r, "demo");
     ASSERT_TRUE(ap) << ap.error;
-    for (const auto &seg : ap->segments) EXPECT_EQ(arm::limit_violation(pincher(), seg.position), "");
+    for (const auto &seg : ap->segments)
+        EXPECT_EQ(arm::limit_violation(pincher(), seg.position), "");
     EXPECT_EQ(ap->steps.front().name.rfind("approach", 0), 0u);
 }
 
@@ -214,7 +223,7 @@ TEST(Assembly, test_demo_plan_turns_held_objects_only_with_the_waist) {
     auto pb = problem(*s, false);
     const auto r = planner::plan_auto_placed(pb);
     ASSERT_TRUE(r.ok) << r.failure;
-    EXPECT_NEAR(pb.placement.x_mm, 260.0, 1.0);  // tools/brace_tools/scenes/generate.py DEMO_ARM_BASE_MM
+    EXPECT_NEAR(pb.placement.x_mm, 260.0, 1.0); // tools/brace_tools/scenes/generate.py DEMO_ARM_BASE_MM
     EXPECT_NEAR(pb.placement.y_mm, -40.0, 1.0);
     grasp::HandYaw yaw;
     yaw.base = pb.placement.waist_table_m();
@@ -229,13 +238,15 @@ TEST(Assembly, test_demo_plan_turns_held_objects_only_with_the_waist) {
         const auto &grasp_step = ap->steps[5 * k + 1], &release_step = ap->steps[5 * k + 3];
         ASSERT_EQ(grasp_step.name.rfind("grasp", 0), 0u);
         ASSERT_EQ(release_step.name.rfind("release", 0), 0u);
-        const double w0 = ap->segments[static_cast<std::size_t>(grasp_step.first_segment)].position[static_cast<std::size_t>(waist)];
-        const double w1 = ap->segments[static_cast<std::size_t>(release_step.first_segment)].position[static_cast<std::size_t>(waist)];
+        const double w0 =
+            ap->segments[static_cast<std::size_t>(grasp_step.first_segment)].position[static_cast<std::size_t>(waist)];
+        const double w1 = ap->segments[static_cast<std::size_t>(release_step.first_segment)]
+                              .position[static_cast<std::size_t>(waist)];
         const double turn = m.to.theta - m.from.theta;
         EXPECT_NEAR(assembly::angle_diff(w1 - w0, turn), 0, pb.options.yaw_tol) << m.purpose;
         turned |= std::abs(turn) > 0.5;
     }
-    EXPECT_TRUE(turned);  // the pen is turned onto the cap's line (55 degrees)
+    EXPECT_TRUE(turned); // the pen is turned onto the cap's line (55 degrees)
     planner::Problem off = problem(*s, false);
     off.placement = pb.placement;
     off.placement.x_mm += 40;
@@ -251,16 +262,19 @@ TEST(Assembly, test_auto_placement_needs_the_axes_to_cross_or_line_up) {
     assembly::Scene s = demo_scene();
     auto move_pen = [&](const Pose2 &T) {
         for (auto &o : s.objects) {
-            if (o.id != s.spec.inserted) continue;
+            if (o.id != s.spec.inserted)
+                continue;
             o.contour = assembly::transformed(o.contour, T);
-            for (auto &p : o.polygon) p = T.apply(p);
+            for (auto &p : o.polygon)
+                p = T.apply(p);
         }
-        for (auto &pp : s.spec.pairs) pp.inserted = T.apply(pp.inserted);
+        for (auto &pp : s.spec.pairs)
+            pp.inserted = T.apply(pp.inserted);
     };
     const auto *pen = s.object(s.spec.inserted), *cap = s.object(s.spec.receiving);
     const Vector2d pen_axis = (s.spec.pairs[0].inserted + s.spec.pairs[1].inserted) / 2 - pen->contour.centroid;
     const Vector2d cap_axis = cap->contour.centroid - (s.spec.pairs[0].receiving + s.spec.pairs[1].receiving) / 2;
-    Pose2 turn;  // about the pen's centroid, onto the cap's direction (tip towards the opening)
+    Pose2 turn; // about the pen's centroid, onto the cap's direction (tip towards the opening)
     turn.theta = std::atan2(cap_axis.y(), cap_axis.x()) - std::atan2(pen_axis.y(), pen_axis.x());
     turn.t = pen->contour.centroid - Eigen::Rotation2Dd(turn.theta) * pen->contour.centroid;
     move_pen(turn);
@@ -300,7 +314,8 @@ TEST(Assembly, test_obstacle_is_never_penetrated_by_a_planned_final_pose) {
     ASSERT_TRUE(r.ok) << r.failure;
     for (const auto &m : r.moves) {
         std::vector<Vector2d> P;
-        for (const auto &p : s->object(m.object)->polygon) P.push_back(m.to.apply(p));
+        for (const auto &p : s->object(m.object)->polygon)
+            P.push_back(m.to.apply(p));
         EXPECT_LE(assembly::penetration(P, s->object(s->obstacle)->polygon), pb.options.collision_tol);
     }
 }
@@ -310,7 +325,8 @@ TEST(Assembly, test_obstacle_is_never_penetrated_by_a_planned_final_pose) {
 TEST(Assembly, test_pruned_search_matches_exhaustive_on_the_bundled_scenes) {
     int searches = 0;
     for (const auto &e : std::filesystem::directory_iterator(root() + "/data/scenes")) {
-        if (!std::filesystem::exists(e.path() / "scene.json")) continue;
+        if (!std::filesystem::exists(e.path() / "scene.json"))
+            continue;
         auto s = assembly::load_scene_folder(e.path().string(), 0.002, 0.01);
         ASSERT_TRUE(s) << s.error;
         auto pp = problem(*s, false), pe = problem(*s, true);
@@ -319,11 +335,12 @@ TEST(Assembly, test_pruned_search_matches_exhaustive_on_the_bundled_scenes) {
         // Compare while both planners solve the same search problems (they part ways when a grasp
         // beyond the best is taken, e.g. after the best is unreachable, and the ranked tails differ).
         for (std::size_t k = 0; k < std::min(rp.stats.best_per_search.size(), re.stats.best_per_search.size()); ++k) {
-            if (std::abs(rp.stats.search_keys[k] - re.stats.search_keys[k]) > 1e-9) break;
+            if (std::abs(rp.stats.search_keys[k] - re.stats.search_keys[k]) > 1e-9)
+                break;
             const auto &a = rp.stats.best_per_search[k], &b = re.stats.best_per_search[k];
-            EXPECT_TRUE(a.i == b.i && a.j == b.j && a.k == b.k) << e.path() << " search " << k << ": pruned (" << a.i << "," << a.j
-                                                               << "," << a.k << ") " << a.score << " exhaustive (" << b.i << ","
-                                                               << b.j << "," << b.k << ") " << b.score;
+            EXPECT_TRUE(a.i == b.i && a.j == b.j && a.k == b.k)
+                << e.path() << " search " << k << ": pruned (" << a.i << "," << a.j << "," << a.k << ") " << a.score
+                << " exhaustive (" << b.i << "," << b.j << "," << b.k << ") " << b.score;
             ++searches;
         }
     }

@@ -13,20 +13,24 @@ namespace {
 
 std::array<PointPair, 4> pairs_from(const Quad &img, const Quad &tab) {
     std::array<PointPair, 4> p;
-    for (int i = 0; i < 4; ++i) p[i] = {img[i], tab[i]};
+    for (int i = 0; i < 4; ++i)
+        p[i] = {img[i], tab[i]};
     return p;
 }
 
-Vector2d apply(const Eigen::Matrix3d &h, const Vector2d &p) { return (h * p.homogeneous()).hnormalized(); }
+Vector2d apply(const Eigen::Matrix3d &h, const Vector2d &p) {
+    return (h * p.homogeneous()).hnormalized();
+}
 
 // A tilted pinhole camera's table (mm) -> image (px) homography, K [r1 r2 t].
 Eigen::Matrix3d camera_h() {
     Eigen::Matrix3d k;
     k << 1300, 0, 639.5, 0, 1300, 399.5, 0, 0, 1;
-    const Eigen::Matrix3d r = (Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(-0.04, Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitZ()))
-                                  .toRotationMatrix() *
-                              Eigen::Vector3d(1, -1, -1).asDiagonal();
+    const Eigen::Matrix3d r =
+        (Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(-0.04, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitZ()))
+            .toRotationMatrix() *
+        Eigen::Vector3d(1, -1, -1).asDiagonal();
     const Eigen::Vector3d t = -r * Eigen::Vector3d(260, 170, 700);
     Eigen::Matrix3d h;
     h << (k * r.col(0)), (k * r.col(1)), (k * t);
@@ -35,7 +39,7 @@ Eigen::Matrix3d camera_h() {
 
 const Quad kTable{Vector2d(0, 0), Vector2d(520, 0), Vector2d(520, 340), Vector2d(0, 340)};
 
-}  // namespace
+} // namespace
 
 TEST(Bilinear, inverse_matches_hand_computed_coordinates_in_a_trapezoid) {
     const Quad q{Vector2d(0, 0), Vector2d(4, 0), Vector2d(3, 2), Vector2d(1, 2)};
@@ -46,7 +50,7 @@ TEST(Bilinear, inverse_matches_hand_computed_coordinates_in_a_trapezoid) {
     EXPECT_NEAR(c->beta, 0.5, 1e-12);
     EXPECT_TRUE(c->inside);
     EXPECT_FALSE(c->linear);
-    c = inverse_bilinear(q, Vector2d(2, 1));  // the centre: (0.5, 0.5)
+    c = inverse_bilinear(q, Vector2d(2, 1)); // the centre: (0.5, 0.5)
     ASSERT_TRUE(c);
     EXPECT_NEAR(c->alpha, 0.5, 1e-12);
     EXPECT_NEAR(c->beta, 0.5, 1e-12);
@@ -78,10 +82,11 @@ TEST(Bilinear, inverse_round_trips_random_points_inside_and_outside_a_general_qu
 }
 
 TEST(Calibration, bilinear_is_exact_for_a_camera_looking_straight_down) {
-    Eigen::Matrix3d affine;  // table mm -> px: scale, rotation, offset, no perspective
+    Eigen::Matrix3d affine; // table mm -> px: scale, rotation, offset, no perspective
     affine << 1.8 * std::cos(0.1), -1.8 * std::sin(0.1), 150, -1.8 * std::sin(0.1), -1.8 * std::cos(0.1), 680, 0, 0, 1;
     Quad img;
-    for (int i = 0; i < 4; ++i) img[i] = apply(affine, kTable[i]);
+    for (int i = 0; i < 4; ++i)
+        img[i] = apply(affine, kTable[i]);
     auto c = Calibration::fit(pairs_from(img, kTable), Method::Bilinear);
     ASSERT_TRUE(c) << c.error;
     for (const Vector2d t : {Vector2d(10, 20), Vector2d(260, 170), Vector2d(500, 300), Vector2d(-30, 400)}) {
@@ -97,14 +102,16 @@ TEST(Calibration, bilinear_is_exact_for_a_camera_looking_straight_down) {
 TEST(Calibration, homography_is_exact_for_a_tilted_pinhole_and_bilinear_is_not) {
     const Eigen::Matrix3d h = camera_h();
     Quad img;
-    for (int i = 0; i < 4; ++i) img[i] = apply(h, kTable[i]);
+    for (int i = 0; i < 4; ++i)
+        img[i] = apply(h, kTable[i]);
     auto hom = Calibration::fit(pairs_from(img, kTable), Method::Homography);
     auto bil = Calibration::fit(pairs_from(img, kTable), Method::Bilinear);
     ASSERT_TRUE(hom) << hom.error;
     ASSERT_TRUE(bil) << bil.error;
     std::vector<PointPair> held;
     for (double x = 20; x < 520; x += 50) {
-        for (double y = 20; y < 340; y += 40) held.push_back({apply(h, Vector2d(x, y)), Vector2d(x, y)});
+        for (double y = 20; y < 340; y += 40)
+            held.push_back({apply(h, Vector2d(x, y)), Vector2d(x, y)});
     }
     auto eh = reprojection(*hom, held);
     auto eb = reprojection(*bil, held);
@@ -112,10 +119,11 @@ TEST(Calibration, homography_is_exact_for_a_tilted_pinhole_and_bilinear_is_not) 
     EXPECT_EQ(eh->count, static_cast<int>(held.size()));
     EXPECT_LT(eh->max_mm, 1e-7);
     EXPECT_LT(eh->max_px, 1e-7);
-    EXPECT_GT(eb->max_mm, 0.05);  // the perspective of a 0.05 rad tilt is visible ...
-    EXPECT_LT(eb->max_mm, 20.0);  // ... but bilinear is still a fair approximation
+    EXPECT_GT(eb->max_mm, 0.05); // the perspective of a 0.05 rad tilt is visible ...
+    EXPECT_LT(eb->max_mm, 20.0); // ... but bilinear is still a fair approximation
     // Corners map exactly for both.
-    for (int i = 0; i < 4; ++i) EXPECT_LT((bil->to_table(img[i])->point - kTable[i]).norm(), 1e-9);
+    for (int i = 0; i < 4; ++i)
+        EXPECT_LT((bil->to_table(img[i])->point - kTable[i]).norm(), 1e-9);
 }
 
 TEST(Calibration, refuses_repeated_collinear_and_out_of_order_points) {
@@ -127,11 +135,11 @@ TEST(Calibration, refuses_repeated_collinear_and_out_of_order_points) {
         EXPECT_FALSE(c);
         EXPECT_NE(c.error.find("same point"), std::string::npos) << c.error;
         Quad col = good;
-        col[2] = Vector2d(200, 0);  // 0, 1, 2 on the x axis
+        col[2] = Vector2d(200, 0); // 0, 1, 2 on the x axis
         c = Calibration::fit(pairs_from(col, kTable), m);
         EXPECT_FALSE(c);
         EXPECT_NE(c.error.find("collinear"), std::string::npos) << c.error;
-        Quad bow{good[0], good[2], good[1], good[3]};  // a bow tie
+        Quad bow{good[0], good[2], good[1], good[3]}; // a bow tie
         c = Calibration::fit(pairs_from(bow, kTable), m);
         EXPECT_FALSE(c) << method_name(m);
         EXPECT_NE(c.error.find("degenerate"), std::string::npos) << c.error;
@@ -161,7 +169,8 @@ TEST(CalibrationFile, pairs_json_is_validated) {
 TEST(CalibrationFile, round_trips_and_refuses_corrupt_truncated_and_wrong_version_files) {
     const Eigen::Matrix3d h = camera_h();
     Quad img;
-    for (int i = 0; i < 4; ++i) img[i] = apply(h, kTable[i]);
+    for (int i = 0; i < 4; ++i)
+        img[i] = apply(h, kTable[i]);
     for (Method m : {Method::Bilinear, Method::Homography}) {
         auto c = Calibration::fit(pairs_from(img, kTable), m);
         ASSERT_TRUE(c);
@@ -170,10 +179,10 @@ TEST(CalibrationFile, round_trips_and_refuses_corrupt_truncated_and_wrong_versio
         ASSERT_TRUE(back) << back.error;
         EXPECT_EQ(back->method(), m);
         const Vector2d p(640, 400);
-        EXPECT_EQ(back->to_table(p)->point, c->to_table(p)->point);  // bit-exact numbers in the file
+        EXPECT_EQ(back->to_table(p)->point, c->to_table(p)->point); // bit-exact numbers in the file
 
         std::string corrupt = text;
-        corrupt[corrupt.find("image_px: [") + 12] ^= 1;  // flip a digit of a corner
+        corrupt[corrupt.find("image_px: [") + 12] ^= 1; // flip a digit of a corner
         auto e = calibration_from_yaml(corrupt);
         EXPECT_FALSE(e);
         EXPECT_NE(e.error.find("checksum"), std::string::npos) << e.error;

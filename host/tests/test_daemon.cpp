@@ -87,7 +87,7 @@ brace_controller_status_t status(int32_t last_done, int32_t segments_done, int d
     return st;
 }
 
-}  // namespace
+} // namespace
 
 // ---- arm file -------------------------------------------------------------------------------------
 
@@ -111,17 +111,20 @@ TEST(ArmFile, ParsesJointsGripperAndControllerRates) {
 }
 
 TEST(ArmFile, MissingLimitIsNamedWithItsJoint) {
-    const auto arm = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1, max: 1, vmax: 1, amax: 1}\n", "arm.yaml");
+    const auto arm =
+        brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1, max: 1, vmax: 1, amax: 1}\n", "arm.yaml");
     EXPECT_FALSE(arm);
     EXPECT_EQ(arm.error, "arm.yaml: joints[0].jmax is missing or not a number");
 }
 
 TEST(ArmFile, LimitsBeyondOneTurnOrFloatRangeAreRefused) {
     // -1e300 passed every check and became -inf in joint_config_t (noticed while fuzzing)
-    const auto far = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1e300, max: 1, vmax: 1, amax: 1, jmax: 1}\n", "a");
+    const auto far =
+        brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1e300, max: 1, vmax: 1, amax: 1, jmax: 1}\n", "a");
     EXPECT_FALSE(far);
     EXPECT_EQ(far.error, "a: joints[0].min must be within -6.2832..6.2832 rad (one turn)");
-    const auto fast = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1, max: 1, vmax: 1e39, amax: 1, jmax: 1}\n", "a");
+    const auto fast =
+        brace::arm::parse_arm_file("joints:\n  - {id: 1, min: -1, max: 1, vmax: 1e39, amax: 1, jmax: 1}\n", "a");
     EXPECT_FALSE(fast);
     EXPECT_EQ(fast.error, "a: joints[0].vmax must be a positive number up to 1e+06");
 }
@@ -150,7 +153,8 @@ TEST(ArmFile, DuplicateServoIdIsRefused) {
 }
 
 TEST(ArmFile, InvertedLimitsAndBadYamlAreRefused) {
-    const auto inverted = brace::arm::parse_arm_file("joints:\n  - {id: 1, min: 1, max: -1, vmax: 1, amax: 1, jmax: 1}\n", "a");
+    const auto inverted =
+        brace::arm::parse_arm_file("joints:\n  - {id: 1, min: 1, max: -1, vmax: 1, amax: 1, jmax: 1}\n", "a");
     EXPECT_FALSE(inverted);
     EXPECT_EQ(inverted.error, "a: joints[0].min must be below max");
     const auto yaml = brace::arm::parse_arm_file("joints: [", "a");
@@ -179,12 +183,14 @@ TEST(PlanCheck, JunkAndOtherTypesAreRefusedBeforeDecoding) {
 // message of another type published on BRACE_PLAN are refused by the fingerprint, before any decoding.
 TEST(PlanCheck, PlanOfAnotherSchemaVersionOrTypeIsRefusedByItsFingerprint) {
     auto other_version = encode(make_plan(5, 2));
-    other_version[7] ^= 0x01;  // the fingerprint is the first 8 bytes (big-endian)
-    EXPECT_EQ(*precheck_plan_bytes(other_version.data(), other_version.size()), "not a brace.plan_t (fingerprint mismatch)");
+    other_version[7] ^= 0x01; // the fingerprint is the first 8 bytes (big-endian)
+    EXPECT_EQ(*precheck_plan_bytes(other_version.data(), other_version.size()),
+              "not a brace.plan_t (fingerprint mismatch)");
     brace::command_t cmd{};
     cmd.utime = 1;
     std::vector<uint8_t> other_type(static_cast<size_t>(cmd.getEncodedSize()));
-    ASSERT_EQ(cmd.encode(other_type.data(), 0, static_cast<int>(other_type.size())), static_cast<int>(other_type.size()));
+    ASSERT_EQ(cmd.encode(other_type.data(), 0, static_cast<int>(other_type.size())),
+              static_cast<int>(other_type.size()));
     EXPECT_EQ(*precheck_plan_bytes(other_type.data(), other_type.size()), "not a brace.plan_t (fingerprint mismatch)");
 }
 
@@ -222,7 +228,7 @@ TEST(PlanCheck, TargetOutsideTheArmFileLimitsNamesTheJoint) {
     PlanLimits l = two_joints();
     l.min_position = {-0.15, -1.0};
     l.max_position = {0.15, 1.0};
-    const auto why = validate_plan(make_plan(1, 2), l);  // segment 1 goes to 0.2
+    const auto why = validate_plan(make_plan(1, 2), l); // segment 1 goes to 0.2
     ASSERT_TRUE(why);
     EXPECT_EQ(why->rfind("segment 1 joint 0: target 0.2", 0), 0u) << *why;
 }
@@ -255,8 +261,9 @@ TEST(PlanLedger, RepeatedIdIsSeenAndOldestIsForgottenBeyondCapacity) {
 struct LedgerDir {
     std::filesystem::path dir;
     LedgerDir() {
-        dir = std::filesystem::temp_directory_path() /
-              ("brace-ledger-" + std::to_string(::getpid()) + "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        dir =
+            std::filesystem::temp_directory_path() / ("brace-ledger-" + std::to_string(::getpid()) + "-" +
+                                                      ::testing::UnitTest::GetInstance()->current_test_info()->name());
         std::filesystem::remove_all(dir);
         std::filesystem::create_directories(dir);
     }
@@ -291,12 +298,12 @@ TEST(PlanLedger, FileLedgerRemembersIdsAcrossARestart) {
 
 TEST(PlanLedger, TornLastLineIsDroppedAndTheFileRepaired) {
     LedgerDir d;
-    d.write("brace plan ledger v1\n5\n12");   // power lost in the middle of appending an id
+    d.write("brace plan ledger v1\n5\n12"); // power lost in the middle of appending an id
     PlanLedger ledger;
     std::string err;
     ASSERT_TRUE(ledger.open(d.path(), &err)) << err;
     EXPECT_TRUE(ledger.seen(5));
-    EXPECT_FALSE(ledger.seen(12));             // its plan was never acknowledged as accepted
+    EXPECT_FALSE(ledger.seen(12)); // its plan was never acknowledged as accepted
     EXPECT_EQ(d.text(), "brace plan ledger v1\n5\n");
     ASSERT_TRUE(ledger.record(6, &err)) << err;
     EXPECT_EQ(d.text(), "brace plan ledger v1\n5\n6\n");
@@ -314,7 +321,7 @@ TEST(PlanLedger, CorruptLineOrHeaderIsRefusedNamingTheFileAndLine) {
     PlanLedger b;
     EXPECT_FALSE(b.open(d.path(), &err));
     EXPECT_NE(err.find("does not start with 'brace plan ledger v1'"), std::string::npos) << err;
-    EXPECT_EQ(d.text(), "something else\n1\n");   // a refused file is left as it was
+    EXPECT_EQ(d.text(), "something else\n1\n"); // a refused file is left as it was
 }
 
 TEST(PlanLedger, FileIsCompactedToTheNewestIdsBeyondTwiceTheCapacity) {
@@ -322,8 +329,9 @@ TEST(PlanLedger, FileIsCompactedToTheNewestIdsBeyondTwiceTheCapacity) {
     PlanLedger ledger(3);
     std::string err;
     ASSERT_TRUE(ledger.open(d.path(), &err)) << err;
-    for (int64_t id = 1; id <= 7; ++id) ASSERT_TRUE(ledger.record(id, &err)) << err;
-    EXPECT_EQ(d.text(), "brace plan ledger v1\n5\n6\n7\n");   // 7 lines > 2 x 3: rewritten
+    for (int64_t id = 1; id <= 7; ++id)
+        ASSERT_TRUE(ledger.record(id, &err)) << err;
+    EXPECT_EQ(d.text(), "brace plan ledger v1\n5\n6\n7\n"); // 7 lines > 2 x 3: rewritten
     PlanLedger again(3);
     ASSERT_TRUE(again.open(d.path(), &err)) << err;
     EXPECT_FALSE(again.seen(4));
@@ -336,7 +344,7 @@ TEST(PlanLedger, UnwritableLedgerFailsTheRecordSoThePlanIsNotAccepted) {
     std::string err;
     ASSERT_TRUE(ledger.open(d.path(), &err)) << err;
     std::filesystem::remove(d.path());
-    std::filesystem::create_directory(d.path());   // the ledger's path is now a folder: appends fail
+    std::filesystem::create_directory(d.path()); // the ledger's path is now a folder: appends fail
     EXPECT_FALSE(ledger.record(9, &err));
     EXPECT_NE(err.find("cannot append to the plan ledger"), std::string::npos) << err;
     EXPECT_FALSE(ledger.seen(9));
@@ -359,14 +367,14 @@ TEST(PlanRun, NeverMoreInFlightThanTheLastQueueFree) {
     PlanRun run(make_plan(1, 6), 1, 2, 0);
     ASSERT_TRUE(run.next_segment());
     ASSERT_TRUE(run.next_segment());
-    EXPECT_FALSE(run.next_segment());          // 2 free, 2 in flight
+    EXPECT_FALSE(run.next_segment()); // 2 free, 2 in flight
     run.on_segment_ack(ack(1, BRACE_LINK_ACK_T_OK, 1));
-    EXPECT_EQ(run.credit(), 0);                // 1 free after seg 1, seg 2 still in flight
+    EXPECT_EQ(run.credit(), 0); // 1 free after seg 1, seg 2 still in flight
     EXPECT_FALSE(run.next_segment());
     run.on_segment_ack(ack(2, BRACE_LINK_ACK_T_OK, 0));
     EXPECT_FALSE(run.next_segment());
-    EXPECT_TRUE(run.wants_start());            // queue full: start while the rest waits
-    run.on_status(status(-1, 0, 3, 0, 0), 0);  // one slot of 4 freed
+    EXPECT_TRUE(run.wants_start());           // queue full: start while the rest waits
+    run.on_status(status(-1, 0, 3, 0, 0), 0); // one slot of 4 freed
     auto s = run.next_segment();
     ASSERT_TRUE(s);
     EXPECT_EQ(s->segment_id, 3);
@@ -380,9 +388,9 @@ TEST(PlanRun, QueueFullIsResentLaterInOrder) {
     }
     run.on_segment_ack(ack(1, BRACE_LINK_ACK_T_OK, 2));
     run.on_segment_ack(ack(2, BRACE_LINK_ACK_T_QUEUE_FULL, 0));
-    run.on_segment_ack(ack(3, BRACE_LINK_ACK_T_BAD_MESSAGE, 0));  // out of sequence behind 2
+    run.on_segment_ack(ack(3, BRACE_LINK_ACK_T_BAD_MESSAGE, 0)); // out of sequence behind 2
     EXPECT_EQ(run.phase(), PlanRun::Phase::queueing);
-    EXPECT_FALSE(run.next_segment());                             // no room yet
+    EXPECT_FALSE(run.next_segment()); // no room yet
     run.on_status(status(-1, 0, 0, 0, 0), 0);
     auto s = run.next_segment();
     ASSERT_TRUE(s);
@@ -399,15 +407,15 @@ TEST(PlanRun, DamagedSegmentIsSentAgainInOrderAndFailsThePlanOnlyAfterTwoResends
         ASSERT_TRUE(run.next_segment());
     }
     run.on_segment_ack(ack(1, BRACE_LINK_ACK_T_OK, 2));
-    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));  // segment 2 broke on the line
-    run.on_segment_ack(ack(3, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));         // 3: out of sequence behind it
+    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2)); // segment 2 broke on the line
+    run.on_segment_ack(ack(3, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));        // 3: out of sequence behind it
     EXPECT_EQ(run.phase(), PlanRun::Phase::queueing);
-    EXPECT_EQ(run.next_segment()->segment_id, 2);                         // room: resent at once, in order
+    EXPECT_EQ(run.next_segment()->segment_id, 2); // room: resent at once, in order
     EXPECT_EQ(run.next_segment()->segment_id, 3);
-    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));  // second damage: resent again
+    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2)); // second damage: resent again
     run.on_segment_ack(ack(3, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));
     EXPECT_EQ(run.next_segment()->segment_id, 2);
-    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2));  // third: the line is too bad
+    run.on_segment_damaged(2, ack(0, BRACE_LINK_ACK_T_BAD_MESSAGE, 2)); // third: the line is too bad
     EXPECT_EQ(run.phase(), PlanRun::Phase::failed);
     EXPECT_EQ(run.reason(), "segment 2 of 3 arrived damaged 3 times (BAD_MESSAGE); check the serial line");
 }
@@ -424,17 +432,17 @@ TEST(PlanRun, JointLimitRefusalFailsThePlanNamingTheJoint) {
 }
 
 TEST(PlanRun, DoneOnlyWhenTheLastSegmentIsDoneAndJointsAreWithinTolerance) {
-    PlanRun run(make_plan(1, 2), 5, 4, 10);  // targets 0.1 then 0.2
+    PlanRun run(make_plan(1, 2), 5, 4, 10); // targets 0.1 then 0.2
     run.next_segment();
     run.next_segment();
     run.on_segment_ack(ack(5, BRACE_LINK_ACK_T_OK, 3));
     run.on_segment_ack(ack(6, BRACE_LINK_ACK_T_OK, 2));
-    run.on_status(status(4, 10, 2, 0, 0), 0);  // an older segment: nothing of ours done
+    run.on_status(status(4, 10, 2, 0, 0), 0); // an older segment: nothing of ours done
     EXPECT_EQ(run.segments_done(), 0);
     run.on_status(status(5, 11, 1, 0.1f, 0.1f), 1000);
     EXPECT_EQ(run.segments_done(), 1);
     EXPECT_FLOAT_EQ(run.progress(), 0.5f);
-    run.on_status(status(6, 12, 0, 0.15f, 0.2f), 2000);  // last done, joint 0 still 0.05 away
+    run.on_status(status(6, 12, 0, 0.15f, 0.2f), 2000); // last done, joint 0 still 0.05 away
     EXPECT_EQ(run.phase(), PlanRun::Phase::queueing);
     run.on_status(status(6, 12, 0, 0.199f, 0.2f), 3000);
     EXPECT_EQ(run.phase(), PlanRun::Phase::done);
@@ -455,7 +463,7 @@ TEST(PlanRun, SegmentRunTwiceIsDetectedFromSegmentsDone) {
     PlanRun run(make_plan(1, 2), 1, 4, 0);
     run.next_segment();
     run.on_segment_ack(ack(1, BRACE_LINK_ACK_T_OK, 3));
-    run.on_status(status(1, 2, 0, 0.1f, 0.1f), 0);  // 2 completions, but only our first is done
+    run.on_status(status(1, 2, 0, 0.1f, 0.1f), 0); // 2 completions, but only our first is done
     EXPECT_EQ(run.phase(), PlanRun::Phase::failed);
     EXPECT_NE(run.reason().find("segment count mismatch"), std::string::npos);
 }
@@ -463,8 +471,8 @@ TEST(PlanRun, SegmentRunTwiceIsDetectedFromSegmentsDone) {
 // ---- texts and messages ---------------------------------------------------------------------------
 
 TEST(FaultText, ServoAlarmNamesTheServoTheJointTheErrorAndTheFix) {
-    const std::string m = describe_fault(BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM, 2, 3, 0x20, 0,
-                                         {"base", "shoulder", "elbow"});
+    const std::string m =
+        describe_fault(BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM, 2, 3, 0x20, 0, {"base", "shoulder", "elbow"});
     EXPECT_EQ(m, "servo alarm on servo 3 (joint 2 'elbow'): overload; remove the obstruction or reduce the load; "
                  "then send BRACE_COMMAND CLEAR_FAULTS");
     EXPECT_EQ(m.find('\n'), std::string::npos);

@@ -25,8 +25,9 @@ TEST(HelloCheck, OtherProtocolIsRefusedNamingBothVersions) {
     const auto err = check_hello(h);
     ASSERT_TRUE(err);
     const std::string ours = schema_id(h.type_fingerprint, h.num_types);
-    EXPECT_EQ(*err, "controller speaks link protocol 7 with schema " + ours + ", this host speaks " + std::to_string(BRACE_HELLO_T_PROTOCOL_VERSION) + " with schema " +
-                        ours + " (firmware and host built from different protocol/ revisions); "
+    EXPECT_EQ(*err, "controller speaks link protocol 7 with schema " + ours + ", this host speaks " +
+                        std::to_string(BRACE_HELLO_T_PROTOCOL_VERSION) + " with schema " + ours +
+                        " (firmware and host built from different protocol/ revisions); "
                         "flash firmware built from this tree (make flash)");
 }
 
@@ -55,7 +56,9 @@ TEST(SchemaId, IsTheCrcOfTheBigEndianFingerprints) {
     EXPECT_EQ(schema_id(&fp, 1), want);
 }
 
-TEST(FirmwareVersion, IsMajorMinorPatch) { EXPECT_EQ(firmware_version_text((1 << 16) | (2 << 8) | 3), "1.2.3"); }
+TEST(FirmwareVersion, IsMajorMinorPatch) {
+    EXPECT_EQ(firmware_version_text((1 << 16) | (2 << 8) | 3), "1.2.3");
+}
 
 namespace {
 
@@ -125,7 +128,7 @@ struct PtyPair {
     }
 };
 
-}  // namespace
+} // namespace
 
 TEST(ControllerClient, HandshakeRequestAckAndKeepalivesOverAPty) {
     PtyPair pty;
@@ -177,7 +180,7 @@ TEST(ControllerClient, HandshakeRequestAckAndKeepalivesOverAPty) {
     }
     const uint64_t took = monotonic_us() - start;
     EXPECT_EQ(ctl.keepalives - before, 6);
-    EXPECT_GE(took, 5 * kKeepaliveUs);  // not more often than one per period
+    EXPECT_GE(took, 5 * kKeepaliveUs); // not more often than one per period
     const RttWindow rtt = client.take_rtt();
     EXPECT_GE(rtt.count, 5u);
     EXPECT_GT(rtt.max_ms, 0.0);
@@ -190,7 +193,7 @@ TEST(ControllerClient, ClosedOtherEndIsAHangup) {
     auto port = SerialPort::open(pty->slave, kLinkBaud, &error);
     ASSERT_TRUE(port) << error;
     ControllerClient client(std::move(*port));
-    pty.reset();  // the controller end goes away
+    pty.reset(); // the controller end goes away
     for (int i = 0; i < 50 && !client.hung_up(); i++) {
         client.pump(5);
     }

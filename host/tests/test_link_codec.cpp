@@ -24,8 +24,7 @@ namespace {
 using json = nlohmann::json;
 using bytes = std::vector<uint8_t>;
 
-const json &vectors()
-{
+const json &vectors() {
     static const json v = [] {
         std::ifstream in(std::string(BRACE_ROOT) + "/protocol/vectors/frames.json");
         if (!in) {
@@ -36,8 +35,7 @@ const json &vectors()
     return v;
 }
 
-bytes hex(const std::string &s)
-{
+bytes hex(const std::string &s) {
     bytes out;
     for (size_t i = 0; i + 1 < s.size(); i += 2) {
         out.push_back(static_cast<uint8_t>(std::stoul(s.substr(i, 2), nullptr, 16)));
@@ -45,29 +43,31 @@ bytes hex(const std::string &s)
     return out;
 }
 
-brace_err reason_code(const std::string &r)
-{
-    if (r == "size") return BRACE_ERR_SIZE;
-    if (r == "cobs") return BRACE_ERR_COBS;
-    if (r == "crc") return BRACE_ERR_CRC;
-    if (r == "flags") return BRACE_ERR_BAD_ARG;
-    if (r == "unknown_type") return BRACE_ERR_UNKNOWN_TYPE;
-    if (r == "message_size") return BRACE_ERR_SIZE;   // v2: a valid fragment, a too-short message
+brace_err reason_code(const std::string &r) {
+    if (r == "size")
+        return BRACE_ERR_SIZE;
+    if (r == "cobs")
+        return BRACE_ERR_COBS;
+    if (r == "crc")
+        return BRACE_ERR_CRC;
+    if (r == "flags")
+        return BRACE_ERR_BAD_ARG;
+    if (r == "unknown_type")
+        return BRACE_ERR_UNKNOWN_TYPE;
+    if (r == "message_size")
+        return BRACE_ERR_SIZE; // v2: a valid fragment, a too-short message
     return BRACE_ERR_DECODE;
 }
 
-TEST(LinkCodec, Crc16MatchesEveryVectorAndTheCheckValue)
-{
+TEST(LinkCodec, Crc16MatchesEveryVectorAndTheCheckValue) {
     EXPECT_EQ(crc16_ccitt(reinterpret_cast<const uint8_t *>("123456789"), 9), 0x29B1);
     for (const auto &c : vectors()["crc16"]) {
         const bytes d = hex(c["data"]);
-        EXPECT_EQ(crc16_ccitt(d.data(), d.size()), std::stoul(c["crc"].get<std::string>(), nullptr, 16))
-            << c["name"];
+        EXPECT_EQ(crc16_ccitt(d.data(), d.size()), std::stoul(c["crc"].get<std::string>(), nullptr, 16)) << c["name"];
     }
 }
 
-TEST(LinkCodec, CobsMatchesThePublishedExamples)
-{
+TEST(LinkCodec, CobsMatchesThePublishedExamples) {
     for (const auto &c : vectors()["cobs"]) {
         const bytes dec = hex(c["decoded"]), enc = hex(c["encoded"]);
         bytes out(COBS_MAX_ENCODED(dec.size()) + 1);
@@ -86,8 +86,7 @@ TEST(LinkCodec, CobsMatchesThePublishedExamples)
     }
 }
 
-TEST(LinkCodec, FingerprintTableMatchesTheVectorsInLinkMdOrder)
-{
+TEST(LinkCodec, FingerprintTableMatchesTheVectorsInLinkMdOrder) {
     const auto &t = vectors()["link_types"];
     ASSERT_EQ(t.size(), static_cast<size_t>(LINK_TYPE_COUNT));
     for (const auto &e : t) {
@@ -98,8 +97,7 @@ TEST(LinkCodec, FingerprintTableMatchesTheVectorsInLinkMdOrder)
     }
 }
 
-TEST(LinkCodec, EveryVectorFrameEncodesAndDecodesByteExact)
-{
+TEST(LinkCodec, EveryVectorFrameEncodesAndDecodesByteExact) {
     for (const auto &c : vectors()["frames"]) {
         const bytes payload = hex(c["payload"]), wire = hex(c["wire"]);
         link_frame f{c["seq"].get<uint8_t>(), c["ack"].get<uint8_t>(), c["flags"].get<uint8_t>(),
@@ -110,8 +108,7 @@ TEST(LinkCodec, EveryVectorFrameEncodesAndDecodesByteExact)
 
         uint8_t scratch[LINK_MAX_FRAME];
         link_frame d{};
-        ASSERT_EQ(link_frame_decode(wire.data(), wire.size() - 1, scratch, sizeof(scratch), &d), BRACE_OK)
-            << c["name"];
+        ASSERT_EQ(link_frame_decode(wire.data(), wire.size() - 1, scratch, sizeof(scratch), &d), BRACE_OK) << c["name"];
         EXPECT_EQ(d.seq, f.seq);
         EXPECT_EQ(d.ack, f.ack);
         EXPECT_EQ(d.flags, f.flags);
@@ -128,8 +125,7 @@ TEST(LinkCodec, EveryVectorFrameEncodesAndDecodesByteExact)
     }
 }
 
-TEST(LinkCodec, CDecodedFieldsAgreeWithTheVectorsAndWithLcmCpp)
-{
+TEST(LinkCodec, CDecodedFieldsAgreeWithTheVectorsAndWithLcmCpp) {
     for (const auto &c : vectors()["frames"]) {
         if (!c.contains("type")) {
             continue;
@@ -141,7 +137,8 @@ TEST(LinkCodec, CDecodedFieldsAgreeWithTheVectorsAndWithLcmCpp)
         ASSERT_EQ(link_message_decode(payload.data(), payload.size(), &type, &m), BRACE_OK);
         if (type == LINK_TYPE_SEGMENT) {
             brace::segment_t cpp;
-            ASSERT_EQ(cpp.decode(payload.data(), 0, static_cast<int>(payload.size())), static_cast<int>(payload.size()));
+            ASSERT_EQ(cpp.decode(payload.data(), 0, static_cast<int>(payload.size())),
+                      static_cast<int>(payload.size()));
             EXPECT_EQ(m.segment.segment_id, fields["segment_id"].get<int32_t>());
             EXPECT_EQ(cpp.segment_id, m.segment.segment_id);
             for (int j = 0; j < 8; j++) {
@@ -151,7 +148,8 @@ TEST(LinkCodec, CDecodedFieldsAgreeWithTheVectorsAndWithLcmCpp)
             EXPECT_EQ(m.segment.min_duration, fields["min_duration"].get<float>());
         } else if (type == LINK_TYPE_COMMAND) {
             brace::command_t cpp;
-            ASSERT_EQ(cpp.decode(payload.data(), 0, static_cast<int>(payload.size())), static_cast<int>(payload.size()));
+            ASSERT_EQ(cpp.decode(payload.data(), 0, static_cast<int>(payload.size())),
+                      static_cast<int>(payload.size()));
             EXPECT_EQ(m.command.utime, fields["utime"].get<int64_t>());
             EXPECT_EQ(m.command.op, fields["op"].get<int8_t>());
             EXPECT_EQ(m.command.arg, fields["arg"].get<int32_t>());
@@ -168,8 +166,7 @@ TEST(LinkCodec, CDecodedFieldsAgreeWithTheVectorsAndWithLcmCpp)
     }
 }
 
-TEST(LinkCodec, EveryCorruptVectorIsRejectedForItsReason)
-{
+TEST(LinkCodec, EveryCorruptVectorIsRejectedForItsReason) {
     for (const auto &c : vectors()["rejects"]) {
         const bytes s = hex(c["stuffed"]);
         uint8_t scratch[LINK_MAX_FRAME];
@@ -184,8 +181,7 @@ TEST(LinkCodec, EveryCorruptVectorIsRejectedForItsReason)
     }
 }
 
-TEST(LinkCodec, StreamingReceiverCountsEachStreamableRejectOnce)
-{
+TEST(LinkCodec, StreamingReceiverCountsEachStreamableRejectOnce) {
     link_rx rx;
     link_rx_init(&rx);
     size_t frame_level = 0;
@@ -205,4 +201,4 @@ TEST(LinkCodec, StreamingReceiverCountsEachStreamableRejectOnce)
     EXPECT_EQ(k.size_errors + k.cobs_errors + k.crc_errors + k.flag_errors, frame_level);
 }
 
-}  // namespace
+} // namespace

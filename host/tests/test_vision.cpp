@@ -42,7 +42,8 @@ cv::Mat scene(int seed, cv::Mat &truth) {
 
 BgModel trained(int bins = 32, double threshold = 0) {
     BgHistogram h(bins);
-    for (int i = 0; i < 4; ++i) EXPECT_TRUE(h.add(green_sheet(100 + i), cv::Mat()));
+    for (int i = 0; i < 4; ++i)
+        EXPECT_TRUE(h.add(green_sheet(100 + i), cv::Mat()));
     auto m = fit_bg_model(h, threshold);
     EXPECT_TRUE(m) << m.error;
     return *m;
@@ -56,7 +57,7 @@ cv::Mat disc_mask(cv::Size size, cv::Point c, int r) {
 
 const fs::path kScenes = fs::path(BRACE_ROOT) / "data" / "scenes";
 
-}  // namespace
+} // namespace
 
 TEST(BgModel, gaussian_fit_recovers_mean_and_full_covariance_of_sampled_colours) {
     const Eigen::Vector3d mean(70, 140, 60);
@@ -69,7 +70,8 @@ TEST(BgModel, gaussian_fit_recovers_mean_and_full_covariance_of_sampled_colours)
     for (int y = 0; y < img.rows; ++y) {
         for (int x = 0; x < img.cols; ++x) {
             const Eigen::Vector3d v = mean + l * Eigen::Vector3d(n(rng), n(rng), n(rng));
-            for (int c = 0; c < 3; ++c) img.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<std::uint8_t>(std::floor(v(c)));
+            for (int c = 0; c < 3; ++c)
+                img.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<std::uint8_t>(std::floor(v(c)));
         }
     }
     BgHistogram h(64);
@@ -81,7 +83,8 @@ TEST(BgModel, gaussian_fit_recovers_mean_and_full_covariance_of_sampled_colours)
     EXPECT_LT((m->cov - cov).cwiseAbs().maxCoeff(), 0.06 * cov.cwiseAbs().maxCoeff()) << m->cov;
     EXPECT_EQ(m->pixels, 200000u);
     double sum = 0;
-    for (double c : m->marginals[1]) sum += c;
+    for (double c : m->marginals[1])
+        sum += c;
     EXPECT_EQ(sum, 200000.0);
 }
 
@@ -93,11 +96,11 @@ TEST(BgModel, masked_pixels_are_the_only_ones_counted_and_empty_inputs_fail) {
     auto n = h.add(img, mask);
     ASSERT_TRUE(n);
     EXPECT_EQ(*n, 100u);
-    EXPECT_FALSE(h.add(img, cv::Mat::zeros(img.size(), CV_8UC1)));        // empty mask
-    EXPECT_FALSE(h.add(img, cv::Mat::zeros(cv::Size(5, 5), CV_8UC1)));    // wrong size
+    EXPECT_FALSE(h.add(img, cv::Mat::zeros(img.size(), CV_8UC1)));     // empty mask
+    EXPECT_FALSE(h.add(img, cv::Mat::zeros(cv::Size(5, 5), CV_8UC1))); // wrong size
     cv::Mat grey;
     cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
-    EXPECT_FALSE(h.add(grey, cv::Mat()));                                  // wrong channel count
+    EXPECT_FALSE(h.add(grey, cv::Mat())); // wrong channel count
     auto none = fit_bg_model(BgHistogram(32), 0.1);
     ASSERT_FALSE(none);
     EXPECT_NE(none.error.find("no training pixels"), std::string::npos);
@@ -139,25 +142,30 @@ TEST(Segmenter, lookup_inside_any_field_of_view_shape_equals_the_per_pixel_defin
         for (int y = 0; y < big.rows; ++y) {
             const int kind = y % 6;
             std::uint8_t *f = big_fov.ptr<std::uint8_t>(y);
-            if (kind == 1) std::fill(f, f + big.cols, 255);                      // full row
-            if (kind == 2) f[rng.uniform(0, big.cols)] = 255;                     // one pixel
-            if (kind == 3) {                                                      // a span shorter than 16
+            if (kind == 1)
+                std::fill(f, f + big.cols, 255); // full row
+            if (kind == 2)
+                f[rng.uniform(0, big.cols)] = 255; // one pixel
+            if (kind == 3) {                       // a span shorter than 16
                 const int a = rng.uniform(0, big.cols - 12);
                 std::fill(f + a, f + a + rng.uniform(1, 12), 255);
             }
-            if (kind >= 4) {                                                      // spans with gaps
-                for (int x = rng.uniform(0, 40); x < big.cols; x += rng.uniform(1, 90)) f[x] = static_cast<std::uint8_t>(rng.uniform(1, 256));
+            if (kind >= 4) { // spans with gaps
+                for (int x = rng.uniform(0, 40); x < big.cols; x += rng.uniform(1, 90))
+                    f[x] = static_cast<std::uint8_t>(rng.uniform(1, 256));
             }
         }
-        for (const cv::Rect r : {cv::Rect(0, 0, 1100, 90), cv::Rect(37, 5, 1001, 80)}) {  // whole, and a view
+        for (const cv::Rect r : {cv::Rect(0, 0, 1100, 90), cv::Rect(37, 5, 1001, 80)}) { // whole, and a view
             const cv::Mat img = big(r), fov = big_fov(r);
             auto out = s.segment(img, fov);
             ASSERT_TRUE(out);
             for (int y = 0; y < img.rows; ++y) {
                 for (int x = 0; x < img.cols; ++x) {
                     const auto p = img.at<cv::Vec3b>(y, x);
-                    const bool fg = fov.at<std::uint8_t>(y, x) != 0 && m.value(m.bin_of(p[0]), m.bin_of(p[1]), m.bin_of(p[2])) < 0.02;
-                    ASSERT_EQ(out->at<std::uint8_t>(y, x), fg ? 255 : 0) << bins << " bins at " << x << "," << y << " of " << r;
+                    const bool fg = fov.at<std::uint8_t>(y, x) != 0 &&
+                                    m.value(m.bin_of(p[0]), m.bin_of(p[1]), m.bin_of(p[2])) < 0.02;
+                    ASSERT_EQ(out->at<std::uint8_t>(y, x), fg ? 255 : 0)
+                        << bins << " bins at " << x << "," << y << " of " << r;
                 }
             }
         }
@@ -183,7 +191,7 @@ TEST(Segmenter, outside_the_field_of_view_is_background_and_bad_fov_fails) {
     cv::Mat truth;
     const cv::Mat img = scene(8, truth);
     cv::Mat fov = cv::Mat::zeros(img.size(), CV_8UC1);
-    fov(cv::Rect(0, 0, 100, 200)).setTo(255);  // only the first rectangle is inside
+    fov(cv::Rect(0, 0, 100, 200)).setTo(255); // only the first rectangle is inside
     auto mask = Segmenter(m).segment(img, fov);
     ASSERT_TRUE(mask);
     EXPECT_EQ(cv::countNonZero((*mask)(cv::Rect(100, 0, 220, 200))), 0);
@@ -201,8 +209,8 @@ namespace {
 // drawn with its exact area coverage (16 x 16 samples per pixel), a soft shadow on the sheet beside
 // its lower edge, then blurred (sigma 1.1 px, the renderer's optics + ISP), noise, 8 bits.
 struct EdgeScene {
-    cv::Mat image;                                  // BGR
-    std::array<Eigen::Vector3d, 4> planes;           // (nx, ny, d): inside when nx u + ny v <= d
+    cv::Mat image;                         // BGR
+    std::array<Eigen::Vector3d, 4> planes; // (nx, ny, d): inside when nx u + ny v <= d
     std::array<Eigen::Vector2d, 4> corners;
     // Signed distance of a pixel centre from the outline: > 0 inside (exact for a convex polygon);
     // outside, a lower bound of the distance (the largest violated plane).
@@ -217,7 +225,9 @@ struct EdgeScene {
     }
 };
 
-cv::Vec3d sheet_colour(double u, double brightness) { return cv::Vec3d(60, 135, 55) * brightness * (0.9 + 0.2 * u / 200.0); }
+cv::Vec3d sheet_colour(double u, double brightness) {
+    return cv::Vec3d(60, 135, 55) * brightness * (0.9 + 0.2 * u / 200.0);
+}
 
 EdgeScene edge_scene(std::uint64_t seed) {
     EdgeScene s;
@@ -241,7 +251,8 @@ EdgeScene edge_scene(std::uint64_t seed) {
             // the shadow: the sheet 35 % darker 1..6 px beyond the lower edge (ay side), soft
             const double below = (ay.dot(Eigen::Vector2d(u, v) - c) - hh);
             const double along = std::abs(ax.dot(Eigen::Vector2d(u, v) - c));
-            const double shadow = below > 0 && along < hw ? 0.35 * std::exp(-0.5 * std::pow((below - 3.0) / 2.0, 2)) : 0.0;
+            const double shadow =
+                below > 0 && along < hw ? 0.35 * std::exp(-0.5 * std::pow((below - 3.0) / 2.0, 2)) : 0.0;
             f.at<cv::Vec3d>(v, u) = alpha * object + (1 - alpha) * sheet_colour(u, 1.0 - shadow);
         }
     }
@@ -280,17 +291,20 @@ int pixels_beyond_half_a_pixel(const EdgeScene &s, const cv::Mat &mask) {
     for (int v = 3; v < mask.rows - 3; ++v) {
         for (int u = 3; u < mask.cols - 3; ++u) {
             bool near_corner = false;
-            for (const auto &c : s.corners) near_corner = near_corner || (c - Eigen::Vector2d(u, v)).norm() < 4.0;
-            if (near_corner) continue;
+            for (const auto &c : s.corners)
+                near_corner = near_corner || (c - Eigen::Vector2d(u, v)).norm() < 4.0;
+            if (near_corner)
+                continue;
             const double d = s.signed_distance(u, v);
             const bool fg = mask.at<std::uint8_t>(v, u) != 0;
-            if ((d > 0.5 && !fg) || (d < -0.5 && fg)) ++bad;
+            if ((d > 0.5 && !fg) || (d < -0.5 && fg))
+                ++bad;
         }
     }
     return bad;
 }
 
-}  // namespace
+} // namespace
 
 TEST(Refine, refined_edge_of_a_blurred_object_lies_within_half_a_pixel_of_the_true_edge) {
     const BgModel m = sheet_model();
@@ -337,15 +351,16 @@ namespace {
 // other), flagged foreground by the raw mask like every pixel of the objects. With pure references
 // the model's fraction of an edge pixel is its alpha, so refinement clears exactly the 0.3 pixels.
 struct MixScene {
-    cv::Mat image, raw, expected;  // expected: raw without the alpha 0.3 pixels
+    cv::Mat image, raw, expected; // expected: raw without the alpha 0.3 pixels
     int cleared = 0;
 };
 
 MixScene mix_scene() {
     const cv::Vec3b bg(40, 60, 80), obj(200, 180, 160);
-    const auto mix = [&](double a) {  // O - B = (160, 120, 80): the mixes are whole numbers
+    const auto mix = [&](double a) { // O - B = (160, 120, 80): the mixes are whole numbers
         cv::Vec3b c;
-        for (int ch = 0; ch < 3; ++ch) c[ch] = static_cast<std::uint8_t>(bg[ch] + std::lround(a * (obj[ch] - bg[ch])));
+        for (int ch = 0; ch < 3; ++ch)
+            c[ch] = static_cast<std::uint8_t>(bg[ch] + std::lround(a * (obj[ch] - bg[ch])));
         return c;
     };
     MixScene s;
@@ -359,12 +374,12 @@ MixScene mix_scene() {
         s.image(r).setTo(cv::Scalar(mix(a)[0], mix(a)[1], mix(a)[2]));
         s.raw(r).setTo(255);
     };
-    object({20, 30, 30, 40});     // x 20..49, y 30..69
-    edge({19, 30, 1, 40}, 0.3);   // its left side
-    edge({50, 30, 1, 40}, 0.7);   // its right side
-    object({170, 10, 30, 30});    // x 170..199 (the image's border), y 10..39
-    edge({170, 9, 30, 1}, 0.3);   // its top side
-    edge({169, 10, 1, 30}, 0.7);  // its left side
+    object({20, 30, 30, 40});    // x 20..49, y 30..69
+    edge({19, 30, 1, 40}, 0.3);  // its left side
+    edge({50, 30, 1, 40}, 0.7);  // its right side
+    object({170, 10, 30, 30});   // x 170..199 (the image's border), y 10..39
+    edge({170, 9, 30, 1}, 0.3);  // its top side
+    edge({169, 10, 1, 30}, 0.7); // its left side
     s.expected = s.raw.clone();
     s.expected(cv::Rect(19, 30, 1, 40)).setTo(0);
     s.expected(cv::Rect(170, 9, 30, 1)).setTo(0);
@@ -372,21 +387,22 @@ MixScene mix_scene() {
     return s;
 }
 
-}  // namespace
+} // namespace
 
 TEST(Refine, clears_exactly_the_edge_pixels_below_half_on_separate_objects_and_at_the_border) {
     const MixScene s = mix_scene();
-    RefineOptions wide;  // band and reference distance differ, a wider window
+    RefineOptions wide; // band and reference distance differ, a wider window
     wide.band_px = 1;
     wide.sure_px = 3;
     wide.window_px = 5;
-    RefineOptions narrow;  // the smallest window that still reaches both references
+    RefineOptions narrow; // the smallest window that still reaches both references
     narrow.band_px = 3;
     narrow.sure_px = 1;
     narrow.window_px = 3;
     for (const RefineOptions &o : {RefineOptions{}, wide, narrow}) {
         cv::Mat mask = s.raw.clone();
-        EXPECT_EQ(refine_mask(s.image, cv::Mat(), mask, o), s.cleared) << o.band_px << " " << o.sure_px << " " << o.window_px;
+        EXPECT_EQ(refine_mask(s.image, cv::Mat(), mask, o), s.cleared)
+            << o.band_px << " " << o.sure_px << " " << o.window_px;
         EXPECT_EQ(cv::countNonZero(mask != s.expected), 0) << o.band_px << " " << o.sure_px << " " << o.window_px;
     }
     // A field of view without the bordering object: that object's pixels are not re-decided.
@@ -432,7 +448,7 @@ TEST(BgModelPlot, draws_a_picture_of_the_three_channels) {
     EXPECT_GT(pic.rows, 600);
     cv::Mat grey;
     cv::cvtColor(pic, grey, cv::COLOR_BGR2GRAY);
-    EXPECT_GT(cv::countNonZero(grey < 250), 2000);  // bars, curves and text were drawn
+    EXPECT_GT(cv::countNonZero(grey < 250), 2000); // bars, curves and text were drawn
 }
 
 TEST(Components, disc_contour_normals_point_outward) {
@@ -453,7 +469,7 @@ TEST(Components, disc_contour_normals_point_outward) {
         const Eigen::Vector2d radial = (d.contour[i] - Eigen::Vector2d(c.x, c.y)).normalized();
         EXPECT_NEAR(d.normals[i].norm(), 1.0, 1e-9);
         EXPECT_GT(d.normals[i].dot(radial), 0.9) << i;
-        EXPECT_GT(d.smoothed_normals[i].dot(radial), 0.99) << i;  // smoothing removes the pixel staircase
+        EXPECT_GT(d.smoothed_normals[i].dot(radial), 0.99) << i; // smoothing removes the pixel staircase
     }
 }
 
@@ -469,11 +485,16 @@ TEST(Components, square_smoothed_normals_match_the_edge_normals_away_from_corner
     for (std::size_t i = 0; i < s.contour.size(); ++i) {
         const Eigen::Vector2d p = s.contour[i];
         Eigen::Vector2d want = Eigen::Vector2d::Zero();
-        if (p.y() == 60 && p.x() > 70 && p.x() < 130) want = {0, -1};
-        if (p.y() == 139 && p.x() > 70 && p.x() < 130) want = {0, 1};
-        if (p.x() == 50 && p.y() > 80 && p.y() < 120) want = {-1, 0};
-        if (p.x() == 149 && p.y() > 80 && p.y() < 120) want = {1, 0};
-        if (want.isZero()) continue;
+        if (p.y() == 60 && p.x() > 70 && p.x() < 130)
+            want = {0, -1};
+        if (p.y() == 139 && p.x() > 70 && p.x() < 130)
+            want = {0, 1};
+        if (p.x() == 50 && p.y() > 80 && p.y() < 120)
+            want = {-1, 0};
+        if (p.x() == 149 && p.y() > 80 && p.y() < 120)
+            want = {1, 0};
+        if (want.isZero())
+            continue;
         EXPECT_GT(s.smoothed_normals[i].dot(want), 0.9999);
         EXPECT_GT(s.normals[i].dot(want), 0.9999);
         ++checked;
@@ -492,35 +513,37 @@ TEST(Components, one_pixel_wide_lines_still_get_unit_outward_normals) {
         EXPECT_NEAR(n.norm(), 1.0, 1e-9);
         const auto &p = comps->front().contour[i];
         if (p.x() > 18 && p.x() < 82) {
-            EXPECT_GT(std::abs(n.y()), 0.99);  // across the line (3 sigma from its ends)
+            EXPECT_GT(std::abs(n.y()), 0.99); // across the line (3 sigma from its ends)
         }
     }
 }
 
 TEST(Components, area_filters_ids_and_the_obstacle_by_id_or_table_position) {
     cv::Mat mask = cv::Mat::zeros(200, 300, CV_8UC1);
-    cv::circle(mask, {50, 50}, 20, 255, cv::FILLED);    // ~1257 px
-    cv::circle(mask, {200, 60}, 35, 255, cv::FILLED);   // ~3848 px
-    mask(cv::Rect(100, 150, 4, 4)).setTo(255);          // 16 px speck
+    cv::circle(mask, {50, 50}, 20, 255, cv::FILLED);  // ~1257 px
+    cv::circle(mask, {200, 60}, 35, 255, cv::FILLED); // ~3848 px
+    mask(cv::Rect(100, 150, 4, 4)).setTo(255);        // 16 px speck
     ComponentOptions o;
     auto all = find_components(mask, o);
     ASSERT_TRUE(all);
-    ASSERT_EQ(all->size(), 2u);  // the speck is below the default 50 px
+    ASSERT_EQ(all->size(), 2u); // the speck is below the default 50 px
     EXPECT_EQ((*all)[0].id, 1);
-    EXPECT_GT((*all)[0].centroid.x(), 100);  // raster order of first pixels: the big disc starts at row 25, the small at 30
+    EXPECT_GT((*all)[0].centroid.x(),
+              100); // raster order of first pixels: the big disc starts at row 25, the small at 30
     o.max_area_px = 2000;
     auto small = find_components(mask, o);
     ASSERT_EQ(small->size(), 1u);
     EXPECT_NEAR(small->front().centroid.x(), 50, 0.1);
 
     // A calibration of 0.5 mm per pixel (table = image / 2): areas scale by 0.25.
-    std::array<brace::calib::PointPair, 4> corners{{{{0, 0}, {0, 0}}, {{300, 0}, {150, 0}}, {{300, 200}, {150, 100}}, {{0, 200}, {0, 100}}}};
+    std::array<brace::calib::PointPair, 4> corners{
+        {{{0, 0}, {0, 0}}, {{300, 0}, {150, 0}}, {{300, 200}, {150, 100}}, {{0, 200}, {0, 100}}}};
     auto cal = brace::calib::Calibration::fit(corners, brace::calib::Method::Homography);
     ASSERT_TRUE(cal);
     ComponentOptions mm;
     mm.calibration = &*cal;
-    mm.min_area_mm2 = 500;  // keeps only the big disc (~962 mm^2), not the small (~314 mm^2)
-    mm.obstacle_table_mm = Eigen::Vector2d(100, 30);  // pixel (200, 60): the big disc
+    mm.min_area_mm2 = 500;                           // keeps only the big disc (~962 mm^2), not the small (~314 mm^2)
+    mm.obstacle_table_mm = Eigen::Vector2d(100, 30); // pixel (200, 60): the big disc
     auto k = find_components(mask, mm);
     ASSERT_TRUE(k) << k.error;
     ASSERT_EQ(k->size(), 1u);
@@ -537,27 +560,27 @@ TEST(Components, area_filters_ids_and_the_obstacle_by_id_or_table_position) {
     EXPECT_TRUE((*b)[1].obstacle);
     byid.obstacle_id = 3;
     EXPECT_FALSE(find_components(mask, byid));
-    mm.obstacle_table_mm = Eigen::Vector2d(10, 90);  // empty table there
+    mm.obstacle_table_mm = Eigen::Vector2d(10, 90); // empty table there
     EXPECT_FALSE(find_components(mask, mm));
     ComponentOptions nocal;
     nocal.min_area_mm2 = 5;
-    EXPECT_FALSE(find_components(mask, nocal));  // mm^2 without a calibration
+    EXPECT_FALSE(find_components(mask, nocal)); // mm^2 without a calibration
 }
 
 TEST(Components, json_carries_version_and_every_field) {
     auto comps = find_components(disc_mask({100, 100}, {50, 50}, 20), ComponentOptions{});
     ASSERT_TRUE(comps);
     const std::string j = components_to_json(*comps, ComponentOptions{}, "x.png", {100, 100});
-    for (const char *key : {"\"version\":1", "\"id\":1", "\"area_px\"", "\"bbox\"", "\"centroid\"", "\"contour\"", "\"normals\"",
-                            "\"smoothed_normals\"", "\"obstacle_id\":null"}) {
+    for (const char *key : {"\"version\":1", "\"id\":1", "\"area_px\"", "\"bbox\"", "\"centroid\"", "\"contour\"",
+                            "\"normals\"", "\"smoothed_normals\"", "\"obstacle_id\":null"}) {
         EXPECT_NE(j.find(key), std::string::npos) << key;
     }
 }
 
 TEST(MaskScore, counts_known_overlaps) {
     cv::Mat a = cv::Mat::zeros(10, 10, CV_8UC1), b = cv::Mat::zeros(10, 10, CV_8UC1);
-    a(cv::Rect(0, 0, 4, 5)).setTo(255);  // 20 px
-    b(cv::Rect(2, 0, 4, 5)).setTo(255);  // 20 px, 10 shared
+    a(cv::Rect(0, 0, 4, 5)).setTo(255); // 20 px
+    b(cv::Rect(2, 0, 4, 5)).setTo(255); // 20 px, 10 shared
     const MaskScore s = score_mask(a, b, cv::Mat());
     EXPECT_EQ(s.tp, 10u);
     EXPECT_EQ(s.fp, 10u);
@@ -566,19 +589,22 @@ TEST(MaskScore, counts_known_overlaps) {
 }
 
 TEST(Scenes, background_model_segments_the_bundled_scenes) {
-    if (!fs::exists(kScenes / "background" / "fov.png")) GTEST_SKIP() << "no data/scenes yet";
+    if (!fs::exists(kScenes / "background" / "fov.png"))
+        GTEST_SKIP() << "no data/scenes yet";
     auto frames = expand_glob((kScenes / "background" / "[0-9]*.png").string());
     ASSERT_TRUE(frames);
     const cv::Mat fov = *read_mask((kScenes / "background" / "fov.png").string());
     BgHistogram h;
-    for (const auto &f : *frames) ASSERT_TRUE(h.add(*read_colour_image(f), fov));
+    for (const auto &f : *frames)
+        ASSERT_TRUE(h.add(*read_colour_image(f), fov));
     const BgModel m = *fit_bg_model(h, 0);
     const Segmenter seg(m);
     double sum = 0, worst = 1;
     int n = 0;
     for (const auto &dir : fs::directory_iterator(kScenes)) {
         const fs::path d = dir.path();
-        if (d.filename().string().rfind("s", 0) != 0 || !fs::exists(d / "mask.png")) continue;
+        if (d.filename().string().rfind("s", 0) != 0 || !fs::exists(d / "mask.png"))
+            continue;
         const cv::Mat img = *read_colour_image(brace::scene_image_path(d));
         const cv::Mat sfov = *read_mask((d / "fov.png").string(), img.size());
         const cv::Mat truth = *read_mask((d / "mask.png").string(), img.size());

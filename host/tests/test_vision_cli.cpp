@@ -73,7 +73,8 @@ protected:
         EXPECT_EQ(r.err.rfind("brace: error: ", 0), 0u) << r.err;
         EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
         EXPECT_FALSE(fs::exists(output)) << output;
-        for (const auto &e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos);
+        for (const auto &e : fs::directory_iterator(dir))
+            EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos);
     }
 };
 
@@ -82,12 +83,12 @@ const char *kPairs = R"({"version": 1, "pairs": [
   {"image_px": [1110, 60], "table_mm": [500, 320]}, {"image_px": [110, 50], "table_mm": [0, 320]},
   {"image_px": [605, 375], "table_mm": [250, 160]}]})";
 
-}  // namespace
+} // namespace
 
 TEST_F(Cli, bg_train_segment_and_components_produce_the_documented_files) {
     write_images();
     CmdResult r = run("bg train --images '" + at("bg*.png").string() + "' --masks " + at("fov.png").string() + " -o " +
-                at("model.yml").string());
+                      at("model.yml").string());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(slurp(at("model.yml")).find("version: 1"), std::string::npos);
     r = run("bg show " + at("model.yml").string() + " -o " + at("model.png").string());
@@ -219,11 +220,13 @@ TEST_F(Cli, viewer_publishes_given_clicks_to_brace_clicks_on_lcm) {
         void on(const lcm::ReceiveBuffer *, const std::string &, const brace::click_t *m) { got->push_back(*m); }
     } h{&got};
     lc.subscribe("BRACE_CLICKS", &Handler::on, &h);
-    CmdResult r = run("viewer --images '" + at("bg*.png").string() + "' --click 12.5,40 --click 3,4 --key g --lcm-url '" + url + "'");
+    CmdResult r = run("viewer --images '" + at("bg*.png").string() +
+                      "' --click 12.5,40 --click 3,4 --key g --lcm-url '" + url + "'");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
-    while (got.size() < 6 && std::chrono::steady_clock::now() < until) lc.handleTimeout(100);
-    ASSERT_EQ(got.size(), 6u);  // 3 images x 2 clicks
+    while (got.size() < 6 && std::chrono::steady_clock::now() < until)
+        lc.handleTimeout(100);
+    ASSERT_EQ(got.size(), 6u); // 3 images x 2 clicks
     EXPECT_EQ(got[0].u, 12.5);
     EXPECT_EQ(got[0].v, 40);
     EXPECT_EQ(got[0].image_width, 160);

@@ -9,6 +9,7 @@ end on the emulated arm. Writes out/demo/: pipeline.png, sequence.png, joints.pn
 plan.json, summary.txt. Exit 0 only if the arm carried out the whole plan and the simulated final
 configuration is within tolerance; every process started is stopped.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,7 +60,9 @@ def failure_text(output: str, keep: int = 6) -> str:
     return "\n".join((errors or lines)[-keep:])
 
 
-def run_cli(argv: list[str], what: str, see: str = "", log_to: Path | None = None) -> subprocess.CompletedProcess:
+def run_cli(
+    argv: list[str], what: str, see: str = "", log_to: Path | None = None
+) -> subprocess.CompletedProcess:
     log.info("%s", " ".join(map(str, argv)))
     proc = subprocess.run([str(a) for a in argv], capture_output=True, text=True)
     if log_to is not None:
@@ -84,8 +87,17 @@ def calibration_pairs(scene: dict[str, Any], out: Path) -> Path:
 
 def braced_command(port: str, url: str, arm: Path = ARM) -> list[str]:
     """braced on an emulated controller: the arm file, with the emulated controller's watchdog."""
-    return [str(BRACED), "--port", port, "--lcm-url", url, "--arm", str(arm),
-            "--watchdog-ms", str(EMULATED_WATCHDOG_MS)]
+    return [
+        str(BRACED),
+        "--port",
+        port,
+        "--lcm-url",
+        url,
+        "--arm",
+        str(arm),
+        "--watchdog-ms",
+        str(EMULATED_WATCHDOG_MS),
+    ]
 
 
 def check_prerequisites() -> None:
@@ -93,15 +105,21 @@ def check_prerequisites() -> None:
         if not exe.exists():
             raise DemoError(f"{exe} is missing; run make build")
     if not (SCENE / "scene.json").exists():
-        raise DemoError(f"{SCENE}/scene.json is missing; regenerate the bundled data with "
-                        "brace-scenes bundle --out data")
+        raise DemoError(
+            f"{SCENE}/scene.json is missing; regenerate the bundled data with brace-scenes bundle --out data"
+        )
 
 
 def start(stack: ExitStack, argv: list[str], name: str, out: Path) -> subprocess.Popen:
     logf = open(out / f"{name}.log", "wb")
     stack.callback(logf.close)
-    proc = subprocess.Popen([str(a) for a in argv], stdout=logf, stderr=subprocess.STDOUT,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        [str(a) for a in argv],
+        stdout=logf,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+    )
 
     def stop() -> None:
         if proc.poll() is None:
@@ -111,6 +129,7 @@ def start(stack: ExitStack, argv: list[str], name: str, out: Path) -> subprocess
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+
     stack.callback(stop)
     return proc
 
@@ -120,7 +139,9 @@ def wait_for_log(out: Path, name: str, needle: str, proc: subprocess.Popen, time
     path = out / f"{name}.log"
     while time.monotonic() < end:
         if proc.poll() is not None:
-            raise DemoError(f"{name} exited with status {proc.returncode}: {path.read_text(errors='replace')[-800:]}")
+            raise DemoError(
+                f"{name} exited with status {proc.returncode}: {path.read_text(errors='replace')[-800:]}"
+            )
         if needle in path.read_text(errors="replace"):
             return
         time.sleep(0.05)
@@ -131,8 +152,10 @@ def plot_joints(lcmlog: Path, png: Path) -> int:
     """Commanded (goal) vs simulated (position) joint angles over time from BRACE_ARM_STATE."""
     import lcm
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from brace import arm_state_t
 
     t, goal, pos, names = [], [], [], []
@@ -175,17 +198,36 @@ def demo(out: Path, mode: str) -> int:
     scene = json.loads((SCENE / "scene.json").read_text())
 
     bg = out / "bg.yml"
-    timer.run("train background model", run_cli,
-              [BRACE, "bg", "train", "--images", str(BACKGROUND / "[0-9]*.png"),
-               "--masks", BACKGROUND / "fov.png", "-o", bg], "brace bg train")
+    timer.run(
+        "train background model",
+        run_cli,
+        [
+            BRACE,
+            "bg",
+            "train",
+            "--images",
+            str(BACKGROUND / "[0-9]*.png"),
+            "--masks",
+            BACKGROUND / "fov.png",
+            "-o",
+            bg,
+        ],
+        "brace bg train",
+    )
     pairs = calibration_pairs(scene, out)
     calib = out / "calib.yml"
-    timer.run("fit calibration", run_cli,
-              [BRACE, "calib", "fit", "--pairs", pairs, "--method", "homography", "-o", calib], "brace calib fit")
+    timer.run(
+        "fit calibration",
+        run_cli,
+        [BRACE, "calib", "fit", "--pairs", pairs, "--method", "homography", "-o", calib],
+        "brace calib fit",
+    )
 
     with ExitStack() as stack:
-        emu = timer.run("start emulated controller", lambda: stack.enter_context(
-            Emulator(mode, log_dir=str(out / "emu-logs"))))
+        emu = timer.run(
+            "start emulated controller",
+            lambda: stack.enter_context(Emulator(mode, log_dir=str(out / "emu-logs"))),
+        )
         print(f"demo: controller: {emu.mode}, link {emu.link_path}", flush=True)
         mode = emu.mode
         lcmlog = out / "demo.lcmlog"
@@ -195,24 +237,54 @@ def demo(out: Path, mode: str) -> int:
         start(stack, [logger, f"--lcm-url={url}", "--quiet", str(lcmlog)], "lcm-logger", out)
         braced = start(stack, braced_command(emu.link_path, url), "braced", out)
         timer.run("braced handshake", wait_for_log, out, "braced", "ready", braced, 30.0)
-        timer.run("brace run (pipeline + execution)", run_cli,
-                        [BRACE, "run", "--scene", SCENE, "--bg", bg, "--calib", calib, "--arm", ARM,
-                         "--lcm-url", url, "--execute", "--out", out], "brace run",
-                        f"logs: {out / 'brace-run.log'}, {out / 'braced.log'}, {out / 'emu-logs'}/, "
-                        f"{out / 'demo.lcmlog'}", out / "brace-run.log")
+        timer.run(
+            "brace run (pipeline + execution)",
+            run_cli,
+            [
+                BRACE,
+                "run",
+                "--scene",
+                SCENE,
+                "--bg",
+                bg,
+                "--calib",
+                calib,
+                "--arm",
+                ARM,
+                "--lcm-url",
+                url,
+                "--execute",
+                "--out",
+                out,
+            ],
+            "brace run",
+            f"logs: {out / 'brace-run.log'}, {out / 'braced.log'}, {out / 'emu-logs'}/, "
+            f"{out / 'demo.lcmlog'}",
+            out / "brace-run.log",
+        )
         time.sleep(0.5)  # the last arm states reach the log
     samples = timer.run("plot joints", plot_joints, lcmlog, out / "joints.png")
     result = json.loads((out / "run.json").read_text())
     ok = bool(result.get("executed")) and bool(result.get("simulation", {}).get("within_tolerance"))
-    missing = [f for f in ("pipeline.png", "sequence.png", "joints.png", "demo.lcmlog", "plan.json") if not (out / f).exists()]
+    missing = [
+        f
+        for f in ("pipeline.png", "sequence.png", "joints.png", "demo.lcmlog", "plan.json")
+        if not (out / f).exists()
+    ]
     if missing:
         ok = False
-    lines = ["brace demo summary", f"scene: {SCENE.relative_to(paths.ROOT)}", f"controller: {mode}",
-             f"plan: {result.get('plan_id')} with {result.get('segments')} segments, "
-             f"{result.get('moves')} moves", f"execution: {result.get('status')}",
-             f"simulated final error: {result.get('simulation', {}).get('final_error_m', float('nan')) * 1000:.2f} mm, "
-             f"{result.get('simulation', {}).get('final_error_rad', float('nan')):.4f} rad",
-             f"arm state samples logged: {samples}", "", "timings:"]
+    lines = [
+        "brace demo summary",
+        f"scene: {SCENE.relative_to(paths.ROOT)}",
+        f"controller: {mode}",
+        f"plan: {result.get('plan_id')} with {result.get('segments')} segments, {result.get('moves')} moves",
+        f"execution: {result.get('status')}",
+        f"simulated final error: {result.get('simulation', {}).get('final_error_m', float('nan')) * 1000:.2f} mm, "
+        f"{result.get('simulation', {}).get('final_error_rad', float('nan')):.4f} rad",
+        f"arm state samples logged: {samples}",
+        "",
+        "timings:",
+    ]
     lines += [f"  {name:40s} {sec * 1000:9.1f} ms" for name, sec in timer.stages]
     lines += [f"  {name:40s} {ms:9.1f} ms" for name, ms in result.get("timings_ms", {}).items()]
     if missing:
@@ -225,11 +297,16 @@ def demo(out: Path, mode: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="make demo", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="make demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--out", type=Path, default=paths.ROOT / "out" / "demo")
-    p.add_argument("--mode", choices=["auto", "qemu", "native"], default="auto",
-                   help="emulated controller (default: QEMU where installed)")
+    p.add_argument(
+        "--mode",
+        choices=["auto", "qemu", "native"],
+        default="auto",
+        help="emulated controller (default: QEMU where installed)",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="demo: %(message)s")

@@ -11,6 +11,7 @@ Without a display (or with --clicks / --lcm) it runs non-interactively:
   --lcm N                                      N grasps from click_t messages on BRACE_CLICKS
                                                (three clicks, then a click whose key is g/b, or key u)
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,7 +49,7 @@ class Session:
         return self.out.with_suffix(".json")
 
     @classmethod
-    def resume(cls, out: Path, scene: str) -> "Session":
+    def resume(cls, out: Path, scene: str) -> Session:
         s = cls(out=out, scene=scene)
         if s.meta_path.exists():
             doc = json.loads(s.meta_path.read_text(encoding="utf-8"))
@@ -100,9 +101,11 @@ class Labeller:
         if key not in ("g", "b"):
             raise LabelError(f"key {key!r} is not g or b")
         hits = [self.nearest(c) for c in clicks]
-        for k, (oid, _, d) in enumerate(hits):
+        for k, (_, _, d) in enumerate(hits):
             if d > MAX_CLICK_DISTANCE_PX:
-                raise LabelError(f"click {k + 1} at {clicks[k]} is {d:.0f} px from any outline (max {MAX_CLICK_DISTANCE_PX:.0f})")
+                raise LabelError(
+                    f"click {k + 1} at {clicks[k]} is {d:.0f} px from any outline (max {MAX_CLICK_DISTANCE_PX:.0f})"
+                )
         (a1, i1, _), (a2, i2, _), (b, i3, _) = hits
         if a1 != a2:
             raise LabelError("the two finger clicks are on different objects")
@@ -113,9 +116,15 @@ class Labeller:
         n = np.stack([ca.normals_mm[i1], ca.normals_mm[i2], cb.normals_mm[i3]])
         f = features(p, n, ca.centroid_mm)
         label = 1 if key == "g" else -1
-        return {"scene": self.scene.id, "clicks_px": [list(map(float, c)) for c in clicks], "fingers_id": a1,
-                "third_id": b, "contacts_mm": [[round(float(v), 4) for v in q] for q in p], "label": label,
-                "line": format_line(label, f)}
+        return {
+            "scene": self.scene.id,
+            "clicks_px": [list(map(float, c)) for c in clicks],
+            "fingers_id": a1,
+            "third_id": b,
+            "contacts_mm": [[round(float(v), 4) for v in q] for q in p],
+            "label": label,
+            "line": format_line(label, f),
+        }
 
 
 def parse_clicks(text: str) -> list[tuple[list[tuple[float, float]], str]]:
@@ -138,7 +147,9 @@ def parse_clicks(text: str) -> list[tuple[list[tuple[float, float]], str]]:
     return out
 
 
-def apply_events(lab: Labeller, session: Session, events: list[tuple[list[tuple[float, float]], str]]) -> None:
+def apply_events(
+    lab: Labeller, session: Session, events: list[tuple[list[tuple[float, float]], str]]
+) -> None:
     for clicks, key in events:
         if key == "u":
             log.info("undo: %s", "removed the last grasp" if session.undo() else "nothing to undo")
@@ -152,6 +163,7 @@ def lcm_events(count: int, timeout_s: float) -> list[tuple[list[tuple[float, flo
     import select
 
     import lcm
+
     from brace import click_t
 
     events: list[tuple[list[tuple[float, float]], str]] = []
@@ -174,7 +186,9 @@ def lcm_events(count: int, timeout_s: float) -> list[tuple[list[tuple[float, flo
         while len(events) < count:
             ready, _, _ = select.select([lc.fileno()], [], [], timeout_s)
             if not ready:
-                raise LabelError(f"no click on BRACE_CLICKS for {timeout_s:.0f} s ({len(events)} of {count} grasps)")
+                raise LabelError(
+                    f"no click on BRACE_CLICKS for {timeout_s:.0f} s ({len(events)} of {count} grasps)"
+                )
             lc.handle()
     finally:
         lc.unsubscribe(sub)
@@ -199,7 +213,15 @@ def interactive(lab: Labeller, session: Session) -> None:  # pragma: no cover - 
             cv2.polylines(img, [c.points_px.astype(np.int32)], True, (0, 200, 255), 1)
         for k, (u, v) in enumerate(clicks):
             cv2.circle(img, (int(u), int(v)), 5, (0, 0, 255) if k < 2 else (255, 0, 0), -1)
-        cv2.putText(img, f"{len(session.records)} labelled", (10, 25), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 2)
+        cv2.putText(
+            img,
+            f"{len(session.records)} labelled",
+            (10, 25),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.7,
+            (255, 255, 255),
+            2,
+        )
         cv2.imshow(win, img)
         key = chr(cv2.waitKey(30) & 0xFF)
         if key == "q":
@@ -226,16 +248,26 @@ def has_display() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="brace-label", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("scene", type=Path, help="scene folder (image.png or image.jpg, fov.png, labels.png, scene.json)")
-    p.add_argument("-o", "--out", type=Path, required=True, help="libsvm dataset to append to (resumed if it exists)")
+    p = argparse.ArgumentParser(
+        prog="brace-label", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "scene", type=Path, help="scene folder (image.png or image.jpg, fov.png, labels.png, scene.json)"
+    )
+    p.add_argument(
+        "-o", "--out", type=Path, required=True, help="libsvm dataset to append to (resumed if it exists)"
+    )
     g = p.add_mutually_exclusive_group()
     g.add_argument("--clicks", help='non-interactive: "u,v u,v u,v g; ...; u" (u alone = undo)')
-    g.add_argument("--lcm", type=int, metavar="N", help="non-interactive: N grasps from BRACE_CLICKS (click_t)")
+    g.add_argument(
+        "--lcm", type=int, metavar="N", help="non-interactive: N grasps from BRACE_CLICKS (click_t)"
+    )
     p.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for a click with --lcm (30)")
     p.add_argument("-v", "--verbose", action="store_true")
     a = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if a.verbose else logging.WARNING, format="brace-label: %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if a.verbose else logging.WARNING, format="brace-label: %(message)s"
+    )
     try:
         lab = Labeller(a.scene)
         session = Session.resume(a.out, lab.scene.id)
@@ -246,10 +278,15 @@ def main(argv: list[str] | None = None) -> int:
         elif has_display():
             interactive(lab, session)
         else:
-            print("brace: error: no display (DISPLAY unset or OpenCV without GUI); use --clicks or --lcm", file=sys.stderr)
+            print(
+                "brace: error: no display (DISPLAY unset or OpenCV without GUI); use --clicks or --lcm",
+                file=sys.stderr,
+            )
             return 2
     except LabelError as e:
-        print(f"brace: error: {e}; click within {MAX_CLICK_DISTANCE_PX:.0f} px of an outline", file=sys.stderr)
+        print(
+            f"brace: error: {e}; click within {MAX_CLICK_DISTANCE_PX:.0f} px of an outline", file=sys.stderr
+        )
         return 1
     except OSError as e:
         print(f"brace: error: {e.filename or ''} ({e.strerror}); check the paths", file=sys.stderr)

@@ -7,6 +7,7 @@ multicast on for lo (as root), else raises LcmEnvError saying what to run.
 
     python -m brace_tools.lcm_env          # check, fix if root, print the result
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,7 +20,10 @@ import sys
 log = logging.getLogger(__name__)
 
 LCM_GROUP = "239.255.76.67"
-FIX_COMMANDS = [["ip", "route", "add", "224.0.0.0/4", "dev", "lo"], ["ip", "link", "set", "lo", "multicast", "on"]]
+FIX_COMMANDS = [
+    ["ip", "route", "add", "224.0.0.0/4", "dev", "lo"],
+    ["ip", "link", "set", "lo", "multicast", "on"],
+]
 
 
 class LcmEnvError(RuntimeError):
@@ -57,8 +61,10 @@ def unique_test_url(rng: random.Random | None = None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m brace_tools.lcm_env",
-                                     description="Check (and as root fix) the multicast route LCM udpm needs.")
+    parser = argparse.ArgumentParser(
+        prog="python -m brace_tools.lcm_env",
+        description="Check (and as root fix) the multicast route LCM udpm needs.",
+    )
     parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     try:

@@ -1,4 +1,5 @@
 """Where things live in the repository, found from this file (tools/ is installed editable)."""
+
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]

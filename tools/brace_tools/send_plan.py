@@ -8,6 +8,7 @@ plan.json:
      "steps": [{"name": "approach", "first_segment": 0}, ...]}
 Limits may be left out (0 = the arm's); plan_id defaults to the current time in microseconds.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -99,7 +100,12 @@ def follow(lc: lcm.LCM, plan: plan_t, timeout_s: float) -> plan_status_t | None:
             return
         bar.n = st.segments_done
         bar.set_postfix_str(STATE_NAMES.get(st.state, str(st.state)).lower())
-        if st.state in (plan_status_t.DONE, plan_status_t.FAILED, plan_status_t.DUPLICATE, plan_status_t.REJECTED):
+        if st.state in (
+            plan_status_t.DONE,
+            plan_status_t.FAILED,
+            plan_status_t.DUPLICATE,
+            plan_status_t.REJECTED,
+        ):
             final.append(st)
 
     sub = lc.subscribe("BRACE_PLAN_STATUS", on_status)
@@ -113,8 +119,11 @@ def follow(lc: lcm.LCM, plan: plan_t, timeout_s: float) -> plan_status_t | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="brace-send-plan", description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="brace-send-plan",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("plan", type=Path, help="plan.json (format: see the module docstring / README)")
     ap.add_argument("--lcm-url", default=None, help="LCM provider (default: $LCM_DEFAULT_URL)")
     ap.add_argument("--plan-id", type=int, default=None, help="override the file's plan_id")
@@ -139,13 +148,19 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     st = follow(lc, plan, args.timeout)
     if st is None:
-        print(f"brace: error: no final BRACE_PLAN_STATUS for plan {plan.plan_id} within {args.timeout:g} s "
-              "(is braced running on this LCM URL?); check braced and --lcm-url", file=sys.stderr)
+        print(
+            f"brace: error: no final BRACE_PLAN_STATUS for plan {plan.plan_id} within {args.timeout:g} s "
+            "(is braced running on this LCM URL?); check braced and --lcm-url",
+            file=sys.stderr,
+        )
         return 1
     name = STATE_NAMES.get(st.state, str(st.state))
     if st.state != plan_status_t.DONE:
-        print(f"brace: error: plan {plan.plan_id} {name.lower()} ({st.reason or 'no reason given'}); "
-              "fix the cause and publish it under a new plan_id", file=sys.stderr)
+        print(
+            f"brace: error: plan {plan.plan_id} {name.lower()} ({st.reason or 'no reason given'}); "
+            "fix the cause and publish it under a new plan_id",
+            file=sys.stderr,
+        )
         return 1
     log.info("plan %d done: %d segments", plan.plan_id, st.segments_done)
     return 0

@@ -1,4 +1,5 @@
 """Shared helpers for the ax12sim tests (not a test module)."""
+
 from __future__ import annotations
 
 from brace_tools.ax12sim.bus import Bus

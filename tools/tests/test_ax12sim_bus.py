@@ -1,5 +1,6 @@
 """Byte-level behaviour of the simulated bus, against the packets printed in the ROBOTIS manuals
 (e-Manual protocol 1.0 and the AX-12 user's manual examples)."""
+
 import random
 
 from ax12sim_helpers import h, make_bus, send
@@ -36,7 +37,7 @@ def test_reg_write_then_broadcast_action_matches_emanual_vectors():
     before = s.get("GOAL_POSITION")
     assert send(bus, "FF FF 01 05 04 1E F4 01 E2") == h("FF FF 01 02 00 FC")
     assert s.get("GOAL_POSITION") == before and s.get("REGISTERED") == 1
-    assert send(bus, "FF FF FE 02 05 FA") == b""        # broadcast: no status packet
+    assert send(bus, "FF FF FE 02 05 FA") == b""  # broadcast: no status packet
     assert s.get("GOAL_POSITION") == 500 and s.get("REGISTERED") == 0
 
 
@@ -77,9 +78,9 @@ def test_status_return_level_0_answers_this_write_then_only_ping():
     bus = make_bus(ids=(0,))
     # AX-12 manual example 14: the write itself is still answered
     assert send(bus, "FF FF 00 04 03 10 00 E8") == h("FF FF 00 02 00 FD")
-    assert send(bus, packet(0, 2, bytes([43, 1]))) == b""           # READ: silent
-    assert send(bus, packet(0, 3, bytes([25, 1]))) == b""           # WRITE: silent
-    assert send(bus, packet(0, 1)) == h("FF FF 00 02 00 FD")        # PING: always
+    assert send(bus, packet(0, 2, bytes([43, 1]))) == b""  # READ: silent
+    assert send(bus, packet(0, 3, bytes([25, 1]))) == b""  # WRITE: silent
+    assert send(bus, packet(0, 1)) == h("FF FF 00 02 00 FD")  # PING: always
 
 
 def test_status_return_level_1_answers_read_but_not_write():
@@ -141,7 +142,7 @@ def test_packet_split_across_reads_within_100ms_is_assembled():
 
 def test_resync_after_partial_packet_and_100ms_gap():
     bus = make_bus()
-    assert send(bus, "FF FF 01 04 02", now=0.0) == b""          # a READ cut short
+    assert send(bus, "FF FF 01 04 02", now=0.0) == b""  # a READ cut short
     # after more than 100 ms the partial packet is forgotten; a fresh PING is understood
     assert send(bus, "FF FF 01 02 01 FB", now=0.15) == h("FF FF 01 02 00 FC")
     assert bus.stats.resyncs == 1
@@ -152,7 +153,7 @@ def test_without_a_gap_the_partial_packet_swallows_the_next_bytes():
     assert send(bus, "FF FF 01 04 02", now=0.0) == b""
     # within 100 ms the parser is still inside the READ: these bytes complete it, badly
     out = send(bus, "FF FF 01 02 01 FB", now=0.01)
-    assert out == packet(1, 0x10)      # the assembled READ has a wrong checksum
+    assert out == packet(1, 0x10)  # the assembled READ has a wrong checksum
 
 
 def test_extra_header_bytes_and_leading_garbage_are_skipped():
@@ -180,7 +181,7 @@ def test_echo_returns_the_masters_bytes_before_the_status():
 
 def test_servo_goes_deaf_after_its_baud_rate_changes():
     bus = make_bus()
-    assert send(bus, packet(1, 3, bytes([4, 3]))) == packet(1, 0)   # 500 kbps
+    assert send(bus, packet(1, 3, bytes([4, 3]))) == packet(1, 0)  # 500 kbps
     assert send(bus, packet(1, 1)) == b""
 
 
@@ -197,7 +198,7 @@ def test_wire_timing_delivers_status_after_bytes_and_return_delay():
     # 6 bytes in + 500 us Return Delay (250 x 2 us) + 6 bytes out, 10 us each at 1 Mbps
     assert outs[0].at - 10.0 == __import__("pytest").approx(6e-5 + 500e-6 + 6e-5, abs=1e-9)
     bus.servo(1).write(5, b"\x00")
-    outs = bus.feed(h("FF FF 01 04 02 24 02 D2"), 20.0)          # READ present position
+    outs = bus.feed(h("FF FF 01 04 02 24 02 D2"), 20.0)  # READ present position
     assert outs[0].at - 20.0 == __import__("pytest").approx(8e-5 + 8e-5, abs=1e-9)
 
 
@@ -221,12 +222,19 @@ def test_read_brings_only_the_addressed_servo_model_up_to_date():
     # addressed or broadcast to (its physics integrates from its own last time).
     bus = make_bus(ids=(1, 2))
     s1, s2 = bus.servo(1), bus.servo(2)
-    send(bus, packet(0xFE, 0x83, bytes([30, 2, 1]) + (700).to_bytes(2, "little")
-                     + bytes([2]) + (512).to_bytes(2, "little")), now=0.0)   # SYNC_WRITE: servo 1 to 700
-    send(bus, packet(1, 3, bytes([24, 1])), now=0.0)                           # torque on
+    send(
+        bus,
+        packet(
+            0xFE,
+            0x83,
+            bytes([30, 2, 1]) + (700).to_bytes(2, "little") + bytes([2]) + (512).to_bytes(2, "little"),
+        ),
+        now=0.0,
+    )  # SYNC_WRITE: servo 1 to 700
+    send(bus, packet(1, 3, bytes([24, 1])), now=0.0)  # torque on
     send(bus, packet(2, 2, bytes([36, 2])), now=0.5)
     assert s2.last_t == 0.5 and s1.last_t == 0.0
     out = send(bus, packet(1, 2, bytes([36, 2])), now=0.5)
     assert s1.last_t == 0.5
     position = int.from_bytes(out[5:7], "little")
-    assert 512 < position <= 700                                               # it moved meanwhile
+    assert 512 < position <= 700  # it moved meanwhile

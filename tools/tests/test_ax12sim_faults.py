@@ -1,4 +1,5 @@
 """Fault injection effects on the bus (link faults) and the model (physical faults)."""
+
 import pytest
 from ax12sim_helpers import make_bus, send
 

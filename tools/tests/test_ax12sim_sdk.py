@@ -1,5 +1,6 @@
 """The simulator as a real process on a pty, driven by the ROBOTIS DynamixelSDK (protocol 1.0)
 and by its control socket."""
+
 from __future__ import annotations
 
 import json
@@ -26,8 +27,12 @@ SIM = [sys.executable, "-m", "brace_tools.ax12sim.cli"]
 class Sim:
     def __init__(self, tmp: Path, *args: str) -> None:
         self.control_path = str(tmp / "ctl.sock")
-        self.proc = subprocess.Popen(SIM + ["--control", self.control_path, *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen(
+            SIM + ["--control", self.control_path, *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         ready, _, _ = select.select([self.proc.stdout], [], [], 15)
         assert ready, "simulator printed nothing"
         first = self.proc.stdout.readline().strip()
@@ -132,10 +137,10 @@ def test_sdk_reads_and_writes_1_and_2_byte_fields(start, sdk):
 def test_sdk_sees_range_and_angle_limit_error_bits(start, sdk):
     sim = start("--pty", "--ids", "1")
     port, ph = sdk(sim.bus)
-    result, error = ph.write2ByteTxRx(port, 1, 36, 100)          # Present Position: read-only
+    result, error = ph.write2ByteTxRx(port, 1, 36, 100)  # Present Position: read-only
     assert result == COMM_SUCCESS and error == 0x08
     assert "Range" in ph.getRxPacketError(error) or "range" in ph.getRxPacketError(error)
-    assert ph.write2ByteTxRx(port, 1, 8, 700) == (COMM_SUCCESS, 0)   # CCW limit 700
+    assert ph.write2ByteTxRx(port, 1, 8, 700) == (COMM_SUCCESS, 0)  # CCW limit 700
     assert ph.write2ByteTxRx(port, 1, 30, 800) == (COMM_SUCCESS, 0x02)
 
 
@@ -150,8 +155,11 @@ def test_sdk_sync_write_moves_joints_to_goal_at_commanded_speed(start, sdk):
     assert gsw.addParam(2, [212 & 0xFF, 212 >> 8, 200, 0])
     t0 = time.monotonic()
     assert gsw.txPacket() == COMM_SUCCESS
-    assert wait_until(lambda: ph.read1ByteTxRx(port, 1, 46)[0] == 0
-                      and ph.read1ByteTxRx(port, 2, 46)[0] == 0, 5.0, step=0.005)
+    assert wait_until(
+        lambda: ph.read1ByteTxRx(port, 1, 46)[0] == 0 and ph.read1ByteTxRx(port, 2, 46)[0] == 0,
+        5.0,
+        step=0.005,
+    )
     elapsed = time.monotonic() - t0
     assert elapsed == pytest.approx(300 / (200 * 0.111 * 20.48), abs=0.1), elapsed
     assert ph.read2ByteTxRx(port, 1, 36) == (812, COMM_SUCCESS, 0)
@@ -213,7 +221,7 @@ def test_garbage_on_the_bus_does_not_crash_the_simulator(start, sdk):
     sim = start("--pty", "--ids", "1")
     with _raw(sim.bus) as ser:
         ser.write(bytes(range(256)) * 4 + b"\xff\xff\x01\xff\x03" + os.urandom(2000))
-        time.sleep(0.25)                      # > 100 ms: the parser resynchronises
+        time.sleep(0.25)  # > 100 ms: the parser resynchronises
         ser.reset_input_buffer()
         ser.write(packet(1, 1))
         assert ser.read(6) == packet(1, 0)
@@ -249,7 +257,7 @@ def _round_trips(ser: serial.Serial, n: int) -> list[float]:
 def test_wire_timing_honours_byte_time_and_return_delay(start):
     sim = start("--pty", "--ids", "1", "--wire-timing")
     with _raw(sim.bus) as ser:
-        _round_trips(ser, 20)                 # warm up
+        _round_trips(ser, 20)  # warm up
         slow = _round_trips(ser, 200)
         # 12 bytes at 10 us + 500 us Return Delay Time (default 250)
         assert slow[0] >= 620e-6
@@ -272,8 +280,12 @@ def test_connects_to_a_socket_server_as_qemu_would_offer(tmp_path):
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     server.bind(path)
     server.listen(1)
-    proc = subprocess.Popen(SIM + ["--connect", f"unix:{path}", "--ids", "3"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        SIM + ["--connect", f"unix:{path}", "--ids", "3"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         server.settimeout(10)
         conn, _ = server.accept()
@@ -281,7 +293,7 @@ def test_connects_to_a_socket_server_as_qemu_would_offer(tmp_path):
         assert proc.stdout.readline().strip() == f"BUS=unix:{path}"
         conn.sendall(packet(3, 1))
         assert conn.recv(6) == packet(3, 0)
-        conn.close()                          # peer gone: the simulator stops by itself
+        conn.close()  # peer gone: the simulator stops by itself
         assert proc.wait(timeout=10) == 0
     finally:
         if proc.poll() is None:

@@ -1,4 +1,5 @@
 """Control table rules of one simulated servo (defaults, write checks, REG_WRITE, alarms)."""
+
 from brace_tools.ax12sim.control_table import load_table
 from brace_tools.ax12sim.servo import Servo
 
@@ -28,9 +29,9 @@ def test_max_torque_takes_effect_in_torque_limit_only_after_power_cycle():
 def test_write_to_read_only_field_is_a_range_error_and_stores_nothing():
     s = servo()
     before = bytes(s.mem)
-    assert s.write(36, b"\x00\x01") == RANGE          # Present Position
-    assert s.write(0, b"\x0d\x00") == RANGE           # Model Number
-    assert s.write(44, b"\x01") == RANGE              # Registered
+    assert s.write(36, b"\x00\x01") == RANGE  # Present Position
+    assert s.write(0, b"\x0d\x00") == RANGE  # Model Number
+    assert s.write(44, b"\x01") == RANGE  # Registered
     assert bytes(s.mem) == before
 
 
@@ -48,15 +49,15 @@ def test_write_of_half_a_two_byte_field_is_a_range_error():
 
 def test_write_out_of_field_range_is_a_range_error():
     s = servo()
-    assert s.write(3, b"\xfe") == RANGE                 # ID 254
-    assert s.write(16, b"\x03") == RANGE                # Status Return Level 3
+    assert s.write(3, b"\xfe") == RANGE  # ID 254
+    assert s.write(16, b"\x03") == RANGE  # Status Return Level 3
     assert s.write(34, (1024).to_bytes(2, "little")) == RANGE
-    assert s.write(32, (1024).to_bytes(2, "little")) == RANGE   # joint mode: speed <= 1023
+    assert s.write(32, (1024).to_bytes(2, "little")) == RANGE  # joint mode: speed <= 1023
 
 
 def test_multi_field_write_is_checked_whole():
     s = servo()
-    data = (600).to_bytes(2, "little") + (2000).to_bytes(2, "little")   # goal ok, speed bad
+    data = (600).to_bytes(2, "little") + (2000).to_bytes(2, "little")  # goal ok, speed bad
     assert s.write(30, data) == RANGE
     assert s.get("GOAL_POSITION") == 512
 
@@ -92,7 +93,7 @@ def test_reset_restores_factory_eeprom_and_id_1():
 def test_range_error_triggers_shutdown_only_if_its_bit_is_set():
     s = servo()
     s.write(36, b"\x00\x00")
-    assert s.get("TORQUE_LIMIT") == 1023                  # default Shutdown 36: not Range
+    assert s.get("TORQUE_LIMIT") == 1023  # default Shutdown 36: not Range
     s.write(18, bytes([36 | RANGE]))
     s.write(36, b"\x00\x00")
     assert s.get("TORQUE_LIMIT") == 0

@@ -1,6 +1,7 @@
 """The QEMU link pump: a host that stops reading its pty must not freeze the guest (QEMU blocks the
 guest while its chardev socket is full), so bytes for a full pty are dropped and counted, while the
 socket side keeps being drained."""
+
 from __future__ import annotations
 
 import os
@@ -8,8 +9,8 @@ import select
 import socket
 import time
 import tty
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
 from brace_tools.emu.bridge import Pump
 
@@ -20,7 +21,9 @@ def pump_between_socket_and_pty(lossy: bool) -> Iterator[tuple[Pump, socket.sock
     guest, pump_end = socket.socketpair()
     master, slave = os.openpty()
     tty.setraw(slave)
-    pump = Pump([(pump_end.fileno(), master)], name="test-pump", lossy=frozenset({master}) if lossy else frozenset())
+    pump = Pump(
+        [(pump_end.fileno(), master)], name="test-pump", lossy=frozenset({master}) if lossy else frozenset()
+    )
     pump.start()
     try:
         yield pump, guest, master, slave
@@ -40,7 +43,7 @@ def _send_for(guest: socket.socket, seconds: float, chunk: bytes) -> int:
     while time.monotonic() < end:
         try:
             sent += guest.send(chunk)
-        except socket.timeout:
+        except TimeoutError:
             break  # the guest would be frozen here
     return sent
 

@@ -1,5 +1,6 @@
 """brace-flash: the exact commands per flasher, --dry-run, installing a missing tool, clear errors.
 Real tools are replaced by recording scripts on PATH, so nothing touches hardware or apt."""
+
 from __future__ import annotations
 
 import os
@@ -17,9 +18,7 @@ PY = sys.executable
 def fake_tool(bindir: Path, name: str, rc: int = 0) -> Path:
     """An executable that appends its argv (one shell-quoted line) to <bindir>/<name>.calls."""
     path = bindir / name
-    path.write_text("#!/bin/sh\n"
-                    f'printf "%s\\n" "$*" >> "{bindir}/{name}.calls"\n'
-                    f"exit {rc}\n")
+    path.write_text(f'#!/bin/sh\nprintf "%s\\n" "$*" >> "{bindir}/{name}.calls"\nexit {rc}\n')
     path.chmod(path.stat().st_mode | stat.S_IXUSR)
     return path
 
@@ -43,8 +42,9 @@ def run_flash(args: list[str], path_dirs: list[Path]) -> subprocess.CompletedPro
     env = dict(os.environ)
     # Only our fake tools are found: a real openocd, apt-get or sudo is never run.
     env["PATH"] = os.pathsep.join(map(str, path_dirs))
-    return subprocess.run([PY, "-m", "brace_tools.flash", *args], env=env, capture_output=True,
-                          text=True, timeout=60)
+    return subprocess.run(
+        [PY, "-m", "brace_tools.flash", *args], env=env, capture_output=True, text=True, timeout=60
+    )
 
 
 def test_default_flasher_is_openocd_with_stlink_program_verify_reset(tmp_path: Path, firmware: Path) -> None:
@@ -53,8 +53,15 @@ def test_default_flasher_is_openocd_with_stlink_program_verify_reset(tmp_path: P
     fake_tool(bindir, "openocd")
     r = run_flash([str(firmware)], [bindir])
     assert r.returncode == 0, r.stderr
-    expected = ["openocd", "-f", "interface/stlink.cfg", "-f", "target/stm32f4x.cfg",
-                "-c", f"program {{{firmware}}} verify reset exit"]
+    expected = [
+        "openocd",
+        "-f",
+        "interface/stlink.cfg",
+        "-f",
+        "target/stm32f4x.cfg",
+        "-c",
+        f"program {{{firmware}}} verify reset exit",
+    ]
     assert r.stdout.strip() == "+ " + shlex.join(expected)
     assert calls(bindir, "openocd") == [" ".join(expected[1:])]
 
@@ -75,7 +82,8 @@ def test_dfu_flasher_targets_st_bootloader_and_leaves(tmp_path: Path, firmware: 
     r = run_flash(["--flasher", "dfu", str(firmware)], [bindir])
     assert r.returncode == 0, r.stderr
     assert calls(bindir, "dfu-util") == [
-        f"-d 0483:df11 -a 0 -s 0x08000000:leave -D {firmware.with_suffix('.bin')}"]
+        f"-d 0483:df11 -a 0 -s 0x08000000:leave -D {firmware.with_suffix('.bin')}"
+    ]
 
 
 def test_dry_run_prints_install_and_flash_commands_and_runs_nothing(tmp_path: Path, firmware: Path) -> None:
@@ -87,8 +95,9 @@ def test_dry_run_prints_install_and_flash_commands_and_runs_nothing(tmp_path: Pa
     assert r.returncode == 0, r.stderr
     lines = r.stdout.strip().splitlines()
     assert lines[0].endswith("apt-get install -y --no-install-recommends stlink-tools")
-    assert lines[1] == "+ " + shlex.join(["st-flash", "--reset", "write",
-                                          str(firmware.with_suffix(".bin")), "0x08000000"])
+    assert lines[1] == "+ " + shlex.join(
+        ["st-flash", "--reset", "write", str(firmware.with_suffix(".bin")), "0x08000000"]
+    )
     assert calls(bindir, "apt-get") == [] and calls(bindir, "sudo") == []
 
 
@@ -100,9 +109,11 @@ def test_missing_tool_is_installed_with_apt_get_then_used(tmp_path: Path, firmwa
     stash.mkdir()
     fake_tool(stash, "dfu-util")
     apt = bindir / "apt-get"
-    apt.write_text("#!/bin/sh\n"
-                   f'printf "%s\\n" "$*" >> "{bindir}/apt-get.calls"\n'
-                   f'/bin/cp "{stash}/dfu-util" "{bindir}/dfu-util"\n')
+    apt.write_text(
+        "#!/bin/sh\n"
+        f'printf "%s\\n" "$*" >> "{bindir}/apt-get.calls"\n'
+        f'/bin/cp "{stash}/dfu-util" "{bindir}/dfu-util"\n'
+    )
     apt.chmod(0o755)
     sudo = bindir / "sudo"
     sudo.write_text('#!/bin/sh\nexec "$@"\n')

@@ -1,4 +1,5 @@
 """brace-label non-interactive: clicks from arguments write the dataset, undo removes, runs resume."""
+
 from __future__ import annotations
 
 import json
@@ -31,12 +32,14 @@ def _grasp(key: str, k: int) -> str:
 @pytest.mark.skipif(not (DEMO / "scene.json").exists(), reason="bundled demo scene missing")
 def test_clicks_write_the_dataset_undo_and_resume(tmp_path: Path) -> None:
     out = tmp_path / "labels.svm"
-    assert label.main([str(DEMO), "-o", str(out), "--clicks", f"{_grasp('g', 20)}; {_grasp('b', 30)}; u"]) == 0
+    assert (
+        label.main([str(DEMO), "-o", str(out), "--clicks", f"{_grasp('g', 20)}; {_grasp('b', 30)}; u"]) == 0
+    )
     lines = out.read_text().splitlines()
-    assert len(lines) == 1                       # the second grasp was undone
+    assert len(lines) == 1  # the second grasp was undone
     lab, feats = parse_line(lines[0])
     assert lab == 1 and sorted(feats) == list(range(1, 10))
-    assert feats[1] < -0.9                       # n1.n2: fingers on opposite sides of the pen
+    assert feats[1] < -0.9  # n1.n2: fingers on opposite sides of the pen
     # A new run resumes and appends.
     assert label.main([str(DEMO), "-o", str(out), "--clicks", _grasp("b", 25)]) == 0
     lines = out.read_text().splitlines()

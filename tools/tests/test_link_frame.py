@@ -1,12 +1,21 @@
 """Python link frames: streaming decode through garbage, oversized input, every single-bit error."""
+
 from __future__ import annotations
 
 import random
 
 import pytest
 
-from brace_tools.link import (FLAG_DATA, FLAG_DATAGRAM, FLAG_MORE, Frame, FrameDecoder, cobs_decode, cobs_encode,
-                              encode_frame)
+from brace_tools.link import (
+    FLAG_DATA,
+    FLAG_DATAGRAM,
+    FLAG_MORE,
+    Frame,
+    FrameDecoder,
+    cobs_decode,
+    cobs_encode,
+    encode_frame,
+)
 from brace_tools.link.frame import MAX_PAYLOAD, MAX_WIRE
 
 
@@ -60,11 +69,20 @@ def test_no_single_bit_error_is_accepted() -> None:
         assert dec.feed(b"\x00" + bytes(bad) + b"\x00") == [], bit
 
 
-@pytest.mark.parametrize("frame", [Frame(0, 0, 0x20), Frame(0, 0, FLAG_MORE), Frame(0, 0, FLAG_DATA),
-                                   Frame(0, 0, FLAG_DATAGRAM | FLAG_MORE, b"x" * 8),
-                                   Frame(0, 0, FLAG_DATAGRAM, b"x" * 7), Frame(0, 0, 0, b"x" * 8),
-                                   Frame(0, 0, FLAG_DATA | FLAG_DATAGRAM, b"x" * 8),
-                                   Frame(0, 0, FLAG_DATA, b"x" * (MAX_PAYLOAD + 1)), Frame(256, 0, 0)])
+@pytest.mark.parametrize(
+    "frame",
+    [
+        Frame(0, 0, 0x20),
+        Frame(0, 0, FLAG_MORE),
+        Frame(0, 0, FLAG_DATA),
+        Frame(0, 0, FLAG_DATAGRAM | FLAG_MORE, b"x" * 8),
+        Frame(0, 0, FLAG_DATAGRAM, b"x" * 7),
+        Frame(0, 0, 0, b"x" * 8),
+        Frame(0, 0, FLAG_DATA | FLAG_DATAGRAM, b"x" * 8),
+        Frame(0, 0, FLAG_DATA, b"x" * (MAX_PAYLOAD + 1)),
+        Frame(256, 0, 0),
+    ],
+)
 def test_encoder_refuses_invalid_frames(frame: Frame) -> None:
     with pytest.raises(ValueError):
         encode_frame(frame)

@@ -1,23 +1,47 @@
 """Python link session: host and controller Sessions back to back (loss, corruption, duplication,
 reordering, window, RTO, NAK, handshake, peer reset, link down) and the session vectors."""
+
 from __future__ import annotations
 
 import json
 import os
 import random
-from typing import Callable
+from collections.abc import Callable
 
 import pytest
 
 from brace import command_t, controller_status_t, hello_t, link_ack_t, segment_t
 from brace_tools import paths
-from brace_tools.link import (FLAG_DATAGRAM, FLAG_NAK, FLAG_RESET, TYPES, EventKind, FrameDecoder, NoSession,
-                              PortLink, Session, WindowFull, decode_message, fill_fingerprints, new_message)
-from brace_tools.link.session import (ACK_DELAY_US, FRAGMENT_MIN, LINK_DOWN_US, RTO_CONTROLLER_US, RTO_HOST_US,
-                                      TX_MESSAGES, HandshakeError, check_hello, schema_id, with_check)
+from brace_tools.link import (
+    FLAG_DATAGRAM,
+    FLAG_NAK,
+    FLAG_RESET,
+    TYPES,
+    EventKind,
+    FrameDecoder,
+    NoSession,
+    PortLink,
+    Session,
+    WindowFull,
+    decode_message,
+    fill_fingerprints,
+    new_message,
+)
+from brace_tools.link.session import (
+    ACK_DELAY_US,
+    FRAGMENT_MIN,
+    LINK_DOWN_US,
+    RTO_CONTROLLER_US,
+    RTO_HOST_US,
+    TX_MESSAGES,
+    HandshakeError,
+    check_hello,
+    schema_id,
+    with_check,
+)
 
 V = json.loads((paths.VECTORS / "frames.json").read_text())
-Fate = Callable[[int], str]   # frame number -> "deliver" | "drop" | "corrupt" | "dup" | "hold"
+Fate = Callable[[int], str]  # frame number -> "deliver" | "drop" | "corrupt" | "dup" | "hold"
 
 
 def _deliver(_: int) -> str:
@@ -32,7 +56,7 @@ class Channel:
 
     def carry(self, data: bytes) -> list[bytes]:
         out: list[bytes] = []
-        frames = [p + b"\x00" for p in data.split(b"\x00")[:-1] if p]   # (senders put 0x00 before a frame too)
+        frames = [p + b"\x00" for p in data.split(b"\x00")[:-1] if p]  # (senders put 0x00 before a frame too)
         for fr in frames:
             what = self.fate(self.n)
             self.n += 1
@@ -104,7 +128,7 @@ class Pair:
         end = self.now + 2_000_000
         while not (self.host.in_session and self.ctl.in_session) and self.now < end:
             self.step(100)
-        self.run(5000)   # the pure acks of both hellos
+        self.run(5000)  # the pure acks of both hellos
         assert self.host.in_session and self.ctl.in_session
 
     def stream(self, n: int, max_us: int = 60_000_000) -> None:
@@ -141,7 +165,7 @@ def _random(p: float, seed: int, kinds: tuple[str, ...]) -> Fate:
 def test_handshake_puts_both_ends_in_session_and_releases_both_hellos() -> None:
     p = Pair()
     p.handshake()
-    k = p.host.fragments_of(TYPES[0].size + 4)      # each hello: 177 + 4 bytes in 16-byte fragments
+    k = p.host.fragments_of(TYPES[0].size + 4)  # each hello: 177 + 4 bytes in 16-byte fragments
     assert k == 12
     assert (p.host.tx_seq, p.host.rx_expected, p.ctl.tx_seq, p.ctl.rx_expected) == (k, k, k, k)
     assert p.host.idle and p.ctl.idle
@@ -200,8 +224,8 @@ def test_sender_fragments_every_vector_message_byte_exact(case: dict) -> None:
 def test_message_whose_fragments_do_not_fit_is_refused_whole() -> None:
     p = Pair()
     p.handshake()
-    p.host.set_fragment(24)                        # the numbers below
-    for _ in range(2):                             # 2 x 13 fragments: 6 slots left, a segment_t needs 7
+    p.host.set_fragment(24)  # the numbers below
+    for _ in range(2):  # 2 x 13 fragments: 6 slots left, a segment_t needs 7
         p.host.send(new_message(controller_status_t), p.now)
     tx_seq = p.host.tx_seq
     assert not p.host.can_send(segment_t()) and p.host.can_send(command_t())
@@ -221,19 +245,25 @@ def test_fragment_size_is_bounded_by_the_window_and_the_payload() -> None:
     assert Session(fragment=320).fragments_of(TYPES[5].size) == 1
 
 
-@pytest.mark.parametrize("name,h2c,c2h", [
-    ("loss", _random(0.25, 1, ("drop",)), _random(0.25, 2, ("drop",))),
-    ("corruption", _random(0.3, 3, ("corrupt",)), _random(0.3, 4, ("corrupt",))),
-    ("duplication", _random(1.0, 5, ("dup",)), _random(1.0, 6, ("dup",))),
-    ("reordering", _random(0.5, 7, ("hold",)), _deliver),
-    ("everything", _random(0.4, 8, ("drop", "corrupt", "dup", "hold")),
-     _random(0.4, 9, ("drop", "corrupt", "dup", "hold"))),
-])
+@pytest.mark.parametrize(
+    "name,h2c,c2h",
+    [
+        ("loss", _random(0.25, 1, ("drop",)), _random(0.25, 2, ("drop",))),
+        ("corruption", _random(0.3, 3, ("corrupt",)), _random(0.3, 4, ("corrupt",))),
+        ("duplication", _random(1.0, 5, ("dup",)), _random(1.0, 6, ("dup",))),
+        ("reordering", _random(0.5, 7, ("hold",)), _deliver),
+        (
+            "everything",
+            _random(0.4, 8, ("drop", "corrupt", "dup", "hold")),
+            _random(0.4, 9, ("drop", "corrupt", "dup", "hold")),
+        ),
+    ],
+)
 def test_commands_arrive_exactly_once_in_order_over_a_bad_channel(name: str, h2c: Fate, c2h: Fate) -> None:
     p = Pair(h2c, c2h, answer_commands=True)
     p.handshake()
     p.stream(120)
-    end = p.now + 10_000_000                       # the answers still in flight (RTOs back off)
+    end = p.now + 10_000_000  # the answers still in flight (RTOs back off)
     while not p.ctl.idle and p.now < end:
         p.run(10 * RTO_CONTROLLER_US, 500)
     assert p.ctl_args == list(range(120)), name
@@ -252,17 +282,17 @@ def test_corruption_is_counted_by_reason_at_the_receiver() -> None:
 def test_window_takes_32_frames_of_at_most_8_messages_until_acknowledged() -> None:
     p = Pair()
     p.handshake()
-    p.host.set_fragment(24)                        # the numbers below
+    p.host.set_fragment(24)  # the numbers below
     for i in range(TX_MESSAGES):
         p.host.send(_command(i), p.now)
     with pytest.raises(WindowFull):
         p.host.send(_command(99), p.now)
     p.run(3000)
-    for _ in range(4):                             # 4 x 7 fragments
+    for _ in range(4):  # 4 x 7 fragments
         p.host.send(new_message(segment_t), p.now)
     with pytest.raises(WindowFull):
         p.host.send(new_message(segment_t), p.now)
-    p.host.send(_command(100), p.now)              # 28 frames + a command's (25 bytes: 2 at 24)
+    p.host.send(_command(100), p.now)  # 28 frames + a command's (25 bytes: 2 at 24)
     assert len(p.host.unacked) == 28 + p.host.fragments_of(TYPES[3].size + 4)
     p.run(3000)
     assert p.host.idle and p.ctl_args == list(range(TX_MESSAGES)) + [100]
@@ -271,9 +301,9 @@ def test_window_takes_32_frames_of_at_most_8_messages_until_acknowledged() -> No
 def test_lost_frame_is_resent_unchanged_at_the_rto_and_not_before() -> None:
     p = Pair()
     p.handshake()
-    p.host.set_fragment(32)                       # a command in one frame
+    p.host.set_fragment(32)  # a command in one frame
     p.host.send(_command(9), p.now)
-    first = p.host.take_tx()                      # lost
+    first = p.host.take_tx()  # lost
     t0 = p.now
     p.host.poll(t0 + RTO_HOST_US - 1)
     assert p.host.take_tx() == b""
@@ -284,16 +314,16 @@ def test_lost_frame_is_resent_unchanged_at_the_rto_and_not_before() -> None:
 def test_nak_makes_the_sender_resend_exactly_the_missing_frame() -> None:
     p = Pair()
     p.handshake()
-    p.host.set_fragment(32)                       # a command in one frame
+    p.host.set_fragment(32)  # a command in one frame
     for i in range(3):
         p.host.send(_command(i), p.now)
     frames = [f + b"\x00" for f in p.host.take_tx().split(b"\x00")[:-1] if f]
-    for fr in frames[1:]:                         # the first is lost
+    for fr in frames[1:]:  # the first is lost
         p._ctl_events(p.ctl.receive(fr, p.now))
     reply = p.ctl.take_tx()
     nak = FrameDecoder().feed(reply)
     first = frames and FrameDecoder().feed(frames[0])[0].seq
-    assert [(f.flags, f.ack) for f in nak] == [(FLAG_NAK, first)]   # the missing one
+    assert [(f.flags, f.ack) for f in nak] == [(FLAG_NAK, first)]  # the missing one
     assert p.ctl.counters["rx_buffered"] == 2
     p.host.receive(reply, p.now)
     assert p.host.counters["retransmits"] == 1
@@ -306,11 +336,11 @@ def test_nak_makes_the_sender_resend_exactly_the_missing_frame() -> None:
 def test_timeout_resends_only_the_oldest_frame() -> None:
     p = Pair()
     p.handshake()
-    p.host.set_fragment(32)                       # a command in one frame
+    p.host.set_fragment(32)  # a command in one frame
     for i in range(3):
         p.host.send(_command(i), p.now)
     oldest = p.host.unacked[0]
-    p.host.take_tx()                               # all three lost
+    p.host.take_tx()  # all three lost
     p.host.poll(p.now + RTO_HOST_US)
     assert [f.seq for f in FrameDecoder().feed(p.host.take_tx())] == [oldest]
     assert p.host.counters["retransmits"] == 1
@@ -343,13 +373,13 @@ def test_datagram_is_delivered_without_acknowledgement() -> None:
     p.run(5000)
     got = [e for e in p.host_events if isinstance(e.msg, controller_status_t)]
     assert len(got) == 1 and got[0].flags == FLAG_DATAGRAM and got[0].msg.utime == 5
-    assert p.host.counters["tx_frames"] == tx_before and p.host.rx_expected == 12   # after the 12-frame hello
+    assert p.host.counters["tx_frames"] == tx_before and p.host.rx_expected == 12  # after the 12-frame hello
 
 
 def test_host_reports_peer_reset_and_never_resends_to_a_rebooted_controller() -> None:
     p = Pair()
     p.handshake()
-    p.ctl = Session(is_host=False)                # reboot
+    p.ctl = Session(is_host=False)  # reboot
     p.host.send(_command(1), p.now)
     p.run(3000)
     resets = [e for e in p.host_events if e.kind is EventKind.PEER_RESET]
@@ -364,19 +394,20 @@ def test_host_reports_peer_reset_and_never_resends_to_a_rebooted_controller() ->
 
 def test_link_down_after_link_down_us_without_progress() -> None:
     p = Pair(h2c=lambda _: "drop", c2h=lambda _: "drop")
-    p.host.in_session = p.host.rx_open = True     # a session whose peer went silent
+    p.host.in_session = p.host.rx_open = True  # a session whose peer went silent
     p.host.send(_command(1), p.now)
     sent = p.now
     while not any(e.kind is EventKind.LINK_DOWN for e in p.host_events) and p.now < sent + 2 * LINK_DOWN_US:
         p.step(1000)
     downs = [e for e in p.host_events if e.kind is EventKind.LINK_DOWN]
     assert len(downs) == 1 and LINK_DOWN_US <= p.now - sent < LINK_DOWN_US + RTO_HOST_US + 1000
-    assert p.host.counters["retransmits"] == LINK_DOWN_US // RTO_HOST_US     # one per RTO, no backoff
+    assert p.host.counters["retransmits"] == LINK_DOWN_US // RTO_HOST_US  # one per RTO, no backoff
     assert not p.host.in_session and p.host.idle
 
 
 def test_undecodable_in_order_frame_is_acknowledged_and_reported() -> None:
     from brace_tools.link import Frame, encode_frame
+
     p = Pair()
     p.handshake()
     seq = p.ctl.rx_expected
@@ -384,7 +415,7 @@ def test_undecodable_in_order_frame_is_acknowledged_and_reported() -> None:
     events = p.ctl.receive(encode_frame(Frame(seq, 1, 1, message)), p.now)
     assert [(e.kind, e.error) for e in events] == [(EventKind.BAD_MESSAGE, "unknown_type")]
     assert p.ctl.rx_expected == seq + 1 and p.ctl.counters["rx_unknown_type"] == 1
-    broken = message[:-1] + bytes([message[-1] ^ 1])      # a wrong message check: not even decoded
+    broken = message[:-1] + bytes([message[-1] ^ 1])  # a wrong message check: not even decoded
     events = p.ctl.receive(encode_frame(Frame(seq + 1, 1, 1, broken)), p.now)
     assert [(e.kind, e.error) for e in events] == [(EventKind.BAD_MESSAGE, "crc")]
     assert p.ctl.counters["rx_msg_check_errors"] == 1 and p.ctl.counters["rx_unknown_type"] == 1
@@ -413,13 +444,15 @@ def test_session_vector_outcomes_replies_and_counters(case: dict) -> None:
         before = dict(s.counters)
         events = s.receive(bytes.fromhex(st["wire"]), 0)
         kinds = [e.kind for e in events]
-        outcome = {"deliver": kinds == [EventKind.MESSAGE] * st["messages"],
-                   "fragment": not kinds,
-                   "bad_message": kinds == [EventKind.BAD_MESSAGE],
-                   "duplicate": s.counters["rx_duplicates"] == before["rx_duplicates"] + 1 and not kinds,
-                   "order": s.counters["rx_out_of_order"] == before["rx_out_of_order"] + 1 and not kinds,
-                   "no_session": not kinds,
-                   "peer_reset": kinds == [EventKind.PEER_RESET]}[st["outcome"]]
+        outcome = {
+            "deliver": kinds == [EventKind.MESSAGE] * st["messages"],
+            "fragment": not kinds,
+            "bad_message": kinds == [EventKind.BAD_MESSAGE],
+            "duplicate": s.counters["rx_duplicates"] == before["rx_duplicates"] + 1 and not kinds,
+            "order": s.counters["rx_out_of_order"] == before["rx_out_of_order"] + 1 and not kinds,
+            "no_session": not kinds,
+            "peer_reset": kinds == [EventKind.PEER_RESET],
+        }[st["outcome"]]
         assert outcome, st
         assert s.rx_expected == st["rx_expected"]
         sent = [{"seq": f.seq, "ack": f.ack, "flags": f.flags} for f in FrameDecoder().feed(s.take_tx())]
@@ -434,6 +467,7 @@ def test_session_vector_outcomes_replies_and_counters(case: dict) -> None:
 def test_port_link_handshakes_with_a_controller_over_a_pty() -> None:
     """PortLink over a real pty, with a controller Session on the other side in this thread."""
     import tty
+
     master, slave = os.openpty()
     tty.setraw(slave)
     tty.setraw(master)
@@ -443,6 +477,7 @@ def test_port_link_handshakes_with_a_controller_over_a_pty() -> None:
         link.session.send_hello(fill_fingerprints(_hello(hello_t.ROLE_HOST)), link.clock())
         link._flush()
         import time
+
         deadline = time.monotonic() + 2
         while not link.session.in_session and time.monotonic() < deadline:
             os.set_blocking(slave, False)

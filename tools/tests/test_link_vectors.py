@@ -1,4 +1,5 @@
 """protocol/vectors/frames.json through the Python link codec (brace_tools.link)."""
+
 from __future__ import annotations
 
 import json
@@ -7,10 +8,22 @@ import pytest
 
 import brace
 from brace_tools import paths
+from brace_tools.link import (
+    TYPES,
+    CobsError,
+    Frame,
+    FrameDecoder,
+    FrameError,
+    MessageError,
+    cobs_decode,
+    cobs_encode,
+    crc16,
+    decode_frame,
+    decode_message,
+    encode_frame,
+    encode_message,
+)
 from brace_tools.link.session import with_check
-from brace_tools.link import (CobsError, Frame, FrameDecoder, FrameError, MessageError, TYPES,
-                              cobs_decode, cobs_encode, crc16, decode_frame, decode_message,
-                              encode_frame, encode_message)
 
 V = json.loads((paths.VECTORS / "frames.json").read_text())
 
@@ -59,8 +72,9 @@ def test_cobs_decoder_rejects_malformed_input(case: dict) -> None:
 
 
 def test_link_type_table_matches_vector_order_and_fingerprints() -> None:
-    assert [(t.index, t.name, t.packed.hex()) for t in TYPES] == \
-           [(c["index"], c["type"], c["fingerprint"]) for c in V["link_types"]]
+    assert [(t.index, t.name, t.packed.hex()) for t in TYPES] == [
+        (c["index"], c["type"], c["fingerprint"]) for c in V["link_types"]
+    ]
 
 
 @pytest.mark.parametrize("case", V["frames"], ids=_ids(V["frames"]))
@@ -74,7 +88,12 @@ def test_frame_decodes_from_vector_and_message_fields_match(case: dict) -> None:
     wire = bytes.fromhex(case["wire"])
     assert wire[-1] == 0 and 0 not in wire[:-1]
     f = decode_frame(wire[:-1])
-    assert (f.seq, f.ack, f.flags, f.payload.hex()) == (case["seq"], case["ack"], case["flags"], case["payload"])
+    assert (f.seq, f.ack, f.flags, f.payload.hex()) == (
+        case["seq"],
+        case["ack"],
+        case["flags"],
+        case["payload"],
+    )
     if "type" in case:
         ltype, msg = decode_message(f.payload)
         assert ltype.name == case["type"]
@@ -95,7 +114,7 @@ def _reject_reason(stuffed: bytes) -> str | None:
         try:
             decode_message(f.payload)
         except MessageError as err:
-            return "message_size" if err.reason == "size" else err.reason   # a whole message too short
+            return "message_size" if err.reason == "size" else err.reason  # a whole message too short
     return None
 
 
@@ -104,8 +123,9 @@ def test_corrupt_frame_is_rejected_for_its_reason(case: dict) -> None:
     assert _reject_reason(bytes.fromhex(case["stuffed"])) == case["reason"]
 
 
-@pytest.mark.parametrize("case", [c for c in V["rejects"] if c["stream"]],
-                         ids=_ids([c for c in V["rejects"] if c["stream"]]))
+@pytest.mark.parametrize(
+    "case", [c for c in V["rejects"] if c["stream"]], ids=_ids([c for c in V["rejects"] if c["stream"]])
+)
 def test_streaming_decoder_counts_frame_rejections_by_reason(case: dict) -> None:
     dec = FrameDecoder()
     frames = dec.feed(bytes.fromhex(case["stuffed"]) + b"\x00")
@@ -133,6 +153,6 @@ def test_fragment_frames_encode_to_vector_wire_bytes_and_rejoin_to_the_message(c
         wire = encode_frame(Frame(fr["seq"], fr["ack"], fr["flags"], bytes.fromhex(fr["payload"])))
         assert wire.hex() == fr["wire"]
         joined += decode_frame(bytes.fromhex(fr["wire"])[:-1]).payload
-    assert joined == with_check(bytes.fromhex(case["payload"]))      # the message, then its CRC-32
+    assert joined == with_check(bytes.fromhex(case["payload"]))  # the message, then its CRC-32
     ltype, msg = decode_message(joined[:-4])
     assert ltype.name == case["type"] and _fields(msg) == case["fields"]

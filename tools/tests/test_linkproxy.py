@@ -1,4 +1,5 @@
 """brace-linkproxy: the per-byte faults (rates, seeding, order), the pty proxy end to end, and its CLI."""
+
 from __future__ import annotations
 
 import os
@@ -12,7 +13,7 @@ import pytest
 
 from brace_tools.linkproxy import ByteFaults, LinkFaults, LinkProxy, ProxyError
 
-DATA = bytes(range(256)) * 400   # 102,400 bytes
+DATA = bytes(range(256)) * 400  # 102,400 bytes
 
 
 def run(faults: LinkFaults, data: bytes = DATA, seed: int = 1) -> tuple[bytes, ByteFaults]:
@@ -46,7 +47,7 @@ def test_duplicate_repeats_a_byte_in_place() -> None:
     out, bf = run(LinkFaults(duplicate=0.5), data=b"\x01\x02\x03\x04\x05\x06\x07\x08")
     assert len(out) == 8 + bf.counters.duplicated
     assert sorted(set(out)) == list(range(1, 9))
-    assert bytes(dict.fromkeys(out)) == b"\x01\x02\x03\x04\x05\x06\x07\x08"   # order kept
+    assert bytes(dict.fromkeys(out)) == b"\x01\x02\x03\x04\x05\x06\x07\x08"  # order kept
 
 
 def test_reorder_swaps_adjacent_bytes_only() -> None:
@@ -68,7 +69,7 @@ def test_delay_stalls_the_line_and_keeps_byte_order() -> None:
     bf = ByteFaults(LinkFaults(delay=1.0, delay_ms=20), seed=1)
     bf.feed(b"abc", now_s=10.0)
     assert bf.take(10.0) == b""
-    assert bf.take(10.025) == b"a"          # each byte stalls the line another 20 ms
+    assert bf.take(10.025) == b"a"  # each byte stalls the line another 20 ms
     assert bf.take(10.1) == b"bc"
     assert bf.counters.delayed == 3
 
@@ -105,7 +106,7 @@ def _read_exactly(fd: int, n: int, timeout: float = 3.0) -> bytes:
 
 
 def test_proxy_moves_bytes_both_ways_between_ptys_and_counts_them() -> None:
-    ctl_master, ctl_path = _pty()                # plays the controller's link pty
+    ctl_master, ctl_path = _pty()  # plays the controller's link pty
     try:
         with LinkProxy(ctl_path, LinkFaults(), seed=1) as proxy:
             host = os.open(proxy.path, os.O_RDWR | os.O_NOCTTY)
@@ -145,8 +146,12 @@ def test_proxy_refuses_a_target_that_does_not_exist() -> None:
 
 
 def cli(*args: str, timeout: float = 10) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "brace_tools.linkproxy.cli", *args], capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "brace_tools.linkproxy.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_cli_help_exits_0() -> None:
@@ -154,8 +159,15 @@ def test_cli_help_exits_0() -> None:
     assert r.returncode == 0 and "--corrupt" in r.stdout
 
 
-@pytest.mark.parametrize("args", [["--target", "x", "--drop", "2"], ["--target", "x", "--corrupt", "abc"],
-                                  ["--drop", "0.1"], ["--target", "x", "--direction", "sideways"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--target", "x", "--drop", "2"],
+        ["--target", "x", "--corrupt", "abc"],
+        ["--drop", "0.1"],
+        ["--target", "x", "--direction", "sideways"],
+    ],
+)
 def test_cli_usage_errors_exit_2(args: list[str]) -> None:
     r = cli(*args)
     assert r.returncode == 2 and "error" in r.stderr
@@ -170,8 +182,11 @@ def test_cli_missing_target_exits_1_with_one_error_line() -> None:
 def test_cli_prints_proxy_path_and_counters_on_sigterm() -> None:
     ctl_master, ctl_path = _pty()
     try:
-        p = subprocess.Popen([sys.executable, "-m", "brace_tools.linkproxy.cli", "--target", ctl_path,
-                              "--corrupt", "1"], stdout=subprocess.PIPE, text=True)
+        p = subprocess.Popen(
+            [sys.executable, "-m", "brace_tools.linkproxy.cli", "--target", ctl_path, "--corrupt", "1"],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
         line = p.stdout.readline().strip()
         assert line.startswith("PROXY=/dev/")
         host = os.open(line.split("=", 1)[1], os.O_RDWR | os.O_NOCTTY)
@@ -198,7 +213,7 @@ def test_frame_unit_drops_whole_frames() -> None:
     out, bf = run(LinkFaults(drop=0.05, unit="frame"), data=FRAMES)
     sent, got = frames_of(FRAMES), frames_of(out)
     assert len(sent) - len(got) == bf.counters.dropped and bf.counters.units_in == 3000
-    assert set(got) <= set(sent)          # what arrives is whole, unchanged frames
+    assert set(got) <= set(sent)  # what arrives is whole, unchanged frames
     assert 0.03 < bf.counters.dropped / 3000 < 0.07
 
 

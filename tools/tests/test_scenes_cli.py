@@ -1,4 +1,5 @@
 """brace-scenes command line: help, usage errors, runtime errors, check of a scene folder."""
+
 from __future__ import annotations
 
 import subprocess
@@ -8,8 +9,9 @@ from brace_tools.paths import DATA
 
 
 def _run(*args):
-    return subprocess.run([sys.executable, "-m", "brace_tools.scenes.cli", *args], capture_output=True,
-                          text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "brace_tools.scenes.cli", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_help_exits_zero_and_lists_subcommands():
@@ -20,7 +22,7 @@ def test_help_exits_zero_and_lists_subcommands():
 
 
 def test_usage_error_exits_two():
-    assert _run("generate", "--out", "x").returncode == 2          # --count missing
+    assert _run("generate", "--out", "x").returncode == 2  # --count missing
     assert _run("generate", "--count", "-1", "--out", "x").returncode == 2
     assert _run("nonsense").returncode == 2
 
@@ -42,6 +44,7 @@ def test_check_rejects_a_mask_that_disagrees_with_labels(tmp_path):
     import shutil
 
     import cv2
+
     shutil.copytree(DATA / "scenes" / "s000", tmp_path / "s000")
     mask = cv2.imread(str(tmp_path / "s000" / "mask.png"), cv2.IMREAD_GRAYSCALE)
     mask[:10, :10] = 255

@@ -1,4 +1,5 @@
 """Object coverage and the ground truth it defines: "more than half of the pixel's area is object"."""
+
 from __future__ import annotations
 
 import cv2
@@ -8,7 +9,9 @@ from brace_tools.scenes.camera import Camera, apply_homography
 from brace_tools.scenes.render import SUPERSAMPLE, coverage, ground_truth
 
 
-def _clip(poly: list[tuple[float, float]], axis: int, bound: float, keep_below: bool) -> list[tuple[float, float]]:
+def _clip(
+    poly: list[tuple[float, float]], axis: int, bound: float, keep_below: bool
+) -> list[tuple[float, float]]:
     """Sutherland-Hodgman: the part of a polygon on one side of x or y = bound."""
     out: list[tuple[float, float]] = []
     for k in range(len(poly)):
@@ -37,7 +40,12 @@ def _exact_coverage(px: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarra
     for v in range(y0, y1):
         for u in range(x0, x1):
             poly = [tuple(p) for p in px]
-            for axis, bound, below in ((0, u - 0.5, False), (0, u + 0.5, True), (1, v - 0.5, False), (1, v + 0.5, True)):
+            for axis, bound, below in (
+                (0, u - 0.5, False),
+                (0, u + 0.5, True),
+                (1, v - 0.5, False),
+                (1, v + 0.5, True),
+            ):
                 poly = _clip(poly, axis, bound, below)
                 if not poly:
                     break
@@ -65,18 +73,25 @@ def test_coverage_matches_the_exact_pixel_area_of_a_rotated_rectangle():
 def test_ground_truth_is_more_than_half_of_the_pixel_area():
     px = _rotated_rect(30.2, 22.6, 31.0, 9.4, -0.77)
     box = (0, 0, 64, 48)
-    cam = Camera(homography=np.eye(3), table_corners=np.zeros((4, 2)), image_corners=np.zeros((4, 2)),
-                 width=64, height=48)
+    cam = Camera(
+        homography=np.eye(3),
+        table_corners=np.zeros((4, 2)),
+        image_corners=np.zeros((4, 2)),
+        width=64,
+        height=48,
+    )
     labels = ground_truth(cam, [(7, box, coverage(px, box))])
     exact = _exact_coverage(px, box)
     assert set(np.unique(labels).tolist()) == {0, 7}
-    clear = np.abs(exact - 0.5) > 1.0 / SUPERSAMPLE      # away from the sampling tolerance
+    clear = np.abs(exact - 0.5) > 1.0 / SUPERSAMPLE  # away from the sampling tolerance
     assert np.array_equal((labels == 7)[clear], (exact > 0.5)[clear])
     # an axis-aligned edge through pixel centres (coverage exactly 1/2) is background: "more than half"
     half = np.array([[2.0, 2.0], [10.0, 2.0], [10.0, 9.0], [2.0, 9.0]])
     cov = coverage(half, (0, 0, 12, 12))
     assert cov[5, 2] == 0.5 and cov[5, 10] == 0.5 and cov[5, 6] == 1.0 and cov[5, 1] == 0.0
-    lab = ground_truth(Camera(np.eye(3), np.zeros((4, 2)), np.zeros((4, 2)), 12, 12), [(1, (0, 0, 12, 12), cov)])
+    lab = ground_truth(
+        Camera(np.eye(3), np.zeros((4, 2)), np.zeros((4, 2)), 12, 12), [(1, (0, 0, 12, 12), cov)]
+    )
     assert lab[5, 2] == 0 and lab[5, 3] == 1 and lab[5, 9] == 1 and lab[5, 10] == 0
 
 
@@ -85,8 +100,8 @@ def test_a_blurred_coverage_crosses_one_half_on_the_true_edge():
     (the optics and ISP blurs of the renderer) crosses 1/2 on the true edge."""
     # a long edge at 0.3 rad through (100.37, 60), object on its left
     a = 0.3
-    d = np.array([np.sin(a), np.cos(a)])                 # along the edge (mostly down the image)
-    n = np.array([np.cos(a), -np.sin(a)])                # normal, pointing out of the object
+    d = np.array([np.sin(a), np.cos(a)])  # along the edge (mostly down the image)
+    n = np.array([np.cos(a), -np.sin(a)])  # normal, pointing out of the object
     p0 = np.array([100.37, 60.0])
     poly = np.array([p0 - 200 * d, p0 + 200 * d, p0 + 200 * d - 150 * n, p0 - 200 * d - 150 * n])
     box = (40, 20, 160, 100)
@@ -97,7 +112,7 @@ def test_a_blurred_coverage_crosses_one_half_on_the_true_edge():
             v = box[1] + row
             line = blurred[row]
             k = int(np.nonzero((line[:-1] > 0.5) & (line[1:] <= 0.5))[0][0])
-            u = box[0] + k + (line[k] - 0.5) / (line[k] - line[k + 1])   # linear interpolation
+            u = box[0] + k + (line[k] - 0.5) / (line[k] - line[k + 1])  # linear interpolation
             # signed distance of (u, v) from the true edge along its normal
             dist = float(np.dot(np.array([u, v]) - p0, n))
             assert abs(dist) < 0.1, (sigma, row, dist)

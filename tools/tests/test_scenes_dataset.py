@@ -1,4 +1,5 @@
 """The bundled data: libsvm grasp files, balanced labels, the demo scene, regeneration bit for bit."""
+
 from __future__ import annotations
 
 import collections
@@ -9,12 +10,17 @@ import pytest
 
 from brace_tools.paths import DATA
 from brace_tools.scenes import cli
-from brace_tools.scenes.assembly import assembly_pair
 from brace_tools.scenes.dataset import LibsvmFormatError, format_line, parse_line, read_dataset
-from brace_tools.scenes.generate import DEMO_ARM_BASE_MM, make_demo, make_scene, set_camera, write_scene_folder
+from brace_tools.scenes.generate import (
+    DEMO_ARM_BASE_MM,
+    make_demo,
+    make_scene,
+    set_camera,
+    write_scene_folder,
+)
 from brace_tools.scenes.layout import clearance, place
 from brace_tools.scenes.scene_io import image_path, load_scene, scene_folders
-from brace_tools.scenes.shapes import inverse_transform, shape
+from brace_tools.scenes.shapes import shape
 
 GRASPS = DATA / "grasps" / "bundled.svm"
 
@@ -40,8 +46,16 @@ def test_bundled_labels_are_five_good_five_bad_per_object_and_scene():
     assert set(count.values()) == {5}
     scenes = {r["scene"] for r in records}
     assert len(scenes) >= 36
-    assert {r["fingers"] for r in records} >= {"pen", "pen_cap", "screwdriver", "screwdriver_sleeve",
-                                               "marker", "marker_cap", "peg", "slotted_block"}
+    assert {r["fingers"] for r in records} >= {
+        "pen",
+        "pen_cap",
+        "screwdriver",
+        "screwdriver_sleeve",
+        "marker",
+        "marker_cap",
+        "peg",
+        "slotted_block",
+    }
     eps_good = meta["oracle"]["eps_good"]
     assert all((r["epsilon"] >= eps_good) == (r["label"] == 1) for r in records)
 
@@ -116,8 +130,17 @@ def test_committed_scene_and_demo_regenerate_bit_for_bit(tmp_path):
     rendered, doc = make_demo(cli.BUNDLE_SEED, cam, None)
     write_scene_folder(tmp_path / "demo", rendered, doc)
     for sid in ("s007", "demo"):
-        for name in (image_path(DATA / "scenes" / sid).name, "fov.png", "mask.png", "labels.png", "scene.json"):
-            assert (tmp_path / sid / name).read_bytes() == (DATA / "scenes" / sid / name).read_bytes(), (sid, name)
+        for name in (
+            image_path(DATA / "scenes" / sid).name,
+            "fov.png",
+            "mask.png",
+            "labels.png",
+            "scene.json",
+        ):
+            assert (tmp_path / sid / name).read_bytes() == (DATA / "scenes" / sid / name).read_bytes(), (
+                sid,
+                name,
+            )
 
 
 def test_libsvm_lines_round_trip_and_bad_lines_are_rejected():

@@ -1,4 +1,5 @@
 """Scene generation: determinism, non-touching layouts, ground truth consistent with the image."""
+
 from __future__ import annotations
 
 import itertools
@@ -29,10 +30,14 @@ def _polygon_distance(pa, pb):
     b0, b1 = pb, np.roll(pb, -1, axis=0)
 
     def cross(o, u, v):
-        return (u[..., 0] - o[..., 0]) * (v[..., 1] - o[..., 1]) - (u[..., 1] - o[..., 1]) * (v[..., 0] - o[..., 0])
+        return (u[..., 0] - o[..., 0]) * (v[..., 1] - o[..., 1]) - (u[..., 1] - o[..., 1]) * (
+            v[..., 0] - o[..., 0]
+        )
+
     A0, A1, B0, B1 = a0[:, None], a1[:, None], b0[None], b1[None]
-    crossing = ((cross(B0, B1, A0) > 0) != (cross(B0, B1, A1) > 0)) & \
-               ((cross(A0, A1, B0) > 0) != (cross(A0, A1, B1) > 0))
+    crossing = ((cross(B0, B1, A0) > 0) != (cross(B0, B1, A1) > 0)) & (
+        (cross(A0, A1, B0) > 0) != (cross(A0, A1, B1) > 0)
+    )
     if crossing.any():
         return 0.0
     return float(min(_point_segment(a0, b0, b1).min(), _point_segment(b0, a0, a1).min()))
@@ -68,11 +73,17 @@ def test_different_seeds_give_different_scenes():
 
 def test_layout_poses_do_not_touch_and_stay_on_the_sheet():
     from brace_tools.scenes.camera import SHEET_H_MM, SHEET_W_MM
+
     for seed in range(6):
         rng = np.random.default_rng(seed)
         names = list(rng.choice(OBJECT_NAMES, size=4, replace=False))
-        placed = layout(rng, shape("obstacle_rail" if seed % 2 else "obstacle_block"),
-                        [shape(n) for n in names], gap_mm=10.0, margin_mm=12.0)
+        placed = layout(
+            rng,
+            shape("obstacle_rail" if seed % 2 else "obstacle_block"),
+            [shape(n) for n in names],
+            gap_mm=10.0,
+            margin_mm=12.0,
+        )
         for a, b in itertools.combinations(placed, 2):
             assert _polygon_distance(a.outline, b.outline) >= 10.0 - 0.3, (a.shape.name, b.shape.name)
         for p in placed:
@@ -90,7 +101,9 @@ def test_mask_equals_labels_and_covers_each_outline(scene_dir):
         assert set(np.unique(labels).tolist()) == {0} | {o.id for o in scene.objects}
         for o in scene.objects:
             px = scene.camera.to_image(o.outline_mm)
-            area_px = 0.5 * abs(float(np.sum(px[:, 0] * np.roll(px[:, 1], -1) - np.roll(px[:, 0], -1) * px[:, 1])))
+            area_px = 0.5 * abs(
+                float(np.sum(px[:, 0] * np.roll(px[:, 1], -1) - np.roll(px[:, 0], -1) * px[:, 1]))
+            )
             assert int((labels == o.id).sum()) == pytest.approx(area_px, rel=0.06), o.name
 
 
@@ -144,12 +157,12 @@ def test_jpeg_frame_is_kept_as_the_camera_sent_it_and_decodes_to_the_rendered_pi
     scene.json), which decode to exactly the image every consumer saw; without the JPEG stage the
     frame is a lossless image.png, and regenerating a folder leaves only one frame in it."""
     cam = set_camera(5)
-    jpeg, doc = make_scene(5, 0, "j", cam, None)          # webcam quality: JPEG stage on
+    jpeg, doc = make_scene(5, 0, "j", cam, None)  # webcam quality: JPEG stage on
     write_scene_folder(tmp_path / "j", jpeg, doc)
     assert jpeg.jpeg is not None and (tmp_path / "j" / "image.jpg").read_bytes() == jpeg.jpeg
     assert image_path(tmp_path / "j").name == "image.jpg" == doc["files"]["image"]
     assert np.array_equal(read_scene_image(tmp_path / "j"), jpeg.image)
-    lossless, doc0 = make_scene(5, 0, "j", cam, 0)         # JPEG stage off
+    lossless, doc0 = make_scene(5, 0, "j", cam, 0)  # JPEG stage off
     write_scene_folder(tmp_path / "j", lossless, doc0)
     assert lossless.jpeg is None and doc0["files"]["image"] == "image.png"
     assert not (tmp_path / "j" / "image.jpg").exists()
@@ -172,7 +185,7 @@ def _line_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 def test_cell_scenes_put_both_insertion_axes_through_the_arm_base(index):
     cam = set_camera(2000)
     _, doc = make_cell(2000, index, f"c{index:03d}", cam, None)
-    assert make_cell(2000, index, f"c{index:03d}", cam, None)[1] == doc   # deterministic
+    assert make_cell(2000, index, f"c{index:03d}", cam, None)[1] == doc  # deterministic
     base = np.array(doc["synthetic"]["cell"]["arm_base_mm"])
     asm = doc["assemblies"][0]
     objs = {o["id"]: o for o in doc["objects"]}

@@ -1,11 +1,19 @@
 """The grasp-label oracle: force closure and Ferrari-Canny epsilon on hand-made contacts."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from brace_tools.scenes.oracle import (Contact, OracleParams, Outline, epsilon_l1, grasp_epsilon,
-                                       label_contacts, primitive_wrenches)
+from brace_tools.scenes.oracle import (
+    Contact,
+    OracleParams,
+    Outline,
+    epsilon_l1,
+    grasp_epsilon,
+    label_contacts,
+    primitive_wrenches,
+)
 
 SQUARE = np.array([[-10.0, -10.0], [10.0, -10.0], [10.0, 10.0], [-10.0, 10.0]])
 CENTRE = np.zeros(2)
@@ -43,13 +51,18 @@ def test_fingers_on_one_side_are_not_force_closure():
 
 
 def test_epsilon_matches_support_function_estimate():
-    w = primitive_wrenches(np.array([[-10, 2], [10, -1], [3, -10]], float),
-                           np.array([[1, 0], [-1, 0], [0, 1]], float), 0.4, CENTRE, RHO)
+    w = primitive_wrenches(
+        np.array([[-10, 2], [10, -1], [3, -10]], float),
+        np.array([[1, 0], [-1, 0], [0, 1]], float),
+        0.4,
+        CENTRE,
+        RHO,
+    )
     eps = epsilon_l1(w)
     est = _support_epsilon(w)
     assert eps > 0
     assert est == pytest.approx(eps, rel=0.02)
-    assert est >= eps - 1e-9           # sampling directions can only overestimate the minimum
+    assert est >= eps - 1e-9  # sampling directions can only overestimate the minimum
 
 
 def test_epsilon_is_invariant_to_moving_the_whole_grasp():
@@ -85,27 +98,32 @@ def test_third_contact_pushes_along_the_other_objects_outward_normal():
 
 
 def test_outline_samples_lie_on_the_outline_with_outward_normals():
-    a = Outline(SQUARE[::-1])            # clockwise input is reoriented
+    a = Outline(SQUARE[::-1])  # clockwise input is reoriented
     rng = np.random.default_rng(3)
     for _ in range(50):
         c = a.sample(rng)
         assert np.isclose(np.abs(c.point).max(), 10.0)
-        assert float(c.normal @ c.point) > 0        # outward: away from the centre
+        assert float(c.normal @ c.point) > 0  # outward: away from the centre
     opp = a.opposite(Contact(np.array([-10.0, 0.0]), np.array([-1.0, 0.0])), rng, spread_mm=0.0)
     assert np.allclose(opp.point, [10.0, 0.0])
 
 
 def test_smoothed_normals_equal_the_side_normal_on_a_straight_side_and_spread_marks_corners():
     from brace_tools.scenes.features import smoothed_normals
-    side = np.linspace(-20, 20, 81)[:-1]               # a 40 mm square, 0.5 mm steps, CCW
-    pts = np.concatenate([np.column_stack([side, np.full(80, -20.0)]),
-                          np.column_stack([np.full(80, 20.0), side]),
-                          np.column_stack([-side, np.full(80, 20.0)]),
-                          np.column_stack([np.full(80, -20.0), -side])])
+
+    side = np.linspace(-20, 20, 81)[:-1]  # a 40 mm square, 0.5 mm steps, CCW
+    pts = np.concatenate(
+        [
+            np.column_stack([side, np.full(80, -20.0)]),
+            np.column_stack([np.full(80, 20.0), side]),
+            np.column_stack([-side, np.full(80, 20.0)]),
+            np.column_stack([np.full(80, -20.0), -side]),
+        ]
+    )
     normals = np.repeat(np.array([[0, -1], [1, 0], [0, 1], [-1, 0]], float), 80, axis=0)
     smooth, spread = smoothed_normals(pts, normals, finger_width=10.0)
-    mid = 40                                            # middle of the bottom side, 20 mm from corners
+    mid = 40  # middle of the bottom side, 20 mm from corners
     assert np.allclose(smooth[mid], [0, -1]) and spread[mid] == pytest.approx(0.0)
-    corner = 80                                         # the bottom-right corner
+    corner = 80  # the bottom-right corner
     assert smooth[corner] @ np.array([1, -1]) / np.sqrt(2) > 0.95
     assert spread[corner] > 0.2

@@ -1,4 +1,5 @@
 """scene.json: version, required fields, consistency with the shapes, and the real-photo path."""
+
 from __future__ import annotations
 
 import json
@@ -11,8 +12,14 @@ from brace_tools.paths import DATA
 from brace_tools.scenes.assembly import assembly_pair
 from brace_tools.scenes.camera import apply_homography, homography_from_points
 from brace_tools.scenes.labelling import label_scene
-from brace_tools.scenes.scene_io import (SCENE_VERSION, SceneFormatError, image_path, load_scene, parse_scene,
-                                        scene_folders)
+from brace_tools.scenes.scene_io import (
+    SCENE_VERSION,
+    SceneFormatError,
+    image_path,
+    load_scene,
+    parse_scene,
+    scene_folders,
+)
 from brace_tools.scenes.shapes import shape, transform
 
 SCENES = DATA / "scenes"
@@ -65,7 +72,7 @@ def test_assembly_point_pairs_coincide_after_the_relative_transform():
             assert np.allclose(moved, pair.points_inserted, atol=1e-9)
             by_id = {o["id"]: o for o in d["objects"]}
             ins = by_id[a["inserted"]["id"]]["pose"]
-            for k, pp in enumerate(a["point_pairs"]):
+            for pp in a["point_pairs"]:
                 t = transform(np.array([pp["inserted_object_mm"]]), (ins["x"], ins["y"], ins["theta"]))
                 assert np.allclose(t[0], pp["inserted_table_mm"], atol=1e-3)
 
@@ -92,12 +99,16 @@ def test_real_photo_layout_without_synthetic_fields_loads_and_labels(tmp_path):
         shutil.copy(src / name, dst / name)
     d = json.loads((src / "scene.json").read_text())
     real = {
-        "version": 1, "id": "real01", "source": "real",
+        "version": 1,
+        "id": "real01",
+        "source": "real",
         "camera": {"correspondences": d["camera"]["correspondences"]},
         "objects": [{"id": o["id"], "name": o["name"], "role": o["role"]} for o in d["objects"]],
         "obstacle": {"id": d["obstacle"]["id"]},
-        "assemblies": [{"inserted": {"id": a["inserted"]["id"]}, "receiving": {"id": a["receiving"]["id"]}}
-                       for a in d["assemblies"]],
+        "assemblies": [
+            {"inserted": {"id": a["inserted"]["id"]}, "receiving": {"id": a["receiving"]["id"]}}
+            for a in d["assemblies"]
+        ],
     }
     (dst / "scene.json").write_text(json.dumps(real))
     scene = load_scene(dst)

@@ -54,20 +54,20 @@ typedef enum {
 /* Which step of the clock bring-up failed (BOARD_CLOCK_STEP_NONE when the PLL runs). */
 typedef enum {
     BOARD_CLOCK_STEP_NONE = 0,
-    BOARD_CLOCK_STEP_HSE,     /* HSERDY never came: no crystal, or it does not oscillate */
-    BOARD_CLOCK_STEP_PLL,     /* PLLRDY never came */
-    BOARD_CLOCK_STEP_FLASH,   /* flash wait states did not read back */
-    BOARD_CLOCK_STEP_SWITCH   /* SWS never showed the PLL as system clock */
+    BOARD_CLOCK_STEP_HSE,   /* HSERDY never came: no crystal, or it does not oscillate */
+    BOARD_CLOCK_STEP_PLL,   /* PLLRDY never came */
+    BOARD_CLOCK_STEP_FLASH, /* flash wait states did not read back */
+    BOARD_CLOCK_STEP_SWITCH /* SWS never showed the PLL as system clock */
 } board_clock_step;
 
 typedef struct {
     board_clock_source source;
     board_clock_step failed_step;
-    uint32_t sysclk_hz;        /* core and SysTick (processor clock source) */
-    uint32_t pclk1_hz;         /* APB1: USART2 */
-    uint32_t pclk2_hz;         /* APB2: USART1 */
-    uint32_t poll_spins;       /* iterations of the ready-flag polls (varies from boot to boot) */
-    uint32_t reset_flags;      /* RCC_CSR bits 31..25 as found at boot (then cleared) */
+    uint32_t sysclk_hz;   /* core and SysTick (processor clock source) */
+    uint32_t pclk1_hz;    /* APB1: USART2 */
+    uint32_t pclk2_hz;    /* APB2: USART1 */
+    uint32_t poll_spins;  /* iterations of the ready-flag polls (varies from boot to boot) */
+    uint32_t reset_flags; /* RCC_CSR bits 31..25 as found at boot (then cleared) */
 } board_clock;
 
 /* HSE -> PLL 168 MHz with every ready-flag poll bounded by a SysTick-timed deadline; on a timeout
@@ -79,12 +79,12 @@ const char *board_clock_source_name(board_clock_source source);
 #define BOARD_PERSIST_MAGIC 0xB7ACE001u
 typedef struct {
     uint32_t magic;
-    uint32_t check;            /* ~magic ^ boot_count: detects a garbage record after power-up */
+    uint32_t check; /* ~magic ^ boot_count: detects a garbage record after power-up */
     uint32_t boot_count;
     uint32_t fault_count;
-    uint32_t fault_exception;  /* IPSR of the last fault (3 hard, 4 mem, 5 bus, 6 usage), 0 none */
-    uint32_t fault_pc;         /* stacked PC of the last fault */
-    uint32_t fault_cfsr;       /* SCB CFSR at the last fault */
+    uint32_t fault_exception; /* IPSR of the last fault (3 hard, 4 mem, 5 bus, 6 usage), 0 none */
+    uint32_t fault_pc;        /* stacked PC of the last fault */
+    uint32_t fault_cfsr;      /* SCB CFSR at the last fault */
 } board_persist_record;
 
 /* Validates the record (fresh after power-up), counts this boot, returns it. */

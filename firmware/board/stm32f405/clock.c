@@ -10,19 +10,19 @@
 /* VCO input 2 MHz (RM0090 recommends it to limit jitter), or 1 MHz for an odd-MHz crystal
  * (25 MHz on a Netduino Plus 2); VCO 336 MHz either way. */
 #if (BRACE_HSE_HZ % 2000000u) == 0
-#define PLL_INPUT_HZ  2000000u
-#define PLL_N         168u
+#define PLL_INPUT_HZ 2000000u
+#define PLL_N        168u
 #else
-#define PLL_INPUT_HZ  1000000u
-#define PLL_N         336u
+#define PLL_INPUT_HZ 1000000u
+#define PLL_N        336u
 #endif
-#define PLL_P         2u             /* SYSCLK 168 MHz */
-#define PLL_Q         7u             /* USB/SDIO 48 MHz */
-#define FLASH_WAIT_STATES 5u         /* 168 MHz at 2.7-3.6 V (RM0090 3.5.1) */
+#define PLL_P             2u /* SYSCLK 168 MHz */
+#define PLL_Q             7u /* USB/SDIO 48 MHz */
+#define FLASH_WAIT_STATES 5u /* 168 MHz at 2.7-3.6 V (RM0090 3.5.1) */
 
 /* Deadlines in counts of the 16 MHz reset clock (microseconds * 16). */
-#define TIMEOUT_HSE_COUNTS    (100000u * 16u)  /* crystal start-up: 100 ms */
-#define TIMEOUT_PLL_COUNTS    (2000u * 16u)    /* PLL lock: typ. 100 us */
+#define TIMEOUT_HSE_COUNTS    (100000u * 16u) /* crystal start-up: 100 ms */
+#define TIMEOUT_PLL_COUNTS    (2000u * 16u)   /* PLL lock: typ. 100 us */
 #define TIMEOUT_SWITCH_COUNTS (1000u * 16u)
 
 #if (BRACE_HSE_HZ % PLL_INPUT_HZ) != 0 || BRACE_HSE_HZ < 4000000u || BRACE_HSE_HZ > 26000000u
@@ -38,8 +38,7 @@ static void clock_counter_start(void) {
 }
 
 /* Polls until (*reg & mask) == want or timeout_counts of SysTick have elapsed. Counts its spins. */
-static int clock_wait(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_counts,
-                      uint32_t *spins) {
+static int clock_wait(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint32_t timeout_counts, uint32_t *spins) {
     uint32_t last = SYST_CVR;
     uint32_t elapsed = 0u;
     while ((*reg & mask) != want) {
@@ -56,8 +55,8 @@ static int clock_wait(volatile uint32_t *reg, uint32_t mask, uint32_t want, uint
 
 /* Back to the state after reset: HSI as system clock, PLL and HSE off, buses /1. */
 static void clock_fall_back(void) {
-    RCC_CFGR = (RCC_CFGR & ~(RCC_CFGR_SW_MASK | RCC_CFGR_HPRE_MASK | RCC_CFGR_PPRE1_MASK |
-                             RCC_CFGR_PPRE2_MASK)) | RCC_CFGR_SW_HSI;
+    RCC_CFGR = (RCC_CFGR & ~(RCC_CFGR_SW_MASK | RCC_CFGR_HPRE_MASK | RCC_CFGR_PPRE1_MASK | RCC_CFGR_PPRE2_MASK)) |
+               RCC_CFGR_SW_HSI;
     RCC_CR &= ~(RCC_CR_PLLON | RCC_CR_HSEON | RCC_CR_HSEBYP);
 }
 
@@ -69,20 +68,19 @@ static board_clock_step clock_start_pll(uint32_t *spins) {
     if (!clock_wait(&RCC_CR, RCC_CR_HSERDY, RCC_CR_HSERDY, TIMEOUT_HSE_COUNTS, spins)) {
         return BOARD_CLOCK_STEP_HSE;
     }
-    RCC_PLLCFGR = RCC_PLLCFGR_M(BRACE_HSE_HZ / PLL_INPUT_HZ) | RCC_PLLCFGR_N(PLL_N) |
-                  RCC_PLLCFGR_P(PLL_P) | RCC_PLLCFGR_SRC_HSE | RCC_PLLCFGR_Q(PLL_Q);
+    RCC_PLLCFGR = RCC_PLLCFGR_M(BRACE_HSE_HZ / PLL_INPUT_HZ) | RCC_PLLCFGR_N(PLL_N) | RCC_PLLCFGR_P(PLL_P) |
+                  RCC_PLLCFGR_SRC_HSE | RCC_PLLCFGR_Q(PLL_Q);
     RCC_CR |= RCC_CR_PLLON;
     if (!clock_wait(&RCC_CR, RCC_CR_PLLRDY, RCC_CR_PLLRDY, TIMEOUT_PLL_COUNTS, spins)) {
         return BOARD_CLOCK_STEP_PLL;
     }
     /* More wait states first (RM0090 3.5.1: check that the new latency reads back). */
     FLASH_ACR = FLASH_ACR_ICEN | FLASH_ACR_DCEN | FLASH_ACR_PRFTEN | FLASH_WAIT_STATES;
-    if (!clock_wait(&FLASH_ACR, FLASH_ACR_LATENCY_MASK, FLASH_WAIT_STATES, TIMEOUT_SWITCH_COUNTS,
-                    spins)) {
+    if (!clock_wait(&FLASH_ACR, FLASH_ACR_LATENCY_MASK, FLASH_WAIT_STATES, TIMEOUT_SWITCH_COUNTS, spins)) {
         return BOARD_CLOCK_STEP_FLASH;
     }
-    RCC_CFGR = (RCC_CFGR & ~(RCC_CFGR_HPRE_MASK | RCC_CFGR_PPRE1_MASK | RCC_CFGR_PPRE2_MASK)) |
-               RCC_CFGR_PPRE1_DIV4 | RCC_CFGR_PPRE2_DIV2;
+    RCC_CFGR = (RCC_CFGR & ~(RCC_CFGR_HPRE_MASK | RCC_CFGR_PPRE1_MASK | RCC_CFGR_PPRE2_MASK)) | RCC_CFGR_PPRE1_DIV4 |
+               RCC_CFGR_PPRE2_DIV2;
     RCC_CFGR = (RCC_CFGR & ~RCC_CFGR_SW_MASK) | RCC_CFGR_SW_PLL;
     if (!clock_wait(&RCC_CFGR, RCC_CFGR_SWS_MASK, RCC_CFGR_SWS_PLL, TIMEOUT_SWITCH_COUNTS, spins)) {
         return BOARD_CLOCK_STEP_SWITCH;
@@ -129,9 +127,12 @@ void board_clock_init(board_clock *out) {
 
 const char *board_clock_source_name(board_clock_source source) {
     switch (source) {
-    case BOARD_CLOCK_PLL_HSE: return "pll-hse";
-    case BOARD_CLOCK_HSI: return "hsi";
-    case BOARD_CLOCK_EMULATED: return "emulated";
+        case BOARD_CLOCK_PLL_HSE:
+            return "pll-hse";
+        case BOARD_CLOCK_HSI:
+            return "hsi";
+        case BOARD_CLOCK_EMULATED:
+            return "emulated";
     }
     return "unknown";
 }

@@ -30,48 +30,61 @@ typedef union {
     void *stack;
 } vector_entry;
 
-#define VD  { .handler = Default_Handler }
+#define VD                                                                                                             \
+    { .handler = Default_Handler }
 #define VD4 VD, VD, VD, VD
 #define VD8 VD4, VD4
 
 /* 16 system exceptions, then IRQ 0..81 (RM0090 table 61). */
-__attribute__((section(".isr_vector"), used))
-const vector_entry startup_vectors[16u + STM32_IRQ_COUNT] = {
-    { .stack = &_estack },
-    { .handler = Reset_Handler },
-    { .handler = NMI_Handler },
-    { .handler = Fault_Handler },  /* HardFault */
-    { .handler = Fault_Handler },  /* MemManage */
-    { .handler = Fault_Handler },  /* BusFault */
-    { .handler = Fault_Handler },  /* UsageFault */
-    { .handler = 0 }, { .handler = 0 }, { .handler = 0 }, { .handler = 0 },
-    { .handler = SVC_Handler },
-    { .handler = DebugMon_Handler },
-    { .handler = 0 },
-    { .handler = PendSV_Handler },
-    { .handler = SysTick_Handler },
+__attribute__((section(".isr_vector"), used)) const vector_entry startup_vectors[16u + STM32_IRQ_COUNT] = {
+    {.stack = &_estack},
+    {.handler = Reset_Handler},
+    {.handler = NMI_Handler},
+    {.handler = Fault_Handler}, /* HardFault */
+    {.handler = Fault_Handler}, /* MemManage */
+    {.handler = Fault_Handler}, /* BusFault */
+    {.handler = Fault_Handler}, /* UsageFault */
+    {.handler = 0},
+    {.handler = 0},
+    {.handler = 0},
+    {.handler = 0},
+    {.handler = SVC_Handler},
+    {.handler = DebugMon_Handler},
+    {.handler = 0},
+    {.handler = PendSV_Handler},
+    {.handler = SysTick_Handler},
     /* IRQ 0..31 */
-    VD8, VD8, VD8, VD8,
+    VD8,
+    VD8,
+    VD8,
+    VD8,
     /* IRQ 32..36 */
-    VD4, VD,
-    { .handler = USART1_IRQHandler }, /* IRQ 37 */
-    { .handler = USART2_IRQHandler }, /* IRQ 38 */
+    VD4,
+    VD,
+    {.handler = USART1_IRQHandler}, /* IRQ 37 */
+    {.handler = USART2_IRQHandler}, /* IRQ 38 */
     /* IRQ 39..81 (43 entries) */
-    VD8, VD8, VD8, VD8, VD8, VD, VD, VD,
+    VD8,
+    VD8,
+    VD8,
+    VD8,
+    VD8,
+    VD,
+    VD,
+    VD,
 };
 
 /* The FPU (CP10/CP11) must be enabled before the first floating-point instruction, and the C
  * start-up below is compiled with -mfloat-abi=hard: do it in assembly, then barrier. */
 __attribute__((naked, noreturn)) void Reset_Handler(void) {
-    __asm volatile(
-        "movw r0, #0xED88\n"
-        "movt r0, #0xE000\n"
-        "ldr  r1, [r0]\n"
-        "orr  r1, r1, #0x00F00000\n"
-        "str  r1, [r0]\n"
-        "dsb\n"
-        "isb\n"
-        "b    startup_c\n");
+    __asm volatile("movw r0, #0xED88\n"
+                   "movt r0, #0xE000\n"
+                   "ldr  r1, [r0]\n"
+                   "orr  r1, r1, #0x00F00000\n"
+                   "str  r1, [r0]\n"
+                   "dsb\n"
+                   "isb\n"
+                   "b    startup_c\n");
 }
 
 __attribute__((noreturn)) void startup_c(void) {
@@ -151,12 +164,11 @@ void startup_fault_record(const uint32_t *frame) {
 
 /* Picks the stack the faulting code used (EXC_RETURN bit 2) and records the fault. */
 __attribute__((naked)) void Fault_Handler(void) {
-    __asm volatile(
-        "tst   lr, #4\n"
-        "ite   eq\n"
-        "mrseq r0, msp\n"
-        "mrsne r0, psp\n"
-        "b     startup_fault_record\n");
+    __asm volatile("tst   lr, #4\n"
+                   "ite   eq\n"
+                   "mrseq r0, msp\n"
+                   "mrsne r0, psp\n"
+                   "b     startup_fault_record\n");
 }
 
 /* An interrupt nobody enabled: record it like a fault (no stacked PC) and reset. */

@@ -13,7 +13,7 @@
 #include "hal.h"
 #include "posix_port.h"
 
-#define ECHO_GRACE_US 2000u
+#define ECHO_GRACE_US      2000u
 #define BUS_WRITE_SLACK_US 2000u
 
 static posix_port link_port = {-1, -1, ""};
@@ -24,7 +24,7 @@ static uint32_t bus_baud = 1000000u;
  * 100-250 ms): how late a reply may be and still count. The tick never waits for it. */
 static uint32_t bus_latency_us = 150000u;
 static uint16_t watchdog_default_ms = 1000u; /* see hal_watchdog_default_ms in hal.h */
-static int bus_echo;              /* the bus echoes our own bytes (single-wire UART): discard them */
+static int bus_echo;                         /* the bus echoes our own bytes (single-wire UART): discard them */
 static uint64_t tick_period_us;
 static uint64_t next_tick_us;
 static volatile sig_atomic_t exit_requested;
@@ -35,27 +35,26 @@ static void on_signal(int sig) {
 }
 
 static void usage(FILE *out) {
-    fprintf(out,
-            "usage: brace-fw-emu --bus PORT [--link PORT] [--bus-baud N] [--bus-latency-us N] [--bus-echo]\n"
-            "                    [--watchdog-ms N] [--feedback=tick|fill] [--announce-protocol N]\n"
-            "\n"
-            "The brace arm controller firmware, built as a native process.\n"
-            "\n"
-            "  --link PORT    host link: 'pty' (default: create one and print LINK=<path> on stdout),\n"
-            "                 a tty or pty device path, or unix:/path (connect to a listening socket)\n"
-            "  --bus PORT     AX-12 bus, same forms (e.g. the BUS= path printed by brace-ax12sim --pty)\n"
-            "  --bus-baud N   bus bit rate used for reply timeouts (default 1000000)\n"
-            "  --bus-latency-us N  extra time a reply may take beyond the wire and still count (default\n"
-            "                 150000: the simulator is a process; a real bus needs 0). The control tick\n"
-            "                 never waits for it: a READ still unanswered when the next tick needs the\n"
-            "                 bus is a missed reply; a servo is missing after 3 misses in a row spanning\n"
-            "                 3 reply deadlines (each including this allowance)\n"
-            "  --bus-echo     the bus echoes what we send (single-wire half duplex): discard it\n"
-            "  --watchdog-ms N  the watchdog until a host configures one, 50..10000 (default 1000; the\n"
-            "                 board's is 200: an emulator's host may stall for hundreds of ms)\n"
-            "  --feedback=M   tick: one READ per servo per control tick (default);\n"
-            "                 fill: READ round-robin while the tick's bus budget lasts\n"
-            "  --announce-protocol N  claim link protocol N in the hello (tests of the version check)\n");
+    fprintf(out, "usage: brace-fw-emu --bus PORT [--link PORT] [--bus-baud N] [--bus-latency-us N] [--bus-echo]\n"
+                 "                    [--watchdog-ms N] [--feedback=tick|fill] [--announce-protocol N]\n"
+                 "\n"
+                 "The brace arm controller firmware, built as a native process.\n"
+                 "\n"
+                 "  --link PORT    host link: 'pty' (default: create one and print LINK=<path> on stdout),\n"
+                 "                 a tty or pty device path, or unix:/path (connect to a listening socket)\n"
+                 "  --bus PORT     AX-12 bus, same forms (e.g. the BUS= path printed by brace-ax12sim --pty)\n"
+                 "  --bus-baud N   bus bit rate used for reply timeouts (default 1000000)\n"
+                 "  --bus-latency-us N  extra time a reply may take beyond the wire and still count (default\n"
+                 "                 150000: the simulator is a process; a real bus needs 0). The control tick\n"
+                 "                 never waits for it: a READ still unanswered when the next tick needs the\n"
+                 "                 bus is a missed reply; a servo is missing after 3 misses in a row spanning\n"
+                 "                 3 reply deadlines (each including this allowance)\n"
+                 "  --bus-echo     the bus echoes what we send (single-wire half duplex): discard it\n"
+                 "  --watchdog-ms N  the watchdog until a host configures one, 50..10000 (default 1000; the\n"
+                 "                 board's is 200: an emulator's host may stall for hundreds of ms)\n"
+                 "  --feedback=M   tick: one READ per servo per control tick (default);\n"
+                 "                 fill: READ round-robin while the tick's bus budget lasts\n"
+                 "  --announce-protocol N  claim link protocol N in the hello (tests of the version check)\n");
 }
 
 static uint64_t now_us(void) {
@@ -91,8 +90,10 @@ brace_err hal_init(int argc, char **argv) {
         } else if (strcmp(a, "--bus-echo") == 0) {
             bus_echo = 1;
         } else {
-            fprintf(stderr, "brace-fw-emu: error: unknown option '%s' (not an option of the emulated controller); "
-                            "see brace-fw-emu --help\n", a);
+            fprintf(stderr,
+                    "brace-fw-emu: error: unknown option '%s' (not an option of the emulated controller); "
+                    "see brace-fw-emu --help\n",
+                    a);
             exit(2);
         }
     }
@@ -126,24 +127,30 @@ brace_err hal_init(int argc, char **argv) {
     return BRACE_OK;
 }
 
-uint64_t hal_micros(void) { return now_us(); }
+uint64_t hal_micros(void) {
+    return now_us();
+}
 
 uint32_t hal_cycles(void) {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (uint32_t)((uint64_t)t.tv_sec * 1000000000u + (uint64_t)t.tv_nsec);
 }
-uint32_t hal_cycles_per_us(void) { return 1000u; }  /* "cycles" are nanoseconds here */
+uint32_t hal_cycles_per_us(void) {
+    return 1000u;
+} /* "cycles" are nanoseconds here */
 
 static size_t read_nonblocking(int fd, uint8_t *buf, size_t max) {
     if (fd < 0) {
         return 0;
     }
     ssize_t n = read(fd, buf, max);
-    return n > 0 ? (size_t)n : 0u;  /* EAGAIN, EIO (no peer yet): nothing */
+    return n > 0 ? (size_t)n : 0u; /* EAGAIN, EIO (no peer yet): nothing */
 }
 
-size_t hal_link_read(uint8_t *buf, size_t max) { return read_nonblocking(link_port.fd, buf, max); }
+size_t hal_link_read(uint8_t *buf, size_t max) {
+    return read_nonblocking(link_port.fd, buf, max);
+}
 
 size_t hal_link_write(const uint8_t *buf, size_t len) {
     if (link_port.fd < 0) {
@@ -166,7 +173,7 @@ static void discard_echo(const uint8_t *sent, size_t len) {
             continue;
         }
         if (memcmp(b, sent + got, n) != 0) {
-            break;  /* not our echo: leave the rest for the reader */
+            break; /* not our echo: leave the rest for the reader */
         }
         got += n;
     }
@@ -198,7 +205,9 @@ brace_err hal_bus_write(const uint8_t *buf, size_t len) {
     return BRACE_OK;
 }
 
-size_t hal_bus_read(uint8_t *buf, size_t max) { return read_nonblocking(bus_port.fd, buf, max); }
+size_t hal_bus_read(uint8_t *buf, size_t max) {
+    return read_nonblocking(bus_port.fd, buf, max);
+}
 
 void hal_bus_flush(void) {
     uint8_t b[256];
@@ -206,10 +215,16 @@ void hal_bus_flush(void) {
     }
 }
 
-uint32_t hal_bus_baud(void) { return bus_baud; }
-uint32_t hal_bus_latency_us(void) { return bus_latency_us; }
+uint32_t hal_bus_baud(void) {
+    return bus_baud;
+}
+uint32_t hal_bus_latency_us(void) {
+    return bus_latency_us;
+}
 
-uint16_t hal_watchdog_default_ms(void) { return watchdog_default_ms; }
+uint16_t hal_watchdog_default_ms(void) {
+    return watchdog_default_ms;
+}
 
 brace_err hal_tick_start(uint32_t hz) {
     if (hz == 0 || hz > 10000u) {
@@ -248,7 +263,9 @@ void hal_wait(uint32_t max_us) {
     ppoll(p, 2, &ts, NULL);
 }
 
-void hal_led(bool on) { (void)on; }
+void hal_led(bool on) {
+    (void)on;
+}
 
 uint32_t hal_boot_id(void) {
     struct timespec t;
@@ -256,4 +273,6 @@ uint32_t hal_boot_id(void) {
     return (uint32_t)getpid() * 2654435761u ^ (uint32_t)t.tv_nsec;
 }
 
-bool hal_should_exit(void) { return exit_requested != 0; }
+bool hal_should_exit(void) {
+    return exit_requested != 0;
+}

@@ -13,12 +13,18 @@
 
 static speed_t speed_for(unsigned baud) {
     switch (baud) {
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 460800: return B460800;
-    case 921600: return B921600;
-    case 2000000: return B2000000;
-    default: return B1000000;
+        case 115200:
+            return B115200;
+        case 230400:
+            return B230400;
+        case 460800:
+            return B460800;
+        case 921600:
+            return B921600;
+        case 2000000:
+            return B2000000;
+        default:
+            return B1000000;
     }
 }
 

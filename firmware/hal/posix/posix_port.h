@@ -5,9 +5,9 @@
 #include <stddef.h>
 
 typedef struct {
-    int fd;          /* what we read and write */
-    int keep_fd;     /* pty: our own handle on the slave, so a host closing it never hangs up the master */
-    char name[256];  /* pty: the slave path for the host; else the spec */
+    int fd;         /* what we read and write */
+    int keep_fd;    /* pty: our own handle on the slave, so a host closing it never hangs up the master */
+    char name[256]; /* pty: the slave path for the host; else the spec */
 } posix_port;
 
 /* spec: "pty" (create one), "unix:/path" (connect to a listening socket), or a device path.

@@ -17,24 +17,24 @@
 #include "stm32_ring.h"
 #include "stm32f405/stm32f405_regs.h"
 
-#define BUS_BAUD      1000000u
-#define BUS_BYTE_US   ((10u * 1000000u + BUS_BAUD - 1u) / BUS_BAUD)
-#define BUS_RX_SIZE   512u       /* the longest AX-12 packet is 259 bytes: echo + reply fit */
-#define BUS_MAX_PACKET 259u      /* FF FF ID LEN + LEN (at most 255) bytes */
-#define BUS_TX_SLACK_US 100u     /* ISR latency on top of the wire time */
-#define BUS_ECHO_SHORT_US (2u * BUS_BYTE_US + 20u)
-#define BUS_ECHO_LONG_US  1000u
+#define BUS_BAUD             1000000u
+#define BUS_BYTE_US          ((10u * 1000000u + BUS_BAUD - 1u) / BUS_BAUD)
+#define BUS_RX_SIZE          512u /* the longest AX-12 packet is 259 bytes: echo + reply fit */
+#define BUS_MAX_PACKET       259u /* FF FF ID LEN + LEN (at most 255) bytes */
+#define BUS_TX_SLACK_US      100u /* ISR latency on top of the wire time */
+#define BUS_ECHO_SHORT_US    (2u * BUS_BYTE_US + 20u)
+#define BUS_ECHO_LONG_US     1000u
 #define BUS_ECHO_LONG_EMU_US 20000u
 /* Under QEMU the bus peer is a simulator process behind a socket, scheduled by the host OS; on a
  * shared virtual machine a process can be descheduled for 100-250 ms (measured: docs in README,
  * "Timing in emulation"), so a reply may be that late and still count. */
-#define BUS_EMU_LATENCY_US 150000u
-#define BOARD_WATCHDOG_MS 200u
-#define BUS_EMU_WATCHDOG_MS 1000u /* for the same reason: see hal_watchdog_default_ms in hal.h */
-#define BUS_ECHO_ABSENT_AFTER 2u /* writes without echo before we stop waiting long for it */
+#define BUS_EMU_LATENCY_US    150000u
+#define BOARD_WATCHDOG_MS     200u
+#define BUS_EMU_WATCHDOG_MS   1000u /* for the same reason: see hal_watchdog_default_ms in hal.h */
+#define BUS_ECHO_ABSENT_AFTER 2u    /* writes without echo before we stop waiting long for it */
 
 static uint8_t bus_rx_buf[BUS_RX_SIZE];
-static stm32_ring bus_rx = { bus_rx_buf, BUS_RX_SIZE - 1u, 0u, 0u };
+static stm32_ring bus_rx = {bus_rx_buf, BUS_RX_SIZE - 1u, 0u, 0u};
 static hal_bus_echo_state bus_echo;
 static uint32_t bus_echo_absent_runs;
 static uint32_t bus_echo_long_us;
@@ -67,18 +67,17 @@ void hal_bus_init(const board_clock *clock) {
     RCC_AHB1ENR |= RCC_AHB1ENR_GPIOAEN;
     RCC_APB1ENR |= RCC_APB1ENR_USART2EN;
     (void)RCC_APB1ENR;
-    USART_CR1(USART2_BASE) = 0u;   /* HDSEL may only change while UE = 0 */
+    USART_CR1(USART2_BASE) = 0u; /* HDSEL may only change while UE = 0 */
     USART_CR2(USART2_BASE) = 0u;
 #if BRACE_BUS_DIR_PIN
     hal_gpio_write(BRACE_BUS_DIR_PORT, BRACE_BUS_DIR_PIN_NUMBER, false);
-    hal_gpio_mode(BRACE_BUS_DIR_PORT, BRACE_BUS_DIR_PIN_NUMBER, GPIO_MODE_OUTPUT, GPIO_PULL_NONE,
-                  false);
+    hal_gpio_mode(BRACE_BUS_DIR_PORT, BRACE_BUS_DIR_PIN_NUMBER, GPIO_MODE_OUTPUT, GPIO_PULL_NONE, false);
     hal_gpio_af(GPIO_PORT_A, 2u, GPIO_AF_USART12);
     hal_gpio_af(GPIO_PORT_A, 3u, GPIO_AF_USART12);
     hal_gpio_mode(GPIO_PORT_A, 2u, GPIO_MODE_AF, GPIO_PULL_NONE, false);
     hal_gpio_mode(GPIO_PORT_A, 3u, GPIO_MODE_AF, GPIO_PULL_UP, false);
     USART_CR3(USART2_BASE) = 0u;
-    bus_echo = HAL_BUS_ECHO_ABSENT;  /* the buffer never lets our bytes back in */
+    bus_echo = HAL_BUS_ECHO_ABSENT; /* the buffer never lets our bytes back in */
 #else
     hal_gpio_af(GPIO_PORT_A, 2u, GPIO_AF_USART12);
     hal_gpio_mode(GPIO_PORT_A, 2u, GPIO_MODE_AF, GPIO_PULL_UP, BRACE_BUS_PUSH_PULL ? false : true);
@@ -127,7 +126,7 @@ static bus_echo_result bus_find_echo(const uint8_t *sent, uint16_t len, uint32_t
             return checked == 0u ? ECHO_NONE : ECHO_PARTIAL;
         }
         if (window_us > BUS_ECHO_SHORT_US) {
-            hal_time_idle();   /* QEMU: let its I/O thread deliver the echo (no-op on the chip) */
+            hal_time_idle(); /* QEMU: let its I/O thread deliver the echo (no-op on the chip) */
         }
     }
 }
@@ -140,10 +139,10 @@ static void bus_learn_echo(bus_echo_result r) {
         return;
     }
     if (bus_echo == HAL_BUS_ECHO_ABSENT) {
-        return;   /* what came back is the reply, as expected */
+        return; /* what came back is the reply, as expected */
     }
     if (r == ECHO_PARTIAL) {
-        hal_stm32_counters.bus_echo_missing++;   /* the echo broke off: keep the current belief */
+        hal_stm32_counters.bus_echo_missing++; /* the echo broke off: keep the current belief */
         return;
     }
     if (bus_echo == HAL_BUS_ECHO_PRESENT) {
@@ -153,8 +152,7 @@ static void bus_learn_echo(bus_echo_result r) {
             hal_stm32_counters.bus_echo_missing++;
         }
     }
-    bus_echo = (++bus_echo_absent_runs >= BUS_ECHO_ABSENT_AFTER) ? HAL_BUS_ECHO_ABSENT
-                                                                 : HAL_BUS_ECHO_UNKNOWN;
+    bus_echo = (++bus_echo_absent_runs >= BUS_ECHO_ABSENT_AFTER) ? HAL_BUS_ECHO_ABSENT : HAL_BUS_ECHO_UNKNOWN;
 }
 
 brace_err hal_bus_write(const uint8_t *buf, size_t len) {
@@ -168,7 +166,7 @@ brace_err hal_bus_write(const uint8_t *buf, size_t len) {
     }
 
     bus_direction(true);
-    USART_SR(USART2_BASE) = ~USART_SR_TC;   /* rc_w0: writing 0 clears TC, 1s leave the rest */
+    USART_SR(USART2_BASE) = ~USART_SR_TC; /* rc_w0: writing 0 clears TC, 1s leave the rest */
     uint64_t deadline = hal_micros() + (uint64_t)(len + 2u) * BUS_BYTE_US + BUS_TX_SLACK_US;
     bool ok = true;
     for (size_t i = 0; i < len && ok; ++i) {
@@ -200,12 +198,22 @@ void hal_bus_flush(void) {
     stm32_ring_drop(&bus_rx, stm32_ring_count(&bus_rx));
 }
 
-uint32_t hal_bus_baud(void) { return BUS_BAUD; }
+uint32_t hal_bus_baud(void) {
+    return BUS_BAUD;
+}
 
-uint32_t hal_bus_latency_us(void) { return bus_latency_us; }
+uint32_t hal_bus_latency_us(void) {
+    return bus_latency_us;
+}
 
-uint16_t hal_watchdog_default_ms(void) { return watchdog_default_ms; }
+uint16_t hal_watchdog_default_ms(void) {
+    return watchdog_default_ms;
+}
 
-bool hal_bus_rx_ready(void) { return stm32_ring_count(&bus_rx) != 0u; }
+bool hal_bus_rx_ready(void) {
+    return stm32_ring_count(&bus_rx) != 0u;
+}
 
-hal_bus_echo_state hal_stm32_bus_echo(void) { return bus_echo; }
+hal_bus_echo_state hal_stm32_bus_echo(void) {
+    return bus_echo;
+}

@@ -48,7 +48,7 @@ static uint32_t init_mix(uint32_t h, uint32_t v) {
  * with the 96-bit unique ID (so two boards differ) and the spin count of the clock polls (which
  * varies with the host's speed under emulation). The unique ID is not mapped in QEMU: skipped. */
 static uint32_t init_make_boot_id(const board_clock *clock, const board_persist_record *persist) {
-    uint32_t h = 0x62726163u;   /* "brac" */
+    uint32_t h = 0x62726163u; /* "brac" */
     if (clock->source != BOARD_CLOCK_EMULATED) {
         for (uint32_t i = 0; i < 3u; ++i) {
             h = init_mix(h, STM32_REG(STM32_UID_BASE + 4u * i));
@@ -83,10 +83,18 @@ void hal_led(bool on) {
     hal_gpio_write(BRACE_LED_PORT, BRACE_LED_PIN, BRACE_LED_ACTIVE_HIGH ? on : !on);
 }
 
-uint32_t hal_boot_id(void) { return init_boot_id; }
+uint32_t hal_boot_id(void) {
+    return init_boot_id;
+}
 
-bool hal_should_exit(void) { return false; }
+bool hal_should_exit(void) {
+    return false;
+}
 
-const hal_stm32_stats *hal_stm32_stats_get(void) { return &hal_stm32_counters; }
+const hal_stm32_stats *hal_stm32_stats_get(void) {
+    return &hal_stm32_counters;
+}
 
-const board_clock *hal_stm32_clock(void) { return &init_clock; }
+const board_clock *hal_stm32_clock(void) {
+    return &init_clock;
+}

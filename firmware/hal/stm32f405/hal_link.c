@@ -9,19 +9,19 @@
 #include "stm32f405/stm32f405_regs.h"
 
 #define LINK_BAUD    1000000u
-#define LINK_RX_SIZE 1024u      /* three largest stuffed frames (328 bytes each) */
+#define LINK_RX_SIZE 1024u /* three largest stuffed frames (328 bytes each) */
 #define LINK_TX_SIZE 1024u
 
 static uint8_t link_rx_buf[LINK_RX_SIZE];
 static uint8_t link_tx_buf[LINK_TX_SIZE];
-static stm32_ring link_rx = { link_rx_buf, LINK_RX_SIZE - 1u, 0u, 0u };
-static stm32_ring link_tx = { link_tx_buf, LINK_TX_SIZE - 1u, 0u, 0u };
+static stm32_ring link_rx = {link_rx_buf, LINK_RX_SIZE - 1u, 0u, 0u};
+static stm32_ring link_tx = {link_tx_buf, LINK_TX_SIZE - 1u, 0u, 0u};
 
 void USART1_IRQHandler(void);
 void USART1_IRQHandler(void) {
     uint32_t sr = USART_SR(USART1_BASE);
     if ((sr & (USART_SR_RXNE | USART_SR_ORE | USART_SR_FE | USART_SR_NF | USART_SR_PE)) != 0u) {
-        uint8_t b = (uint8_t)USART_DR(USART1_BASE);  /* SR then DR read clears the error flags */
+        uint8_t b = (uint8_t)USART_DR(USART1_BASE); /* SR then DR read clears the error flags */
         if ((sr & (USART_SR_ORE | USART_SR_FE | USART_SR_NF | USART_SR_PE)) != 0u) {
             hal_stm32_counters.link_rx_errors++;
         }
@@ -42,7 +42,7 @@ void USART1_IRQHandler(void) {
 void hal_link_init(const board_clock *clock) {
     RCC_AHB1ENR |= RCC_AHB1ENR_GPIOAEN;
     RCC_APB2ENR |= RCC_APB2ENR_USART1EN;
-    (void)RCC_APB2ENR;  /* errata ES0182: wait after a clock enable; a read-back does */
+    (void)RCC_APB2ENR; /* errata ES0182: wait after a clock enable; a read-back does */
     hal_gpio_af(GPIO_PORT_A, 9u, GPIO_AF_USART12);
     hal_gpio_af(GPIO_PORT_A, 10u, GPIO_AF_USART12);
     hal_gpio_mode(GPIO_PORT_A, 9u, GPIO_MODE_AF, GPIO_PULL_NONE, false);
@@ -68,8 +68,7 @@ void hal_link_pump(void) {
     uint32_t primask = hal_irq_save();
     uint8_t b;
     uint16_t budget = stm32_ring_count(&link_tx);
-    while (budget-- > 0u && (USART_SR(USART1_BASE) & USART_SR_TXE) != 0u &&
-           stm32_ring_get(&link_tx, &b)) {
+    while (budget-- > 0u && (USART_SR(USART1_BASE) & USART_SR_TXE) != 0u && stm32_ring_get(&link_tx, &b)) {
         USART_DR(USART1_BASE) = b;
     }
     if (stm32_ring_count(&link_tx) != 0u) {
@@ -90,4 +89,6 @@ size_t hal_link_write(const uint8_t *buf, size_t len) {
     return n;
 }
 
-bool hal_link_rx_ready(void) { return stm32_ring_count(&link_rx) != 0u; }
+bool hal_link_rx_ready(void) {
+    return stm32_ring_count(&link_rx) != 0u;
+}

@@ -40,12 +40,12 @@ uint32_t hal_usart_brr(uint32_t pclk_hz, uint32_t baud);
 
 static inline uint32_t hal_irq_save(void) {
     uint32_t primask;
-    __asm volatile("mrs %0, primask\n cpsid i" : "=r"(primask) :: "memory");
+    __asm volatile("mrs %0, primask\n cpsid i" : "=r"(primask)::"memory");
     return primask;
 }
 
 static inline void hal_irq_restore(uint32_t primask) {
-    __asm volatile("msr primask, %0" :: "r"(primask) : "memory");
+    __asm volatile("msr primask, %0" ::"r"(primask) : "memory");
 }
 
 #endif

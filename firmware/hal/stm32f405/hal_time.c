@@ -14,15 +14,15 @@
 #include "hal_stm32_internal.h"
 #include "stm32f405/stm32f405_regs.h"
 
-#define TIME_BASE_HZ   1000u    /* SysTick rate before hal_tick_start, and the least rate after */
+#define TIME_BASE_HZ     1000u /* SysTick rate before hal_tick_start, and the least rate after */
 #define TIME_TICK_MAX_HZ 10000u
 
-static volatile uint64_t time_counts_done;  /* counts of all finished SysTick periods */
-static volatile uint32_t time_period;       /* counts of the period in progress */
-static volatile uint32_t time_next_period;  /* counts of the next one (RVR + 1 as written) */
+static volatile uint64_t time_counts_done;    /* counts of all finished SysTick periods */
+static volatile uint32_t time_period;         /* counts of the period in progress */
+static volatile uint32_t time_next_period;    /* counts of the next one (RVR + 1 as written) */
 static volatile uint32_t time_parts_per_tick; /* SysTick periods per control tick, 0 = no tick */
 static volatile uint32_t time_part;
-static volatile uint32_t time_ticks;        /* control ticks since hal_tick_start */
+static volatile uint32_t time_ticks; /* control ticks since hal_tick_start */
 static uint32_t time_ticks_taken;
 static uint32_t time_counts_per_us;
 static uint64_t time_last_us;
@@ -87,7 +87,7 @@ static uint64_t time_counts(void) {
     if ((SCB_ICSR & SCB_ICSR_PENDSTSET) != 0u) {
         done += period;
         period = time_next_period;
-        val = SYST_CVR;   /* certainly after the reload now */
+        val = SYST_CVR; /* certainly after the reload now */
     }
     hal_irq_restore(primask);
     uint32_t elapsed = (val < period) ? (period - 1u - val) : 0u;
@@ -97,7 +97,7 @@ static uint64_t time_counts(void) {
 uint64_t hal_micros(void) {
     uint64_t us = time_counts() / time_counts_per_us;
     if (us < time_last_us) {
-        us = time_last_us;   /* never backwards, whatever an emulator's SysTick does */
+        us = time_last_us; /* never backwards, whatever an emulator's SysTick does */
     }
     time_last_us = us;
     return us;
@@ -107,11 +107,19 @@ uint32_t hal_cycles(void) {
     return time_dwt ? DWT_CYCCNT : (uint32_t)time_counts();
 }
 
-uint32_t hal_cycles_per_us(void) { return time_counts_per_us; }
+uint32_t hal_cycles_per_us(void) {
+    return time_counts_per_us;
+}
 
-bool hal_stm32_has_dwt(void) { return time_dwt; }
-uint32_t hal_stm32_systick_period(void) { return time_next_period; }
-uint32_t hal_stm32_systick_per_tick(void) { return time_parts_per_tick; }
+bool hal_stm32_has_dwt(void) {
+    return time_dwt;
+}
+uint32_t hal_stm32_systick_period(void) {
+    return time_next_period;
+}
+uint32_t hal_stm32_systick_per_tick(void) {
+    return time_parts_per_tick;
+}
 
 brace_err hal_tick_start(uint32_t hz) {
     if (hz == 0u) {
@@ -126,7 +134,7 @@ brace_err hal_tick_start(uint32_t hz) {
         return BRACE_ERR_RANGE;
     }
     uint32_t primask = hal_irq_save();
-    SYST_RVR = period - 1u;          /* takes effect at the next reload */
+    SYST_RVR = period - 1u; /* takes effect at the next reload */
     time_next_period = period;
     time_parts_per_tick = parts;
     time_part = 0u;
@@ -150,7 +158,9 @@ bool hal_tick_take(uint32_t *missed) {
     return true;
 }
 
-bool hal_time_tick_due(void) { return time_ticks != time_ticks_taken; }
+bool hal_time_tick_due(void) {
+    return time_ticks != time_ticks_taken;
+}
 
 static bool time_event_pending(void) {
     return hal_time_tick_due() || hal_link_rx_ready() || hal_bus_rx_ready();

@@ -12,9 +12,9 @@
 
 typedef struct {
     uint8_t *buf;
-    uint16_t mask;           /* capacity - 1 */
-    volatile uint16_t head;  /* next write position (producer) */
-    volatile uint16_t tail;  /* next read position (consumer) */
+    uint16_t mask;          /* capacity - 1 */
+    volatile uint16_t head; /* next write position (producer) */
+    volatile uint16_t tail; /* next read position (consumer) */
 } stm32_ring;
 
 #define STM32_RING_BARRIER() __asm volatile("" ::: "memory")

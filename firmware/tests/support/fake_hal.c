@@ -61,9 +61,15 @@ void fake_hal_reset(void) {
     tick_period_us = next_tick_us = 0;
 }
 
-void fake_hal_set_time_us(uint64_t t) { now_us = t; }
-void fake_hal_advance_us(uint64_t dt) { now_us += dt; }
-void fake_hal_set_auto_advance_us(uint32_t dt) { auto_advance_us = dt; }
+void fake_hal_set_time_us(uint64_t t) {
+    now_us = t;
+}
+void fake_hal_advance_us(uint64_t dt) {
+    now_us += dt;
+}
+void fake_hal_set_auto_advance_us(uint32_t dt) {
+    auto_advance_us = dt;
+}
 
 void fake_hal_set_responder(fake_bus_responder fn, void *ctx) {
     responder = fn;
@@ -90,8 +96,12 @@ void fake_hal_bus_reply_after(const uint8_t *bytes, size_t len, uint32_t delay_u
     }
     bus_rx_len += n;
 }
-void fake_hal_bus_reply(const uint8_t *bytes, size_t len) { fake_hal_bus_reply_after(bytes, len, 0u); }
-void fake_hal_set_bus_latency_us(uint32_t us) { bus_latency_us = us; }
+void fake_hal_bus_reply(const uint8_t *bytes, size_t len) {
+    fake_hal_bus_reply_after(bytes, len, 0u);
+}
+void fake_hal_set_bus_latency_us(uint32_t us) {
+    bus_latency_us = us;
+}
 
 /* Bytes that have arrived by now (a byte arrives no earlier than the ones before it). */
 static size_t bus_arrived(void) {
@@ -106,15 +116,23 @@ const uint8_t *fake_hal_bus_written(size_t *len) {
     *len = bus_tx_len;
     return bus_tx;
 }
-void fake_hal_bus_clear_written(void) { bus_tx_len = 0; }
+void fake_hal_bus_clear_written(void) {
+    bus_tx_len = 0;
+}
 
-void fake_hal_link_inject(const uint8_t *bytes, size_t len) { queue_rx(link_rx, &link_rx_pos, &link_rx_len, bytes, len); }
+void fake_hal_link_inject(const uint8_t *bytes, size_t len) {
+    queue_rx(link_rx, &link_rx_pos, &link_rx_len, bytes, len);
+}
 const uint8_t *fake_hal_link_written(size_t *len) {
     *len = link_tx_len;
     return link_tx;
 }
-void fake_hal_link_clear_written(void) { link_tx_len = 0; }
-void fake_hal_tick_fire(uint32_t n) { ticks_pending += n; }
+void fake_hal_link_clear_written(void) {
+    link_tx_len = 0;
+}
+void fake_hal_tick_fire(uint32_t n) {
+    ticks_pending += n;
+}
 void fake_hal_set_tick_clock(bool on) {
     tick_clock = on;
     next_tick_us = now_us + tick_period_us;
@@ -130,11 +148,19 @@ uint64_t hal_micros(void) {
     now_us += auto_advance_us;
     return now_us;
 }
-uint32_t hal_cycles(void) { return (uint32_t)(now_us * 168u); }
-uint32_t hal_cycles_per_us(void) { return 168u; }
+uint32_t hal_cycles(void) {
+    return (uint32_t)(now_us * 168u);
+}
+uint32_t hal_cycles_per_us(void) {
+    return 168u;
+}
 
-size_t hal_link_read(uint8_t *buf, size_t max) { return take(link_rx, &link_rx_pos, link_rx_len, buf, max); }
-size_t hal_link_write(const uint8_t *buf, size_t len) { return append(link_tx, &link_tx_len, buf, len); }
+size_t hal_link_read(uint8_t *buf, size_t max) {
+    return take(link_rx, &link_rx_pos, link_rx_len, buf, max);
+}
+size_t hal_link_write(const uint8_t *buf, size_t len) {
+    return append(link_tx, &link_tx_len, buf, len);
+}
 
 brace_err hal_bus_write(const uint8_t *buf, size_t len) {
     (void)append(bus_tx, &bus_tx_len, buf, len);
@@ -143,17 +169,25 @@ brace_err hal_bus_write(const uint8_t *buf, size_t len) {
     }
     return BRACE_OK;
 }
-size_t hal_bus_read(uint8_t *buf, size_t max) { return take(bus_rx, &bus_rx_pos, bus_arrived(), buf, max); }
+size_t hal_bus_read(uint8_t *buf, size_t max) {
+    return take(bus_rx, &bus_rx_pos, bus_arrived(), buf, max);
+}
 void hal_bus_flush(void) {
     bus_rx_pos = bus_arrived();
     if (bus_rx_pos == bus_rx_len) {
         bus_rx_pos = bus_rx_len = 0;
     }
 }
-uint32_t hal_bus_baud(void) { return 1000000u; }
-uint32_t hal_bus_latency_us(void) { return bus_latency_us; }
+uint32_t hal_bus_baud(void) {
+    return 1000000u;
+}
+uint32_t hal_bus_latency_us(void) {
+    return bus_latency_us;
+}
 
-uint16_t hal_watchdog_default_ms(void) { return 200u; }
+uint16_t hal_watchdog_default_ms(void) {
+    return 200u;
+}
 
 brace_err hal_tick_start(uint32_t hz) {
     if (hz == 0u) {
@@ -195,6 +229,12 @@ void hal_wait(uint32_t max_us) {
     }
     now_us = until;
 }
-void hal_led(bool on) { (void)on; }
-uint32_t hal_boot_id(void) { return 0x12345678u; }
-bool hal_should_exit(void) { return false; }
+void hal_led(bool on) {
+    (void)on;
+}
+uint32_t hal_boot_id(void) {
+    return 0x12345678u;
+}
+bool hal_should_exit(void) {
+    return false;
+}

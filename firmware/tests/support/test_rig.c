@@ -52,10 +52,23 @@ void test_rig_record(void *heard, const link_event *ev) {
         return;
     }
     switch (ev->type) {
-    case LINK_TYPE_LINK_ACK: h->last_ack = ev->msg->link_ack; h->acks++; break;
-    case LINK_TYPE_HELLO: h->last_hello = ev->msg->hello; h->hellos++; break;
-    case LINK_TYPE_STATUS: h->last_status = ev->msg->status; h->statuses++; break;
-    case LINK_TYPE_FAULT: h->last_fault = ev->msg->fault; h->faults++; break;
-    default: break;
+        case LINK_TYPE_LINK_ACK:
+            h->last_ack = ev->msg->link_ack;
+            h->acks++;
+            break;
+        case LINK_TYPE_HELLO:
+            h->last_hello = ev->msg->hello;
+            h->hellos++;
+            break;
+        case LINK_TYPE_STATUS:
+            h->last_status = ev->msg->status;
+            h->statuses++;
+            break;
+        case LINK_TYPE_FAULT:
+            h->last_fault = ev->msg->fault;
+            h->faults++;
+            break;
+        default:
+            break;
     }
 }

@@ -70,33 +70,33 @@ static void servo_handle(test_servo *s, const uint8_t *tx, size_t len) {
     uint8_t reply[64];
     uint8_t nreply = 0;
     switch (inst) {
-    case AX12_INST_READ:
-        nreply = p[1];
-        memcpy(reply, s->mem + p[0], nreply);
-        if (s->wrong_length_next > 0) {
-            s->wrong_length_next--;
-            nreply--;
-        }
-        break;
-    case AX12_INST_WRITE:
-        servo_write(s, p[0], p + 1, np - 1u);
-        break;
-    case AX12_INST_REG_WRITE:
-        s->reg_addr = p[0];
-        s->reg_len = (uint8_t)(np - 1u);
-        memcpy(s->reg_data, p + 1, s->reg_len);
-        s->registered = true;
-        s->mem[AX12_ADDR_REGISTERED] = 1;
-        break;
-    case AX12_INST_ACTION:
-        if (s->registered) {
-            servo_write(s, s->reg_addr, s->reg_data, s->reg_len);
-            s->registered = false;
-            s->mem[AX12_ADDR_REGISTERED] = 0;
-        }
-        break;
-    default:
-        break;
+        case AX12_INST_READ:
+            nreply = p[1];
+            memcpy(reply, s->mem + p[0], nreply);
+            if (s->wrong_length_next > 0) {
+                s->wrong_length_next--;
+                nreply--;
+            }
+            break;
+        case AX12_INST_WRITE:
+            servo_write(s, p[0], p + 1, np - 1u);
+            break;
+        case AX12_INST_REG_WRITE:
+            s->reg_addr = p[0];
+            s->reg_len = (uint8_t)(np - 1u);
+            memcpy(s->reg_data, p + 1, s->reg_len);
+            s->registered = true;
+            s->mem[AX12_ADDR_REGISTERED] = 1;
+            break;
+        case AX12_INST_ACTION:
+            if (s->registered) {
+                servo_write(s, s->reg_addr, s->reg_data, s->reg_len);
+                s->registered = false;
+                s->mem[AX12_ADDR_REGISTERED] = 0;
+            }
+            break;
+        default:
+            break;
     }
     uint8_t level = s->reply_at_old_level ? level_before : s->mem[AX12_ADDR_STATUS_RETURN_LEVEL];
     if (broadcast || !answers(inst, level)) {
@@ -164,4 +164,3 @@ void test_servo_factory(test_servo *s, uint8_t id) {
     s->mem[AX12_ADDR_PRESENT_POSITION] = 0x00;
     s->mem[AX12_ADDR_PRESENT_POSITION + 1] = 0x02; /* 512 */
 }
-

@@ -13,21 +13,21 @@ typedef struct {
     uint8_t id;
     bool present;
     uint8_t mem[AX12_TABLE_END];
-    uint8_t error;            /* error byte of every status */
-    bool eeprom_locked;       /* ignores writes below address 24 */
-    bool reply_at_old_level;  /* a write to Status Return Level is answered per the old level */
-    int silent_next;          /* do not answer the next n instructions */
-    int corrupt_next;         /* answer the next n with a bad checksum */
-    int wrong_length_next;    /* answer the next n READs with one byte too few */
-    bool wrong_id_first;      /* send a status from another ID before the real one */
-    bool wrong_id_only;       /* answer with another ID only */
-    bool echo;                /* our own bytes come back first (a HAL that keeps the echo) */
-    bool noise_first;         /* a few noise bytes before the status */
-    int late_next;            /* the next n statuses arrive late_us after the instruction (-1: all) */
+    uint8_t error;           /* error byte of every status */
+    bool eeprom_locked;      /* ignores writes below address 24 */
+    bool reply_at_old_level; /* a write to Status Return Level is answered per the old level */
+    int silent_next;         /* do not answer the next n instructions */
+    int corrupt_next;        /* answer the next n with a bad checksum */
+    int wrong_length_next;   /* answer the next n READs with one byte too few */
+    bool wrong_id_first;     /* send a status from another ID before the real one */
+    bool wrong_id_only;      /* answer with another ID only */
+    bool echo;               /* our own bytes come back first (a HAL that keeps the echo) */
+    bool noise_first;        /* a few noise bytes before the status */
+    int late_next;           /* the next n statuses arrive late_us after the instruction (-1: all) */
     uint32_t late_us;
     uint8_t reg_addr, reg_len, reg_data[8];
     bool registered;
-    int instructions;         /* valid instruction packets addressed to it (or broadcast) */
+    int instructions; /* valid instruction packets addressed to it (or broadcast) */
 } test_servo;
 
 typedef struct {

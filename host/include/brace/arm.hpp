@@ -30,16 +30,16 @@ struct Joint {
     int id = 0;
     int center = 512;
     int direction = 1;
-    double min = 0, max = 0;          // rad
+    double min = 0, max = 0; // rad
     double vmax = 0, amax = 0, jmax = 0;
 };
 
 struct Gripper {
     std::string joint = "gripper";
-    double closed_at = 0;             // rad
-    double opening_per_rad = 0.03;    // m/rad
-    double max_opening = 0.03;        // m
-    double finger_width = 0.01;       // m
+    double closed_at = 0;          // rad
+    double opening_per_rad = 0.03; // m/rad
+    double max_opening = 0.03;     // m
+    double finger_width = 0.01;    // m
     // The hand cannot turn (no wrist rotate): pointing down, its fingers close along the radial
     // direction from the waist axis turned by this (rad; the Pincher: across the arm, pi/2). A held
     // object turns with the waist.
@@ -48,17 +48,17 @@ struct Gripper {
 
 // The gripper's joint and how its angle maps to finger separation (the part braced needs).
 struct GripperMapping {
-    int joint = -1;                   // index into the file's joints
-    double closed_at = 0;             // rad: fingers touching
-    double opening_per_rad = 0;       // m/rad
+    int joint = -1;             // index into the file's joints
+    double closed_at = 0;       // rad: fingers touching
+    double opening_per_rad = 0; // m/rad
     double opening(double q) const { return (q - closed_at) * opening_per_rad; }
 };
 
 // The controller's side of the file (`control:` section), with its defaults.
 struct ControlConfig {
     int control_hz = 200, telemetry_hz = 100, watchdog_ms = 200;
-    bool estop_torque_off = false;    // estop: hold (false) | torque_off
-    int return_delay = 0;             // AX-12 Return Delay Time register
+    bool estop_torque_off = false; // estop: hold (false) | torque_off
+    int return_delay = 0;          // AX-12 Return Delay Time register
     int status_return_level = 1;
 };
 
@@ -78,10 +78,10 @@ Expected<ArmFile> load_arm_file(const std::string &path);
 
 struct ArmModel {
     std::string name;
-    double base_height = 0, upper_arm = 0, forearm = 0, hand = 0;  // m
-    std::vector<Joint> joints;        // waist, shoulder, elbow, wrist, gripper (in file order)
+    double base_height = 0, upper_arm = 0, forearm = 0, hand = 0; // m
+    std::vector<Joint> joints; // waist, shoulder, elbow, wrist, gripper (in file order)
     Gripper gripper;
-    int waist = 0, shoulder = 1, elbow = 2, wrist = 3, grip = 4;    // indices into joints
+    int waist = 0, shoulder = 1, elbow = 2, wrist = 3, grip = 4; // indices into joints
     const Joint &joint(int i) const { return joints[static_cast<std::size_t>(i)]; }
 };
 
@@ -118,13 +118,13 @@ struct ArmPlacement {
 
 // The parameters of the motions a grasp becomes.
 struct MotionParams {
-    double grasp_height = 0.008;      // m, fingertip centre above the table while holding and sliding
-    double approach_height = 0.060;   // m, above the table for approach and retreat
-    double open_margin = 0.004;       // m, opened wider than the object by this (total)
-    double squeeze = 0.002;           // m, closed tighter than the object by this (grip force)
-    double slide_step = 0.010;        // m, at most this between slide waypoints
-    double slide_speed_scale = 0.5;   // fraction of each joint's vmax while sliding
-    double min_duration = 0.2;        // s, the shortest segment
+    double grasp_height = 0.008;    // m, fingertip centre above the table while holding and sliding
+    double approach_height = 0.060; // m, above the table for approach and retreat
+    double open_margin = 0.004;     // m, opened wider than the object by this (total)
+    double squeeze = 0.002;         // m, closed tighter than the object by this (grip force)
+    double slide_step = 0.010;      // m, at most this between slide waypoints
+    double slide_speed_scale = 0.5; // fraction of each joint's vmax while sliding
+    double min_duration = 0.2;      // s, the shortest segment
 };
 
 // One joint-space waypoint, as brace::segment_t carries it.
@@ -135,7 +135,7 @@ struct Segment {
 };
 
 struct Step {
-    std::string name;                 // "approach", "grasp", "slide", "release", "retreat"
+    std::string name; // "approach", "grasp", "slide", "release", "retreat"
     int first_segment = 0;
 };
 
@@ -150,4 +150,4 @@ struct Plan {
 // `speed_scale`) and the given minimum duration.
 void add_segment(Plan &plan, const ArmModel &m, const JointVector &q, double speed_scale, double min_duration);
 
-}  // namespace brace::arm
+} // namespace brace::arm

@@ -23,7 +23,7 @@ struct Pose2 {
     Eigen::Vector2d apply(const Eigen::Vector2d &p) const;
     Eigen::Vector2d rotate(const Eigen::Vector2d &v) const;
     Pose2 inverse() const;
-    Pose2 operator*(const Pose2 &o) const;   // (this * o)(p) = this(o(p))
+    Pose2 operator*(const Pose2 &o) const; // (this * o)(p) = this(o(p))
     static Pose2 translation(const Eigen::Vector2d &t);
 };
 // Shortest angle difference a - b in (-pi, pi].
@@ -47,17 +47,17 @@ std::optional<double> sweep_contact(const std::vector<Eigen::Vector2d> &a, const
 struct Object {
     int id = 0;
     std::string name;
-    grasp::Contour contour;                // at its current pose, table frame, m (grasp candidates)
-    std::vector<Eigen::Vector2d> polygon;  // the outline for intersection tests (same frame; may be sparser)
+    grasp::Contour contour;               // at its current pose, table frame, m (grasp candidates)
+    std::vector<Eigen::Vector2d> polygon; // the outline for intersection tests (same frame; may be sparser)
 };
 
 // A point of the inserted object and a point of the receiving object that coincide when assembled.
 struct PointPair {
-    Eigen::Vector2d inserted, receiving;  // table frame, m, current poses
+    Eigen::Vector2d inserted, receiving; // table frame, m, current poses
 };
 
 struct Spec {
-    int inserted = 0, receiving = 0, obstacle = 0;  // object ids
+    int inserted = 0, receiving = 0, obstacle = 0; // object ids
     std::vector<PointPair> pairs;
 };
 
@@ -67,8 +67,8 @@ struct Scene {
     std::vector<Object> objects;
     int obstacle = 0;
     Spec spec;
-    std::string image;                      // image.png or image.jpg of the scene folder, if any
-    std::optional<Eigen::Matrix3d> table_mm_to_image;  // the camera homography, if known
+    std::string image;                                // image.png or image.jpg of the scene folder, if any
+    std::optional<Eigen::Matrix3d> table_mm_to_image; // the camera homography, if known
     const Object *object(int id) const;
 };
 
@@ -92,7 +92,7 @@ Expected<std::vector<Object>> load_components(const std::string &path, double sp
 struct SpecFile {
     std::string scene, components;
     std::optional<int> inserted, receiving, obstacle;
-    std::vector<PointPair> pairs;           // m
+    std::vector<PointPair> pairs;            // m
     std::optional<Eigen::Vector3d> arm_base; // x mm, y mm, theta rad
     int assembly_index = 0;
 };
@@ -108,9 +108,9 @@ Expected<Pose2> assembly_transform(const Spec &s);
 // near 1) x min(1, inserted length / receiving length) (a cap or sleeve is shorter than what goes in). The point pairs are the inserted end's two sides at that depth and the receiving rim.
 struct Suggestion {
     Spec spec;
-    double fit = 0;                         // higher is better, in [0, 1]
+    double fit = 0; // higher is better, in [0, 1]
     std::string why;
 };
 std::vector<Suggestion> suggest(const std::vector<Object> &objects, int obstacle);
 
-}  // namespace brace::assembly
+} // namespace brace::assembly

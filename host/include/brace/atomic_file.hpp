@@ -17,4 +17,4 @@ std::string fnv1a64_hex(const std::string &text);
 // "%.17g" of v: the text that reads back as exactly v (used for canonical checksummed fields).
 std::string exact_number(double v);
 
-}  // namespace brace::calib
+} // namespace brace::calib

@@ -38,12 +38,12 @@ inline constexpr double kAutoDistanceFactor = 2.0;
 
 struct BgModel {
     int bins = kDefaultBins;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();      // B, G, R in 0..255
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Identity();   // full covariance (incl. bin-width correction)
-    std::uint64_t pixels = 0;                            // training pixels counted
-    std::array<std::vector<double>, 3> marginals;        // histogram counts per channel (B, G, R), bins each
-    double threshold = 0;                                // foreground when value < threshold, in (0, 1)
-    bool threshold_auto = true;                          // chosen by the automatic rule, not by the user
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();    // B, G, R in 0..255
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Identity(); // full covariance (incl. bin-width correction)
+    std::uint64_t pixels = 0;                          // training pixels counted
+    std::array<std::vector<double>, 3> marginals;      // histogram counts per channel (B, G, R), bins each
+    double threshold = 0;                              // foreground when value < threshold, in (0, 1)
+    bool threshold_auto = true;                        // chosen by the automatic rule, not by the user
 
     // Gaussian value of bin (ib, ig, ir) relative to its peak, exp(-d^2/2).
     double value(int ib, int ig, int ir) const;
@@ -66,7 +66,7 @@ public:
 
 private:
     int bins_;
-    std::vector<std::uint64_t> counts_;  // bins^3, index (ib * bins + ig) * bins + ir
+    std::vector<std::uint64_t> counts_; // bins^3, index (ib * bins + ig) * bins + ir
     std::uint64_t total_ = 0;
 };
 
@@ -129,9 +129,9 @@ public:
 private:
     RefineOptions refine_;
     int bins_;
-    int shift_ = -1;  // >= 0 when bins is a power of two: bin = value >> shift
+    int shift_ = -1; // >= 0 when bins is a power of two: bin = value >> shift
     std::array<std::uint32_t, 256> lut_b_{}, lut_g_{}, lut_r_{};
-    std::vector<std::uint8_t> table_;  // bins^3: 255 foreground, 0 background
+    std::vector<std::uint8_t> table_; // bins^3: 255 foreground, 0 background
 };
 
 // model.yml: YAML with version, kind, bins, mean, covariance, marginals, threshold, pixel count and an
@@ -139,10 +139,10 @@ private:
 std::string bg_model_to_yaml(const BgModel &m);
 Expected<BgModel> bg_model_from_yaml(const std::string &text);
 Expected<BgModel> load_bg_model(const std::string &path);
-void save_bg_model(const std::string &path, const BgModel &m);  // atomic; throws std::runtime_error on I/O
+void save_bg_model(const std::string &path, const BgModel &m); // atomic; throws std::runtime_error on I/O
 
 // A picture of the model: per channel the histogram marginal, the Gaussian's marginal and the
 // threshold's Mahalanobis radius around the mean; and the threshold and the Gaussian's numbers.
 cv::Mat plot_bg_model(const BgModel &m);
 
-}  // namespace brace::vision
+} // namespace brace::vision

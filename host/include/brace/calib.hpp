@@ -24,7 +24,7 @@ struct PointPair {
 };
 
 enum class Method { Bilinear, Homography };
-Expected<Method> parse_method(const std::string &name);  // "bilinear" | "homography"
+Expected<Method> parse_method(const std::string &name); // "bilinear" | "homography"
 const char *method_name(Method m);
 
 using Quad = std::array<Eigen::Vector2d, 4>;
@@ -38,8 +38,8 @@ Eigen::Vector2d bilinear(const Quad &q, double alpha, double beta);
 
 struct QuadCoords {
     double alpha = 0, beta = 0;
-    bool inside = false;  // alpha and beta in [0, 1] (to 1e-9)
-    bool linear = false;  // the quadratic term vanished (parallelogram-like quad): solved linearly
+    bool inside = false; // alpha and beta in [0, 1] (to 1e-9)
+    bool linear = false; // the quadratic term vanished (parallelogram-like quad): solved linearly
 };
 // Inverse of bilinear(): solves the quadratic in beta (linear when its leading term vanishes), then
 // alpha. Of two real roots it takes the one inside [0,1]^2, or nearest to it. Fails when no real
@@ -52,7 +52,7 @@ Expected<Eigen::Matrix3d> fit_homography(const std::vector<Eigen::Vector2d> &src
 
 struct Mapped {
     Eigen::Vector2d point;
-    bool inside = true;  // inside the calibration quad
+    bool inside = true; // inside the calibration quad
 };
 
 class Calibration {
@@ -62,7 +62,7 @@ public:
 
     Method method() const { return method_; }
     const std::array<PointPair, 4> &corners() const { return corners_; }
-    const Eigen::Matrix3d &image_to_table() const { return h_image_to_table_; }  // of the homography fit
+    const Eigen::Matrix3d &image_to_table() const { return h_image_to_table_; } // of the homography fit
 
     Expected<Mapped> to_table(const Eigen::Vector2d &image_px) const;
     Expected<Mapped> to_image(const Eigen::Vector2d &table_mm) const;
@@ -79,8 +79,8 @@ private:
 
 struct Reprojection {
     int count = 0;                 // held-out pairs
-    double rms_mm = 0, max_mm = 0;  // |to_table(image) - table|
-    double rms_px = 0, max_px = 0;  // |to_image(table) - image|
+    double rms_mm = 0, max_mm = 0; // |to_table(image) - table|
+    double rms_px = 0, max_px = 0; // |to_image(table) - image|
 };
 Expected<Reprojection> reprojection(const Calibration &c, const std::vector<PointPair> &held_out);
 
@@ -92,8 +92,8 @@ Expected<std::vector<PointPair>> parse_pairs_json(const std::string &text);
 std::string calibration_to_yaml(const Calibration &c, const Reprojection &held_out);
 Expected<Calibration> calibration_from_yaml(const std::string &text);
 Expected<Calibration> load_calibration(const std::string &path);
-void save_calibration(const std::string &path, const Calibration &c, const Reprojection &held_out);  // throws on I/O
+void save_calibration(const std::string &path, const Calibration &c, const Reprojection &held_out); // throws on I/O
 
 inline constexpr int kCalibVersion = 1;
 
-}  // namespace brace::calib
+} // namespace brace::calib

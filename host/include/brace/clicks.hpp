@@ -19,7 +19,8 @@ inline constexpr const char *kClickChannel = "BRACE_CLICKS";
 class ClickPublisher {
 public:
     // url: an LCM provider URL ("" = LCM's default, or $LCM_DEFAULT_URL). Fails when LCM cannot start.
-    static Expected<std::shared_ptr<ClickPublisher>> open(const std::string &url, const std::string &channel = kClickChannel);
+    static Expected<std::shared_ptr<ClickPublisher>> open(const std::string &url,
+                                                          const std::string &channel = kClickChannel);
     // Publishes one click; "" on success, else the reason.
     std::string publish(const brace::click_t &click);
     ~ClickPublisher();
@@ -30,4 +31,4 @@ private:
     std::string channel_;
 };
 
-}  // namespace brace::vision
+} // namespace brace::vision

@@ -24,26 +24,26 @@ inline constexpr int kComponentsVersion = 1;
 struct ComponentOptions {
     double min_area_px = 50;
     double max_area_px = std::numeric_limits<double>::infinity();
-    std::optional<double> min_area_mm2, max_area_mm2;  // need `calibration`; apply in addition to px
-    const calib::Calibration *calibration = nullptr;   // not owned; maps centroids/contours to mm
-    double gradient_sigma_px = 2.0;                    // smoothing of the mask before its gradient
-    double smoothing_scale_px = 8.0;                   // arc-length sigma of the smoothed normals
-    std::optional<int> obstacle_id;                    // the support obstacle by component id, or ...
-    std::optional<Eigen::Vector2d> obstacle_table_mm;  // ... by its table position (needs calibration)
+    std::optional<double> min_area_mm2, max_area_mm2; // need `calibration`; apply in addition to px
+    const calib::Calibration *calibration = nullptr;  // not owned; maps centroids/contours to mm
+    double gradient_sigma_px = 2.0;                   // smoothing of the mask before its gradient
+    double smoothing_scale_px = 8.0;                  // arc-length sigma of the smoothed normals
+    std::optional<int> obstacle_id;                   // the support obstacle by component id, or ...
+    std::optional<Eigen::Vector2d> obstacle_table_mm; // ... by its table position (needs calibration)
 };
 
 struct Component {
-    int id = 0;                       // 1..n in raster order of the components' first pixels
-    double area_px = 0;               // pixel count
-    std::optional<double> area_mm2;   // with a calibration: area_px x mm^2 per px at the centroid
-    cv::Rect bbox;                    // pixels, inclusive-exclusive
-    Eigen::Vector2d centroid;         // pixel (column, row)
+    int id = 0;                     // 1..n in raster order of the components' first pixels
+    double area_px = 0;             // pixel count
+    std::optional<double> area_mm2; // with a calibration: area_px x mm^2 per px at the centroid
+    cv::Rect bbox;                  // pixels, inclusive-exclusive
+    Eigen::Vector2d centroid;       // pixel (column, row)
     std::optional<Eigen::Vector2d> centroid_table_mm;
     bool obstacle = false;
-    std::vector<Eigen::Vector2d> contour;           // outer boundary pixel centres, closed (last -> first)
-    std::vector<Eigen::Vector2d> normals;           // outward unit normals, one per contour point
-    std::vector<Eigen::Vector2d> smoothed_normals;  // the same smoothed at smoothing_scale_px
-    std::vector<Eigen::Vector2d> contour_table_mm;  // with a calibration
+    std::vector<Eigen::Vector2d> contour;          // outer boundary pixel centres, closed (last -> first)
+    std::vector<Eigen::Vector2d> normals;          // outward unit normals, one per contour point
+    std::vector<Eigen::Vector2d> smoothed_normals; // the same smoothed at smoothing_scale_px
+    std::vector<Eigen::Vector2d> contour_table_mm; // with a calibration
 };
 
 // Fails on a mask that is not CV_8UC1, bad options (negative scales, mm^2 limits without a
@@ -57,4 +57,4 @@ std::string components_to_json(const std::vector<Component> &comps, const Compon
 // Gaussian-weighted average of unit vectors along a closed contour (sigma in contour points), renormalised.
 std::vector<Eigen::Vector2d> smooth_along_contour(const std::vector<Eigen::Vector2d> &normals, double sigma);
 
-}  // namespace brace::vision
+} // namespace brace::vision

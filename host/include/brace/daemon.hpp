@@ -33,13 +33,13 @@ brace_joint_config_t to_joint_config(const ArmFile &arm);
 
 constexpr int kMaxPlanSegments = 4096;
 constexpr size_t kMaxPlanBytes = 1u << 20;
-constexpr double kMaxMinDuration = 600.0;  // s, as the controller accepts
+constexpr double kMaxMinDuration = 600.0; // s, as the controller accepts
 
 // What a plan must fit: the joints of the configured arm.
 struct PlanLimits {
     int num_joints = 0;
-    std::vector<std::string> joint_names;  // empty: names are not checked
-    std::vector<double> min_position;       // empty: positions are left to the controller
+    std::vector<std::string> joint_names; // empty: names are not checked
+    std::vector<double> min_position;     // empty: positions are left to the controller
     std::vector<double> max_position;
 };
 
@@ -74,8 +74,8 @@ private:
     size_t capacity_;
     std::unordered_set<int64_t> ids_;
     std::deque<int64_t> order_;
-    std::string path_;            // empty: in memory only
-    size_t lines_ = 0;            // id lines in the file
+    std::string path_; // empty: in memory only
+    size_t lines_ = 0; // id lines in the file
 };
 
 // ---- one plan on the controller ---------------------------------------------------------------
@@ -137,11 +137,11 @@ private:
     int64_t plan_id_;
     int32_t first_id_;
     std::vector<brace_segment_t> segs_;
-    std::deque<int> unacked_;             // indices sent, oldest first
-    int next_ = 0;                        // next index to send
-    int accepted_ = 0;                    // indices [0, accepted_) are queued on the controller
-    std::optional<int> rewind_from_;      // QUEUE_FULL at this index: later ones are resent
-    std::vector<int> damaged_;            // per segment: how often it arrived damaged
+    std::deque<int> unacked_;        // indices sent, oldest first
+    int next_ = 0;                   // next index to send
+    int accepted_ = 0;               // indices [0, accepted_) are queued on the controller
+    std::optional<int> rewind_from_; // QUEUE_FULL at this index: later ones are resent
+    std::vector<int> damaged_;       // per segment: how often it arrived damaged
     int take_answered(int32_t segment_id);
     void resend_from(int k);
     int last_free_;
@@ -186,17 +186,17 @@ std::vector<std::string> joint_names_for(const std::optional<ArmFile> &arm, int 
 
 struct Options {
     std::string port;
-    std::string lcm_url;          // empty: LCM's default (LCM_DEFAULT_URL)
+    std::string lcm_url; // empty: LCM's default (LCM_DEFAULT_URL)
     std::optional<ArmFile> arm;
     std::string arm_path;
     double state_hz = 100.0;
-    double connect_timeout_s = 5.0;   // first connection only
-    std::string ledger_path;          // accepted plan ids kept across restarts; empty: in memory only
-    size_t link_fragment = 0;         // payload bytes per link frame braced sends; 0: LINK_FRAGMENT_HOST
+    double connect_timeout_s = 5.0; // first connection only
+    std::string ledger_path;        // accepted plan ids kept across restarts; empty: in memory only
+    size_t link_fragment = 0;       // payload bytes per link frame braced sends; 0: LINK_FRAGMENT_HOST
 };
 
 // Runs until stop_flag becomes nonzero (SIGINT/SIGTERM). Returns the exit code; on a fatal error
 // (first connection failed, firmware mismatch) writes "brace: error: ..." to stderr and returns 1.
 int run_daemon(const Options &opt, volatile const int *stop_flag);
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

@@ -11,7 +11,7 @@ namespace brace {
 template <class T>
 struct Expected {
     std::optional<T> value;
-    std::string error;  // "<what> (<why>)" when value is empty
+    std::string error; // "<what> (<why>)" when value is empty
 
     static Expected ok(T v) { return Expected{std::optional<T>(std::move(v)), {}}; }
     static Expected fail(std::string why) { return Expected{std::nullopt, std::move(why)}; }
@@ -21,4 +21,4 @@ struct Expected {
     const T *operator->() const { return &*value; }
 };
 
-}  // namespace brace
+} // namespace brace

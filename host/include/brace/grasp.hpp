@@ -39,7 +39,7 @@ struct Contour {
     std::vector<Eigen::Vector2d> normals;
     std::vector<Eigen::Vector2d> smooth_normals;
     std::vector<double> spread;
-    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();  // area centroid of the polygon
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero(); // area centroid of the polygon
     std::size_t size() const { return points.size(); }
 };
 
@@ -56,14 +56,14 @@ void add_smoothed(Contour &c, double finger_width);
 enum class FeatureSet { Base, Extended };
 inline constexpr int kBaseFeatures = 9;
 inline constexpr int kExtendedFeatures = 15;
-inline constexpr double kFeatureMu = 0.5;   // friction of f15 (the labels' oracle, data/README.md)
+inline constexpr double kFeatureMu = 0.5; // friction of f15 (the labels' oracle, data/README.md)
 int feature_dim(FeatureSet f);
-std::optional<FeatureSet> parse_feature_set(const std::string &s);  // "base" | "extended"
+std::optional<FeatureSet> parse_feature_set(const std::string &s); // "base" | "extended"
 const char *feature_set_name(FeatureSet f);
 
 // The 9 features of contacts p (3), outward normals n (3) and A's centroid c.
-std::array<double, 9> base_features(const std::array<Eigen::Vector2d, 3> &p,
-                                    const std::array<Eigen::Vector2d, 3> &n, const Eigen::Vector2d &c);
+std::array<double, 9> base_features(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &n,
+                                    const Eigen::Vector2d &c);
 // True when feature d (0-based) changes with the third contact (else it is a function of the fingers).
 bool feature_uses_third(int d);
 // The largest distance from c.centroid to a point of c (f15's torque scale rho).
@@ -72,49 +72,49 @@ double torque_scale(const Contour &c);
 // atan(mu)) of unit forces `force` at `p` give six wrenches (fx, fy, tau / rho), tau about `centre`;
 // epsilon is the distance from the origin to the nearest facet of their convex hull when the origin is
 // strictly inside it (> 1e-12), else 0 (a flat hull included). rho > 0, in the units of p.
-double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &force,
-                     double mu, const Eigen::Vector2d &centre, double rho);
+double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &force, double mu,
+                     const Eigen::Vector2d &centre, double rho);
 // Features of fingers at a[i], a[j] and the third contact at b[k]; `out` has feature_dim(f) slots.
 // rho: torque_scale(a), computed here when 0 (pass it when calling in a loop).
-void grasp_features(const Contour &a, int i, int j, const Contour &b, int k, FeatureSet f,
-                    double max_opening, double *out, double rho = 0);
+void grasp_features(const Contour &a, int i, int j, const Contour &b, int k, FeatureSet f, double max_opening,
+                    double *out, double rho = 0);
 
 struct FingerLimits {
-    double max_opening = 0.030;   // m, from the arm model's gripper
-    double finger_width = 0.010;  // m
-    double clearance = 0.002;     // m each side when opening around the object
+    double max_opening = 0.030;    // m, from the arm model's gripper
+    double finger_width = 0.010;   // m
+    double clearance = 0.002;      // m each side when opening around the object
     double min_separation = 0.005; // m, the closest two contacts may be (as the labels were drawn)
-    double squeeze_cos = 0.2;     // each finger's inward normal within acos(0.2) of the closing axis
+    double squeeze_cos = 0.2;      // each finger's inward normal within acos(0.2) of the closing axis
 };
 
 struct Grasp {
-    int i = -1, j = -1, k = -1;   // contact indices: fingers on A, third contact on B
-    double score = 0;             // SVM decision value (> 0: predicted good)
-    double width = 0;             // |p_i - p_j|, m
+    int i = -1, j = -1, k = -1; // contact indices: fingers on A, third contact on B
+    double score = 0;           // SVM decision value (> 0: predicted good)
+    double width = 0;           // |p_i - p_j|, m
 };
 
 struct SearchStats {
-    std::uint64_t enumerated = 0;  // triples visited (exhaustive: n_A^2 n_B)
-    std::uint64_t scored = 0;      // SVM evaluations of full triples
-    std::uint64_t bounds = 0;      // pair score bounds evaluated (none since the pruned search became a
-                                   // coordinate ascent; kept for plan.json's stats)
+    std::uint64_t enumerated = 0; // triples visited (exhaustive: n_A^2 n_B)
+    std::uint64_t scored = 0;     // SVM evaluations of full triples
+    std::uint64_t bounds = 0;     // pair score bounds evaluated (none since the pruned search became a
+                                  // coordinate ascent; kept for plan.json's stats)
     double seconds = 0;
 };
 
 struct SearchOptions {
     bool exhaustive = false;
-    double antipodal_deg = 180;    // pruned: fingers' normals within this of anti-parallel (180: no such
-                                   // filter; with f15 the best grasps need not be antipodal, the third
-                                   // contact closes them)
-    double coarse_spacing = 0.003; // pruned: coarse pass finger points every this much contour (m)
-    double coarse_turn_deg = 15;   // pruned: ... or every this much turn of the normal (tips, corners)
+    double antipodal_deg = 180;          // pruned: fingers' normals within this of anti-parallel (180: no such
+                                         // filter; with f15 the best grasps need not be antipodal, the third
+                                         // contact closes them)
+    double coarse_spacing = 0.003;       // pruned: coarse pass finger points every this much contour (m)
+    double coarse_turn_deg = 15;         // pruned: ... or every this much turn of the normal (tips, corners)
     double coarse_third_spacing = 0.002; // pruned: coarse pass third contacts every this much (m) or turn
-    int coarse_keep = 32;          // pruned: best distinct coarse candidates refined at full resolution
-    int seed_radius = 1;           // pruned: their finger pairs differ by more than this many strides
-    int joint_radius = 2;          // pruned: joint (i, j, k) moves of up to this many contour points
-    int top = 8;                   // distinct grasps returned, best first
-    std::uint64_t few_triples = 20000; // pruned: when the feasible triples are at most this many (a
-                                   // hand that cannot turn, reach and pads leave few), score them all
+    int coarse_keep = 32;                // pruned: best distinct coarse candidates refined at full resolution
+    int seed_radius = 1;                 // pruned: their finger pairs differ by more than this many strides
+    int joint_radius = 2;                // pruned: joint (i, j, k) moves of up to this many contour points
+    int top = 8;                         // distinct grasps returned, best first
+    std::uint64_t few_triples = 20000;   // pruned: when the feasible triples are at most this many (a
+                                         // hand that cannot turn, reach and pads leave few), score them all
 };
 
 // The hand of an arm that cannot turn it (a 4-DOF arm pointing down: the hand's yaw follows the
@@ -123,9 +123,9 @@ struct SearchOptions {
 // contacts is within `tol` rad of that axis (as lines). Off unless `on`.
 struct HandYaw {
     bool on = false;
-    Eigen::Vector2d base = Eigen::Vector2d::Zero();  // the waist axis on the table, same frame as the contour
-    double axis_from_radial = 1.5707963267948966;     // rad (the Pincher: across the arm, pi/2)
-    double tol = 0.035;                               // rad
+    Eigen::Vector2d base = Eigen::Vector2d::Zero(); // the waist axis on the table, same frame as the contour
+    double axis_from_radial = 1.5707963267948966;   // rad (the Pincher: across the arm, pi/2)
+    double tol = 0.035;                             // rad
 };
 
 // Angle (rad, [0, pi/2]) between the line through p1, p2 and the hand's closing axis at their midpoint;
@@ -161,4 +161,4 @@ bool pair_feasible(const SearchProblem &pb, int i, int j);
 std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const SearchOptions &opt,
                           SearchStats *stats = nullptr);
 
-}  // namespace brace::grasp
+} // namespace brace::grasp

@@ -23,9 +23,9 @@ inline constexpr int kModelMetaVersion = 1;
 
 // Dense labelled samples; x[k][i] is libsvm feature index i+1 (absent features are 0).
 struct Dataset {
-    std::vector<int> y;                    // +1 good, -1 bad
+    std::vector<int> y; // +1 good, -1 bad
     std::vector<std::vector<double>> x;
-    int dim() const;                       // the largest row width
+    int dim() const; // the largest row width
     std::size_t size() const { return y.size(); }
     void add(int label, std::vector<double> features);
 };
@@ -41,7 +41,7 @@ std::string format_libsvm(const Dataset &d);
 // which libsvm's sparse format reads as absent). Values outside [min, max] extrapolate.
 struct Scaling {
     double lower = -1, upper = 1;
-    std::vector<double> min, max;          // per feature index 1..dim
+    std::vector<double> min, max; // per feature index 1..dim
 
     static Scaling fit(const Dataset &d, double lower = -1, double upper = 1);
     std::vector<double> apply(const std::vector<double> &x) const;
@@ -61,8 +61,8 @@ struct SvmParams {
 // features, oriented so f > 0 means label +1. Used by the grasp search (and its score bounds).
 struct RbfDecision {
     double gamma = 0, rho = 0;
-    std::vector<std::vector<double>> sv;   // scaled support vectors, dense, `dim` wide
-    std::vector<double> coef;              // signed so that f > 0 <=> +1
+    std::vector<std::vector<double>> sv; // scaled support vectors, dense, `dim` wide
+    std::vector<double> coef;            // signed so that f > 0 <=> +1
     int dim = 0;
     double operator()(const double *scaled_x) const;
 };
@@ -83,7 +83,7 @@ public:
     // Writes MODEL, MODEL.range, MODEL.json atomically; throws std::runtime_error on failure.
     void save(const std::string &path, const std::string &meta_json_extra = "{}") const;
 
-    int predict(const std::vector<double> &raw) const;    // +1 / -1
+    int predict(const std::vector<double> &raw) const;     // +1 / -1
     double decision(const std::vector<double> &raw) const; // > 0 means +1 (libsvm's value, oriented)
     const Scaling &scaling() const { return scaling_; }
     const RbfDecision &rbf() const { return rbf_; }
@@ -107,12 +107,12 @@ private:
 struct Confusion {
     int tp = 0, fp = 0, tn = 0, fn = 0;
     double accuracy() const;
-    double precision() const;  // tp / (tp + fp); 0 when nothing was predicted positive
-    double recall() const;     // tp / (tp + fn)
+    double precision() const; // tp / (tp + fp); 0 when nothing was predicted positive
+    double recall() const;    // tp / (tp + fn)
 };
 
 struct MeanStd {
-    double mean = 0, std = 0;  // std: sample standard deviation over folds (n - 1)
+    double mean = 0, std = 0; // std: sample standard deviation over folds (n - 1)
 };
 MeanStd mean_std(const std::vector<double> &v);
 
@@ -140,10 +140,10 @@ struct GridPoint {
 };
 struct GridResult {
     std::vector<GridPoint> points;
-    GridPoint best;  // highest mean accuracy; ties: first in grid order (smaller C, then smaller gamma)
+    GridPoint best; // highest mean accuracy; ties: first in grid order (smaller C, then smaller gamma)
 };
 struct GridSpec {
-    double c_begin = -5, c_end = 15, c_step = 2;     // grid.py's defaults (log2)
+    double c_begin = -5, c_end = 15, c_step = 2; // grid.py's defaults (log2)
     double g_begin = -15, g_end = 3, g_step = 2;
 };
 // progress(done, total, best_so_far) is called after every grid point (for a progress bar).
@@ -153,4 +153,4 @@ GridResult grid_search(const Dataset &d, const GridSpec &g, int folds, std::uint
 GridResult grid_search(const Dataset &d, const GridSpec &g, const std::vector<int> &fold, int folds,
                        const std::function<void(int, int, const GridPoint &)> &progress = {});
 
-}  // namespace brace::learn
+} // namespace brace::learn

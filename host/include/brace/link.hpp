@@ -72,7 +72,7 @@ struct RttWindow {
     double mean_ms() const { return count ? sum_ms / static_cast<double>(count) : 0.0; }
 };
 
-constexpr uint64_t kKeepaliveUs = 40000;  // LINK.md: something at least every 50 ms; keep a margin
+constexpr uint64_t kKeepaliveUs = 40000; // LINK.md: something at least every 50 ms; keep a margin
 
 // A host-side client of the controller, single-threaded and non-blocking: call pump() often.
 class ControllerClient {
@@ -112,4 +112,4 @@ private:
     RttWindow rtt_;
 };
 
-}  // namespace brace::link
+} // namespace brace::link

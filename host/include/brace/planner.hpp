@@ -26,14 +26,14 @@ using assembly::Pose2;
 
 struct Options {
     int max_depth = 2;
-    double contact_tol = 0.0015;     // m: a contact touches the obstacle within this
-    double collision_tol = 0.0005;   // m: deeper overlap with the obstacle is a collision
-    double brace_cos = 0.5;          // the braced surface faces the push within acos(0.5)
-    double away_distance = 0.03;     // m: how far "move away from the obstacle" goes
-    double pre_insert_margin = 0.005;// m: pre-insertion pose is this far before first contact
-    double max_travel = 0.45;        // m: longest slide considered
-    int placements = 6;              // braced placements of the other object tried
-    int path_samples = 12;           // collision checks per slide leg
+    double contact_tol = 0.0015;      // m: a contact touches the obstacle within this
+    double collision_tol = 0.0005;    // m: deeper overlap with the obstacle is a collision
+    double brace_cos = 0.5;           // the braced surface faces the push within acos(0.5)
+    double away_distance = 0.03;      // m: how far "move away from the obstacle" goes
+    double pre_insert_margin = 0.005; // m: pre-insertion pose is this far before first contact
+    double max_travel = 0.45;         // m: longest slide considered
+    int placements = 6;               // braced placements of the other object tried
+    int path_samples = 12;            // collision checks per slide leg
     double final_tol_m = 0.0005, final_tol_rad = 0.005;
     // The hand cannot turn (arm.gripper.finger_axis): a finger line may be this far (rad) off the
     // hand's closing axis, and a slide's waist turn this far off the object's turn (the fingers' give).
@@ -47,34 +47,34 @@ struct Options {
 // initial pose, moved through `path` (poses of the object relative to its initial contour).
 struct Move {
     int object = 0;
-    std::string purpose;             // "insert", "brace", "away"
-    Pose2 from, to;                  // object poses (relative to its initial contour)
-    std::vector<Pose2> path;         // waypoints after `from`, ending at `to`
-    Eigen::Vector2d finger1, finger2;  // at `from`, table frame, m
-    double width = 0;                // finger separation, m
-    double score = 0;                // SVM score of the grasp (0 for two-finger moves)
-    int third_object = 0;            // the object of the third contact (0: none)
-    Eigen::Vector2d third = Eigen::Vector2d::Zero();  // third contact at the end, table frame
+    std::string purpose;                             // "insert", "brace", "away"
+    Pose2 from, to;                                  // object poses (relative to its initial contour)
+    std::vector<Pose2> path;                         // waypoints after `from`, ending at `to`
+    Eigen::Vector2d finger1, finger2;                // at `from`, table frame, m
+    double width = 0;                                // finger separation, m
+    double score = 0;                                // SVM score of the grasp (0 for two-finger moves)
+    int third_object = 0;                            // the object of the third contact (0: none)
+    Eigen::Vector2d third = Eigen::Vector2d::Zero(); // third contact at the end, table frame
 };
 
 struct Stats {
-    grasp::SearchStats search;       // summed over every grasp search
+    grasp::SearchStats search; // summed over every grasp search
     int searches = 0;
-    std::vector<grasp::Grasp> best_per_search;  // the top grasp of every search, in order
-    std::vector<double> search_keys;            // a fingerprint of each search's inputs (for comparisons)
+    std::vector<grasp::Grasp> best_per_search; // the top grasp of every search, in order
+    std::vector<double> search_keys;           // a fingerprint of each search's inputs (for comparisons)
     double seconds = 0;
 };
 
 struct Result {
     bool ok = false;
     std::vector<Move> moves;
-    std::string failure;             // why not, when !ok
-    std::vector<std::string> trace;  // every decision, in order
+    std::string failure;            // why not, when !ok
+    std::vector<std::string> trace; // every decision, in order
     Stats stats;
 };
 
 struct Problem {
-    const assembly::Scene *scene = nullptr;   // objects and spec
+    const assembly::Scene *scene = nullptr; // objects and spec
     const arm::ArmModel *arm = nullptr;
     arm::ArmPlacement placement;
     grasp::Scorer scorer;
@@ -93,7 +93,8 @@ std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Eig
 // bearing about the waist axis `base` (table frame), the object turning by b's turn from a in step. `n`
 // poses after a, the last one b. A translation (no turn) is possible only along a radial line; the
 // planner checks that the waist's turn matches the object's before it slides.
-std::vector<Pose2> waist_slide(const Eigen::Vector2d &base, const Pose2 &a, const Pose2 &b, const Eigen::Vector2d &q, int n);
+std::vector<Pose2> waist_slide(const Eigen::Vector2d &base, const Pose2 &a, const Pose2 &b, const Eigen::Vector2d &q,
+                               int n);
 
 // The fingertip centre's path during a move (table frame, m): from the grasp along the waist slides of
 // its legs to the release, consecutive points at most about `step` apart.
@@ -117,8 +118,8 @@ Result plan_auto_placed(Problem &pb, int tries = 6);
 // Poses of every object (relative to its initial contour) after each move.
 struct Simulation {
     std::vector<std::vector<std::pair<int, Pose2>>> after_move;
-    double final_error_m = 0, final_error_rad = 0;  // relative pose error of the assembled pair
-    double pair_error_m = 0;                        // largest distance of the spec's point pairs
+    double final_error_m = 0, final_error_rad = 0; // relative pose error of the assembled pair
+    double pair_error_m = 0;                       // largest distance of the spec's point pairs
     bool within_tolerance = false;
 };
 Simulation simulate(const Problem &pb, const Result &r);
@@ -133,4 +134,4 @@ std::string plan_json(const Problem &pb, const Result &r, const Simulation &sim,
 // scene image (if any) and the final configuration. Writes atomically; throws on failure.
 void write_sequence_png(const Problem &pb, const Result &r, const Simulation &sim, const std::string &path);
 
-}  // namespace brace::planner
+} // namespace brace::planner

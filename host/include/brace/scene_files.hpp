@@ -11,8 +11,9 @@ namespace brace {
 // the reader's error names the usual file). The same rule as brace_tools.scenes.scene_io.image_path.
 inline std::string scene_image_path(const std::filesystem::path &folder) {
     const auto png = folder / "image.png", jpg = folder / "image.jpg";
-    if (!std::filesystem::exists(png) && std::filesystem::exists(jpg)) return jpg.string();
+    if (!std::filesystem::exists(png) && std::filesystem::exists(jpg))
+        return jpg.string();
     return png.string();
 }
 
-}  // namespace brace
+} // namespace brace

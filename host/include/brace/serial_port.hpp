@@ -10,7 +10,7 @@
 
 namespace brace::link {
 
-constexpr unsigned kLinkBaud = 1000000;  // protocol/LINK.md default
+constexpr unsigned kLinkBaud = 1000000; // protocol/LINK.md default
 
 class SerialPort {
 public:
@@ -43,4 +43,4 @@ private:
 // True when path names an existing device (a dangling symlink is not one).
 bool device_present(const std::string &path);
 
-}  // namespace brace::link
+} // namespace brace::link

@@ -39,6 +39,7 @@ MaskScore score_mask(const cv::Mat &mask, const cv::Mat &truth, const cv::Mat &r
 
 // The overlay picture of `brace segment`: the image dimmed where background, foreground tinted, each
 // component's contour, a few normals (every `normal_step` points) and its id; the obstacle in red.
-cv::Mat draw_overlay(const cv::Mat &bgr, const cv::Mat &mask, const std::vector<Component> &comps, int normal_step = 12);
+cv::Mat draw_overlay(const cv::Mat &bgr, const cv::Mat &mask, const std::vector<Component> &comps,
+                     int normal_step = 12);
 
-}  // namespace brace::vision
+} // namespace brace::vision

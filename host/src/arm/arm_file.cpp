@@ -65,7 +65,8 @@ int integer(const YAML::Node &node, const std::string &where, int lo, int hi) {
     return static_cast<int>(v);
 }
 
-int optional_integer(const YAML::Node &parent, const char *key, const std::string &where, int lo, int hi, int fallback) {
+int optional_integer(const YAML::Node &parent, const char *key, const std::string &where, int lo, int hi,
+                     int fallback) {
     return parent[key] ? integer(parent[key], where + "." + key, lo, hi) : fallback;
 }
 
@@ -157,7 +158,7 @@ ArmFile parse(const YAML::Node &root) {
     return arm;
 }
 
-}  // namespace
+} // namespace
 
 Expected<ArmFile> parse_arm_node(const YAML::Node &root, const std::string &what) {
     try {
@@ -179,10 +180,11 @@ Expected<ArmFile> parse_arm_file(const std::string &text, const std::string &wha
 
 Expected<ArmFile> load_arm_file(const std::string &path) {
     std::ifstream in(path);
-    if (!in) return Expected<ArmFile>::fail("cannot read " + path + " (" + std::strerror(errno) + ")");
+    if (!in)
+        return Expected<ArmFile>::fail("cannot read " + path + " (" + std::strerror(errno) + ")");
     std::stringstream text;
     text << in.rdbuf();
     return parse_arm_file(text.str(), path);
 }
 
-}  // namespace brace::arm
+} // namespace brace::arm

@@ -12,4 +12,4 @@ namespace brace::arm {
 // As parse_arm_file, from the document's root node.
 Expected<ArmFile> parse_arm_node(const YAML::Node &root, const std::string &what);
 
-}  // namespace brace::arm
+} // namespace brace::arm

@@ -12,13 +12,15 @@ std::string fmt(const char *f, double a, double b = 0, double c = 0) {
     std::snprintf(buf, sizeof buf, f, a, b, c);
     return buf;
 }
-}  // namespace
+} // namespace
 
 std::string limit_violation(const ArmModel &m, const JointVector &q) {
     for (std::size_t i = 0; i < q.size() && i < m.joints.size(); ++i) {
         const auto &j = m.joints[i];
-        if (q[i] > j.max + 1e-9) return j.name + fmt(" %.3f rad is %.3f rad beyond its max %.2f", q[i], q[i] - j.max, j.max);
-        if (q[i] < j.min - 1e-9) return j.name + fmt(" %.3f rad is %.3f rad beyond its min %.2f", q[i], j.min - q[i], j.min);
+        if (q[i] > j.max + 1e-9)
+            return j.name + fmt(" %.3f rad is %.3f rad beyond its max %.2f", q[i], q[i] - j.max, j.max);
+        if (q[i] < j.min - 1e-9)
+            return j.name + fmt(" %.3f rad is %.3f rad beyond its min %.2f", q[i], j.min - q[i], j.min);
     }
     return "";
 }
@@ -27,7 +29,7 @@ Expected<JointVector> ik_top_down(const ArmModel &m, const Eigen::Vector3d &p, d
     using E = Expected<JointVector>;
     const double r = std::hypot(p.x(), p.y());
     const double waist = std::atan2(-p.x(), p.y());
-    const double dx = r, dz = p.z() + m.hand - m.base_height;   // wrist relative to the shoulder axis
+    const double dx = r, dz = p.z() + m.hand - m.base_height; // wrist relative to the shoulder axis
     const double d = std::hypot(dx, dz);
     const double l1 = m.upper_arm, l2 = m.forearm;
     if (d > l1 + l2 || d < std::abs(l1 - l2) || d < 1e-9) {
@@ -47,17 +49,19 @@ Expected<JointVector> ik_top_down(const ArmModel &m, const Eigen::Vector3d &p, d
     q[static_cast<std::size_t>(m.wrist)] = wrist;
     q[static_cast<std::size_t>(m.grip)] = grip;
     const std::string v = limit_violation(m, q);
-    if (!v.empty()) return E::fail(fmt("target (%.3f, %.3f, %.3f) m refused", p.x(), p.y(), p.z()) + " (" + v + ")");
+    if (!v.empty())
+        return E::fail(fmt("target (%.3f, %.3f, %.3f) m refused", p.x(), p.y(), p.z()) + " (" + v + ")");
     return E::ok(std::move(q));
 }
 
 Eigen::Vector3d fk(const ArmModel &m, const JointVector &q, double *pitch) {
     const double w = q[static_cast<std::size_t>(m.waist)], s = q[static_cast<std::size_t>(m.shoulder)];
     const double e = q[static_cast<std::size_t>(m.elbow)], h = q[static_cast<std::size_t>(m.wrist)];
-    const double a1 = s, a2 = s + e, a3 = s + e + h;   // link angles from vertical-up, forward positive
+    const double a1 = s, a2 = s + e, a3 = s + e + h; // link angles from vertical-up, forward positive
     const double r = m.upper_arm * std::sin(a1) + m.forearm * std::sin(a2) + m.hand * std::sin(a3);
     const double z = m.base_height + m.upper_arm * std::cos(a1) + m.forearm * std::cos(a2) + m.hand * std::cos(a3);
-    if (pitch) *pitch = a3;
+    if (pitch)
+        *pitch = a3;
     return {-r * std::sin(w), r * std::cos(w), z};
 }
 
@@ -70,8 +74,9 @@ Expected<double> gripper_angle(const ArmModel &m, double separation) {
     JointVector v(m.joints.size(), 0.0);
     const auto &j = m.joint(m.grip);
     if (q > j.max || q < j.min) {
-        return Expected<double>::fail(j.name + fmt(" %.3f rad for separation %.4f m is beyond its limits [%.2f, ", q, separation, j.min) +
-                                      fmt("%.2f]", j.max));
+        return Expected<double>::fail(
+            j.name + fmt(" %.3f rad for separation %.4f m is beyond its limits [%.2f, ", q, separation, j.min) +
+            fmt("%.2f]", j.max));
     }
     return Expected<double>::ok(q);
 }
@@ -99,4 +104,4 @@ void add_segment(Plan &plan, const ArmModel &m, const JointVector &q, double spe
     plan.segments.push_back(std::move(s));
 }
 
-}  // namespace brace::arm
+} // namespace brace::arm

@@ -11,7 +11,9 @@ Eigen::Vector2d Pose2::rotate(const Eigen::Vector2d &v) const {
     const double c = std::cos(theta), s = std::sin(theta);
     return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
 }
-Eigen::Vector2d Pose2::apply(const Eigen::Vector2d &p) const { return rotate(p) + t; }
+Eigen::Vector2d Pose2::apply(const Eigen::Vector2d &p) const {
+    return rotate(p) + t;
+}
 Pose2 Pose2::inverse() const {
     Pose2 r;
     r.theta = -theta;
@@ -29,7 +31,9 @@ Pose2 Pose2::translation(const Eigen::Vector2d &t) {
     r.t = t;
     return r;
 }
-double angle_diff(double a, double b) { return std::remainder(a - b, 2 * M_PI); }
+double angle_diff(double a, double b) {
+    return std::remainder(a - b, 2 * M_PI);
+}
 
 Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const std::vector<Eigen::Vector2d> &dst) {
     if (src.size() != dst.size() || src.size() < 2) {
@@ -42,13 +46,14 @@ Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const 
     }
     cs /= static_cast<double>(src.size());
     cd /= static_cast<double>(src.size());
-    Eigen::Matrix2d h = Eigen::Matrix2d::Zero();  // cross-covariance, Kabsch in 2D
+    Eigen::Matrix2d h = Eigen::Matrix2d::Zero(); // cross-covariance, Kabsch in 2D
     double spread = 0;
     for (std::size_t i = 0; i < src.size(); ++i) {
         h += (src[i] - cs) * (dst[i] - cd).transpose();
         spread += (src[i] - cs).squaredNorm();
     }
-    if (spread < 1e-18) return Expected<Pose2>::fail("the point pairs' source points coincide (rotation undefined)");
+    if (spread < 1e-18)
+        return Expected<Pose2>::fail("the point pairs' source points coincide (rotation undefined)");
     Pose2 T;
     T.theta = std::atan2(h(0, 1) - h(1, 0), h(0, 0) + h(1, 1));
     T.t = cd - T.rotate(cs);
@@ -58,9 +63,12 @@ Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const 
 grasp::Contour transformed(const grasp::Contour &c, const Pose2 &T) {
     grasp::Contour r;
     r.points.reserve(c.size());
-    for (const auto &p : c.points) r.points.push_back(T.apply(p));
-    for (const auto &n : c.normals) r.normals.push_back(T.rotate(n));
-    for (const auto &n : c.smooth_normals) r.smooth_normals.push_back(T.rotate(n));
+    for (const auto &p : c.points)
+        r.points.push_back(T.apply(p));
+    for (const auto &n : c.normals)
+        r.normals.push_back(T.rotate(n));
+    for (const auto &n : c.smooth_normals)
+        r.smooth_normals.push_back(T.rotate(n));
     r.spread = c.spread;
     r.centroid = T.apply(c.centroid);
     return r;
@@ -70,8 +78,7 @@ bool point_in_polygon(const std::vector<Eigen::Vector2d> &poly, const Eigen::Vec
     bool in = false;
     for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
         const auto &a = poly[i], &b = poly[j];
-        if ((a.y() > p.y()) != (b.y() > p.y()) &&
-            p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+        if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
             in = !in;
         }
     }
@@ -107,8 +114,10 @@ Box box_of(const std::vector<Eigen::Vector2d> &p) {
 double depth_inside(const std::vector<Eigen::Vector2d> &pts, const std::vector<Eigen::Vector2d> &poly, const Box &pb) {
     double d = 0;
     for (const auto &p : pts) {
-        if ((p.array() < pb.lo.array()).any() || (p.array() > pb.hi.array()).any()) continue;
-        if (point_in_polygon(poly, p)) d = std::max(d, distance_to_polygon(poly, p));
+        if ((p.array() < pb.lo.array()).any() || (p.array() > pb.hi.array()).any())
+            continue;
+        if (point_in_polygon(poly, p))
+            d = std::max(d, distance_to_polygon(poly, p));
     }
     return d;
 }
@@ -118,20 +127,24 @@ std::optional<double> ray_segment(const Eigen::Vector2d &p, const Eigen::Vector2
                                   const Eigen::Vector2d &b) {
     const Eigen::Vector2d e = b - a;
     const double den = d.x() * (-e.y()) - d.y() * (-e.x());
-    if (std::abs(den) < 1e-15) return std::nullopt;
+    if (std::abs(den) < 1e-15)
+        return std::nullopt;
     const Eigen::Vector2d r = a - p;
     const double s = (r.x() * (-e.y()) - r.y() * (-e.x())) / den;
     const double u = (d.x() * r.y() - d.y() * r.x()) / den;
-    if (s < -1e-12 || u < -1e-12 || u > 1 + 1e-12) return std::nullopt;
+    if (s < -1e-12 || u < -1e-12 || u > 1 + 1e-12)
+        return std::nullopt;
     return std::max(0.0, s);
 }
 
-}  // namespace
+} // namespace
 
 double penetration(const std::vector<Eigen::Vector2d> &a, const std::vector<Eigen::Vector2d> &b) {
-    if (a.size() < 3 || b.size() < 3) return 0;
+    if (a.size() < 3 || b.size() < 3)
+        return 0;
     const Box ba = box_of(a), bb = box_of(b);
-    if ((ba.hi.array() < bb.lo.array()).any() || (bb.hi.array() < ba.lo.array()).any()) return 0;
+    if ((ba.hi.array() < bb.lo.array()).any() || (bb.hi.array() < ba.lo.array()).any())
+        return 0;
     return std::max(depth_inside(a, b, bb), depth_inside(b, a, ba));
 }
 
@@ -143,7 +156,8 @@ std::optional<double> sweep_contact(const std::vector<Eigen::Vector2d> &a, const
         for (const auto &p : pts) {
             for (std::size_t i = 0; i < poly.size(); ++i) {
                 const auto s = ray_segment(p, dir, poly[i], poly[(i + 1) % poly.size()]);
-                if (s && (!best || *s < *best)) best = s;
+                if (s && (!best || *s < *best))
+                    best = s;
             }
         }
     };
@@ -152,4 +166,4 @@ std::optional<double> sweep_contact(const std::vector<Eigen::Vector2d> &a, const
     return best;
 }
 
-}  // namespace brace::assembly
+} // namespace brace::assembly

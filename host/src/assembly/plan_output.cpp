@@ -15,7 +15,8 @@ using Eigen::Vector2d;
 Simulation simulate(const Problem &pb, const Result &r) {
     Simulation sim;
     std::map<int, Pose2> pose;
-    for (const auto &o : pb.scene->objects) pose[o.id] = Pose2{};
+    for (const auto &o : pb.scene->objects)
+        pose[o.id] = Pose2{};
     for (const auto &m : r.moves) {
         pose[m.object] = m.to;
         std::vector<std::pair<int, Pose2>> snap(pose.begin(), pose.end());
@@ -23,16 +24,18 @@ Simulation simulate(const Problem &pb, const Result &r) {
     }
     const auto &spec = pb.scene->spec;
     auto M = assembly::assembly_transform(spec);
-    if (!M) return sim;
-    const Pose2 want = pose[spec.inserted] * *M;   // where the receiving object belongs
+    if (!M)
+        return sim;
+    const Pose2 want = pose[spec.inserted] * *M; // where the receiving object belongs
     const Pose2 &have = pose[spec.receiving];
     sim.final_error_m = (want.t - have.t).norm();
     sim.final_error_rad = std::abs(assembly::angle_diff(want.theta, have.theta));
     for (const auto &pp : spec.pairs) {
-        sim.pair_error_m = std::max(sim.pair_error_m, (pose[spec.inserted].apply(pp.inserted) - have.apply(pp.receiving)).norm());
+        sim.pair_error_m =
+            std::max(sim.pair_error_m, (pose[spec.inserted].apply(pp.inserted) - have.apply(pp.receiving)).norm());
     }
-    sim.within_tolerance = r.ok && sim.pair_error_m <= pb.options.final_tol_m + 1e-9 &&
-                           sim.final_error_rad <= pb.options.final_tol_rad;
+    sim.within_tolerance =
+        r.ok && sim.pair_error_m <= pb.options.final_tol_m + 1e-9 && sim.final_error_rad <= pb.options.final_tol_rad;
     return sim;
 }
 
@@ -42,7 +45,8 @@ Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::stri
     const auto &mp = pb.options.motion;
     arm::Plan plan;
     plan.name = name;
-    for (const auto &j : A.joints) plan.joint_names.push_back(j.name);
+    for (const auto &j : A.joints)
+        plan.joint_names.push_back(j.name);
     auto ik = [&](const Vector2d &table_m, double z, double grip) -> Expected<arm::JointVector> {
         const Vector2d a = pb.placement.table_mm_to_arm_m(table_m * 1000.0);
         return arm::ik_top_down(A, Eigen::Vector3d(a.x(), a.y(), z), grip);
@@ -52,28 +56,34 @@ Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::stri
         const std::string obj = pb.scene->object(m.object)->name;
         auto open = arm::gripper_angle(A, std::min(A.gripper.max_opening, m.width + mp.open_margin));
         auto closed = arm::gripper_angle(A, std::max(0.0, m.width - mp.squeeze));
-        if (!open) return E::fail("opening the gripper for " + obj + ": " + open.error);
-        if (!closed) return E::fail("closing the gripper on " + obj + ": " + closed.error);
+        if (!open)
+            return E::fail("opening the gripper for " + obj + ": " + open.error);
+        if (!closed)
+            return E::fail("closing the gripper on " + obj + ": " + closed.error);
         // The fingertip centre follows the object along the planner's waist slides (the hand cannot
         // turn): at most slide_step of travel between waypoints.
         const std::vector<Vector2d> way = hand_path(pb.placement.waist_table_m(), m, mp.slide_step);
-        const Vector2d mid0 = way.front();  // = (finger1 + finger2) / 2
+        const Vector2d mid0 = way.front(); // = (finger1 + finger2) / 2
         struct W {
             Vector2d p;
             double z, grip, speed, dur;
         };
         std::vector<std::pair<std::string, std::vector<W>>> steps = {
-            {"approach " + obj, {{mid0, mp.approach_height, *open, 1.0, mp.min_duration}, {mid0, mp.grasp_height, *open, 1.0, mp.min_duration}}},
+            {"approach " + obj,
+             {{mid0, mp.approach_height, *open, 1.0, mp.min_duration},
+              {mid0, mp.grasp_height, *open, 1.0, mp.min_duration}}},
             {"grasp " + obj, {{mid0, mp.grasp_height, *closed, 1.0, mp.min_duration}}},
             {"slide " + obj + " (" + m.purpose + ")", {}},
             {"release " + obj, {{way.back(), mp.grasp_height, *open, 1.0, mp.min_duration}}},
             {"retreat", {{way.back(), mp.approach_height, *open, 1.0, mp.min_duration}}}};
-        for (std::size_t k = 1; k < way.size(); ++k) steps[2].second.push_back({way[k], mp.grasp_height, *closed, mp.slide_speed_scale, mp.min_duration});
+        for (std::size_t k = 1; k < way.size(); ++k)
+            steps[2].second.push_back({way[k], mp.grasp_height, *closed, mp.slide_speed_scale, mp.min_duration});
         for (const auto &[sname, ws] : steps) {
             step(sname);
             for (const auto &w : ws) {
                 auto q = ik(w.p, w.z, w.grip);
-                if (!q) return E::fail(sname + ": " + q.error);
+                if (!q)
+                    return E::fail(sname + ": " + q.error);
                 arm::add_segment(plan, A, *q, w.speed, w.dur);
             }
         }
@@ -82,42 +92,53 @@ Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::stri
 }
 
 namespace {
-nlohmann::json pose_json(const Pose2 &p) { return {{"x_mm", p.t.x() * 1000}, {"y_mm", p.t.y() * 1000}, {"theta", p.theta}}; }
-nlohmann::json mm_json(const Vector2d &p) { return {p.x() * 1000, p.y() * 1000}; }
-}  // namespace
+nlohmann::json pose_json(const Pose2 &p) {
+    return {{"x_mm", p.t.x() * 1000}, {"y_mm", p.t.y() * 1000}, {"theta", p.theta}};
+}
+nlohmann::json mm_json(const Vector2d &p) {
+    return {p.x() * 1000, p.y() * 1000};
+}
+} // namespace
 
 std::string plan_json(const Problem &pb, const Result &r, const Simulation &sim, const arm::Plan &ap) {
     nlohmann::json d;
     d["version"] = arm::kPlanVersion;
     d["name"] = ap.name;
-    d["plan_id"] = static_cast<std::int64_t>(std::stoull(calib::fnv1a64_hex(ap.name + std::to_string(ap.segments.size())).substr(0, 15), nullptr, 16));
+    d["plan_id"] = static_cast<std::int64_t>(
+        std::stoull(calib::fnv1a64_hex(ap.name + std::to_string(ap.segments.size())).substr(0, 15), nullptr, 16));
     d["ok"] = r.ok;
     d["num_joints"] = ap.joint_names.size();
     d["joint_names"] = ap.joint_names;
-    d["units"] = {{"position", "rad"}, {"max_velocity", "rad/s"}, {"max_acceleration", "rad/s^2"}, {"max_jerk", "rad/s^3"},
-                  {"min_duration", "s"}, {"table", "mm (scene table frame)"}};
+    d["units"] = {{"position", "rad"},     {"max_velocity", "rad/s"}, {"max_acceleration", "rad/s^2"},
+                  {"max_jerk", "rad/s^3"}, {"min_duration", "s"},     {"table", "mm (scene table frame)"}};
     nlohmann::json segs = nlohmann::json::array();
     for (std::size_t i = 0; i < ap.segments.size(); ++i) {
         const auto &s = ap.segments[i];
-        segs.push_back({{"segment_id", i}, {"position", s.position}, {"max_velocity", s.max_velocity},
-                        {"max_acceleration", s.max_acceleration}, {"max_jerk", s.max_jerk}, {"min_duration", s.min_duration}});
+        segs.push_back({{"segment_id", i},
+                        {"position", s.position},
+                        {"max_velocity", s.max_velocity},
+                        {"max_acceleration", s.max_acceleration},
+                        {"max_jerk", s.max_jerk},
+                        {"min_duration", s.min_duration}});
     }
     d["num_segments"] = ap.segments.size();
     d["segments"] = segs;
     nlohmann::json steps = nlohmann::json::array();
-    for (const auto &s : ap.steps) steps.push_back({{"name", s.name}, {"first_segment", s.first_segment}});
+    for (const auto &s : ap.steps)
+        steps.push_back({{"name", s.name}, {"first_segment", s.first_segment}});
     d["num_steps"] = ap.steps.size();
     d["steps"] = steps;
-    d["arm"] = {{"model", pb.arm->name}, {"base", {{"x_mm", pb.placement.x_mm}, {"y_mm", pb.placement.y_mm}, {"theta", pb.placement.theta}}}};
+    d["arm"] = {{"model", pb.arm->name},
+                {"base", {{"x_mm", pb.placement.x_mm}, {"y_mm", pb.placement.y_mm}, {"theta", pb.placement.theta}}}};
     const auto &sc = *pb.scene;
     d["scene"] = sc.id;
     d["spec"] = {{"inserted", sc.spec.inserted}, {"receiving", sc.spec.receiving}, {"obstacle", sc.obstacle}};
     nlohmann::json moves = nlohmann::json::array();
     for (const auto &m : r.moves) {
-        nlohmann::json mj = {{"object", m.object}, {"name", sc.object(m.object)->name}, {"purpose", m.purpose},
-                             {"from", pose_json(m.from)}, {"to", pose_json(m.to)},
-                             {"fingers_mm", {mm_json(m.finger1), mm_json(m.finger2)}}, {"width_mm", m.width * 1000},
-                             {"score", m.score}};
+        nlohmann::json mj = {{"object", m.object},         {"name", sc.object(m.object)->name},
+                             {"purpose", m.purpose},       {"from", pose_json(m.from)},
+                             {"to", pose_json(m.to)},      {"fingers_mm", {mm_json(m.finger1), mm_json(m.finger2)}},
+                             {"width_mm", m.width * 1000}, {"score", m.score}};
         if (m.third_object) {
             mj["third_object"] = m.third_object;
             mj["third_mm"] = mm_json(m.third);
@@ -128,20 +149,27 @@ std::string plan_json(const Problem &pb, const Result &r, const Simulation &sim,
     nlohmann::json after = nlohmann::json::array();
     for (const auto &snap : sim.after_move) {
         nlohmann::json s = nlohmann::json::object();
-        for (const auto &[id, p] : snap) s[std::to_string(id)] = pose_json(p);
+        for (const auto &[id, p] : snap)
+            s[std::to_string(id)] = pose_json(p);
         after.push_back(s);
     }
-    d["simulation"] = {{"poses_after_move", after}, {"pose", "of each object relative to its initial outline (table mm, rad)"},
-                       {"final_error_mm", sim.final_error_m * 1000}, {"final_error_rad", sim.final_error_rad},
-                       {"pair_error_mm", sim.pair_error_m * 1000}, {"within_tolerance", sim.within_tolerance}};
+    d["simulation"] = {{"poses_after_move", after},
+                       {"pose", "of each object relative to its initial outline (table mm, rad)"},
+                       {"final_error_mm", sim.final_error_m * 1000},
+                       {"final_error_rad", sim.final_error_rad},
+                       {"pair_error_mm", sim.pair_error_m * 1000},
+                       {"within_tolerance", sim.within_tolerance}};
     d["failure"] = r.failure;
     d["trace"] = r.trace;
-    d["stats"] = {{"seconds", r.stats.seconds}, {"searches", r.stats.searches}, {"candidates_scored", r.stats.search.scored},
-                  {"bounds", r.stats.search.bounds}, {"enumerated", r.stats.search.enumerated}};
+    d["stats"] = {{"seconds", r.stats.seconds},
+                  {"searches", r.stats.searches},
+                  {"candidates_scored", r.stats.search.scored},
+                  {"bounds", r.stats.search.bounds},
+                  {"enumerated", r.stats.search.enumerated}};
     return d.dump(1) + "\n";
 }
 
-}  // namespace brace::planner
+} // namespace brace::planner
 
 namespace brace::planner {
 
@@ -154,26 +182,30 @@ struct Axis {
 };
 std::optional<Axis> pair_axis(const assembly::Scene &scene, int id, bool inserted) {
     const auto *o = scene.object(id);
-    if (!o || scene.spec.pairs.empty()) return std::nullopt;
+    if (!o || scene.spec.pairs.empty())
+        return std::nullopt;
     Vector2d mid = Vector2d::Zero();
-    for (const auto &pp : scene.spec.pairs) mid += inserted ? pp.inserted : pp.receiving;
+    for (const auto &pp : scene.spec.pairs)
+        mid += inserted ? pp.inserted : pp.receiving;
     mid /= static_cast<double>(scene.spec.pairs.size());
     const Vector2d d = mid - o->contour.centroid;
-    if (d.norm() < 1e-6) return std::nullopt;
+    if (d.norm() < 1e-6)
+        return std::nullopt;
     return Axis{mid, d.normalized()};
 }
 
-}  // namespace
+} // namespace
 
 std::vector<arm::ArmPlacement> auto_placements(const assembly::Scene &scene, const arm::ArmModel &arm,
                                                const arm::MotionParams &mp, double footprint) {
     const double dz = mp.grasp_height + arm.hand - arm.base_height;
     const double l = arm.upper_arm + arm.forearm;
-    const double r_max = std::sqrt(std::max(0.0, l * l - dz * dz)) - 0.005;  // m, 5 mm kept in reserve
+    const double r_max = std::sqrt(std::max(0.0, l * l - dz * dz)) - 0.005; // m, 5 mm kept in reserve
     const double r_min = 0.090;                                             // m: the elbow limit and the base
     const arm::Joint &waist = arm.joint(arm.waist);
     const auto ins = pair_axis(scene, scene.spec.inserted, true), rec = pair_axis(scene, scene.spec.receiving, false);
-    if (!ins || !rec) return {};
+    if (!ins || !rec)
+        return {};
     // Where the bases may be: the crossing of the two axes, or (lined up) along the receiving one.
     std::vector<Vector2d> bases;
     const double cross = ins->dir.x() * rec->dir.y() - ins->dir.y() * rec->dir.x();
@@ -183,8 +215,9 @@ std::vector<arm::ArmPlacement> auto_placements(const assembly::Scene &scene, con
         bases.push_back(ins->at + s * ins->dir);
     }
     const double off_line = std::abs(w.x() * rec->dir.y() - w.y() * rec->dir.x());
-    if (std::abs(cross) <= 0.05 && off_line < 0.002) {  // parallel and not lined up: no base
-        for (double s = -0.4; s <= 0.4; s += 0.005) bases.push_back(rec->at + s * rec->dir);
+    if (std::abs(cross) <= 0.05 && off_line < 0.002) { // parallel and not lined up: no base
+        for (double s = -0.4; s <= 0.4; s += 0.005)
+            bases.push_back(rec->at + s * rec->dir);
     }
     // Where the hand works: the point pairs (the inserted tip is grasped near them, the receiving
     // object braced near its opening). Long objects need not fit the reach whole.
@@ -201,17 +234,21 @@ std::vector<arm::ArmPlacement> auto_placements(const assembly::Scene &scene, con
             m = std::min({m, r_max - r, r - r_min, std::min(waist.max - bearing, bearing - waist.min) * r});
         }
         for (const auto &o : scene.objects) {
-            for (const auto &p : o.polygon) m = std::min(m, (p - b).norm() - footprint);
+            for (const auto &p : o.polygon)
+                m = std::min(m, (p - b).norm() - footprint);
         }
-        if (m > 0) ranked.push_back({m, b});
+        if (m > 0)
+            ranked.push_back({m, b});
     }
     std::stable_sort(ranked.begin(), ranked.end(), [](const auto &x, const auto &y) { return x.first > y.first; });
     std::vector<arm::ArmPlacement> out;
     std::vector<Vector2d> kept;
     for (const auto &[m, b] : ranked) {
         bool near = false;
-        for (const auto &k : kept) near = near || (k - b).norm() < 0.02;  // distinct by 20 mm
-        if (near) continue;
+        for (const auto &k : kept)
+            near = near || (k - b).norm() < 0.02; // distinct by 20 mm
+        if (near)
+            continue;
         kept.push_back(b);
         out.push_back({b.x() * 1000, b.y() * 1000, 0.0});
     }
@@ -230,11 +267,13 @@ Result plan_auto_placed(Problem &pb, int tries) {
     for (int i = 0; i < std::min<int>(tries, static_cast<int>(bases.size())); ++i) {
         pb.placement = bases[static_cast<std::size_t>(i)];
         Result r = plan(pb);
-        if (r.ok) return r;
-        if (i == 0) first = std::move(r);
+        if (r.ok)
+            return r;
+        if (i == 0)
+            first = std::move(r);
     }
     pb.placement = bases.front();
     return first;
 }
 
-}  // namespace brace::planner
+} // namespace brace::planner

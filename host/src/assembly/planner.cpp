@@ -40,8 +40,8 @@ enum class Mode { Push, Brace, Free };
 
 struct Outcome {
     std::optional<Move> move;
-    bool collides = false;     // the final pose hits the obstacle
-    bool unbraced = false;     // no third contact touches the obstacle
+    bool collides = false; // the final pose hits the obstacle
+    bool unbraced = false; // no third contact touches the obstacle
     std::string why;
 };
 
@@ -54,17 +54,23 @@ public:
     }
 
     bool ready(std::string *why) const {
-        if (!obstacle_) return *why = "the obstacle " + std::to_string(sc_.obstacle) + " is not an object of the scene", false;
-        if (!ins_ || !rec_) return *why = "the spec's inserted/receiving ids are not objects of the scene", false;
-        if (ins_ == rec_ || ins_ == obstacle_ || rec_ == obstacle_) return *why = "inserted, receiving and obstacle must be three different objects", false;
+        if (!obstacle_)
+            return *why = "the obstacle " + std::to_string(sc_.obstacle) + " is not an object of the scene", false;
+        if (!ins_ || !rec_)
+            return *why = "the spec's inserted/receiving ids are not objects of the scene", false;
+        if (ins_ == rec_ || ins_ == obstacle_ || rec_ == obstacle_)
+            return *why = "inserted, receiving and obstacle must be three different objects", false;
         auto M = assembly::assembly_transform(sc_.spec);
-        if (!M) return *why = M.error, false;
+        if (!M)
+            return *why = M.error, false;
         M_ = *M;
         Vector2d mid = Vector2d::Zero();
-        for (const auto &p : sc_.spec.pairs) mid += p.inserted;
+        for (const auto &p : sc_.spec.pairs)
+            mid += p.inserted;
         mid_ins_ = mid / static_cast<double>(sc_.spec.pairs.size());
         const Vector2d d = mid_ins_ - ins_->contour.centroid;
-        if (d.norm() < 1e-6) return *why = "the inserted point pairs are at the object's centroid (no insertion axis)", false;
+        if (d.norm() < 1e-6)
+            return *why = "the inserted point pairs are at the object's centroid (no insertion axis)", false;
         dir_ins_ = d.normalized();
         return true;
     }
@@ -90,17 +96,20 @@ public:
                 log(ind + "  backtrack: try moving the other object");
                 continue;
             }
-            if (depth <= 0) continue;
+            if (depth <= 0)
+                continue;
             // Bring the fixed object against the obstacle first (recursive), then insert.
             for (const Pose2 &Xf : braced_placements(st, fixed, dir)) {
                 State st2 = st;
                 st2[fixed->id] = Xf;
                 const auto [X1b, dirb, Lb] = target(st2, mover, fixed);
                 if (assembly::penetration(poly(mover->id, X1b), obstacle_->polygon) > o_.collision_tol) {
-                    log(ind + "  placement of " + fixed->name + " at " + pose_text(Xf) + ": the assembled pair would hit the obstacle");
+                    log(ind + "  placement of " + fixed->name + " at " + pose_text(Xf) +
+                        ": the assembled pair would hit the obstacle");
                     continue;
                 }
-                log(ind + "  bring " + fixed->name + " against the obstacle at " + pose_text(Xf) + " (recursive, depth " + std::to_string(depth - 1) + ")");
+                log(ind + "  bring " + fixed->name + " against the obstacle at " + pose_text(Xf) +
+                    " (recursive, depth " + std::to_string(depth - 1) + ")");
                 std::vector<Move> sub;
                 std::string bwhy;
                 if (!bring(st, fixed->id, Xf, dir, depth - 1, sub, ind + "    ", &bwhy)) {
@@ -119,15 +128,18 @@ public:
             }
         }
         if (depth > 0) {
-            log(ind + "both objects failed" + std::string(any_collision ? " (collisions)" : "") + ": move both away from the obstacle first");
+            log(ind + "both objects failed" + std::string(any_collision ? " (collisions)" : "") +
+                ": move both away from the obstacle first");
             State st2 = st;
             std::vector<Move> away;
             bool moved = false;
             for (const Object *ob : {ins_, rec_}) {
                 const auto P = poly(ob->id, st2[ob->id]);
                 double dist = 1e9;
-                for (const auto &p : P) dist = std::min(dist, assembly::distance_to_polygon(obstacle_->polygon, p));
-                if (dist >= o_.away_distance) continue;
+                for (const auto &p : P)
+                    dist = std::min(dist, assembly::distance_to_polygon(obstacle_->polygon, p));
+                if (dist >= o_.away_distance)
+                    continue;
                 const Vector2d c = st2[ob->id].apply(ob->contour.centroid);
                 const Vector2d u = (c - obstacle_->contour.centroid).normalized();
                 const Pose2 X = Pose2::translation(u * o_.away_distance) * st2[ob->id];
@@ -169,7 +181,7 @@ private:
         const Pose2 Xf = st.at(fixed->id);
         Pose2 X1;
         Vector2d dir;
-        Pose2 Xi;  // the inserted object's pose in the assembled configuration
+        Pose2 Xi; // the inserted object's pose in the assembled configuration
         if (mover == ins_) {
             X1 = Xf * M_.inverse();
             Xi = X1;
@@ -182,13 +194,15 @@ private:
         // How far the inserted object reaches past its point pairs along the axis: the overlap.
         const Vector2d mid = Xi.apply(mid_ins_), di = Xi.rotate(dir_ins_);
         double over = 0;
-        for (const auto &p : ins_->contour.points) over = std::max(over, (Xi.apply(p) - mid).dot(di));
+        for (const auto &p : ins_->contour.points)
+            over = std::max(over, (Xi.apply(p) - mid).dot(di));
         return {X1, dir, over + o_.pre_insert_margin};
     }
 
     std::vector<Vector2d> poly(int id, const Pose2 &X) const {
         std::vector<Vector2d> out;
-        for (const auto &p : sc_.object(id)->polygon) out.push_back(X.apply(p));
+        for (const auto &p : sc_.object(id)->polygon)
+            out.push_back(X.apply(p));
         return out;
     }
 
@@ -215,9 +229,11 @@ private:
     // turns (the hand cannot turn on its own), else why not.
     std::string turn_mismatch(const Pose2 &a, const Pose2 &b, const Vector2d &q) const {
         const Vector2d ra = a.apply(q) - base_m(), rb = b.apply(q) - base_m();
-        if (ra.norm() < 1e-6 || rb.norm() < 1e-6) return "the fingertips would be on the waist axis";
+        if (ra.norm() < 1e-6 || rb.norm() < 1e-6)
+            return "the fingertips would be on the waist axis";
         const double turn = assembly::angle_diff(b.theta, a.theta), waist = waist_turn(base_m(), a, b, q);
-        if (std::abs(assembly::angle_diff(waist, turn)) <= o_.yaw_tol) return "";
+        if (std::abs(assembly::angle_diff(waist, turn)) <= o_.yaw_tol)
+            return "";
         return "the slide turns the object " + deg(turn) + " but the waist " + deg(waist) +
                " (the hand cannot turn: a push without a turn must run along a line through the waist)";
     }
@@ -229,35 +245,46 @@ private:
         const auto P = poly(fixed->id, Xf);
         const auto &O = obstacle_->polygon;
         std::vector<Vector2d> shifts;
-        if (auto s = assembly::sweep_contact(P, O, dir); s && *s <= o_.max_travel) shifts.push_back(*s * dir);
+        if (auto s = assembly::sweep_contact(P, O, dir); s && *s <= o_.max_travel)
+            shifts.push_back(*s * dir);
         const Vector2d side(-dir.y(), dir.x());
         // The fixed object's leading point: the one furthest along dir.
         Vector2d lead = P.front();
         for (const auto &p : P) {
-            if (p.dot(dir) > lead.dot(dir)) lead = p;
+            if (p.dot(dir) > lead.dot(dir))
+                lead = p;
         }
         const auto &oc = obstacle_->contour;
         const int step = std::max(1, static_cast<int>(oc.size() / 40));
         for (std::size_t q = 0; q < oc.size(); q += static_cast<std::size_t>(step)) {
-            if (oc.normals[q].dot(dir) > -o_.brace_cos) continue;
+            if (oc.normals[q].dot(dir) > -o_.brace_cos)
+                continue;
             const Vector2d lateral = ((oc.points[q] - lead).dot(side)) * side;
             const Vector2d start = lateral + ((oc.points[q] - lead).dot(dir) - 0.05) * dir;
             std::vector<Vector2d> Ps;
-            for (const auto &p : P) Ps.push_back(p + start);
-            if (assembly::penetration(Ps, O) > 0) continue;
-            if (auto s = assembly::sweep_contact(Ps, O, dir)) shifts.push_back(start + *s * dir);
+            for (const auto &p : P)
+                Ps.push_back(p + start);
+            if (assembly::penetration(Ps, O) > 0)
+                continue;
+            if (auto s = assembly::sweep_contact(Ps, O, dir))
+                shifts.push_back(start + *s * dir);
         }
-        std::stable_sort(shifts.begin(), shifts.end(), [](const Vector2d &a, const Vector2d &b) { return a.norm() < b.norm(); });
+        std::stable_sort(shifts.begin(), shifts.end(),
+                         [](const Vector2d &a, const Vector2d &b) { return a.norm() < b.norm(); });
         std::vector<Pose2> out;
         std::vector<Vector2d> kept;
         for (const auto &t : shifts) {
-            if (t.norm() > o_.max_travel) continue;
+            if (t.norm() > o_.max_travel)
+                continue;
             bool dup = false;
-            for (const auto &k : kept) dup = dup || (k - t).norm() < 0.004;
-            if (dup) continue;
+            for (const auto &k : kept)
+                dup = dup || (k - t).norm() < 0.004;
+            if (dup)
+                continue;
             kept.push_back(t);
             out.push_back(Pose2::translation(t) * Xf);
-            if (static_cast<int>(out.size()) >= o_.placements) break;
+            if (static_cast<int>(out.size()) >= o_.placements)
+                break;
         }
         return out;
     }
@@ -265,11 +292,12 @@ private:
     // The recursive call: slide `id` to Xf (against the obstacle), its third contact on the obstacle.
     bool bring(const State &st, int id, const Pose2 &Xf, const Vector2d &dir, int depth, std::vector<Move> &out,
                const std::string &ind, std::string *why) {
-        (void)depth;  // the obstacle never moves: this recursion ends here
+        (void)depth; // the obstacle never moves: this recursion ends here
         Outcome r = slide(st, id, Xf, dir, o_.pre_insert_margin + 0.005, obstacle_->id, Mode::Brace, "brace");
         log(ind + (r.move ? "ok: " : "") + r.why);
         *why = r.why;
-        if (!r.move) return false;
+        if (!r.move)
+            return false;
         out.push_back(*r.move);
         return true;
     }
@@ -277,7 +305,8 @@ private:
     bool reach(const Vector2d &table_m, double z, std::string *why) const {
         const Vector2d a = pb_.placement.table_mm_to_arm_m(table_m * 1000.0);
         auto q = arm::ik_top_down(*pb_.arm, Eigen::Vector3d(a.x(), a.y(), z), pb_.arm->gripper.closed_at);
-        if (!q) *why = q.error;
+        if (!q)
+            *why = q.error;
         return static_cast<bool>(q);
     }
 
@@ -289,7 +318,8 @@ private:
         std::vector<Eigen::AlignedBox2d> boxes;
         for (const auto &P : polys) {
             Eigen::AlignedBox2d bx;
-            for (const auto &p : P) bx.extend(p);
+            for (const auto &p : P)
+                bx.extend(p);
             boxes.push_back(bx);
         }
         std::vector<char> ok(c.size(), 1);
@@ -297,9 +327,11 @@ private:
             const Vector2d centre = c.points[i] + c.normals[i] * (r + 0.0005);
             for (const Vector2d &pc : {centre, also.apply(centre)}) {
                 for (std::size_t q = 0; q < polys.size() && ok[i]; ++q) {
-                    if (boxes[q].exteriorDistance(pc) >= r) continue;
+                    if (boxes[q].exteriorDistance(pc) >= r)
+                        continue;
                     const auto &P = polys[q];
-                    if (assembly::point_in_polygon(P, pc) || assembly::distance_to_polygon(P, pc) < r) ok[i] = 0;
+                    if (assembly::point_in_polygon(P, pc) || assembly::distance_to_polygon(P, pc) < r)
+                        ok[i] = 0;
                 }
             }
         }
@@ -325,11 +357,12 @@ private:
         sp.a = &A;
         sp.b = &B;
         sp.limits = o_.fingers;
-        sp.yaw = hand_yaw();  // at the end pose; the start is checked per grasp below
+        sp.yaw = hand_yaw(); // at the end pose; the start is checked per grasp below
         // Finger pads clear of the obstacle and the other object, at the end and at the start.
         std::vector<std::vector<Vector2d>> blockers{obstacle_->polygon};
-        if (other != obstacle_->id) blockers.push_back(poly(other, Xo));
-        const Pose2 back = X0 * X1.inverse();  // end pose -> start pose
+        if (other != obstacle_->id)
+            blockers.push_back(poly(other, Xo));
+        const Pose2 back = X0 * X1.inverse(); // end pose -> start pose
         sp.finger_ok = pads_clear(A, blockers, back);
         // ... and where the hand reaches them: at the start and the end from above (the approach and
         // the retreat) and at the table, and at the nearest pre-insertion pose.
@@ -337,10 +370,13 @@ private:
         for (std::size_t i = 0; i < A.size(); ++i) {
             std::string unused;
             const Vector2d end = A.points[i], start = back.apply(end);
-            for (const auto &[p, z] : {std::pair{end, o_.motion.grasp_height}, {end, o_.motion.approach_height},
-                                       {start, o_.motion.grasp_height}, {start, o_.motion.approach_height},
+            for (const auto &[p, z] : {std::pair{end, o_.motion.grasp_height},
+                                       {end, o_.motion.approach_height},
+                                       {start, o_.motion.grasp_height},
+                                       {start, o_.motion.approach_height},
                                        {pre_near.apply(end), o_.motion.grasp_height}}) {
-                if (sp.finger_ok[i] && !reach(p, z, &unused)) sp.finger_ok[i] = 0;
+                if (sp.finger_ok[i] && !reach(p, z, &unused))
+                    sp.finger_ok[i] = 0;
             }
         }
         std::vector<grasp::Grasp> grasps;
@@ -361,8 +397,10 @@ private:
             }
             if (!n_ok) {
                 out.unbraced = true;
-                out.why = mode == Mode::Brace ? "no contact with the obstacle face opposing the push"
-                                              : oob->name + " does not touch the obstacle where the push presses it (no viable third contact)";
+                out.why = mode == Mode::Brace
+                              ? "no contact with the obstacle face opposing the push"
+                              : oob->name +
+                                    " does not touch the obstacle where the push presses it (no viable third contact)";
                 return out;
             }
             grasp::SearchStats ss;
@@ -374,15 +412,17 @@ private:
             ++res_.stats.searches;
             if (!grasps.empty()) {
                 double key = static_cast<double>(std::count(sp.third_ok.begin(), sp.third_ok.end(), 1));
-                for (const auto &p : A.points) key += p.x() + 3 * p.y();
-                for (const auto &p : B.points) key += 5 * p.x() + 7 * p.y();
+                for (const auto &p : A.points)
+                    key += p.x() + 3 * p.y();
+                for (const auto &p : B.points)
+                    key += 5 * p.x() + 7 * p.y();
                 res_.stats.best_per_search.push_back(grasps.front());
                 res_.stats.search_keys.push_back(key);
             }
         }
         if (grasps.empty()) {
-            out.why = "no feasible grasp (finger opening <= " + mm(o_.fingers.max_opening) + ", pads clear of the obstacle" +
-                      (mode == Mode::Free ? "" : ", viable third contact") + ")";
+            out.why = "no feasible grasp (finger opening <= " + mm(o_.fingers.max_opening) +
+                      ", pads clear of the obstacle" + (mode == Mode::Free ? "" : ", viable third contact") + ")";
             return out;
         }
         std::vector<std::string> fails;
@@ -392,19 +432,21 @@ private:
             const Vector2d f1 = back.apply(A.points[static_cast<std::size_t>(g.i)]);
             const Vector2d f2 = back.apply(A.points[static_cast<std::size_t>(g.j)]);
             const Vector2d mid0 = 0.5 * (f1 + f2);
-            const Vector2d q = X0.inverse().apply(mid0);  // the fingertip centre on the object
+            const Vector2d q = X0.inverse().apply(mid0); // the fingertip centre on the object
             std::string why;
             std::vector<Pose2> path;
             bool ok = false;
             if (const double e = grasp::hand_yaw_error(sp.yaw, f1, f2); e > o_.yaw_tol) {
-                why = "the hand cannot turn to it: its finger line is " + deg(e) + " off the fingers' closing axis there";
+                why =
+                    "the hand cannot turn to it: its finger line is " + deg(e) + " off the fingers' closing axis there";
             } else {
                 // The slide: start -> pre-insertion pose -> final pose along dir; the waist turning with
                 // the object, clear of the obstacle and reachable. The pre-insertion pose is tried L,
                 // L + 40 mm and L + 80 mm before the end.
                 const int n = std::max(2, o_.path_samples);
                 for (double extra : {0.0, 0.04, 0.08}) {
-                    if (L <= 0 && extra > 0) break;
+                    if (L <= 0 && extra > 0)
+                        break;
                     const Pose2 pre = Pose2::translation(-(L + extra) * dir) * X1;
                     const bool two_legs = L > 0 && (pre.t - X0.t).norm() > 1e-4;
                     path.clear();
@@ -421,15 +463,19 @@ private:
                                 why = "the slide passes through the obstacle (" + mm(p) + " deep)";
                                 ok = false;
                             }
-                            if (ok && !reach(poses[s].apply(q), o_.motion.grasp_height, &why)) ok = false;
+                            if (ok && !reach(poses[s].apply(q), o_.motion.grasp_height, &why))
+                                ok = false;
                         }
                         path.push_back(b);
                     }
-                    if (ok) break;
+                    if (ok)
+                        break;
                 }
             }
-            if (ok && !reach(mid0, o_.motion.approach_height, &why)) ok = false;
-            if (ok && !reach(X1.apply(q), o_.motion.approach_height, &why)) ok = false;
+            if (ok && !reach(mid0, o_.motion.approach_height, &why))
+                ok = false;
+            if (ok && !reach(X1.apply(q), o_.motion.approach_height, &why))
+                ok = false;
             if (!ok) {
                 char b[48];
                 std::snprintf(b, sizeof b, "grasp #%d (score %.2f): ", rank, g.score);
@@ -451,10 +497,12 @@ private:
                 m.third = B.points[static_cast<std::size_t>(g.k)];
             }
             char b[160];
-            std::snprintf(b, sizeof b, "%s %s with grasp #%d (score %.2f, fingers %.1f mm apart)", purpose, mob->name.c_str(),
-                          rank, g.score, g.width * 1000);
+            std::snprintf(b, sizeof b, "%s %s with grasp #%d (score %.2f, fingers %.1f mm apart)", purpose,
+                          mob->name.c_str(), rank, g.score, g.width * 1000);
             out.why = b;
-            if (!fails.empty()) out.why += "; before it " + fails.front() + (fails.size() > 1 ? " (and " + std::to_string(fails.size() - 1) + " more)" : "");
+            if (!fails.empty())
+                out.why += "; before it " + fails.front() +
+                           (fails.size() > 1 ? " (and " + std::to_string(fails.size() - 1) + " more)" : "");
             out.move = m;
             return out;
         }
@@ -469,21 +517,25 @@ private:
         const int n = static_cast<int>(A.size());
         const double size = std::max(1e-3, [&] {
             double r = 0;
-            for (const auto &p : A.points) r = std::max(r, (p - A.centroid).norm());
+            for (const auto &p : A.points)
+                r = std::max(r, (p - A.centroid).norm());
             return r;
         }());
         std::vector<grasp::Grasp> all;
         for (int i = 0; i < n; ++i) {
             for (int j = i + 1; j < n; ++j) {
-                if (!grasp::pair_feasible(sp, i, j)) continue;
+                if (!grasp::pair_feasible(sp, i, j))
+                    continue;
                 const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j);
                 const double anti = -A.normals[ui].dot(A.normals[uj]);
                 const double off = (0.5 * (A.points[ui] + A.points[uj]) - A.centroid).norm() / size;
                 all.push_back({i, j, -1, anti - 0.5 * off, (A.points[ui] - A.points[uj]).norm()});
             }
         }
-        std::stable_sort(all.begin(), all.end(), [](const grasp::Grasp &a, const grasp::Grasp &b) { return a.score > b.score; });
-        if (all.size() > 8) all.resize(8);
+        std::stable_sort(all.begin(), all.end(),
+                         [](const grasp::Grasp &a, const grasp::Grasp &b) { return a.score > b.score; });
+        if (all.size() > 8)
+            all.resize(8);
         return all;
     }
 
@@ -497,13 +549,14 @@ private:
     std::vector<std::string> last_reasons_;
 };
 
-}  // namespace
+} // namespace
 
 std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Vector2d> &obstacle, const Vector2d &dir,
                                   const Options &o) {
     std::vector<char> ok(b.size(), 0);
     for (std::size_t k = 0; k < b.size(); ++k) {
-        ok[k] = b.normals[k].dot(dir) >= o.brace_cos && assembly::distance_to_polygon(obstacle, b.points[k]) <= o.contact_tol;
+        ok[k] = b.normals[k].dot(dir) >= o.brace_cos &&
+                assembly::distance_to_polygon(obstacle, b.points[k]) <= o.contact_tol;
     }
     return ok;
 }
@@ -534,7 +587,8 @@ std::vector<Vector2d> hand_path(const Vector2d &base, const Move &m, double step
         const double arc = std::max((b - a).norm(), std::abs(assembly::angle_diff(P.theta, prev.theta)) *
                                                         std::max((a - base).norm(), (b - base).norm()));
         const int n = std::max(1, static_cast<int>(std::ceil(arc / step)));
-        for (const auto &X : waist_slide(base, prev, P, q, n)) way.push_back(X.apply(q));
+        for (const auto &X : waist_slide(base, prev, P, q, n))
+            way.push_back(X.apply(q));
         prev = P;
     }
     return way;
@@ -549,15 +603,17 @@ Result plan(const Problem &pb) {
         res.failure = why;
     } else {
         State st;
-        for (const auto &o : pb.scene->objects) st[o.id] = Pose2{};
+        for (const auto &o : pb.scene->objects)
+            st[o.id] = Pose2{};
         res.ok = p.assemble(st, pb.options.max_depth, res.moves, "");
         if (!res.ok) {
             res.failure = "no plan within depth " + std::to_string(pb.options.max_depth) + ":";
-            for (const auto &r : p.reasons()) res.failure += " [" + r + "]";
+            for (const auto &r : p.reasons())
+                res.failure += " [" + r + "]";
         }
     }
     res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return res;
 }
 
-}  // namespace brace::planner
+} // namespace brace::planner

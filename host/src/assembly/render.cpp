@@ -29,7 +29,8 @@ struct View {
 View fit_view(const Problem &pb) {
     Eigen::AlignedBox2d box;
     for (const auto &o : pb.scene->objects) {
-        for (const auto &p : o.polygon) box.extend(p);
+        for (const auto &p : o.polygon)
+            box.extend(p);
     }
     box.extend(pb.placement.waist_table_m());
     const Eigen::Vector2d size = box.sizes().cwiseMax(1e-3);
@@ -40,17 +41,21 @@ View fit_view(const Problem &pb) {
 }
 
 cv::Scalar colour_of(int id, int obstacle) {
-    if (id == obstacle) return {110, 110, 110};
+    if (id == obstacle)
+        return {110, 110, 110};
     static const cv::Scalar palette[] = {{200, 120, 40}, {40, 160, 220}, {80, 180, 80}, {180, 80, 180}, {60, 60, 200}};
     return palette[static_cast<std::size_t>(id) % 5];
 }
 
-cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &pose, const Move *m, const std::string &title) {
+cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &pose, const Move *m,
+              const std::string &title) {
     cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(235, 240, 235));
     for (const auto &o : pb.scene->objects) {
         std::vector<cv::Point> pts;
-        for (const auto &p : o.polygon) pts.push_back(to_px(pose.at(o.id).apply(p)));
-        const bool involved = o.id == pb.scene->spec.inserted || o.id == pb.scene->spec.receiving || o.id == pb.scene->obstacle;
+        for (const auto &p : o.polygon)
+            pts.push_back(to_px(pose.at(o.id).apply(p)));
+        const bool involved =
+            o.id == pb.scene->spec.inserted || o.id == pb.scene->spec.receiving || o.id == pb.scene->obstacle;
         const cv::Scalar c = involved ? colour_of(o.id, pb.scene->obstacle) : cv::Scalar(190, 195, 190);
         cv::fillPoly(img, std::vector<std::vector<cv::Point>>{pts}, c * 0.5 + cv::Scalar(120, 120, 120), cv::LINE_AA);
         cv::polylines(img, pts, true, c, 1, cv::LINE_AA);
@@ -59,22 +64,25 @@ cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &
     const Eigen::Vector2d base = pb.placement.waist_table_m();
     cv::circle(img, to_px(base), 7, {60, 60, 60}, 2, cv::LINE_AA);
     cv::drawMarker(img, to_px(base), {60, 60, 60}, cv::MARKER_CROSS, 10, 1, cv::LINE_AA);
-    cv::putText(img, "arm", to_px(base) + cv::Point(10, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, {60, 60, 60}, 1, cv::LINE_AA);
+    cv::putText(img, "arm", to_px(base) + cv::Point(10, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, {60, 60, 60}, 1,
+                cv::LINE_AA);
     if (m) {
         const Pose2 f = m->to * m->from.inverse();
         // The fingertip centre's path: the planner's waist slides (radius and bearing about the base).
         std::vector<cv::Point> hand;
-        for (const auto &p : hand_path(base, *m, 0.002)) hand.push_back(to_px(p));
+        for (const auto &p : hand_path(base, *m, 0.002))
+            hand.push_back(to_px(p));
         cv::polylines(img, hand, false, {0, 0, 160}, 1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger1)), 4, {0, 0, 220}, -1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger2)), 4, {0, 0, 220}, -1, cv::LINE_AA);
-        if (m->third_object) cv::circle(img, to_px(m->third), 4, {220, 60, 0}, -1, cv::LINE_AA);
+        if (m->third_object)
+            cv::circle(img, to_px(m->third), 4, {220, 60, 0}, -1, cv::LINE_AA);
     }
     cv::putText(img, title, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {20, 20, 20}, 1, cv::LINE_AA);
     return img;
 }
 
-}  // namespace
+} // namespace
 
 void write_sequence_png(const Problem &pb, const Result &r, const Simulation &sim, const std::string &path) {
     std::vector<cv::Mat> panels;
@@ -88,17 +96,20 @@ void write_sequence_png(const Problem &pb, const Result &r, const Simulation &si
         }
     }
     std::map<int, Pose2> pose;
-    for (const auto &o : pb.scene->objects) pose[o.id] = Pose2{};
+    for (const auto &o : pb.scene->objects)
+        pose[o.id] = Pose2{};
     const View view = fit_view(pb);
     panels.push_back(panel(pb, view, pose, nullptr, "start"));
     for (std::size_t k = 0; k < r.moves.size(); ++k) {
         const auto &m = r.moves[k];
         pose[m.object] = m.to;
-        const std::string t = "step " + std::to_string(k + 1) + ": " + m.purpose + " " + pb.scene->object(m.object)->name;
+        const std::string t =
+            "step " + std::to_string(k + 1) + ": " + m.purpose + " " + pb.scene->object(m.object)->name;
         panels.push_back(panel(pb, view, pose, &m, t));
     }
     char fin[128];
-    std::snprintf(fin, sizeof fin, "final: %s, pair error %.2f mm", sim.within_tolerance ? "assembled" : (r.ok ? "out of tolerance" : "no plan"),
+    std::snprintf(fin, sizeof fin, "final: %s, pair error %.2f mm",
+                  sim.within_tolerance ? "assembled" : (r.ok ? "out of tolerance" : "no plan"),
                   sim.pair_error_m * 1000);
     panels.push_back(panel(pb, view, pose, nullptr, fin));
     const int cols = 3, rows = static_cast<int>((panels.size() + cols - 1) / cols);
@@ -107,8 +118,9 @@ void write_sequence_png(const Problem &pb, const Result &r, const Simulation &si
         panels[i].copyTo(sheet(cv::Rect(static_cast<int>(i % cols) * kW, static_cast<int>(i / cols) * kH, kW, kH)));
     }
     std::vector<unsigned char> buf;
-    if (!cv::imencode(".png", sheet, buf)) throw std::runtime_error("cannot encode " + path + " as PNG (OpenCV)");
+    if (!cv::imencode(".png", sheet, buf))
+        throw std::runtime_error("cannot encode " + path + " as PNG (OpenCV)");
     calib::write_file_atomic(path, std::string(buf.begin(), buf.end()));
 }
 
-}  // namespace brace::planner
+} // namespace brace::planner

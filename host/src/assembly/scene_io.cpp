@@ -19,7 +19,8 @@ namespace fs = std::filesystem;
 
 const Object *Scene::object(int id) const {
     for (const auto &o : objects) {
-        if (o.id == id) return &o;
+        if (o.id == id)
+            return &o;
     }
     return nullptr;
 }
@@ -59,12 +60,15 @@ std::vector<Eigen::Vector2d> outline_m(const nlohmann::json &pts, const std::str
     for (const auto &p : pts) {
         const Eigen::Vector2d mm(p.at(0).get<double>(), p.at(1).get<double>());
         if (!mm.allFinite() || mm.cwiseAbs().maxCoeff() > kMaxTableMm) {
-            throw BadField(what + " has a point off the table (|x|, |y| <= " + std::to_string(static_cast<int>(kMaxTableMm)) + " mm)");
+            throw BadField(what + " has a point off the table (|x|, |y| <= " +
+                           std::to_string(static_cast<int>(kMaxTableMm)) + " mm)");
         }
-        if (!out.empty()) perimeter += (mm / 1000.0 - out.back()).norm() * 1000.0;
+        if (!out.empty())
+            perimeter += (mm / 1000.0 - out.back()).norm() * 1000.0;
         out.push_back(mm / 1000.0);
     }
-    if (out.size() > 1) perimeter += (out.front() - out.back()).norm() * 1000.0;
+    if (out.size() > 1)
+        perimeter += (out.front() - out.back()).norm() * 1000.0;
     if (perimeter > kMaxPerimeterMm) {
         throw BadField(what + " is " + std::to_string(static_cast<long>(perimeter)) + " mm around (at most " +
                        std::to_string(static_cast<int>(kMaxPerimeterMm)) + " mm: table mm expected)");
@@ -72,17 +76,23 @@ std::vector<Eigen::Vector2d> outline_m(const nlohmann::json &pts, const std::str
     return out;
 }
 
-bool version_is_1(const nlohmann::json &d) { return d.is_object() && d.contains("version") && d["version"] == 1; }
+bool version_is_1(const nlohmann::json &d) {
+    return d.is_object() && d.contains("version") && d["version"] == 1;
+}
 
-Eigen::Vector2d mm_to_m(const nlohmann::json &xy) { return Eigen::Vector2d(xy.at(0).get<double>(), xy.at(1).get<double>()) / 1000.0; }
+Eigen::Vector2d mm_to_m(const nlohmann::json &xy) {
+    return Eigen::Vector2d(xy.at(0).get<double>(), xy.at(1).get<double>()) / 1000.0;
+}
 
 // Contour from dense boundary samples (e.g. pixel centres mapped to the table): resampled at `spacing`,
 // outward normals from the tangent over +-2 mm of arc.
 grasp::Contour contour_from_samples(const std::vector<Eigen::Vector2d> &pts, double spacing, double finger_width) {
-    grasp::Contour raw = grasp::contour_from_polygon(pts, 1e9, finger_width);  // centroid, orientation
+    grasp::Contour raw = grasp::contour_from_polygon(pts, 1e9, finger_width); // centroid, orientation
     double len = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) len += (pts[(i + 1) % pts.size()] - pts[i]).norm();
-    grasp::Contour c = grasp::resample_count(raw, std::max(8, static_cast<int>(std::lround(len / spacing))), finger_width);
+    for (std::size_t i = 0; i < pts.size(); ++i)
+        len += (pts[(i + 1) % pts.size()] - pts[i]).norm();
+    grasp::Contour c =
+        grasp::resample_count(raw, std::max(8, static_cast<int>(std::lround(len / spacing))), finger_width);
     const long n = static_cast<long>(c.size());
     const long h = std::max(1L, std::lround(0.002 / spacing));
     double area = 0;
@@ -92,36 +102,41 @@ grasp::Contour contour_from_samples(const std::vector<Eigen::Vector2d> &pts, dou
     }
     const double sign = area >= 0 ? 1.0 : -1.0;
     for (long i = 0; i < n; ++i) {
-        const Eigen::Vector2d t = c.points[static_cast<std::size_t>((i + h) % n)] - c.points[static_cast<std::size_t>((i - h + n) % n)];
+        const Eigen::Vector2d t =
+            c.points[static_cast<std::size_t>((i + h) % n)] - c.points[static_cast<std::size_t>((i - h + n) % n)];
         c.normals[static_cast<std::size_t>(i)] = sign * Eigen::Vector2d(t.y(), -t.x()).normalized();
     }
     grasp::add_smoothed(c, finger_width);
     return c;
 }
 
-}  // namespace
+} // namespace
 
 Expected<Scene> load_scene_folder(const std::string &folder, double spacing, double finger_width, int index) {
     using E = Expected<Scene>;
     const std::string path = (fs::path(folder) / "scene.json").string();
     bool ok = false;
     const std::string text = read_all(path, &ok);
-    if (!ok) return E::fail("cannot read " + path + " (not a scene folder)");
+    if (!ok)
+        return E::fail("cannot read " + path + " (not a scene folder)");
     try {
         const auto d = nlohmann::json::parse(text);
-        if (!version_is_1(d)) return E::fail(path + ": version is not 1 (unknown scene format)");
+        if (!version_is_1(d))
+            return E::fail(path + ": version is not 1 (unknown scene format)");
         Scene s;
         s.id = d.value("id", fs::path(folder).filename().string());
         for (const auto &o : d.at("objects")) {
             Object ob;
             ob.id = json_int(o.at("id"), "object id");
             ob.name = o.value("name", "object");
-            if (!o.contains("outline_mm")) return E::fail(path + ": object " + std::to_string(ob.id) + " has no outline_mm (use --components)");
+            if (!o.contains("outline_mm"))
+                return E::fail(path + ": object " + std::to_string(ob.id) + " has no outline_mm (use --components)");
             ob.polygon = outline_m(o.at("outline_mm"), "object " + std::to_string(ob.id) + " outline_mm");
             ob.contour = grasp::contour_from_polygon(ob.polygon, spacing, finger_width);
             s.objects.push_back(std::move(ob));
         }
-        if (!d.contains("obstacle")) return E::fail(path + ": no obstacle (the planner needs the support obstacle)");
+        if (!d.contains("obstacle"))
+            return E::fail(path + ": no obstacle (the planner needs the support obstacle)");
         s.obstacle = json_int(d.at("obstacle").at("id"), "obstacle id");
         s.spec.obstacle = s.obstacle;
         if (d.contains("assemblies") && index < static_cast<int>(d["assemblies"].size())) {
@@ -135,12 +150,16 @@ Expected<Scene> load_scene_folder(const std::string &folder, double spacing, dou
         if (d.contains("camera") && d["camera"].contains("homography_table_to_image")) {
             Eigen::Matrix3d h;
             for (int r = 0; r < 3; ++r) {
-                for (int c = 0; c < 3; ++c) h(r, c) = d["camera"]["homography_table_to_image"][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)].get<double>();
+                for (int c = 0; c < 3; ++c)
+                    h(r, c) = d["camera"]["homography_table_to_image"][static_cast<std::size_t>(r)]
+                               [static_cast<std::size_t>(c)]
+                                   .get<double>();
             }
             s.table_mm_to_image = h;
         }
         const fs::path img = scene_image_path(folder);
-        if (fs::exists(img)) s.image = img.string();
+        if (fs::exists(img))
+            s.image = img.string();
         return E::ok(std::move(s));
     } catch (const nlohmann::json::exception &e) {
         return E::fail(path + ": does not follow the scene.json schema (" + std::string(e.what()) + ")");
@@ -153,18 +172,24 @@ Expected<std::vector<Object>> load_components(const std::string &path, double sp
     using E = Expected<std::vector<Object>>;
     bool ok = false;
     const std::string text = read_all(path, &ok);
-    if (!ok) return E::fail("cannot read components " + path + " (missing or unreadable)");
+    if (!ok)
+        return E::fail("cannot read components " + path + " (missing or unreadable)");
     try {
         const auto d = nlohmann::json::parse(text);
-        if (!version_is_1(d)) return E::fail(path + ": version is not 1 (unknown components format)");
+        if (!version_is_1(d))
+            return E::fail(path + ": version is not 1 (unknown components format)");
         std::vector<Object> out;
         for (const auto &c : d.at("components")) {
             Object ob;
             ob.id = json_int(c.at("id"), "component id");
             ob.name = c.value("obstacle", false) ? "obstacle" : "component " + std::to_string(ob.id);
-            if (!c.contains("contour_table_mm")) return E::fail(path + ": component " + std::to_string(ob.id) + " has no contour_table_mm (run brace segment with a calibration)");
-            ob.polygon = outline_m(c.at("contour_table_mm"), "component " + std::to_string(ob.id) + " contour_table_mm");
-            if (ob.polygon.size() < 8) continue;
+            if (!c.contains("contour_table_mm"))
+                return E::fail(path + ": component " + std::to_string(ob.id) +
+                               " has no contour_table_mm (run brace segment with a calibration)");
+            ob.polygon =
+                outline_m(c.at("contour_table_mm"), "component " + std::to_string(ob.id) + " contour_table_mm");
+            if (ob.polygon.size() < 8)
+                continue;
             ob.contour = contour_from_samples(ob.polygon, spacing, finger_width);
             out.push_back(std::move(ob));
         }
@@ -180,29 +205,43 @@ Expected<SpecFile> load_spec_file(const std::string &path) {
     using E = Expected<SpecFile>;
     bool ok = false;
     const std::string text = read_all(path, &ok);
-    if (!ok) return E::fail("cannot read spec " + path + " (missing or unreadable)");
+    if (!ok)
+        return E::fail("cannot read spec " + path + " (missing or unreadable)");
     try {
-        const YAML::Node y = YAML::Load(text);  // YAML is a superset of the JSON we accept
-        if (!y.IsMap()) return E::fail(path + ": not a mapping (expected the assembly spec)");
-        if (!y["version"] || y["version"].as<int>() != kSpecVersion) return E::fail(path + ": version is not 1 (unknown spec format)");
+        const YAML::Node y = YAML::Load(text); // YAML is a superset of the JSON we accept
+        if (!y.IsMap())
+            return E::fail(path + ": not a mapping (expected the assembly spec)");
+        if (!y["version"] || y["version"].as<int>() != kSpecVersion)
+            return E::fail(path + ": version is not 1 (unknown spec format)");
         SpecFile s;
         const fs::path base = fs::path(path).parent_path();
-        auto rel = [&](const std::string &p) { return fs::path(p).is_absolute() ? p : (base / p).lexically_normal().string(); };
-        if (y["scene"]) s.scene = rel(y["scene"].as<std::string>());
-        if (y["components"]) s.components = rel(y["components"].as<std::string>());
-        if (s.scene.empty() && s.components.empty()) return E::fail(path + ": needs scene or components (where the objects come from)");
-        if (y["inserted"]) s.inserted = y["inserted"].as<int>();
-        if (y["receiving"]) s.receiving = y["receiving"].as<int>();
-        if (y["obstacle"]) s.obstacle = y["obstacle"].as<int>();
-        if (y["assembly"]) s.assembly_index = y["assembly"].as<int>();
+        auto rel = [&](const std::string &p) {
+            return fs::path(p).is_absolute() ? p : (base / p).lexically_normal().string();
+        };
+        if (y["scene"])
+            s.scene = rel(y["scene"].as<std::string>());
+        if (y["components"])
+            s.components = rel(y["components"].as<std::string>());
+        if (s.scene.empty() && s.components.empty())
+            return E::fail(path + ": needs scene or components (where the objects come from)");
+        if (y["inserted"])
+            s.inserted = y["inserted"].as<int>();
+        if (y["receiving"])
+            s.receiving = y["receiving"].as<int>();
+        if (y["obstacle"])
+            s.obstacle = y["obstacle"].as<int>();
+        if (y["assembly"])
+            s.assembly_index = y["assembly"].as<int>();
         for (const auto &pp : y["point_pairs"]) {
             const auto a = pp["inserted"], b = pp["receiving"];
             s.pairs.push_back({Eigen::Vector2d(a[0].as<double>(), a[1].as<double>()) / 1000.0,
                                Eigen::Vector2d(b[0].as<double>(), b[1].as<double>()) / 1000.0});
         }
-        if (!s.pairs.empty() && s.pairs.size() < 2) return E::fail(path + ": point_pairs needs at least two pairs");
+        if (!s.pairs.empty() && s.pairs.size() < 2)
+            return E::fail(path + ": point_pairs needs at least two pairs");
         if (const auto ab = y["arm_base"]) {
-            s.arm_base = Eigen::Vector3d(ab["x"].as<double>(), ab["y"].as<double>(), ab["theta"] ? ab["theta"].as<double>() : 0.0);
+            s.arm_base = Eigen::Vector3d(ab["x"].as<double>(), ab["y"].as<double>(),
+                                         ab["theta"] ? ab["theta"].as<double>() : 0.0);
         }
         return E::ok(std::move(s));
     } catch (const YAML::Exception &e) {
@@ -219,4 +258,4 @@ Expected<Pose2> assembly_transform(const Spec &s) {
     return rigid_from_pairs(src, dst);
 }
 
-}  // namespace brace::assembly
+} // namespace brace::assembly

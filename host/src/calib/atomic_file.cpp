@@ -48,4 +48,4 @@ std::string exact_number(double v) {
     return buf;
 }
 
-}  // namespace brace::calib
+} // namespace brace::calib

@@ -9,7 +9,9 @@ namespace brace::calib {
 
 namespace {
 
-double cross(const Eigen::Vector2d &a, const Eigen::Vector2d &b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross(const Eigen::Vector2d &a, const Eigen::Vector2d &b) {
+    return a.x() * b.y() - a.y() * b.x();
+}
 
 constexpr double kInsideTol = 1e-9;
 // Relative tolerances: a point pair closer than this fraction of the quad size is "repeated"; three
@@ -20,7 +22,8 @@ constexpr double kCollinearRel = 1e-6;
 double quad_size(const Quad &q) {
     double s = 0;
     for (int i = 0; i < 4; ++i) {
-        for (int j = i + 1; j < 4; ++j) s = std::max(s, (q[i] - q[j]).norm());
+        for (int j = i + 1; j < 4; ++j)
+            s = std::max(s, (q[i] - q[j]).norm());
     }
     return s;
 }
@@ -44,10 +47,12 @@ Eigen::Vector2d apply(const Eigen::Matrix3d &h, const Eigen::Vector2d &p) {
 // Similarity that moves the points' centroid to 0 and their mean distance to sqrt(2) (Hartley).
 Eigen::Matrix3d normaliser(const std::vector<Eigen::Vector2d> &pts) {
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
-    for (const auto &p : pts) c += p;
+    for (const auto &p : pts)
+        c += p;
     c /= static_cast<double>(pts.size());
     double d = 0;
-    for (const auto &p : pts) d += (p - c).norm();
+    for (const auto &p : pts)
+        d += (p - c).norm();
     d /= static_cast<double>(pts.size());
     const double s = d > 0 ? std::sqrt(2.0) / d : 1.0;
     Eigen::Matrix3d t;
@@ -55,19 +60,24 @@ Eigen::Matrix3d normaliser(const std::vector<Eigen::Vector2d> &pts) {
     return t;
 }
 
-}  // namespace
+} // namespace
 
 Expected<Method> parse_method(const std::string &name) {
-    if (name == "bilinear") return Expected<Method>::ok(Method::Bilinear);
-    if (name == "homography") return Expected<Method>::ok(Method::Homography);
+    if (name == "bilinear")
+        return Expected<Method>::ok(Method::Bilinear);
+    if (name == "homography")
+        return Expected<Method>::ok(Method::Homography);
     return Expected<Method>::fail("unknown calibration method '" + name + "' (expected bilinear or homography)");
 }
 
-const char *method_name(Method m) { return m == Method::Bilinear ? "bilinear" : "homography"; }
+const char *method_name(Method m) {
+    return m == Method::Bilinear ? "bilinear" : "homography";
+}
 
 std::string quad_problem(const Quad &q, const std::string &what, bool need_convex) {
     for (const auto &p : q) {
-        if (!p.allFinite()) return what + " points are not finite numbers";
+        if (!p.allFinite())
+            return what + " points are not finite numbers";
     }
     const double size = quad_size(q);
     for (int i = 0; i < 4; ++i) {
@@ -115,29 +125,33 @@ Expected<QuadCoords> inverse_bilinear(const Quad &q, const Eigen::Vector2d &p) {
     if (std::abs(A) <= 1e-12 * scale) {
         linear = true;
         if (std::abs(B) <= 1e-15 * scale) {
-            return Expected<QuadCoords>::fail("point " + point_text(p) + " has no bilinear coordinates (degenerate quad)");
+            return Expected<QuadCoords>::fail("point " + point_text(p) +
+                                              " has no bilinear coordinates (degenerate quad)");
         }
         betas.push_back(-C / B);
     } else {
         double disc = B * B - 4 * A * C;
         if (disc < 0) {
             if (disc < -1e-12 * B * B) {
-                return Expected<QuadCoords>::fail("point " + point_text(p) +
-                                                  " is too far outside the calibration quad (no real bilinear coordinates)");
+                return Expected<QuadCoords>::fail(
+                    "point " + point_text(p) +
+                    " is too far outside the calibration quad (no real bilinear coordinates)");
             }
             disc = 0;
         }
         // Numerically stable roots: q/A and C/q.
         const double qq = -0.5 * (B + std::copysign(std::sqrt(disc), B));
         betas.push_back(qq / A);
-        if (qq != 0) betas.push_back(C / qq);
+        if (qq != 0)
+            betas.push_back(C / qq);
     }
     QuadCoords best;
     double best_out = INFINITY;
     for (double b : betas) {
         const Eigen::Vector2d d = e + b * g;
         const double n2 = d.squaredNorm();
-        if (!(n2 > 0) || !std::isfinite(b)) continue;
+        if (!(n2 > 0) || !std::isfinite(b))
+            continue;
         const double a = (h - b * f).dot(d) / n2;
         const double out = outside_distance(a, b);
         if (out < best_out) {
@@ -147,7 +161,8 @@ Expected<QuadCoords> inverse_bilinear(const Quad &q, const Eigen::Vector2d &p) {
         }
     }
     if (!std::isfinite(best_out)) {
-        return Expected<QuadCoords>::fail("point " + point_text(p) + " has no bilinear coordinates in the calibration quad");
+        return Expected<QuadCoords>::fail("point " + point_text(p) +
+                                          " has no bilinear coordinates in the calibration quad");
     }
     best.linear = linear;
     best.inside = best.alpha >= -kInsideTol && best.alpha <= 1 + kInsideTol && best.beta >= -kInsideTol &&
@@ -195,15 +210,18 @@ Expected<Calibration> Calibration::fit(const std::array<PointPair, 4> &corners, 
     const bool convex = method == Method::Bilinear;
     for (const auto &[quad, what] : {std::pair{&c.image_quad_, "image"}, std::pair{&c.table_quad_, "table"}}) {
         const std::string why = quad_problem(*quad, what, convex);
-        if (!why.empty()) return Expected<Calibration>::fail("degenerate calibration pairs (" + why + ")");
+        if (!why.empty())
+            return Expected<Calibration>::fail("degenerate calibration pairs (" + why + ")");
     }
     std::vector<Eigen::Vector2d> img(c.image_quad_.begin(), c.image_quad_.end());
     std::vector<Eigen::Vector2d> tab(c.table_quad_.begin(), c.table_quad_.end());
     auto h = fit_homography(img, tab);
-    if (!h) return Expected<Calibration>::fail("degenerate calibration pairs (" + h.error + ")");
+    if (!h)
+        return Expected<Calibration>::fail("degenerate calibration pairs (" + h.error + ")");
     // A real camera keeps all 4 points on one side of the horizon: w has one sign.
     int pos = 0;
-    for (const auto &p : img) pos += (h->row(2).dot(p.homogeneous()) > 0) ? 1 : 0;
+    for (const auto &p : img)
+        pos += (h->row(2).dot(p.homogeneous()) > 0) ? 1 : 0;
     if (method == Method::Homography && pos != 0 && pos != 4) {
         return Expected<Calibration>::fail(
             "degenerate calibration pairs (the image and table points are not in the same order around the quad)");
@@ -219,19 +237,22 @@ bool inside_convex(const Quad &q, const Eigen::Vector2d &p) {
     int pos = 0, neg = 0;
     for (int i = 0; i < 4; ++i) {
         const double t = cross(q[(i + 1) % 4] - q[i], p - q[i]);
-        if (t > 0) ++pos;
-        if (t < 0) ++neg;
+        if (t > 0)
+            ++pos;
+        if (t < 0)
+            ++neg;
     }
     return pos == 0 || neg == 0;
 }
-}  // namespace
+} // namespace
 
 Expected<Mapped> Calibration::to_table(const Eigen::Vector2d &image_px) const {
     if (method_ == Method::Homography) {
         return Expected<Mapped>::ok(Mapped{apply(h_image_to_table_, image_px), inside_convex(image_quad_, image_px)});
     }
     auto ab = inverse_bilinear(image_quad_, image_px);
-    if (!ab) return Expected<Mapped>::fail(ab.error);
+    if (!ab)
+        return Expected<Mapped>::fail(ab.error);
     return Expected<Mapped>::ok(Mapped{bilinear(table_quad_, ab->alpha, ab->beta), ab->inside});
 }
 
@@ -240,7 +261,8 @@ Expected<Mapped> Calibration::to_image(const Eigen::Vector2d &table_mm) const {
         return Expected<Mapped>::ok(Mapped{apply(h_table_to_image_, table_mm), inside_convex(table_quad_, table_mm)});
     }
     auto ab = inverse_bilinear(table_quad_, table_mm);
-    if (!ab) return Expected<Mapped>::fail(ab.error);
+    if (!ab)
+        return Expected<Mapped>::fail(ab.error);
     return Expected<Mapped>::ok(Mapped{bilinear(image_quad_, ab->alpha, ab->beta), ab->inside});
 }
 
@@ -248,7 +270,8 @@ Expected<double> Calibration::mm2_per_px(const Eigen::Vector2d &p) const {
     const double d = 0.5;
     auto xp = to_table(p + Eigen::Vector2d(d, 0)), xm = to_table(p - Eigen::Vector2d(d, 0));
     auto yp = to_table(p + Eigen::Vector2d(0, d)), ym = to_table(p - Eigen::Vector2d(0, d));
-    if (!xp || !xm || !yp || !ym) return Expected<double>::fail("no table area at pixel " + point_text(p));
+    if (!xp || !xm || !yp || !ym)
+        return Expected<double>::fail("no table area at pixel " + point_text(p));
     const Eigen::Vector2d ju = (xp->point - xm->point) / (2 * d), jv = (yp->point - ym->point) / (2 * d);
     return Expected<double>::ok(std::abs(cross(ju, jv)));
 }
@@ -259,8 +282,10 @@ Expected<Reprojection> reprojection(const Calibration &c, const std::vector<Poin
     for (const auto &pp : held_out) {
         auto t = c.to_table(pp.image_px);
         auto i = c.to_image(pp.table_mm);
-        if (!t) return Expected<Reprojection>::fail("held-out pair " + std::to_string(r.count + 5) + ": " + t.error);
-        if (!i) return Expected<Reprojection>::fail("held-out pair " + std::to_string(r.count + 5) + ": " + i.error);
+        if (!t)
+            return Expected<Reprojection>::fail("held-out pair " + std::to_string(r.count + 5) + ": " + t.error);
+        if (!i)
+            return Expected<Reprojection>::fail("held-out pair " + std::to_string(r.count + 5) + ": " + i.error);
         const double emm = (t->point - pp.table_mm).norm(), epx = (i->point - pp.image_px).norm();
         s_mm += emm * emm;
         s_px += epx * epx;
@@ -275,4 +300,4 @@ Expected<Reprojection> reprojection(const Calibration &c, const std::vector<Poin
     return Expected<Reprojection>::ok(r);
 }
 
-}  // namespace brace::calib
+} // namespace brace::calib

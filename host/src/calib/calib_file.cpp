@@ -13,7 +13,8 @@ namespace brace::calib {
 namespace {
 
 bool read_xy(const nlohmann::json &j, Eigen::Vector2d &out) {
-    if (!j.is_array() || j.size() != 2 || !j[0].is_number() || !j[1].is_number()) return false;
+    if (!j.is_array() || j.size() != 2 || !j[0].is_number() || !j[1].is_number())
+        return false;
     out = {j[0].get<double>(), j[1].get<double>()};
     return out.allFinite();
 }
@@ -22,7 +23,8 @@ bool read_xy(const nlohmann::json &j, Eigen::Vector2d &out) {
 std::string canonical(Method m, const std::array<PointPair, 4> &corners) {
     std::string s = std::string("brace-calibration/") + std::to_string(kCalibVersion) + "/" + method_name(m);
     for (const auto &p : corners) {
-        for (double v : {p.image_px.x(), p.image_px.y(), p.table_mm.x(), p.table_mm.y()}) s += "/" + exact_number(v);
+        for (double v : {p.image_px.x(), p.image_px.y(), p.table_mm.x(), p.table_mm.y()})
+            s += "/" + exact_number(v);
     }
     return s;
 }
@@ -31,14 +33,14 @@ void emit_xy(YAML::Emitter &out, const Eigen::Vector2d &p) {
     out << YAML::Flow << YAML::BeginSeq << exact_number(p.x()) << exact_number(p.y()) << YAML::EndSeq;
 }
 
-}  // namespace
+} // namespace
 
 Expected<std::vector<PointPair>> parse_pairs_json(const std::string &text) {
     using R = Expected<std::vector<PointPair>>;
     nlohmann::json doc;
     try {
         doc = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception &e) {  // parse_error, and out_of_range for 1e99999 (found with host/fuzz)
+    } catch (const nlohmann::json::exception &e) { // parse_error, and out_of_range for 1e99999 (found with host/fuzz)
         return R::fail(std::string("pairs file is not JSON (") + e.what() + ")");
     }
     if (!doc.is_object() || !doc.contains("version") || !doc["version"].is_number_integer()) {
@@ -47,12 +49,13 @@ Expected<std::vector<PointPair>> parse_pairs_json(const std::string &text) {
     if (doc["version"].get<int>() != 1) {
         return R::fail("pairs file version " + doc["version"].dump() + " (this brace reads version 1)");
     }
-    if (!doc.contains("pairs") || !doc["pairs"].is_array()) return R::fail("pairs file has no 'pairs' list");
+    if (!doc.contains("pairs") || !doc["pairs"].is_array())
+        return R::fail("pairs file has no 'pairs' list");
     std::vector<PointPair> pairs;
     for (const auto &p : doc["pairs"]) {
         PointPair pp;
-        if (!p.is_object() || !p.contains("image_px") || !p.contains("table_mm") || !read_xy(p["image_px"], pp.image_px) ||
-            !read_xy(p["table_mm"], pp.table_mm)) {
+        if (!p.is_object() || !p.contains("image_px") || !p.contains("table_mm") ||
+            !read_xy(p["image_px"], pp.image_px) || !read_xy(p["table_mm"], pp.table_mm)) {
             return R::fail("pair " + std::to_string(pairs.size() + 1) +
                            " is not {\"image_px\": [u, v], \"table_mm\": [x, y]} with finite numbers");
         }
@@ -82,7 +85,8 @@ std::string calibration_to_yaml(const Calibration &c, const Reprojection &held) 
     out << YAML::EndSeq;
     out << YAML::Key << "homography_image_to_table" << YAML::Value << YAML::Flow << YAML::BeginSeq;
     for (int r = 0; r < 3; ++r) {
-        for (int k = 0; k < 3; ++k) out << exact_number(c.image_to_table()(r, k));
+        for (int k = 0; k < 3; ++k)
+            out << exact_number(c.image_to_table()(r, k));
     }
     out << YAML::EndSeq;
     out << YAML::Key << "held_out" << YAML::Value << YAML::BeginMap;
@@ -115,9 +119,11 @@ Expected<Calibration> calibration_from_yaml(const std::string &text) {
                            std::to_string(kCalibVersion) + ")");
         }
         auto method = parse_method(doc["method"].as<std::string>(""));
-        if (!method) return R::fail(method.error);
+        if (!method)
+            return R::fail(method.error);
         const YAML::Node cs = doc["corners"];
-        if (!cs.IsSequence() || cs.size() != 4) return R::fail("calibration file does not hold 4 corners (truncated?)");
+        if (!cs.IsSequence() || cs.size() != 4)
+            return R::fail("calibration file does not hold 4 corners (truncated?)");
         std::array<PointPair, 4> corners;
         for (std::size_t i = 0; i < 4; ++i) {
             const YAML::Node ip = cs[i]["image_px"], tp = cs[i]["table_mm"];
@@ -127,13 +133,15 @@ Expected<Calibration> calibration_from_yaml(const std::string &text) {
             corners[i].image_px = {ip[0].as<double>(), ip[1].as<double>()};
             corners[i].table_mm = {tp[0].as<double>(), tp[1].as<double>()};
         }
-        if (!doc["checksum"]) return R::fail("calibration file has no checksum (truncated?)");
+        if (!doc["checksum"])
+            return R::fail("calibration file has no checksum (truncated?)");
         const std::string want = "fnv1a64:" + fnv1a64_hex(canonical(*method, corners));
         if (doc["checksum"].as<std::string>() != want) {
             return R::fail("calibration file checksum does not match its contents (corrupt or edited)");
         }
         auto c = Calibration::fit(corners, *method);
-        if (!c) return R::fail(c.error);
+        if (!c)
+            return R::fail(c.error);
         return c;
     } catch (const YAML::Exception &e) {
         return R::fail(std::string("calibration file has a malformed field (") + e.what() + ")");
@@ -142,11 +150,13 @@ Expected<Calibration> calibration_from_yaml(const std::string &text) {
 
 Expected<Calibration> load_calibration(const std::string &path) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) return Expected<Calibration>::fail("cannot read calibration " + path + " (missing or unreadable)");
+    if (!in)
+        return Expected<Calibration>::fail("cannot read calibration " + path + " (missing or unreadable)");
     std::stringstream ss;
     ss << in.rdbuf();
     auto c = calibration_from_yaml(ss.str());
-    if (!c) return Expected<Calibration>::fail(path + ": " + c.error);
+    if (!c)
+        return Expected<Calibration>::fail(path + ": " + c.error);
     return c;
 }
 
@@ -154,4 +164,4 @@ void save_calibration(const std::string &path, const Calibration &c, const Repro
     write_file_atomic(path, calibration_to_yaml(c, held));
 }
 
-}  // namespace brace::calib
+} // namespace brace::calib

@@ -13,7 +13,8 @@ namespace {
 
 using namespace brace::vision;
 
-const char *kTrainHelp = R"(usage: brace bg train --images GLOB [--masks GLOB] -o model.yml [--bins N] [--threshold T] [--no-window]
+const char *kTrainHelp =
+    R"(usage: brace bg train --images GLOB [--masks GLOB] -o model.yml [--bins N] [--threshold T] [--no-window]
 
 Trains the background colour model from background images (nothing but the empty table in view).
 
@@ -36,7 +37,6 @@ Prints the model (bins, pixels, mean, covariance, threshold) and draws a picture
 the histogram marginal (bars), the Gaussian's marginal (curve) and the threshold's Mahalanobis radius
 around the mean (lines). -o writes the picture as PNG; without -o it is shown when a display exists.
 )";
-
 
 // The live threshold picker: a slider over the Mahalanobis distance; returns the chosen threshold,
 // or nothing when the user cancels.
@@ -68,11 +68,13 @@ int train(const std::vector<std::string> &args) {
         std::fputs(kTrainHelp, stdout);
         return 0;
     }
-    if (!o.positional().empty()) throw UsageError("unexpected argument '" + o.positional().front() + "'");
+    if (!o.positional().empty())
+        throw UsageError("unexpected argument '" + o.positional().front() + "'");
     const std::string out = o.required("--output");
     const int bins = static_cast<int>(o.integer("--bins").value_or(kDefaultBins));
     const auto threshold = o.number("--threshold");
-    if (const auto why = bg_params_problem(bins, threshold); !why.empty()) throw UsageError(why);
+    if (const auto why = bg_params_problem(bins, threshold); !why.empty())
+        throw UsageError(why);
     const auto images = must(expand_glob(o.required("--images")));
     std::vector<std::string> masks;
     if (auto mg = o.get("--masks")) {
@@ -87,16 +89,20 @@ int train(const std::vector<std::string> &args) {
     for (std::size_t i = 0; i < images.size(); ++i) {
         const cv::Mat img = must(read_colour_image(images[i]));
         cv::Mat mask;
-        if (!masks.empty()) mask = must(read_mask(masks.size() == 1 ? masks[0] : masks[i], img.size()));
+        if (!masks.empty())
+            mask = must(read_mask(masks.size() == 1 ? masks[0] : masks[i], img.size()));
         auto added = hist.add(img, mask);
-        if (!added) throw std::runtime_error(images[i] + ": " + added.error);
-        if (first.empty()) first = img;
+        if (!added)
+            throw std::runtime_error(images[i] + ": " + added.error);
+        if (first.empty())
+            first = img;
     }
     BgModel model = must(fit_bg_model(hist, threshold.value_or(0)));
     if (!threshold && display_available() && !o.flag("--no-window")) {
         const cv::Mat preview = o.get("--preview") ? must(read_colour_image(*o.get("--preview"))) : first;
         auto t = pick_threshold(model, preview);
-        if (!t) throw std::runtime_error("threshold not chosen (cancelled in the window); nothing written");
+        if (!t)
+            throw std::runtime_error("threshold not chosen (cancelled in the window); nothing written");
         model.threshold = *t;
         model.threshold_auto = false;
     }
@@ -116,14 +122,17 @@ int show(const std::vector<std::string> &args) {
         std::fputs(kShowHelp, stdout);
         return 0;
     }
-    if (o.positional().size() != 1) throw UsageError("expected one model file");
+    if (o.positional().size() != 1)
+        throw UsageError("expected one model file");
     const BgModel m = must(load_bg_model(o.positional()[0]));
     const cv::Mat pic = plot_bg_model(m);
-    if (auto out = o.get("--output")) write_png_atomic(*out, pic);
+    if (auto out = o.get("--output"))
+        write_png_atomic(*out, pic);
     std::printf("model %s: version %d, %d bins/channel, %llu training pixels\n", o.positional()[0].c_str(),
                 kBgModelVersion, m.bins, static_cast<unsigned long long>(m.pixels));
     std::printf("mean BGR: %.3f %.3f %.3f\ncovariance:\n", m.mean(0), m.mean(1), m.mean(2));
-    for (int r = 0; r < 3; ++r) std::printf("  %10.3f %10.3f %10.3f\n", m.cov(r, 0), m.cov(r, 1), m.cov(r, 2));
+    for (int r = 0; r < 3; ++r)
+        std::printf("  %10.3f %10.3f %10.3f\n", m.cov(r, 0), m.cov(r, 1), m.cov(r, 2));
     std::printf("threshold %.6g (%s) = Mahalanobis distance %.3f\n", m.threshold, m.threshold_auto ? "auto" : "user",
                 BgModel::distance_of(m.threshold));
     if (auto out = o.get("--output")) {
@@ -138,17 +147,20 @@ int show(const std::vector<std::string> &args) {
 int bg(const std::vector<std::string> &args) {
     const std::string usage = "usage: brace bg train|show [options]; brace bg train --help, brace bg show --help\n";
     if (args.size() < 2 || args[1] == "--help" || args[1] == "-h") {
-        if (args.size() < 2) throw UsageError("expected a subcommand, train or show");
+        if (args.size() < 2)
+            throw UsageError("expected a subcommand, train or show");
         std::fputs(usage.c_str(), stdout);
         return 0;
     }
     const std::vector<std::string> rest(args.begin() + 2, args.end());
-    if (args[1] == "train") return train(rest);
-    if (args[1] == "show") return show(rest);
+    if (args[1] == "train")
+        return train(rest);
+    if (args[1] == "show")
+        return show(rest);
     throw UsageError("unknown subcommand '" + args[1] + "' (expected train or show)");
 }
 
 BRACE_COMMAND("bg", "background colour model: train from background images, show", bg);
 
-}  // namespace
-}  // namespace brace::cli
+} // namespace
+} // namespace brace::cli

@@ -36,7 +36,8 @@ warning on stderr.
 
 std::string read_text(const std::string &path) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("cannot read " + path + " (missing or unreadable)");
+    if (!in)
+        throw std::runtime_error("cannot read " + path + " (missing or unreadable)");
     std::stringstream ss;
     ss << in.rdbuf();
     return ss.str();
@@ -48,13 +49,16 @@ int fit(const std::vector<std::string> &args) {
         std::fputs(kFitHelp, stdout);
         return 0;
     }
-    if (!o.positional().empty()) throw UsageError("unexpected argument '" + o.positional().front() + "'");
+    if (!o.positional().empty())
+        throw UsageError("unexpected argument '" + o.positional().front() + "'");
     const std::string out = o.required("--output");
     const auto method = parse_method(o.get("--method").value_or("homography"));
-    if (!method) throw UsageError(method.error);
+    if (!method)
+        throw UsageError(method.error);
     const std::string pairs_path = o.required("--pairs");
     auto pairs = parse_pairs_json(read_text(pairs_path));
-    if (!pairs) throw std::runtime_error(pairs_path + ": " + pairs.error);
+    if (!pairs)
+        throw std::runtime_error(pairs_path + ": " + pairs.error);
     const std::array<PointPair, 4> quad{(*pairs)[0], (*pairs)[1], (*pairs)[2], (*pairs)[3]};
     const std::vector<PointPair> held(pairs->begin() + 4, pairs->end());
     const Calibration chosen = must(Calibration::fit(quad, *method));
@@ -63,10 +67,13 @@ int fit(const std::vector<std::string> &args) {
         const Calibration c = m == *method ? chosen : must(Calibration::fit(quad, m));
         const Reprojection r = must(reprojection(c, held));
         if (r.count == 0) {
-            std::printf("%-10s held-out pairs: none (add pairs after the first 4 to measure the error)\n", method_name(m));
+            std::printf("%-10s held-out pairs: none (add pairs after the first 4 to measure the error)\n",
+                        method_name(m));
         } else {
-            std::printf("%-10s held-out %d pairs: image->table rms %.4f mm, max %.4f mm; table->image rms %.4f px, max %.4f px%s\n",
-                        method_name(m), r.count, r.rms_mm, r.max_mm, r.rms_px, r.max_px, m == *method ? "  (saved)" : "");
+            std::printf("%-10s held-out %d pairs: image->table rms %.4f mm, max %.4f mm; table->image rms %.4f px, max "
+                        "%.4f px%s\n",
+                        method_name(m), r.count, r.rms_mm, r.max_mm, r.rms_px, r.max_px,
+                        m == *method ? "  (saved)" : "");
         }
     }
     save_calibration(out, chosen, chosen_err);
@@ -80,7 +87,8 @@ int map(const std::vector<std::string> &args) {
         std::fputs(kMapHelp, stdout);
         return 0;
     }
-    if (o.positional().size() != 3) throw UsageError("expected calib.yml and two numbers");
+    if (o.positional().size() != 3)
+        throw UsageError("expected calib.yml and two numbers");
     const Calibration c = must(load_calibration(o.positional()[0]));
     const Eigen::Vector2d p(Options::parse_number("coordinate", o.positional()[1]),
                             Options::parse_number("coordinate", o.positional()[2]));
@@ -89,24 +97,27 @@ int map(const std::vector<std::string> &args) {
     if (!m.inside) {
         std::fprintf(stderr, "brace: warning: (%g, %g) is outside the calibration quad (extrapolated)\n", p.x(), p.y());
     }
-    auto tidy = [](double v) { return std::abs(v) < 5e-5 ? 0.0 : v; };  // no "-0.0000"
+    auto tidy = [](double v) { return std::abs(v) < 5e-5 ? 0.0 : v; }; // no "-0.0000"
     std::printf("%.4f %.4f\n", tidy(m.point.x()), tidy(m.point.y()));
     return 0;
 }
 
 int calib(const std::vector<std::string> &args) {
-    if (args.size() < 2) throw UsageError("expected a subcommand, fit or map");
+    if (args.size() < 2)
+        throw UsageError("expected a subcommand, fit or map");
     if (args[1] == "--help" || args[1] == "-h") {
         std::fputs("usage: brace calib fit|map [options]; brace calib fit --help, brace calib map --help\n", stdout);
         return 0;
     }
     const std::vector<std::string> rest(args.begin() + 2, args.end());
-    if (args[1] == "fit") return fit(rest);
-    if (args[1] == "map") return map(rest);
+    if (args[1] == "fit")
+        return fit(rest);
+    if (args[1] == "map")
+        return map(rest);
     throw UsageError("unknown subcommand '" + args[1] + "' (expected fit or map)");
 }
 
 BRACE_COMMAND("calib", "camera <-> table calibration: fit from point pairs, map points", calib);
 
-}  // namespace
-}  // namespace brace::cli
+} // namespace
+} // namespace brace::cli

@@ -48,15 +48,18 @@ struct Args {
 // The scene of every sample, from the companion JSON's records (one per DATA line).
 std::vector<std::string> read_groups(const std::string &path, std::size_t n) {
     std::ifstream f(path);
-    if (!f) throw std::runtime_error("cannot read " + path + " (--groups); pass the dataset's companion .json");
+    if (!f)
+        throw std::runtime_error("cannot read " + path + " (--groups); pass the dataset's companion .json");
     nlohmann::json d;
     try {
         d = nlohmann::json::parse(f);
     } catch (const std::exception &e) {
-        throw std::runtime_error(path + " is not JSON (" + std::string(e.what()) + "); pass the dataset's companion .json");
+        throw std::runtime_error(path + " is not JSON (" + std::string(e.what()) +
+                                 "); pass the dataset's companion .json");
     }
     std::vector<std::string> g;
-    for (const auto &r : d.value("records", nlohmann::json::array())) g.push_back(r.value("scene", ""));
+    for (const auto &r : d.value("records", nlohmann::json::array()))
+        g.push_back(r.value("scene", ""));
     if (g.size() != n) {
         throw std::runtime_error(path + " has " + std::to_string(g.size()) + " records for " + std::to_string(n) +
                                  " samples; pass the companion .json of this dataset");
@@ -70,35 +73,45 @@ Args parse(const std::vector<std::string> &a) {
     Args r;
     r.out = o.get("--output").value_or("");
     const long folds = o.integer("--folds").value_or(10);
-    if (folds < 2) throw UsageError("--folds must be at least 2");
-    if (folds > 1000000) throw UsageError("--folds must be at most 1000000 (and the number of samples)");
+    if (folds < 2)
+        throw UsageError("--folds must be at least 2");
+    if (folds > 1000000)
+        throw UsageError("--folds must be at most 1000000 (and the number of samples)");
     r.folds = static_cast<int>(folds);
     const long seed = o.integer("--seed").value_or(1);
-    if (seed < 0) throw UsageError("--seed must be a non-negative integer");
+    if (seed < 0)
+        throw UsageError("--seed must be a non-negative integer");
     r.seed = static_cast<std::uint64_t>(seed);
     r.c = o.number("-c");
     r.g = o.number("-g");
     r.features = o.get("--features").value_or("base");
     r.groups = o.get("--groups").value_or("");
     const std::vector<std::string> &pos = o.positional();
-    if (pos.empty()) throw UsageError("missing subcommand (train, cv or features)");
+    if (pos.empty())
+        throw UsageError("missing subcommand (train, cv or features)");
     r.sub = pos[0];
     if (r.sub != "train" && r.sub != "cv" && r.sub != "features") {
         throw UsageError("unknown subcommand '" + r.sub + "' (train, cv or features)");
     }
-    if (pos.size() != 2) throw UsageError(r.sub == "features" ? "expected one CONTOURS.json file" : "expected one DATA file");
+    if (pos.size() != 2)
+        throw UsageError(r.sub == "features" ? "expected one CONTOURS.json file" : "expected one DATA file");
     r.data = pos[1];
-    if (r.sub == "train" && r.out.empty()) throw UsageError("train needs -o MODEL");
-    if (r.c.has_value() != r.g.has_value()) throw UsageError("give both -c and -g, or neither");
-    if (!grasp::parse_feature_set(r.features)) throw UsageError("--features is base or extended");
+    if (r.sub == "train" && r.out.empty())
+        throw UsageError("train needs -o MODEL");
+    if (r.c.has_value() != r.g.has_value())
+        throw UsageError("give both -c and -g, or neither");
+    if (!grasp::parse_feature_set(r.features))
+        throw UsageError("--features is base or extended");
     return r;
 }
 
 // A contour of CONTOURS.json (table mm -> m), with the host's smoothed normals and spread.
 grasp::Contour contour_of(const nlohmann::json &j, double finger_width) {
     grasp::Contour c;
-    for (const auto &p : j.at("points_mm")) c.points.emplace_back(p.at(0).get<double>() / 1000, p.at(1).get<double>() / 1000);
-    for (const auto &n : j.at("normals")) c.normals.emplace_back(n.at(0).get<double>(), n.at(1).get<double>());
+    for (const auto &p : j.at("points_mm"))
+        c.points.emplace_back(p.at(0).get<double>() / 1000, p.at(1).get<double>() / 1000);
+    for (const auto &n : j.at("normals"))
+        c.normals.emplace_back(n.at(0).get<double>(), n.at(1).get<double>());
     const auto &m = j.at("centroid_mm");
     c.centroid = {m.at(0).get<double>() / 1000, m.at(1).get<double>() / 1000};
     if (c.points.size() < 3 || c.points.size() != c.normals.size()) {
@@ -110,23 +123,27 @@ grasp::Contour contour_of(const nlohmann::json &j, double finger_width) {
 
 int print_features(const std::string &path) {
     std::ifstream f(path);
-    if (!f) throw std::runtime_error("cannot read " + path + "; check the path");
+    if (!f)
+        throw std::runtime_error("cannot read " + path + "; check the path");
     nlohmann::json in, rows = nlohmann::json::array();
     try {
         in = nlohmann::json::parse(f);
-        const double fw = in.at("finger_width_mm").get<double>() / 1000, mo = in.at("max_opening_mm").get<double>() / 1000;
+        const double fw = in.at("finger_width_mm").get<double>() / 1000,
+                     mo = in.at("max_opening_mm").get<double>() / 1000;
         const grasp::Contour a = contour_of(in.at("a"), fw), b = contour_of(in.at("b"), fw);
         const double rho = grasp::torque_scale(a);
         for (const auto &t : in.at("triples")) {
             const int i = t.at(0).get<int>(), j = t.at(1).get<int>(), k = t.at(2).get<int>();
             const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
-            if (i < 0 || j < 0 || k < 0 || i >= na || j >= na || k >= nb) throw std::runtime_error("a triple's index is out of range");
+            if (i < 0 || j < 0 || k < 0 || i >= na || j >= na || k >= nb)
+                throw std::runtime_error("a triple's index is out of range");
             std::vector<double> row(static_cast<std::size_t>(grasp::kExtendedFeatures));
             grasp::grasp_features(a, i, j, b, k, grasp::FeatureSet::Extended, mo, row.data(), rho);
             rows.push_back(row);
         }
     } catch (const nlohmann::json::exception &e) {
-        throw std::runtime_error(path + " is not a CONTOURS.json (" + std::string(e.what()) + "); see brace grasp --help");
+        throw std::runtime_error(path + " is not a CONTOURS.json (" + std::string(e.what()) +
+                                 "); see brace grasp --help");
     }
     std::printf("%s\n", nlohmann::json({{"features", "extended"}, {"rows", rows}}).dump().c_str());
     return 0;
@@ -138,7 +155,8 @@ void progress_bar(int done, int total, const learn::GridPoint &best) {
                  std::string(static_cast<std::size_t>(fill), '#').c_str(),
                  std::string(static_cast<std::size_t>(width - fill), ' ').c_str(), done, total,
                  100 * best.cv.accuracy.mean, best.log2c, best.log2g);
-    if (done == total) std::fprintf(stderr, "\n");
+    if (done == total)
+        std::fprintf(stderr, "\n");
     std::fflush(stderr);
 }
 
@@ -150,7 +168,8 @@ void print_cv(const learn::CvResult &cv, int folds) {
 }
 
 nlohmann::json cv_json(const learn::CvResult &cv, int folds, bool grouped) {
-    return {{"folds", folds}, {"grouped_by", grouped ? "scene" : "none (stratified)"},
+    return {{"folds", folds},
+            {"grouped_by", grouped ? "scene" : "none (stratified)"},
             {"accuracy", {cv.accuracy.mean, cv.accuracy.std}},
             {"precision", {cv.precision.mean, cv.precision.std}},
             {"recall", {cv.recall.mean, cv.recall.std}}};
@@ -164,26 +183,29 @@ int run(const std::vector<std::string> &argv) {
         }
     }
     const Args a = parse(argv);
-    if (a.sub == "features") return print_features(a.data);
+    if (a.sub == "features")
+        return print_features(a.data);
     auto data = learn::read_libsvm(a.data);
-    if (!data) throw std::runtime_error(data.error + "; check the path and the libsvm format");
+    if (!data)
+        throw std::runtime_error(data.error + "; check the path and the libsvm format");
     const auto fs = *grasp::parse_feature_set(a.features);
     if (data->dim() != grasp::feature_dim(fs)) {
-        throw std::runtime_error("dataset " + a.data + " has " + std::to_string(data->dim()) + " features (--features " +
-                                 a.features + " expects " + std::to_string(grasp::feature_dim(fs)) +
-                                 "); pass the matching --features");
+        throw std::runtime_error("dataset " + a.data + " has " + std::to_string(data->dim()) +
+                                 " features (--features " + a.features + " expects " +
+                                 std::to_string(grasp::feature_dim(fs)) + "); pass the matching --features");
     }
     // More folds than samples only adds empty folds, each still copying the whole set per grid point:
     // --folds 100000 on 1,120 samples had done 1 of the 110 grid points after a minute.
     if (static_cast<std::size_t>(a.folds) > data->size()) {
-        throw std::runtime_error("--folds " + std::to_string(a.folds) + " is more than the " + std::to_string(data->size()) +
-                                 " samples of " + a.data + " (every fold needs one); give --folds 2.." +
-                                 std::to_string(data->size()));
+        throw std::runtime_error("--folds " + std::to_string(a.folds) + " is more than the " +
+                                 std::to_string(data->size()) + " samples of " + a.data +
+                                 " (every fold needs one); give --folds 2.." + std::to_string(data->size()));
     }
     std::printf("%s: %zu samples, %d features\n", a.data.c_str(), data->size(), data->dim());
     const auto fold = a.groups.empty() ? learn::stratified_folds(data->y, a.folds, a.seed)
                                        : learn::grouped_folds(read_groups(a.groups, data->size()), a.folds, a.seed);
-    if (!a.groups.empty()) std::printf("folds grouped by scene (%s)\n", a.groups.c_str());
+    if (!a.groups.empty())
+        std::printf("folds grouped by scene (%s)\n", a.groups.c_str());
     learn::SvmParams p;
     learn::CvResult cv;
     if (a.c) {
@@ -193,13 +215,16 @@ int run(const std::vector<std::string> &argv) {
         const auto grid = learn::grid_search(*data, learn::GridSpec{}, fold, a.folds, progress_bar);
         p = {std::exp2(grid.best.log2c), std::exp2(grid.best.log2g)};
         cv = grid.best.cv;
-        std::printf("grid search: best C = 2^%g = %g, gamma = 2^%g = %g\n", grid.best.log2c, p.C, grid.best.log2g, p.gamma);
+        std::printf("grid search: best C = 2^%g = %g, gamma = 2^%g = %g\n", grid.best.log2c, p.C, grid.best.log2g,
+                    p.gamma);
     }
     print_cv(cv, a.folds);
     if (a.sub == "train") {
         learn::Model m = learn::Model::train(*data, p);
         m.set_feature_set(a.features);
-        nlohmann::json extra = {{"cv", cv_json(cv, a.folds, !a.groups.empty())}, {"trained_on", a.data}, {"samples", data->size()},
+        nlohmann::json extra = {{"cv", cv_json(cv, a.folds, !a.groups.empty())},
+                                {"trained_on", a.data},
+                                {"samples", data->size()},
                                 {"support_vectors", m.rbf().sv.size()}};
         m.save(a.out, extra.dump());
         std::printf("wrote %s (+ .range, .json): %zu support vectors\n", a.out.c_str(), m.rbf().sv.size());
@@ -207,8 +232,8 @@ int run(const std::vector<std::string> &argv) {
     return 0;
 }
 
-}  // namespace
+} // namespace
 
 BRACE_COMMAND("grasp", "grasp SVM: train (grid search) and cv (k-fold accuracy/precision/recall)", run);
 
-}  // namespace brace::cli
+} // namespace brace::cli

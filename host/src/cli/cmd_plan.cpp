@@ -52,8 +52,10 @@ Args parse(const std::vector<std::string> &argv) {
                     {"--output", "--png", "--model", "--arm", "--arm-base", "--depth", "--spacing", "--assembly"},
                     {"--exhaustive", "--suggest", "--trace"}, {{"-o", "--output"}});
     Args r;
-    if (o.help()) return r;
-    if (o.positional().size() != 1) throw UsageError("expected one SPEC (a spec file or a scene folder)");
+    if (o.help())
+        return r;
+    if (o.positional().size() != 1)
+        throw UsageError("expected one SPEC (a spec file or a scene folder)");
     r.spec = o.positional().front();
     r.out = o.get("--output").value_or("");
     r.png = o.get("--png").value_or("");
@@ -66,15 +68,18 @@ Args parse(const std::vector<std::string> &argv) {
     r.depth = static_cast<int>(o.integer("--depth").value_or(2));
     r.assembly = static_cast<int>(o.integer("--assembly").value_or(0));
     r.spacing_mm = o.number("--spacing").value_or(1.0);
-    if (r.out.empty() && !r.suggest) throw UsageError("missing -o plan.json");
-    if (r.depth < 0 || r.depth > 6) throw UsageError("--depth is 0..6");
-    if (!(r.spacing_mm >= 0.1 && r.spacing_mm <= 10)) throw UsageError("--spacing is 0.1..10 mm");
+    if (r.out.empty() && !r.suggest)
+        throw UsageError("missing -o plan.json");
+    if (r.depth < 0 || r.depth > 6)
+        throw UsageError("--depth is 0..6");
+    if (!(r.spacing_mm >= 0.1 && r.spacing_mm <= 10))
+        throw UsageError("--spacing is 0.1..10 mm");
     return r;
 }
 
 int run(const std::vector<std::string> &argv) {
     const Args a = parse(argv);
-    if (a.spec.empty()) {  // --help
+    if (a.spec.empty()) { // --help
         std::printf("%s", kHelp);
         return 0;
     }
@@ -88,68 +93,89 @@ int run(const std::vector<std::string> &argv) {
         sf.assembly_index = a.assembly;
     } else {
         auto s = assembly::load_spec_file(a.spec);
-        if (!s) throw std::runtime_error(s.error + "; see brace plan --help for the spec format");
+        if (!s)
+            throw std::runtime_error(s.error + "; see brace plan --help for the spec format");
         sf = *s;
     }
     assembly::Scene scene;
     if (!sf.scene.empty()) {
         auto s = assembly::load_scene_folder(sf.scene, spacing, fw, sf.assembly_index);
-        if (!s) throw std::runtime_error(s.error + "; check the scene folder");
+        if (!s)
+            throw std::runtime_error(s.error + "; check the scene folder");
         scene = std::move(*s);
     } else {
         auto objs = assembly::load_components(sf.components, spacing, fw);
-        if (!objs) throw std::runtime_error(objs.error + "; check the components file");
+        if (!objs)
+            throw std::runtime_error(objs.error + "; check the components file");
         scene.id = fs::path(sf.components).stem().string();
         scene.objects = std::move(*objs);
     }
-    if (sf.obstacle) scene.obstacle = *sf.obstacle;
-    if (sf.inserted) scene.spec.inserted = *sf.inserted;
-    if (sf.receiving) scene.spec.receiving = *sf.receiving;
-    if (!sf.pairs.empty()) scene.spec.pairs = sf.pairs;
+    if (sf.obstacle)
+        scene.obstacle = *sf.obstacle;
+    if (sf.inserted)
+        scene.spec.inserted = *sf.inserted;
+    if (sf.receiving)
+        scene.spec.receiving = *sf.receiving;
+    if (!sf.pairs.empty())
+        scene.spec.pairs = sf.pairs;
     scene.spec.obstacle = scene.obstacle;
-    if (!scene.object(scene.obstacle)) throw std::runtime_error("no obstacle (id " + std::to_string(scene.obstacle) + " is not an object); give obstacle: ID in the spec");
+    if (!scene.object(scene.obstacle))
+        throw std::runtime_error("no obstacle (id " + std::to_string(scene.obstacle) +
+                                 " is not an object); give obstacle: ID in the spec");
     if (a.suggest) {
         const auto sug = assembly::suggest(scene.objects, scene.obstacle);
         std::printf("suggested assemblies (best first; confirm one by writing it into a spec):\n");
         for (std::size_t i = 0; i < sug.size() && i < 5; ++i) {
             const auto &s = sug[i];
-            std::printf("  %zu. fit %.3f  inserted %d, receiving %d: %s\n", i + 1, s.fit, s.spec.inserted, s.spec.receiving, s.why.c_str());
+            std::printf("  %zu. fit %.3f  inserted %d, receiving %d: %s\n", i + 1, s.fit, s.spec.inserted,
+                        s.spec.receiving, s.why.c_str());
             for (const auto &pp : s.spec.pairs) {
-                std::printf("       point pair: inserted [%.1f, %.1f] mm, receiving [%.1f, %.1f] mm\n", pp.inserted.x() * 1000,
-                            pp.inserted.y() * 1000, pp.receiving.x() * 1000, pp.receiving.y() * 1000);
+                std::printf("       point pair: inserted [%.1f, %.1f] mm, receiving [%.1f, %.1f] mm\n",
+                            pp.inserted.x() * 1000, pp.inserted.y() * 1000, pp.receiving.x() * 1000,
+                            pp.receiving.y() * 1000);
             }
         }
-        if (a.out.empty()) return 0;
-        if (scene.spec.pairs.empty() && !sug.empty()) scene.spec = sug.front().spec;
+        if (a.out.empty())
+            return 0;
+        if (scene.spec.pairs.empty() && !sug.empty())
+            scene.spec = sug.front().spec;
     }
-    if (scene.spec.pairs.size() < 2) throw std::runtime_error("the spec has no point pairs (none given and the scene has no assembly); give point_pairs or use --suggest");
+    if (scene.spec.pairs.size() < 2)
+        throw std::runtime_error("the spec has no point pairs (none given and the scene has no assembly); give "
+                                 "point_pairs or use --suggest");
 
     PlanOptions po;
     po.depth = a.depth;
     po.exhaustive = a.exhaustive;
-    if (a.base) po.base = a.base;
-    else if (sf.arm_base) po.base = sf.arm_base;
+    if (a.base)
+        po.base = a.base;
+    else if (sf.arm_base)
+        po.base = sf.arm_base;
     const Planned p = plan_assembly(planning, scene, po, "assemble " + scene.id);
     if (a.trace) {
-        for (const auto &t : p.result.trace) std::printf("  %s\n", t.c_str());
+        for (const auto &t : p.result.trace)
+            std::printf("  %s\n", t.c_str());
     }
-    if (!p.result.ok) throw std::runtime_error(no_plan_message(scene, p.result));
+    if (!p.result.ok)
+        throw std::runtime_error(no_plan_message(scene, p.result));
     const auto &pb = p.problem;
     const auto &result = p.result;
     const auto &sim = p.simulation;
     const auto *ap = &p.plan;
     calib::write_file_atomic(a.out, planner::plan_json(pb, result, sim, *ap));
-    if (!a.png.empty()) planner::write_sequence_png(pb, result, sim, a.png);
+    if (!a.png.empty())
+        planner::write_sequence_png(pb, result, sim, a.png);
     std::printf("%s: %zu moves, %zu segments, %zu steps; final pair error %.3f mm (%s); planned in %.1f ms "
                 "(%d grasp searches %.1f ms, %llu candidates scored)\n",
                 a.out.c_str(), result.moves.size(), ap->segments.size(), ap->steps.size(), sim.pair_error_m * 1000,
                 sim.within_tolerance ? "within tolerance" : "OUT OF TOLERANCE", result.stats.seconds * 1000,
-                result.stats.searches, result.stats.search.seconds * 1000, static_cast<unsigned long long>(result.stats.search.scored));
+                result.stats.searches, result.stats.search.seconds * 1000,
+                static_cast<unsigned long long>(result.stats.search.scored));
     return sim.within_tolerance ? 0 : 1;
 }
 
-}  // namespace
+} // namespace
 
 BRACE_COMMAND("plan", "plan an assembly: spec -> grasps -> arm motions -> joint-space plan.json", run);
 
-}  // namespace brace::cli
+} // namespace brace::cli

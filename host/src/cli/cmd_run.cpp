@@ -75,19 +75,21 @@ double ms_since(Clock::time_point t0) {
 }
 
 Eigen::Vector2d xy(const YAML::Node &n, const std::string &what) {
-    if (!n.IsSequence() || n.size() != 2) throw std::runtime_error(what + " must be [x, y] in mm");
+    if (!n.IsSequence() || n.size() != 2)
+        throw std::runtime_error(what + " must be [x, y] in mm");
     return {n[0].as<double>(), n[1].as<double>()};
 }
 
 struct RunSpec {
-    std::vector<assembly::PointPair> pairs;  // table m
+    std::vector<assembly::PointPair> pairs; // table m
     std::optional<Eigen::Vector2d> obstacle_table_mm;
     std::optional<int> inserted, receiving, obstacle;
 };
 
 RunSpec load_run_spec(const std::string &path) {
     if (!fs::exists(path)) {
-        throw std::runtime_error("no assembly spec " + path + " (file not found); write one (see brace run --help) "
+        throw std::runtime_error("no assembly spec " + path +
+                                 " (file not found); write one (see brace run --help) "
                                  "or pass --spec");
     }
     YAML::Node y;
@@ -105,14 +107,19 @@ RunSpec load_run_spec(const std::string &path) {
             s.pairs.push_back({xy(pp["inserted"], "point_pairs.inserted") / 1000.0,
                                xy(pp["receiving"], "point_pairs.receiving") / 1000.0});
         }
-        if (y["obstacle_table"]) s.obstacle_table_mm = xy(y["obstacle_table"], "obstacle_table");
-        if (y["inserted"]) s.inserted = y["inserted"].as<int>();
-        if (y["receiving"]) s.receiving = y["receiving"].as<int>();
-        if (y["obstacle"]) s.obstacle = y["obstacle"].as<int>();
+        if (y["obstacle_table"])
+            s.obstacle_table_mm = xy(y["obstacle_table"], "obstacle_table");
+        if (y["inserted"])
+            s.inserted = y["inserted"].as<int>();
+        if (y["receiving"])
+            s.receiving = y["receiving"].as<int>();
+        if (y["obstacle"])
+            s.obstacle = y["obstacle"].as<int>();
     } catch (const YAML::Exception &e) {
         throw std::runtime_error(path + ": " + std::string(e.what()) + "; see brace run --help");
     }
-    if (s.pairs.size() < 2) throw std::runtime_error(path + ": point_pairs needs at least two pairs");
+    if (s.pairs.size() < 2)
+        throw std::runtime_error(path + ": point_pairs needs at least two pairs");
     if (!s.obstacle && !s.obstacle_table_mm) {
         throw std::runtime_error(path + ": no obstacle (give obstacle_table [x, y] mm or an obstacle component id)");
     }
@@ -124,7 +131,8 @@ int object_at(const std::vector<assembly::Object> &objects, const Eigen::Vector2
     int best = 0;
     double best_d = 0.005;
     for (const auto &o : objects) {
-        if (assembly::point_in_polygon(o.polygon, p)) return o.id;
+        if (assembly::point_in_polygon(o.polygon, p))
+            return o.id;
         const double d = assembly::distance_to_polygon(o.polygon, p);
         if (d < best_d) {
             best_d = d;
@@ -142,8 +150,9 @@ int object_at(const std::vector<assembly::Object> &objects, const Eigen::Vector2
 
 brace::plan_t to_lcm(const arm::Plan &p, int64_t plan_id) {
     brace::plan_t m;
-    const auto now = std::chrono::duration_cast<std::chrono::microseconds>(
-                         std::chrono::system_clock::now().time_since_epoch()).count();
+    const auto now =
+        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+            .count();
     m.utime = now;
     m.plan_id = plan_id;
     m.name = p.name;
@@ -177,7 +186,8 @@ brace::plan_t to_lcm(const arm::Plan &p, int64_t plan_id) {
 cv::Mat labelled(const cv::Mat &img, const std::string &text, int width) {
     cv::Mat out;
     cv::resize(img, out, cv::Size(width, img.rows * width / img.cols), 0, 0, cv::INTER_AREA);
-    if (out.channels() == 1) cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
+    if (out.channels() == 1)
+        cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
     cv::rectangle(out, cv::Point(0, 0), cv::Point(out.cols, 26), cv::Scalar(0, 0, 0), cv::FILLED);
     cv::putText(out, text, cv::Point(8, 19), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
     return out;
@@ -190,9 +200,10 @@ void write_pipeline_png(const std::string &path, const cv::Mat &image, const cv:
     cv::Mat subtracted = cv::Mat::zeros(image.size(), image.type());
     image.copyTo(subtracted, mask);
     cv::Mat top;
-    cv::hconcat(std::vector<cv::Mat>{labelled(image, "camera image", w), labelled(subtracted, "background subtracted", w),
-                                     labelled(vision::draw_overlay(image, mask, comps), "components, contours, normals", w)},
-                top);
+    cv::hconcat(
+        std::vector<cv::Mat>{labelled(image, "camera image", w), labelled(subtracted, "background subtracted", w),
+                             labelled(vision::draw_overlay(image, mask, comps), "components, contours, normals", w)},
+        top);
     cv::Mat sequence = cv::imread(sequence_png, cv::IMREAD_COLOR);
     cv::Mat out = top;
     if (!sequence.empty()) {
@@ -206,11 +217,14 @@ void write_pipeline_png(const std::string &path, const cv::Mat &image, const cv:
 cv::Mat grab_frame(int index) {
     cv::VideoCapture cap(index);
     if (!cap.isOpened()) {
-        throw std::runtime_error("cannot open camera " + std::to_string(index) + " (no such device or in use); check --camera or use --scene DIR");
+        throw std::runtime_error("cannot open camera " + std::to_string(index) +
+                                 " (no such device or in use); check --camera or use --scene DIR");
     }
     cv::Mat frame;
-    for (int i = 0; i < 5; ++i) cap.read(frame);
-    if (frame.empty()) throw std::runtime_error("camera " + std::to_string(index) + " gave no frame; check the camera");
+    for (int i = 0; i < 5; ++i)
+        cap.read(frame);
+    if (frame.empty())
+        throw std::runtime_error("camera " + std::to_string(index) + " gave no frame; check the camera");
     return frame;
 }
 
@@ -228,13 +242,20 @@ struct StatusFollower {
 
 const char *state_name(int8_t s) {
     switch (s) {
-    case brace::plan_status_t::ACCEPTED: return "accepted";
-    case brace::plan_status_t::EXECUTING: return "executing";
-    case brace::plan_status_t::DONE: return "done";
-    case brace::plan_status_t::FAILED: return "failed";
-    case brace::plan_status_t::DUPLICATE: return "duplicate";
-    case brace::plan_status_t::REJECTED: return "rejected";
-    default: return "unknown";
+        case brace::plan_status_t::ACCEPTED:
+            return "accepted";
+        case brace::plan_status_t::EXECUTING:
+            return "executing";
+        case brace::plan_status_t::DONE:
+            return "done";
+        case brace::plan_status_t::FAILED:
+            return "failed";
+        case brace::plan_status_t::DUPLICATE:
+            return "duplicate";
+        case brace::plan_status_t::REJECTED:
+            return "rejected";
+        default:
+            return "unknown";
     }
 }
 
@@ -257,40 +278,49 @@ void progress_bar(const brace::plan_status_t &s) {
 }
 
 int run(const std::vector<std::string> &args) {
-    Options o(std::vector<std::string>(args.begin() + 1, args.end()), {"--scene", "--camera", "--fov", "--bg", "--calib", "--spec", "--out", "--lcm-url", "--arm", "--model", "--plan-id",
-                     "--timeout", "--depth", "--arm-base"},
+    Options o(std::vector<std::string>(args.begin() + 1, args.end()),
+              {"--scene", "--camera", "--fov", "--bg", "--calib", "--spec", "--out", "--lcm-url", "--arm", "--model",
+               "--plan-id", "--timeout", "--depth", "--arm-base"},
               {"--execute", "--no-refine"});
     if (o.help()) {
         std::printf("%s", kHelp);
         return 0;
     }
-    if (!o.positional().empty()) throw UsageError("unexpected argument '" + o.positional().front() + "'");
+    if (!o.positional().empty())
+        throw UsageError("unexpected argument '" + o.positional().front() + "'");
     const auto camera = o.integer("--camera");
-    if (camera.has_value() == o.get("--scene").has_value()) throw UsageError("give exactly one of --scene DIR and --camera N");
-    if (camera && !o.get("--spec")) throw UsageError("--camera needs --spec (the assembly spec in table mm)");
+    if (camera.has_value() == o.get("--scene").has_value())
+        throw UsageError("give exactly one of --scene DIR and --camera N");
+    if (camera && !o.get("--spec"))
+        throw UsageError("--camera needs --spec (the assembly spec in table mm)");
     const fs::path scene_dir = camera ? fs::path("camera" + std::to_string(*camera)) : fs::path(*o.get("--scene"));
     const std::string bg_path = o.required("--bg"), calib_path = o.required("--calib");
     const fs::path out = o.get("--out").value_or("out/run");
     const std::string spec_path = o.get("--spec").value_or((scene_dir / "spec.json").string());
     const bool execute = o.flag("--execute");
     const double timeout_s = o.number("--timeout").value_or(300.0);
-    if (!(timeout_s > 0)) throw UsageError("--timeout must be a positive number of seconds");
+    if (!(timeout_s > 0))
+        throw UsageError("--timeout must be a positive number of seconds");
     PlanOptions po;
     po.depth = static_cast<int>(o.integer("--depth").value_or(2));
-    if (po.depth < 0 || po.depth > 6) throw UsageError("--depth is 0..6");
+    if (po.depth < 0 || po.depth > 6)
+        throw UsageError("--depth is 0..6");
     po.base = arm_base_option(o);
-    const int64_t plan_id = o.integer("--plan-id").value_or(
-        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+    const int64_t plan_id = o.integer("--plan-id")
+                                .value_or(std::chrono::duration_cast<std::chrono::microseconds>(
+                                              std::chrono::system_clock::now().time_since_epoch())
+                                              .count());
 
     nlohmann::json timings;
     const auto t_start = Clock::now();
     // inputs (read everything before writing anything, so bad input leaves no output behind)
     auto t = Clock::now();
-    const cv::Mat image = camera ? grab_frame(static_cast<int>(*camera))
-                                 : must(vision::read_colour_image(scene_image_path(scene_dir)));
+    const cv::Mat image =
+        camera ? grab_frame(static_cast<int>(*camera)) : must(vision::read_colour_image(scene_image_path(scene_dir)));
     cv::Mat fov;
     const std::string fov_path = o.get("--fov").value_or(camera ? "" : (scene_dir / "fov.png").string());
-    if (!fov_path.empty() && (o.get("--fov") || fs::exists(fov_path))) fov = must(vision::read_mask(fov_path, image.size()));
+    if (!fov_path.empty() && (o.get("--fov") || fs::exists(fov_path)))
+        fov = must(vision::read_mask(fov_path, image.size()));
     const vision::BgModel model = must(vision::load_bg_model(bg_path));
     const calib::Calibration cal = must(calib::load_calibration(calib_path));
     const RunSpec spec = load_run_spec(spec_path);
@@ -307,13 +337,15 @@ int run(const std::vector<std::string> &args) {
     vision::ComponentOptions copt;
     copt.calibration = &cal;
     copt.obstacle_id = spec.obstacle;
-    if (!spec.obstacle) copt.obstacle_table_mm = spec.obstacle_table_mm;
+    if (!spec.obstacle)
+        copt.obstacle_table_mm = spec.obstacle_table_mm;
     const auto comps = must(vision::find_components(mask, copt));
     timings["components and contours"] = ms_since(t);
 
     fs::create_directories(out);
     const std::string comps_path = (out / "components.json").string();
-    calib::write_file_atomic(comps_path, vision::components_to_json(comps, copt, scene_image_path(scene_dir), image.size()));
+    calib::write_file_atomic(comps_path,
+                             vision::components_to_json(comps, copt, scene_image_path(scene_dir), image.size()));
 
     t = Clock::now();
     assembly::Scene scene;
@@ -321,34 +353,44 @@ int run(const std::vector<std::string> &args) {
     scene.objects = must(assembly::load_components(comps_path, 0.001, planning.arm.gripper.finger_width));
     scene.image = scene_image_path(scene_dir);
     for (const auto &c : comps) {
-        if (c.obstacle) scene.obstacle = c.id;
+        if (c.obstacle)
+            scene.obstacle = c.id;
     }
-    if (scene.obstacle == 0) throw std::runtime_error("the support obstacle is not among the components; check obstacle_table in " + spec_path);
+    if (scene.obstacle == 0)
+        throw std::runtime_error("the support obstacle is not among the components; check obstacle_table in " +
+                                 spec_path);
     scene.spec.obstacle = scene.obstacle;
     scene.spec.pairs = spec.pairs;
-    scene.spec.inserted = spec.inserted.value_or(object_at(scene.objects, spec.pairs[0].inserted, "the inserted point"));
-    scene.spec.receiving = spec.receiving.value_or(object_at(scene.objects, spec.pairs[0].receiving, "the receiving point"));
+    scene.spec.inserted =
+        spec.inserted.value_or(object_at(scene.objects, spec.pairs[0].inserted, "the inserted point"));
+    scene.spec.receiving =
+        spec.receiving.value_or(object_at(scene.objects, spec.pairs[0].receiving, "the receiving point"));
     if (scene.spec.inserted == scene.spec.receiving) {
         throw std::runtime_error("the spec's inserted and receiving points lie on one component (" +
-                                 std::to_string(scene.spec.inserted) + "); the objects touch in the image or the points are wrong");
+                                 std::to_string(scene.spec.inserted) +
+                                 "); the objects touch in the image or the points are wrong");
     }
     const Planned planned = plan_assembly(planning, scene, po, "assemble " + scene.id);
-    if (!planned.result.ok) throw std::runtime_error(no_plan_message(scene, planned.result));
+    if (!planned.result.ok)
+        throw std::runtime_error(no_plan_message(scene, planned.result));
     timings["assembly plan"] = ms_since(t);
 
     const std::string plan_path = (out / "plan.json").string(), seq_path = (out / "sequence.png").string();
-    calib::write_file_atomic(plan_path, planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
+    calib::write_file_atomic(plan_path,
+                             planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
 
     t = Clock::now();
     const std::string url = o.get("--lcm-url").value_or("");
     lcm::LCM lc(url);
-    if (!lc.good()) throw std::runtime_error("cannot open LCM (" + (url.empty() ? std::string("default URL") : url) +
-                                             "); check --lcm-url and the multicast route (brace-lcm-env)");
+    if (!lc.good())
+        throw std::runtime_error("cannot open LCM (" + (url.empty() ? std::string("default URL") : url) +
+                                 "); check --lcm-url and the multicast route (brace-lcm-env)");
     StatusFollower follower;
     follower.plan_id = plan_id;
     lc.subscribe("BRACE_PLAN_STATUS", &StatusFollower::on, &follower);
     const brace::plan_t msg = to_lcm(planned.plan, plan_id);
-    if (lc.publish("BRACE_PLAN", &msg) != 0) throw std::runtime_error("cannot publish BRACE_PLAN on LCM");
+    if (lc.publish("BRACE_PLAN", &msg) != 0)
+        throw std::runtime_error("cannot publish BRACE_PLAN on LCM");
     timings["publish plan"] = ms_since(t);
     timings["image -> plan published"] = ms_since(t_start);
 
@@ -358,9 +400,11 @@ int run(const std::vector<std::string> &args) {
     write_pipeline_png((out / "pipeline.png").string(), image, mask, comps, seq_path);
     timings["pictures"] = ms_since(t);
 
-    std::printf("plan %lld: %zu moves, %zu segments, simulated final pair error %.3f mm (%s); published on BRACE_PLAN\n",
-                static_cast<long long>(plan_id), planned.result.moves.size(), planned.plan.segments.size(),
-                planned.simulation.pair_error_m * 1000, planned.simulation.within_tolerance ? "within tolerance" : "OUT OF TOLERANCE");
+    std::printf(
+        "plan %lld: %zu moves, %zu segments, simulated final pair error %.3f mm (%s); published on BRACE_PLAN\n",
+        static_cast<long long>(plan_id), planned.result.moves.size(), planned.plan.segments.size(),
+        planned.simulation.pair_error_m * 1000,
+        planned.simulation.within_tolerance ? "within tolerance" : "OUT OF TOLERANCE");
     std::fflush(stdout);
 
     std::string status = "published";
@@ -382,13 +426,15 @@ int run(const std::vector<std::string> &args) {
                 break;
             }
         }
-        if (isatty(fileno(stderr)) != 0) std::fprintf(stderr, "\n");  // end the redrawn bar
+        if (isatty(fileno(stderr)) != 0)
+            std::fprintf(stderr, "\n"); // end the redrawn bar
         timings["execution on the arm"] = ms_since(t);
         if (!follower.have) {
             status = "no answer from braced";
         } else {
             status = state_name(follower.last.state);
-            if (!follower.last.reason.empty()) status += ": " + follower.last.reason;
+            if (!follower.last.reason.empty())
+                status += ": " + follower.last.reason;
             executed = follower.last.state == brace::plan_status_t::DONE;
         }
     }
@@ -401,14 +447,16 @@ int run(const std::vector<std::string> &args) {
         {"segments", planned.plan.segments.size()},
         {"status", status},
         {"executed", executed},
-        {"simulation", {{"within_tolerance", planned.simulation.within_tolerance},
-                        {"final_error_m", planned.simulation.final_error_m},
-                        {"final_error_rad", planned.simulation.final_error_rad},
-                        {"pair_error_m", planned.simulation.pair_error_m}}},
+        {"simulation",
+         {{"within_tolerance", planned.simulation.within_tolerance},
+          {"final_error_m", planned.simulation.final_error_m},
+          {"final_error_rad", planned.simulation.final_error_rad},
+          {"pair_error_m", planned.simulation.pair_error_m}}},
         {"timings_ms", timings},
     };
     calib::write_file_atomic((out / "run.json").string(), run_json.dump(2) + "\n");
-    for (const auto &[k, v] : timings.items()) std::printf("  %-28s %8.1f ms\n", k.c_str(), v.get<double>());
+    for (const auto &[k, v] : timings.items())
+        std::printf("  %-28s %8.1f ms\n", k.c_str(), v.get<double>());
     if (execute) {
         std::printf("execution: %s\n", status.c_str());
         if (!executed) {
@@ -418,8 +466,8 @@ int run(const std::vector<std::string> &args) {
     return planned.simulation.within_tolerance ? 0 : 1;
 }
 
-}  // namespace
+} // namespace
 
 BRACE_COMMAND("run", "the end-to-end pipeline: image -> components -> assembly -> plan -> BRACE_PLAN (--execute)", run);
 
-}  // namespace brace::cli
+} // namespace brace::cli

@@ -50,12 +50,14 @@ int segment(const std::vector<std::string> &args) {
         std::fputs(kHelp, stdout);
         return 0;
     }
-    if (o.positional().size() != 1) throw UsageError("expected one IMAGE");
+    if (o.positional().size() != 1)
+        throw UsageError("expected one IMAGE");
     const std::string image_path = o.positional()[0];
     const std::string out = o.required("--output");
     const std::string model_path = o.required("--model");
     const auto threshold = o.number("--threshold");
-    if (threshold && !(*threshold > 0 && *threshold < 1)) throw UsageError("--threshold must be in (0, 1)");
+    if (threshold && !(*threshold > 0 && *threshold < 1))
+        throw UsageError("--threshold must be in (0, 1)");
 
     ComponentOptions copt;
     copt.min_area_px = o.number("--min-area").value_or(copt.min_area_px);
@@ -64,44 +66,55 @@ int segment(const std::vector<std::string> &args) {
     copt.max_area_mm2 = o.number("--max-area-mm2");
     copt.gradient_sigma_px = o.number("--gradient-sigma").value_or(copt.gradient_sigma_px);
     copt.smoothing_scale_px = o.number("--smoothing-scale").value_or(copt.smoothing_scale_px);
-    if (auto id = o.integer("--obstacle-id")) copt.obstacle_id = static_cast<int>(*id);
+    if (auto id = o.integer("--obstacle-id"))
+        copt.obstacle_id = static_cast<int>(*id);
     if (auto t = o.get("--obstacle-table")) {
         const auto [x, y] = Options::parse_pair("--obstacle-table", *t);
         copt.obstacle_table_mm = Eigen::Vector2d(x, y);
     }
-    if (copt.obstacle_id && copt.obstacle_table_mm) throw UsageError("give --obstacle-id or --obstacle-table, not both");
+    if (copt.obstacle_id && copt.obstacle_table_mm)
+        throw UsageError("give --obstacle-id or --obstacle-table, not both");
     const bool needs_calib = copt.min_area_mm2 || copt.max_area_mm2 || copt.obstacle_table_mm;
-    if (needs_calib && !o.get("--calib")) throw UsageError("mm^2 limits and --obstacle-table need --calib");
+    if (needs_calib && !o.get("--calib"))
+        throw UsageError("mm^2 limits and --obstacle-table need --calib");
     const bool want_components = o.get("--components") || o.get("--overlay");
 
     const BgModel model = must(load_bg_model(model_path));
     const cv::Mat image = must(read_colour_image(image_path));
     cv::Mat fov;
-    if (auto f = o.get("--fov")) fov = must(read_mask(*f, image.size()));
+    if (auto f = o.get("--fov"))
+        fov = must(read_mask(*f, image.size()));
     std::optional<calib::Calibration> cal;
-    if (auto c = o.get("--calib")) cal = must(calib::load_calibration(*c));
-    if (cal) copt.calibration = &*cal;
+    if (auto c = o.get("--calib"))
+        cal = must(calib::load_calibration(*c));
+    if (cal)
+        copt.calibration = &*cal;
 
     RefineOptions refine;
     refine.enabled = !o.flag("--no-refine");
     const cv::Mat mask = must(Segmenter(model, threshold.value_or(model.threshold), refine).segment(image, fov));
     std::vector<Component> comps;
-    if (want_components) comps = must(find_components(mask, copt));
+    if (want_components)
+        comps = must(find_components(mask, copt));
 
     // Encode everything first, then write: a failure leaves no partial set of outputs behind.
     std::vector<std::pair<std::string, std::string>> files;
     files.emplace_back(out, encode_png(mask));
-    if (auto c = o.get("--components")) files.emplace_back(*c, components_to_json(comps, copt, image_path, image.size()));
-    if (auto ov = o.get("--overlay")) files.emplace_back(*ov, encode_png(draw_overlay(image, mask, comps)));
-    for (const auto &[path, bytes] : files) calib::write_file_atomic(path, bytes);
+    if (auto c = o.get("--components"))
+        files.emplace_back(*c, components_to_json(comps, copt, image_path, image.size()));
+    if (auto ov = o.get("--overlay"))
+        files.emplace_back(*ov, encode_png(draw_overlay(image, mask, comps)));
+    for (const auto &[path, bytes] : files)
+        calib::write_file_atomic(path, bytes);
 
     std::printf("%s: %d foreground pixels of %d", out.c_str(), cv::countNonZero(mask), image.cols * image.rows);
-    if (want_components) std::printf(", %zu components", comps.size());
+    if (want_components)
+        std::printf(", %zu components", comps.size());
     std::printf("\n");
     return 0;
 }
 
 BRACE_COMMAND("segment", "foreground mask of an image (background model), components, contours, normals", segment);
 
-}  // namespace
-}  // namespace brace::cli
+} // namespace
+} // namespace brace::cli

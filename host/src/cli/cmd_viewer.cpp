@@ -31,10 +31,12 @@ next image, p previous, q / Esc quit; any other key is remembered for the next c
 )";
 
 std::int64_t now_us() {
-    return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+        .count();
 }
 
-brace::click_t make_click(const std::string &source, cv::Size size, double u, double v, int button, const std::string &key) {
+brace::click_t make_click(const std::string &source, cv::Size size, double u, double v, int button,
+                          const std::string &key) {
     brace::click_t c;
     c.utime = now_us();
     c.source = source;
@@ -62,10 +64,14 @@ struct Window {
 void on_mouse(int event, int x, int y, int, void *user) {
     auto *w = static_cast<Window *>(user);
     int button = 0;
-    if (event == cv::EVENT_LBUTTONDOWN) button = 1;
-    if (event == cv::EVENT_MBUTTONDOWN) button = 2;
-    if (event == cv::EVENT_RBUTTONDOWN) button = 3;
-    if (button == 0 || w->frame == nullptr) return;
+    if (event == cv::EVENT_LBUTTONDOWN)
+        button = 1;
+    if (event == cv::EVENT_MBUTTONDOWN)
+        button = 2;
+    if (event == cv::EVENT_RBUTTONDOWN)
+        button = 3;
+    if (button == 0 || w->frame == nullptr)
+        return;
     const auto c = make_click(w->frame->source, w->frame->image.size(), x, y, button, w->key);
     w->error = w->pub->publish(c);
     std::printf("click %s %d %d button %d key '%s'\n", c.source.c_str(), x, y, button, w->key.c_str());
@@ -79,14 +85,19 @@ int viewer(const std::vector<std::string> &args) {
         std::fputs(kHelp, stdout);
         return 0;
     }
-    if (!o.positional().empty()) throw UsageError("unexpected argument '" + o.positional().front() + "'");
-    if (o.get("--camera").has_value() == o.get("--images").has_value()) throw UsageError("give --camera N or --images GLOB");
+    if (!o.positional().empty())
+        throw UsageError("unexpected argument '" + o.positional().front() + "'");
+    if (o.get("--camera").has_value() == o.get("--images").has_value())
+        throw UsageError("give --camera N or --images GLOB");
     const int button = static_cast<int>(o.integer("--button").value_or(1));
-    if (button < 1 || button > 3) throw UsageError("--button must be 1, 2 or 3");
+    if (button < 1 || button > 3)
+        throw UsageError("--button must be 1, 2 or 3");
     std::vector<std::pair<double, double>> clicks;
-    for (const auto &c : o.all("--click")) clicks.push_back(Options::parse_pair("--click", c));
+    for (const auto &c : o.all("--click"))
+        clicks.push_back(Options::parse_pair("--click", c));
     if (clicks.empty() && !display_available()) {
-        throw std::runtime_error("no display to show the viewer (DISPLAY is not set); use --click U,V to publish points without a window");
+        throw std::runtime_error(
+            "no display to show the viewer (DISPLAY is not set); use --click U,V to publish points without a window");
     }
 
     // The frames: every image file, or a camera / video read as it goes.
@@ -95,7 +106,8 @@ int viewer(const std::vector<std::string> &args) {
     std::string cam_source;
     if (auto cam = o.integer("--camera")) {
         cam_source = "camera:" + std::to_string(*cam);
-        if (!cap.open(static_cast<int>(*cam))) throw std::runtime_error("cannot open camera " + std::to_string(*cam) + " (not present or busy)");
+        if (!cap.open(static_cast<int>(*cam)))
+            throw std::runtime_error("cannot open camera " + std::to_string(*cam) + " (not present or busy)");
     } else {
         files = must(expand_glob(*o.get("--images")));
     }
@@ -103,10 +115,12 @@ int viewer(const std::vector<std::string> &args) {
 
     auto read_file = [&](std::size_t i) -> Frame {
         auto img = read_colour_image(files[i]);
-        if (img) return {files[i], *img};
-        cv::VideoCapture video(files[i]);  // a video file: its first frame here; the window plays it
+        if (img)
+            return {files[i], *img};
+        cv::VideoCapture video(files[i]); // a video file: its first frame here; the window plays it
         cv::Mat f;
-        if (!video.isOpened() || !video.read(f) || f.empty()) throw std::runtime_error(img.error);
+        if (!video.isOpened() || !video.read(f) || f.empty())
+            throw std::runtime_error(img.error);
         return {files[i], f};
     };
 
@@ -114,19 +128,23 @@ int viewer(const std::vector<std::string> &args) {
         std::vector<Frame> frames;
         if (cap.isOpened()) {
             cv::Mat f;
-            if (!cap.read(f) || f.empty()) throw std::runtime_error("cannot read a frame from " + cam_source);
+            if (!cap.read(f) || f.empty())
+                throw std::runtime_error("cannot read a frame from " + cam_source);
             frames.push_back({cam_source, f});
         }
-        for (std::size_t i = 0; i < files.size(); ++i) frames.push_back(read_file(i));
+        for (std::size_t i = 0; i < files.size(); ++i)
+            frames.push_back(read_file(i));
         for (const auto &fr : frames) {
             for (const auto &[u, v] : clicks) {
                 if (u < 0 || v < 0 || u > fr.image.cols - 1 || v > fr.image.rows - 1) {
-                    throw std::runtime_error("click (" + std::to_string(u) + ", " + std::to_string(v) + ") is outside " +
-                                             fr.source + " (" + std::to_string(fr.image.cols) + "x" +
+                    throw std::runtime_error("click (" + std::to_string(u) + ", " + std::to_string(v) +
+                                             ") is outside " + fr.source + " (" + std::to_string(fr.image.cols) + "x" +
                                              std::to_string(fr.image.rows) + ")");
                 }
-                const std::string err = pub->publish(make_click(fr.source, fr.image.size(), u, v, button, o.get("--key").value_or("")));
-                if (!err.empty()) throw std::runtime_error(err);
+                const std::string err =
+                    pub->publish(make_click(fr.source, fr.image.size(), u, v, button, o.get("--key").value_or("")));
+                if (!err.empty())
+                    throw std::runtime_error(err);
                 std::printf("published %s %g %g\n", fr.source.c_str(), u, v);
             }
         }
@@ -140,19 +158,24 @@ int viewer(const std::vector<std::string> &args) {
     cv::setMouseCallback(win, on_mouse, &w);
     std::size_t index = 0;
     Frame frame;
-    if (!files.empty()) frame = read_file(0);
+    if (!files.empty())
+        frame = read_file(0);
     for (;;) {
         if (cap.isOpened()) {
             cv::Mat f;
-            if (!cap.read(f) || f.empty()) throw std::runtime_error("camera stream ended (" + cam_source + ")");
+            if (!cap.read(f) || f.empty())
+                throw std::runtime_error("camera stream ended (" + cam_source + ")");
             frame = {cam_source, f};
         }
         w.frame = &frame;
         cv::imshow(win, frame.image);
         const int key = cv::waitKey(cap.isOpened() ? 15 : 50);
-        if (!w.error.empty()) throw std::runtime_error(w.error);
-        if (key < 0) continue;
-        if (key == 'q' || key == 27) return 0;
+        if (!w.error.empty())
+            throw std::runtime_error(w.error);
+        if (key < 0)
+            continue;
+        if (key == 'q' || key == 27)
+            return 0;
         if ((key == 'n' || key == ' ') && !files.empty()) {
             index = (index + 1) % files.size();
             frame = read_file(index);
@@ -167,5 +190,5 @@ int viewer(const std::vector<std::string> &args) {
 
 BRACE_COMMAND("viewer", "show a camera or images and publish clicked points to LCM BRACE_CLICKS", viewer);
 
-}  // namespace
-}  // namespace brace::cli
+} // namespace
+} // namespace brace::cli

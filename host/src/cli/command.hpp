@@ -15,7 +15,7 @@ using CommandFn = std::function<int(const std::vector<std::string> &args)>;
 
 struct Command {
     std::string name;
-    std::string summary;  // one line for `brace --help`
+    std::string summary; // one line for `brace --help`
     CommandFn run;
 };
 
@@ -32,9 +32,9 @@ struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-}  // namespace brace::cli
+} // namespace brace::cli
 
 #define BRACE_CONCAT_(a, b) a##b
-#define BRACE_CONCAT(a, b) BRACE_CONCAT_(a, b)
-#define BRACE_COMMAND(name, summary, fn) \
+#define BRACE_CONCAT(a, b)  BRACE_CONCAT_(a, b)
+#define BRACE_COMMAND(name, summary, fn)                                                                               \
     static ::brace::cli::Registrar BRACE_CONCAT(brace_command_, __LINE__)(name, summary, fn)

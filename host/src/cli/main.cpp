@@ -31,15 +31,16 @@ int version(const std::vector<std::string> &argv) {
         std::printf("usage: brace version\n\nPrints the brace version and the link protocol version.\n");
         return 0;
     }
-    if (argv.size() > 1) throw UsageError("brace version takes no arguments, not '" + argv[1] + "'");
+    if (argv.size() > 1)
+        throw UsageError("brace version takes no arguments, not '" + argv[1] + "'");
     std::printf("brace 0.1.0, link protocol %d\n", static_cast<int>(brace::hello_t::PROTOCOL_VERSION));
     return 0;
 }
 
 BRACE_COMMAND("version", "print the brace and link protocol versions", version);
 
-}  // namespace
-}  // namespace brace::cli
+} // namespace
+} // namespace brace::cli
 
 int main(int argc, char **argv) {
     using namespace brace::cli;

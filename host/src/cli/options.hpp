@@ -17,7 +17,8 @@ namespace brace::cli {
 // The value of an Expected, or its error thrown as a runtime error (exit 1 with its message).
 template <class T>
 T must(Expected<T> e) {
-    if (!e) throw std::runtime_error(e.error);
+    if (!e)
+        throw std::runtime_error(e.error);
     return std::move(*e.value);
 }
 
@@ -25,16 +26,16 @@ class Options {
 public:
     // args: the command's arguments after its name. valued: options taking a value; flags: options
     // without one; aliases: short name -> long name ("-o" -> "--output").
-    Options(const std::vector<std::string> &args, const std::set<std::string> &valued, const std::set<std::string> &flags,
-            const std::map<std::string, std::string> &aliases = {});
+    Options(const std::vector<std::string> &args, const std::set<std::string> &valued,
+            const std::set<std::string> &flags, const std::map<std::string, std::string> &aliases = {});
 
     bool help() const { return help_; }
     bool flag(const std::string &name) const { return flags_.count(name) != 0; }
-    std::optional<std::string> get(const std::string &name) const;     // last value given
-    std::vector<std::string> all(const std::string &name) const;       // every value, in order
-    std::string required(const std::string &name) const;               // UsageError when absent
-    std::optional<double> number(const std::string &name) const;       // UsageError when not a number
-    std::optional<long> integer(const std::string &name) const;        // UsageError when not an integer
+    std::optional<std::string> get(const std::string &name) const; // last value given
+    std::vector<std::string> all(const std::string &name) const;   // every value, in order
+    std::string required(const std::string &name) const;           // UsageError when absent
+    std::optional<double> number(const std::string &name) const;   // UsageError when not a number
+    std::optional<long> integer(const std::string &name) const;    // UsageError when not an integer
     const std::vector<std::string> &positional() const { return positional_; }
 
     static double parse_number(const std::string &what, const std::string &text);
@@ -52,4 +53,4 @@ private:
     std::vector<std::string> positional_;
 };
 
-}  // namespace brace::cli
+} // namespace brace::cli

@@ -14,8 +14,9 @@ std::string repo_path(const std::string &rel) {
     const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
     if (n > 0) {
         buf[n] = 0;
-        const fs::path p = fs::path(buf).parent_path().parent_path().parent_path() / rel;  // host/build/brace
-        if (fs::exists(p)) return p.string();
+        const fs::path p = fs::path(buf).parent_path().parent_path().parent_path() / rel; // host/build/brace
+        if (fs::exists(p))
+            return p.string();
     }
     return rel;
 }
@@ -23,12 +24,15 @@ std::string repo_path(const std::string &rel) {
 Planning load_planning(const std::string &arm_path, const std::string &model_path) {
     const std::string ap = arm_path.empty() ? repo_path("data/arm/pincher.yaml") : arm_path;
     auto arm = arm::load_arm_model(ap);
-    if (!arm) throw std::runtime_error(arm.error + "; pass --arm FILE");
+    if (!arm)
+        throw std::runtime_error(arm.error + "; pass --arm FILE");
     const std::string mp = model_path.empty() ? repo_path("data/grasps/bundled.model") : model_path;
     auto model = learn::Model::load(mp);
-    if (!model) throw std::runtime_error(model.error + "; train one with brace grasp train DATA -o MODEL");
+    if (!model)
+        throw std::runtime_error(model.error + "; train one with brace grasp train DATA -o MODEL");
     auto fset = grasp::parse_feature_set(model->feature_set());
-    if (!fset) throw std::runtime_error("model " + mp + " has unknown features '" + model->feature_set() + "'; retrain it");
+    if (!fset)
+        throw std::runtime_error("model " + mp + " has unknown features '" + model->feature_set() + "'; retrain it");
     return Planning{std::move(*arm), std::move(*model), *fset};
 }
 
@@ -49,10 +53,12 @@ Planned plan_assembly(const Planning &planning, const assembly::Scene &scene, co
     } else {
         out.result = planner::plan_auto_placed(pb);
     }
-    if (!out.result.ok) return out;
+    if (!out.result.ok)
+        return out;
     out.simulation = planner::simulate(pb, out.result);
     auto ap = planner::arm_plan(pb, out.result, name);
-    if (!ap) throw std::runtime_error("the plan's arm motions are impossible (" + ap.error + "); try another --arm-base");
+    if (!ap)
+        throw std::runtime_error("the plan's arm motions are impossible (" + ap.error + "); try another --arm-base");
     out.plan = std::move(*ap);
     return out;
 }
@@ -63,9 +69,10 @@ std::string no_plan_message(const assembly::Scene &scene, const planner::Result 
 
 std::optional<Eigen::Vector3d> arm_base_option(const Options &o) {
     const auto b = o.get("--arm-base");
-    if (!b) return std::nullopt;
+    if (!b)
+        return std::nullopt;
     const auto v = Options::parse_list("--arm-base", *b, 3, "X,Y,THETA (mm, mm, rad)");
     return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
-}  // namespace brace::cli
+} // namespace brace::cli

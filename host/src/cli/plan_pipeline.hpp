@@ -29,7 +29,7 @@ Planning load_planning(const std::string &arm_path, const std::string &model_pat
 struct PlanOptions {
     int depth = 2;
     bool exhaustive = false;
-    std::optional<Eigen::Vector3d> base;  // x mm, y mm, theta rad; none: automatic placement
+    std::optional<Eigen::Vector3d> base; // x mm, y mm, theta rad; none: automatic placement
 };
 
 // --arm-base X,Y,TH (mm, mm, rad) of brace plan and brace run; none when the option is absent.
@@ -51,4 +51,4 @@ Planned plan_assembly(const Planning &planning, const assembly::Scene &scene, co
 // The one-line error for a scene without a plan.
 std::string no_plan_message(const assembly::Scene &scene, const planner::Result &result);
 
-}  // namespace brace::cli
+} // namespace brace::cli

@@ -24,10 +24,11 @@ brace_joint_config_t to_joint_config(const ArmFile &arm) {
     c.control_hz = static_cast<int16_t>(k.control_hz);
     c.telemetry_hz = static_cast<int16_t>(k.telemetry_hz);
     c.watchdog_ms = static_cast<int16_t>(k.watchdog_ms);
-    c.estop_mode = static_cast<int8_t>(k.estop_torque_off ? BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF : BRACE_JOINT_CONFIG_T_ESTOP_HOLD);
+    c.estop_mode = static_cast<int8_t>(k.estop_torque_off ? BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF
+                                                          : BRACE_JOINT_CONFIG_T_ESTOP_HOLD);
     c.return_delay = static_cast<uint8_t>(k.return_delay);
     c.status_return_level = static_cast<uint8_t>(k.status_return_level);
     return c;
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

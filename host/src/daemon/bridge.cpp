@@ -27,8 +27,8 @@ int64_t wall_us() {
 }
 
 const char *op_name(int op) {
-    static const char *const names[] = {"STATUS", "TORQUE_ON",    "TORQUE_OFF",  "START",    "PAUSE",    "RESUME",
-                                        "STOP",   "ESTOP", "CLEAR_FAULTS", "FLUSH_QUEUE", "KEEPALIVE"};
+    static const char *const names[] = {"STATUS", "TORQUE_ON", "TORQUE_OFF",   "START",       "PAUSE",    "RESUME",
+                                        "STOP",   "ESTOP",     "CLEAR_FAULTS", "FLUSH_QUEUE", "KEEPALIVE"};
     return op >= 0 && op <= 10 ? names[op] : "?";
 }
 
@@ -52,7 +52,8 @@ public:
                                  "across restarts)\n");
             return true;
         }
-        if (!ledger_.open(opt_.ledger_path, error)) return false;
+        if (!ledger_.open(opt_.ledger_path, error))
+            return false;
         std::fprintf(stderr, "braced: plan ledger %s (%zu plan ids)\n", opt_.ledger_path.c_str(), ledger_.size());
         return true;
     }
@@ -122,7 +123,8 @@ private:
             publish_fault("link", 0, -1, 0, 0, "link to the controller lost: " + *up.lost + "; reconnecting");
             pending_.clear();
             if (run_) {
-                finish_failed("interrupted: " + *up.lost + "; the plan is not resumed, publish it again under a new plan_id",
+                finish_failed("interrupted: " + *up.lost +
+                                  "; the plan is not resumed, publish it again under a new plan_id",
                               false);
             }
         }
@@ -142,7 +144,8 @@ private:
 
     void on_ready() {
         const brace_controller_status_t &st = *conn_.status();
-        names_ = joint_names_for(opt_.arm, opt_.arm ? static_cast<int>(opt_.arm->joints.size()) : conn_.hello().num_joints);
+        names_ =
+            joint_names_for(opt_.arm, opt_.arm ? static_cast<int>(opt_.arm->joints.size()) : conn_.hello().num_joints);
         servo_ids_.clear();
         for (int j = 0; j < conn_.hello().num_joints && j < 8; j++) {
             servo_ids_.push_back(conn_.hello().servo_id[j]);
@@ -157,7 +160,8 @@ private:
         std::fprintf(stderr, "braced: controller ready on %s (firmware %s, link protocol %d, %d joints)\n",
                      opt_.port.c_str(), link::firmware_version_text(conn_.hello().firmware_version).c_str(),
                      conn_.hello().protocol_version, static_cast<int>(names_.size()));
-        if (st.state == BRACE_CONTROLLER_STATUS_T_STATE_RUNNING || st.state == BRACE_CONTROLLER_STATUS_T_STATE_STOPPING ||
+        if (st.state == BRACE_CONTROLLER_STATUS_T_STATE_RUNNING ||
+            st.state == BRACE_CONTROLLER_STATUS_T_STATE_STOPPING ||
             st.state == BRACE_CONTROLLER_STATUS_T_STATE_PAUSED || st.active_segment >= 0) {
             publish_fault("daemon", 0, -1, 0, 0,
                           "the controller was executing motion from a previous host session; it was stopped at the "
@@ -165,7 +169,8 @@ private:
         }
         if (st.faults != 0) {
             publish_fault("controller", st.faults, st.fault_joint, 0, st.fault_error_bits,
-                          "controller is faulted from before this session: " + describe_status_faults(st, names_, servo_ids_));
+                          "controller is faulted from before this session: " +
+                              describe_status_faults(st, names_, servo_ids_));
         }
     }
 
@@ -174,15 +179,20 @@ private:
             return;
         }
         switch (ev.type) {
-        case LINK_TYPE_LINK_ACK: on_ack(ev.msg.link_ack); break;
-        case LINK_TYPE_STATUS: on_status(ev.msg.status); break;
-        case LINK_TYPE_FAULT: {
-            const brace_controller_fault_t &f = ev.msg.fault;
-            publish_fault("controller", f.fault, f.joint, f.servo_id, f.error_bits,
-                          describe_fault(f.fault, f.joint, f.servo_id, f.error_bits, f.detail, names_));
-            break;
-        }
-        default: break;
+            case LINK_TYPE_LINK_ACK:
+                on_ack(ev.msg.link_ack);
+                break;
+            case LINK_TYPE_STATUS:
+                on_status(ev.msg.status);
+                break;
+            case LINK_TYPE_FAULT: {
+                const brace_controller_fault_t &f = ev.msg.fault;
+                publish_fault("controller", f.fault, f.joint, f.servo_id, f.error_bits,
+                              describe_fault(f.fault, f.joint, f.servo_id, f.error_bits, f.detail, names_));
+                break;
+            }
+            default:
+                break;
         }
     }
 
@@ -191,7 +201,7 @@ private:
         auto it = pending_.find(seq);
         if (it == pending_.end()) {
             if (run_) {
-                run_->on_other_ack(a);  // a keepalive's answer: fresh queue_free
+                run_->on_other_ack(a); // a keepalive's answer: fresh queue_free
             }
             return;
         }
@@ -199,42 +209,43 @@ private:
         const int op = it->second.second;
         pending_.erase(it);
         switch (purpose) {
-        case Purpose::segment:
-            if (run_ && a.code == BRACE_LINK_ACK_T_BAD_MESSAGE && a.ref != op) {
-                run_->on_segment_damaged(op, a);  // the answer does not name it: it arrived damaged
-            } else if (run_) {
-                run_->on_segment_ack(a);
-            }
-            break;
-        case Purpose::plan_torque:
-            if (run_) {
-                run_->on_other_ack(a);
-                if (a.code == BRACE_LINK_ACK_T_OK) {
-                    torque_ready_ = true;
-                } else {
-                    run_->fail("controller refused TORQUE_ON: " + ack_code_name(a.code));
+            case Purpose::segment:
+                if (run_ && a.code == BRACE_LINK_ACK_T_BAD_MESSAGE && a.ref != op) {
+                    run_->on_segment_damaged(op, a); // the answer does not name it: it arrived damaged
+                } else if (run_) {
+                    run_->on_segment_ack(a);
                 }
-            }
-            break;
-        case Purpose::plan_start:
-            if (run_) {
-                run_->on_other_ack(a);
+                break;
+            case Purpose::plan_torque:
+                if (run_) {
+                    run_->on_other_ack(a);
+                    if (a.code == BRACE_LINK_ACK_T_OK) {
+                        torque_ready_ = true;
+                    } else {
+                        run_->fail("controller refused TORQUE_ON: " + ack_code_name(a.code));
+                    }
+                }
+                break;
+            case Purpose::plan_start:
+                if (run_) {
+                    run_->on_other_ack(a);
+                    if (a.code != BRACE_LINK_ACK_T_OK) {
+                        run_->fail("controller refused START: " + ack_code_name(a.code));
+                    }
+                }
+                break;
+            case Purpose::operator_command:
+                if (run_) {
+                    run_->on_other_ack(a);
+                }
                 if (a.code != BRACE_LINK_ACK_T_OK) {
-                    run_->fail("controller refused START: " + ack_code_name(a.code));
+                    publish_fault("daemon", 0, -1, 0, 0,
+                                  std::string("controller refused BRACE_COMMAND ") + op_name(op) + ": " +
+                                      ack_code_name(a.code) + " in its current state");
                 }
-            }
-            break;
-        case Purpose::operator_command:
-            if (run_) {
-                run_->on_other_ack(a);
-            }
-            if (a.code != BRACE_LINK_ACK_T_OK) {
-                publish_fault("daemon", 0, -1, 0, 0,
-                              std::string("controller refused BRACE_COMMAND ") + op_name(op) + ": " +
-                                  ack_code_name(a.code) + " in its current state");
-            }
-            break;
-        case Purpose::stop_after_plan: break;
+                break;
+            case Purpose::stop_after_plan:
+                break;
         }
     }
 
@@ -302,7 +313,7 @@ private:
         if (run_->phase() == PlanRun::Phase::done) {
             publish_status(plan_status_t::DONE, "");
             next_segment_id_ = run_->last_segment_id() + 1;
-            send_command(BRACE_COMMAND_T_STOP, Purpose::stop_after_plan);  // back to IDLE
+            send_command(BRACE_COMMAND_T_STOP, Purpose::stop_after_plan); // back to IDLE
             run_.reset();
             return;
         }
@@ -399,8 +410,9 @@ private:
         }
         if (run_) {
             answer_plan(p, plan_status_t::REJECTED,
-                        "plan " + std::to_string(run_->plan_id()) + " is executing; one plan at a time (wait for it "
-                        "or send BRACE_COMMAND STOP)");
+                        "plan " + std::to_string(run_->plan_id()) +
+                            " is executing; one plan at a time (wait for it "
+                            "or send BRACE_COMMAND STOP)");
             return;
         }
         if (auto why = validate_plan(p, limits())) {
@@ -415,8 +427,9 @@ private:
         const brace_controller_status_t &st = *conn_.status();
         std::string ledger_error;
         if (!ledger_.record(p.plan_id, &ledger_error)) {
-            answer_plan(p, plan_status_t::REJECTED, ledger_error + "; the plan is not executed (it could not be "
-                        "recorded as run once); check the ledger's disk");
+            answer_plan(p, plan_status_t::REJECTED,
+                        ledger_error + "; the plan is not executed (it could not be "
+                                       "recorded as run once); check the ledger's disk");
             return;
         }
         run_ = std::make_unique<PlanRun>(p, next_segment_id_, st.queue_capacity - st.queue_depth, st.segments_done);
@@ -434,11 +447,14 @@ private:
             reject_junk("does not decode as brace.command_t", channel, rbuf->data_size);
             return;
         }
-        static const int allowed[] = {command_t::PAUSE, command_t::RESUME, command_t::STOP, command_t::ESTOP,
-                                      command_t::TORQUE_ON, command_t::TORQUE_OFF, command_t::CLEAR_FAULTS};
+        static const int allowed[] = {command_t::PAUSE,       command_t::RESUME,    command_t::STOP,
+                                      command_t::ESTOP,       command_t::TORQUE_ON, command_t::TORQUE_OFF,
+                                      command_t::CLEAR_FAULTS};
         if (std::find(std::begin(allowed), std::end(allowed), c.op) == std::end(allowed)) {
-            reject_junk(std::string("command ") + op_name(c.op) + " is not accepted on BRACE_COMMAND (plans start "
-                        "themselves)", channel, rbuf->data_size);
+            reject_junk(std::string("command ") + op_name(c.op) +
+                            " is not accepted on BRACE_COMMAND (plans start "
+                            "themselves)",
+                        channel, rbuf->data_size);
             return;
         }
         if ((c.op == command_t::STOP || c.op == command_t::ESTOP) && run_) {
@@ -472,8 +488,8 @@ private:
             last_state_us_ = now - std::min<uint64_t>(now - last_state_us_ - state_period, state_period);
             const auto &st = conn_.ready() ? conn_.status() : conn_.last_status();
             const auto names = names_.empty() ? joint_names_for(opt_.arm, st ? st->num_joints : 0) : names_;
-            const brace::arm_state_t a = make_arm_state(st ? &*st : nullptr, names, opt_.arm ? opt_.arm->gripper : std::nullopt,
-                                                        conn_.ready(), wall_us());
+            const brace::arm_state_t a = make_arm_state(
+                st ? &*st : nullptr, names, opt_.arm ? opt_.arm->gripper : std::nullopt, conn_.ready(), wall_us());
             lcm_.publish("BRACE_ARM_STATE", &a);
         }
         if (now - last_stats_us_ >= 1000000) {
@@ -551,7 +567,7 @@ private:
     uint64_t last_state_us_ = 0, last_stats_us_ = 0;
 };
 
-}  // namespace
+} // namespace
 
 int run_daemon(const Options &opt, volatile const int *stop_flag) {
     lcm::LCM lcm(opt.lcm_url);
@@ -575,4 +591,4 @@ int run_daemon(const Options &opt, volatile const int *stop_flag) {
     return bridge.run(stop_flag);
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

@@ -8,16 +8,16 @@
 namespace brace::daemon {
 namespace {
 
-constexpr uint64_t kRetryOpenUs = 100000;      // poll for the device path every 100 ms
-constexpr uint64_t kHelloRepeatUs = 1000000;   // the answer may be lost: say hello again
-constexpr uint64_t kLateHelloUs = 2500000;     // a hello answer this soon after ours may be a repeat's
+constexpr uint64_t kRetryOpenUs = 100000;    // poll for the device path every 100 ms
+constexpr uint64_t kHelloRepeatUs = 1000000; // the answer may be lost: say hello again
+constexpr uint64_t kLateHelloUs = 2500000;   // a hello answer this soon after ours may be a repeat's
 constexpr uint64_t kHandshakeTimeoutUs = 3000000;
-constexpr uint64_t kPhaseTimeoutUs = 2000000;  // config answer, first telemetry
+constexpr uint64_t kPhaseTimeoutUs = 2000000; // config answer, first telemetry
 // LINK.md v2: telemetry datagrams (291 bytes in one frame) rarely cross a bad line; when none came
 // for this long, ask with STATUS, which the controller also answers with a reliable status.
 constexpr uint64_t kStatusPollUs = 250000;
 
-}  // namespace
+} // namespace
 
 Connection::Connection(std::string path, std::optional<brace_joint_config_t> config, std::string config_name,
                        size_t link_fragment)
@@ -32,7 +32,7 @@ void Connection::poll_status(uint64_t now) {
     m.command.utime = static_cast<int64_t>(now);
     m.command.op = BRACE_COMMAND_T_STATUS;
     if (client_->send(LINK_TYPE_COMMAND, m)) {
-        status_at_us_ = now;   // its link_ack_t goes to the bridge like a keepalive's
+        status_at_us_ = now; // its link_ack_t goes to the bridge like a keepalive's
     }
 }
 
@@ -154,10 +154,10 @@ Connection::Update Connection::step(int timeout_ms) {
             continue;
         }
         if (ev.type == LINK_TYPE_HELLO && ev.msg.hello.role == BRACE_HELLO_T_ROLE_CONTROLLER) {
-            const bool repeat_answer = have_boot_id_ && ev.msg.hello.boot_id == boot_id_ &&
-                                       now - hello_sent_us_ < kLateHelloUs;
+            const bool repeat_answer =
+                have_boot_id_ && ev.msg.hello.boot_id == boot_id_ && now - hello_sent_us_ < kLateHelloUs;
             if (state_ != State::handshaking && repeat_answer) {
-                continue;  // the answer to a repeated hello of ours: same controller, same session
+                continue; // the answer to a repeated hello of ours: same controller, same session
             }
             if (state_ != State::handshaking) {
                 lose(ev.msg.hello.boot_id != boot_id_ ? "the controller was reset (new boot_id)"
@@ -182,7 +182,7 @@ Connection::Update Connection::step(int timeout_ms) {
                     reconnects_++;
                 }
                 ever_ready_ = true;
-                continue;  // telemetry from before readiness is not passed on
+                continue; // telemetry from before readiness is not passed on
             }
             status_ = ev.msg.status;
         }
@@ -226,4 +226,4 @@ Connection::Update Connection::step(int timeout_ms) {
     return up;
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

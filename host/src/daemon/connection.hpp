@@ -13,8 +13,8 @@
 namespace brace::daemon {
 
 struct LinkTotals {
-    uint64_t tx_frames = 0, rx_frames = 0, retransmits = 0, rx_crc_errors = 0, rx_cobs_errors = 0,
-             rx_duplicates = 0, rx_unknown_type = 0;
+    uint64_t tx_frames = 0, rx_frames = 0, retransmits = 0, rx_crc_errors = 0, rx_cobs_errors = 0, rx_duplicates = 0,
+             rx_unknown_type = 0;
 };
 
 class Connection {
@@ -22,11 +22,11 @@ public:
     enum class State { down, handshaking, configuring, syncing, ready };
 
     struct Update {
-        std::vector<link::Event> events;          // ready only: in order
-        std::optional<std::string> lost;          // the session ended (why); a running plan is void
-        std::optional<std::string> fatal;         // stop the daemon (firmware mismatch, config refused)
+        std::vector<link::Event> events;  // ready only: in order
+        std::optional<std::string> lost;  // the session ended (why); a running plan is void
+        std::optional<std::string> fatal; // stop the daemon (firmware mismatch, config refused)
         bool became_ready = false;
-        std::vector<std::string> notices;         // things operators should know (BRACE_FAULT, source link)
+        std::vector<std::string> notices; // things operators should know (BRACE_FAULT, source link)
     };
 
     // link_fragment: payload bytes per DATA frame braced sends (0: LINK_FRAGMENT_HOST).
@@ -58,7 +58,7 @@ private:
     std::optional<brace_joint_config_t> config_;
     std::string config_name_;
     size_t link_fragment_ = 0;
-    uint64_t status_at_us_ = 0;        // last status (telemetry or a STATUS answer) or STATUS request
+    uint64_t status_at_us_ = 0; // last status (telemetry or a STATUS answer) or STATUS request
     State state_ = State::down;
     std::unique_ptr<link::ControllerClient> client_;
     LinkTotals closed_totals_;
@@ -75,4 +75,4 @@ private:
     std::string last_error_;
 };
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

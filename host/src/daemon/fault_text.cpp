@@ -36,11 +36,11 @@ int first_bit(int bits) {
     return -1;
 }
 
-}  // namespace
+} // namespace
 
 std::string ack_code_name(int code) {
-    static const char *const names[] = {"OK",          "QUEUE_FULL", "JOINT_LIMIT", "FAULTED",    "BAD_MESSAGE",
-                                        "UNKNOWN_TYPE", "NOT_CONFIGURED", "BAD_STATE", "BAD_LIMITS", "DUPLICATE"};
+    static const char *const names[] = {"OK",           "QUEUE_FULL",     "JOINT_LIMIT", "FAULTED",    "BAD_MESSAGE",
+                                        "UNKNOWN_TYPE", "NOT_CONFIGURED", "BAD_STATE",   "BAD_LIMITS", "DUPLICATE"};
     return code >= 0 && code < 10 ? names[code] : "code " + std::to_string(code);
 }
 
@@ -59,32 +59,34 @@ std::string describe_fault(int32_t fault, int joint, int servo_id, int error_bit
     const std::string where = joint_text(joint, servo_id, joint_names);
     const std::string clear = "; then send BRACE_COMMAND CLEAR_FAULTS";
     switch (fault) {
-    case BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG:
-        // detail: the configured watchdog time (a fault message); < 0: unknown (from a status)
-        return "watchdog: the controller heard nothing from the host for " +
-               (detail >= 0 ? std::to_string(detail) + " ms" : std::string("longer than its watchdog time")) +
-               " and stopped the arm; check the link and that braced is running (an emulated controller on a "
-               "host that stalls needs braced --watchdog-ms)" + clear;
-    case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM: {
-        const int b = first_bit(error_bits);
-        return "servo alarm" + where + ": " + servo_error_names(error_bits) + "; " +
-               (b >= 0 ? kServoFixes[b] : "check the servo") + clear;
-    }
-    case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING:
-        return "servo missing" + where + ": it does not answer on the bus; check its cable, power and ID" + clear;
-    case BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT:
-        return "bus timeouts" + where + (detail >= 0 ? " (" + std::to_string(detail) + " in a row)" : std::string()) +
-               "; check the bus wiring and the servo's baud rate" + clear;
-    case BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP:
-        return "emergency stop: the arm holds still; when it is safe" + clear.substr(1);
-    case BRACE_CONTROLLER_STATUS_T_FAULT_LIMIT:
-        return "a segment could not be planned within the joint limits" + where +
-               "; check the plan against the arm file" + clear;
-    case BRACE_CONTROLLER_STATUS_T_FAULT_TICK_OVERRUN:
-        return "control tick overrun: the bus cannot keep up with control_hz; lower control_hz in the arm file" +
-               clear;
-    default:
-        return "controller fault " + std::to_string(fault) + where + clear;
+        case BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG:
+            // detail: the configured watchdog time (a fault message); < 0: unknown (from a status)
+            return "watchdog: the controller heard nothing from the host for " +
+                   (detail >= 0 ? std::to_string(detail) + " ms" : std::string("longer than its watchdog time")) +
+                   " and stopped the arm; check the link and that braced is running (an emulated controller on a "
+                   "host that stalls needs braced --watchdog-ms)" +
+                   clear;
+        case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM: {
+            const int b = first_bit(error_bits);
+            return "servo alarm" + where + ": " + servo_error_names(error_bits) + "; " +
+                   (b >= 0 ? kServoFixes[b] : "check the servo") + clear;
+        }
+        case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING:
+            return "servo missing" + where + ": it does not answer on the bus; check its cable, power and ID" + clear;
+        case BRACE_CONTROLLER_STATUS_T_FAULT_BUS_TIMEOUT:
+            return "bus timeouts" + where +
+                   (detail >= 0 ? " (" + std::to_string(detail) + " in a row)" : std::string()) +
+                   "; check the bus wiring and the servo's baud rate" + clear;
+        case BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP:
+            return "emergency stop: the arm holds still; when it is safe" + clear.substr(1);
+        case BRACE_CONTROLLER_STATUS_T_FAULT_LIMIT:
+            return "a segment could not be planned within the joint limits" + where +
+                   "; check the plan against the arm file" + clear;
+        case BRACE_CONTROLLER_STATUS_T_FAULT_TICK_OVERRUN:
+            return "control tick overrun: the bus cannot keep up with control_hz; lower control_hz in the arm file" +
+                   clear;
+        default:
+            return "controller fault " + std::to_string(fault) + where + clear;
     }
 }
 
@@ -108,10 +110,11 @@ std::string describe_refusal(const brace_link_ack_t &ack, int index, int count,
     if (ack.joint >= 0) {
         char value[32];
         std::snprintf(value, sizeof(value), "%.4g", static_cast<double>(ack.value));
-        const std::string name = ack.joint < static_cast<int>(joint_names.size()) ? " '" + joint_names[ack.joint] + "'" : "";
+        const std::string name =
+            ack.joint < static_cast<int>(joint_names.size()) ? " '" + joint_names[ack.joint] + "'" : "";
         out += " (joint " + std::to_string(ack.joint) + name + ", value " + value + ")";
     }
     return out;
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

@@ -55,12 +55,12 @@ bool parse_number(const char *text, double lo, double hi, double *out) {
     return true;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char **argv) {
     brace::daemon::Options opt;
     bool ledger_given = false;
-    double watchdog_ms = 0.0;  // 0: the arm file's
+    double watchdog_ms = 0.0; // 0: the arm file's
     for (int i = 1; i < argc; i++) {
         const std::string a = argv[i];
         if (a == "--help" || a == "-h") {
@@ -90,13 +90,15 @@ int main(int argc, char **argv) {
             }
         } else if (a == "--link-fragment") {
             double n = 0.0;
-            if (!parse_number(value, LINK_FRAGMENT_MIN, LINK_MAX_PAYLOAD, &n) || n != static_cast<double>(static_cast<size_t>(n))) {
+            if (!parse_number(value, LINK_FRAGMENT_MIN, LINK_MAX_PAYLOAD, &n) ||
+                n != static_cast<double>(static_cast<size_t>(n))) {
                 return usage_error(std::string("--link-fragment ") + value + " (must be an integer in " +
                                    std::to_string(LINK_FRAGMENT_MIN) + ".." + std::to_string(LINK_MAX_PAYLOAD) + ")");
             }
             opt.link_fragment = static_cast<size_t>(n);
         } else if (a == "--watchdog-ms") {
-            if (!parse_number(value, 50.0, 10000.0, &watchdog_ms) || watchdog_ms != static_cast<double>(static_cast<int>(watchdog_ms))) {
+            if (!parse_number(value, 50.0, 10000.0, &watchdog_ms) ||
+                watchdog_ms != static_cast<double>(static_cast<int>(watchdog_ms))) {
                 return usage_error(std::string("--watchdog-ms ") + value + " (must be an integer in 50..10000)");
             }
         } else {

@@ -19,7 +19,8 @@ brace::plan_status_t make_plan_status(int64_t plan_id, int8_t state, int segment
 std::vector<std::string> joint_names_for(const std::optional<ArmFile> &arm, int n) {
     std::vector<std::string> names;
     for (int j = 0; j < n; j++) {
-        names.push_back(arm && j < static_cast<int>(arm->joints.size()) ? arm->joints[j].name : "j" + std::to_string(j));
+        names.push_back(arm && j < static_cast<int>(arm->joints.size()) ? arm->joints[j].name
+                                                                        : "j" + std::to_string(j));
     }
     return names;
 }
@@ -53,4 +54,4 @@ brace::arm_state_t make_arm_state(const brace_controller_status_t *st, const std
     return a;
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

@@ -38,7 +38,7 @@ public:
         return true;
     }
     bool string() {
-        int32_t len = 0;  // LCM: length including the terminating NUL
+        int32_t len = 0; // LCM: length including the terminating NUL
         return i32(&len) && len >= 1 && skip(static_cast<size_t>(len));
     }
     size_t left() const { return left_; }
@@ -52,7 +52,7 @@ std::string count_error(const char *what, int32_t n) {
     return std::string("absurd ") + what + " " + std::to_string(n) + " for the message size";
 }
 
-}  // namespace
+} // namespace
 
 std::optional<std::string> precheck_plan_bytes(const uint8_t *data, size_t size) {
     if (size > kMaxPlanBytes) {
@@ -150,4 +150,4 @@ std::optional<std::string> validate_plan(const brace::plan_t &plan, const PlanLi
     return std::nullopt;
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

@@ -17,19 +17,22 @@ namespace {
 const char *const kHeader = "brace plan ledger v1";
 
 bool parse_id(const std::string &line, int64_t *out) {
-    if (line.empty() || line.size() > 20) return false;
+    if (line.empty() || line.size() > 20)
+        return false;
     errno = 0;
     char *end = nullptr;
     const long long v = std::strtoll(line.c_str(), &end, 10);
-    if (errno != 0 || *end != '\0') return false;
+    if (errno != 0 || *end != '\0')
+        return false;
     *out = static_cast<int64_t>(v);
     return true;
 }
 
-}  // namespace
+} // namespace
 
 void PlanLedger::remember(int64_t plan_id) {
-    if (!ids_.insert(plan_id).second) return;
+    if (!ids_.insert(plan_id).second)
+        return;
     order_.push_back(plan_id);
     while (order_.size() > capacity_) {
         ids_.erase(order_.front());
@@ -45,7 +48,7 @@ bool PlanLedger::open(const std::string &path, std::string *error) {
             *error = "cannot read the plan ledger " + path + " (" + std::strerror(errno) + "); fix its permissions";
             return false;
         }
-        return rewrite(error);  // a new ledger: header only
+        return rewrite(error); // a new ledger: header only
     }
     std::stringstream ss;
     ss << in.rdbuf();
@@ -53,11 +56,13 @@ bool PlanLedger::open(const std::string &path, std::string *error) {
     // A last line without its newline was being appended when power was lost: its plan was never
     // acknowledged as accepted, so the id is not one that ran. Dropped, and the file rewritten.
     const bool torn_tail = !text.empty() && text.back() != '\n';
-    if (torn_tail) text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
+    if (torn_tail)
+        text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
     std::istringstream lines(text);
     std::string line;
     if (!std::getline(lines, line) || line != kHeader) {
-        *error = "plan ledger " + path + " does not start with '" + kHeader + "' (not a ledger, or corrupt); move it away";
+        *error =
+            "plan ledger " + path + " does not start with '" + kHeader + "' (not a ledger, or corrupt); move it away";
         return false;
     }
     size_t number = 1;
@@ -77,7 +82,8 @@ bool PlanLedger::open(const std::string &path, std::string *error) {
 
 bool PlanLedger::rewrite(std::string *error) {
     std::string text = std::string(kHeader) + "\n";
-    for (const int64_t id : order_) text += std::to_string(id) + "\n";
+    for (const int64_t id : order_)
+        text += std::to_string(id) + "\n";
     try {
         calib::write_file_atomic(path_, text);
     } catch (const std::exception &e) {
@@ -90,7 +96,8 @@ bool PlanLedger::rewrite(std::string *error) {
 
 bool PlanLedger::record(int64_t plan_id, std::string *error) {
     std::string ignored;
-    if (error == nullptr) error = &ignored;
+    if (error == nullptr)
+        error = &ignored;
     if (path_.empty() || ids_.count(plan_id) != 0) {
         remember(plan_id);
         return true;
@@ -113,4 +120,4 @@ bool PlanLedger::record(int64_t plan_id, std::string *error) {
     return lines_ <= 2 * capacity_ || rewrite(error);
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

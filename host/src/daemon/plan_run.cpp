@@ -85,7 +85,7 @@ void PlanRun::on_segment_ack(const brace_link_ack_t &ack) {
         }
     } else if (code == BRACE_LINK_ACK_T_QUEUE_FULL) {
         resend_from(k);
-        last_free_ = 0;  // resend once telemetry or an answer shows room
+        last_free_ = 0; // resend once telemetry or an answer shows room
     } else if (code == BRACE_LINK_ACK_T_BAD_MESSAGE && rewind_from_ && k > *rewind_from_) {
         // out of sequence behind the refused one: resent after it
     } else {
@@ -193,4 +193,4 @@ bool PlanRun::take_changed() {
     return c;
 }
 
-}  // namespace brace::daemon
+} // namespace brace::daemon

@@ -10,44 +10,55 @@
 
 namespace brace::grasp {
 
-int feature_dim(FeatureSet f) { return f == FeatureSet::Base ? kBaseFeatures : kExtendedFeatures; }
+int feature_dim(FeatureSet f) {
+    return f == FeatureSet::Base ? kBaseFeatures : kExtendedFeatures;
+}
 
 std::optional<FeatureSet> parse_feature_set(const std::string &s) {
-    if (s == "base") return FeatureSet::Base;
-    if (s == "extended") return FeatureSet::Extended;
+    if (s == "base")
+        return FeatureSet::Base;
+    if (s == "extended")
+        return FeatureSet::Extended;
     return std::nullopt;
 }
 
-const char *feature_set_name(FeatureSet f) { return f == FeatureSet::Base ? "base" : "extended"; }
+const char *feature_set_name(FeatureSet f) {
+    return f == FeatureSet::Base ? "base" : "extended";
+}
 
 namespace {
 double unit_dot(const Eigen::Vector2d &d, const Eigen::Vector2d &n) {
     return d.dot(n) / std::max(d.norm(), 1e-12);
 }
-}  // namespace
+} // namespace
 
-std::array<double, 9> base_features(const std::array<Eigen::Vector2d, 3> &p,
-                                    const std::array<Eigen::Vector2d, 3> &n, const Eigen::Vector2d &c) {
+std::array<double, 9> base_features(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &n,
+                                    const Eigen::Vector2d &c) {
     std::array<double, 9> f{};
     for (int i = 0; i < 3; ++i) {
         const int j = (i + 1) % 3;
         f[static_cast<std::size_t>(i)] = n[static_cast<std::size_t>(i)].dot(n[static_cast<std::size_t>(j)]);
-        f[static_cast<std::size_t>(3 + i)] = unit_dot(p[static_cast<std::size_t>(i)] - p[static_cast<std::size_t>(j)], n[static_cast<std::size_t>(i)]);
-        f[static_cast<std::size_t>(6 + i)] = unit_dot(c - p[static_cast<std::size_t>(i)], n[static_cast<std::size_t>(i)]);
+        f[static_cast<std::size_t>(3 + i)] =
+            unit_dot(p[static_cast<std::size_t>(i)] - p[static_cast<std::size_t>(j)], n[static_cast<std::size_t>(i)]);
+        f[static_cast<std::size_t>(6 + i)] =
+            unit_dot(c - p[static_cast<std::size_t>(i)], n[static_cast<std::size_t>(i)]);
     }
     return f;
 }
 
-bool feature_uses_third(int d) { return d == 1 || d == 2 || d == 4 || d == 5 || d == 8 || d >= 14; }
+bool feature_uses_third(int d) {
+    return d == 1 || d == 2 || d == 4 || d == 5 || d == 8 || d >= 14;
+}
 
 double torque_scale(const Contour &c) {
     double r = 0;
-    for (const auto &p : c.points) r = std::max(r, (p - c.centroid).norm());
+    for (const auto &p : c.points)
+        r = std::max(r, (p - c.centroid).norm());
     return r;
 }
 
-double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &force,
-                     double mu, const Eigen::Vector2d &centre, double rho) {
+double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &force, double mu,
+                     const Eigen::Vector2d &centre, double rho) {
     // The six primitive wrenches: cone edges f +- mu t (t = f turned +90 deg), normalised.
     std::array<Eigen::Vector3d, 6> w;
     for (std::size_t c = 0; c < 3; ++c) {
@@ -73,7 +84,8 @@ double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<E
             for (std::size_t c = b + 1; c < 6; ++c) {
                 const Eigen::Vector3d n = ab.cross(w[c] - w[a]);
                 const double len2 = n.squaredNorm();
-                if (len2 < kTol * kTol) continue;
+                if (len2 < kTol * kTol)
+                    continue;
                 const double len = std::sqrt(len2), tol = kTol * len;
                 const double off = n.dot(w[a]);
                 bool above = false, below = false;
@@ -82,10 +94,12 @@ double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<E
                     above = above || sd > tol;
                     below = below || sd < -tol;
                 }
-                if (above == below) continue;       // not a supporting plane, or every point on it
+                if (above == below)
+                    continue; // not a supporting plane, or every point on it
                 solid = true;
-                const double dist = (above ? -off : off) / len;   // the hull on the plane's inner side
-                if (dist <= kTol) return 0.0;
+                const double dist = (above ? -off : off) / len; // the hull on the plane's inner side
+                if (dist <= kTol)
+                    return 0.0;
                 eps = std::min(eps, dist);
             }
         }
@@ -93,13 +107,15 @@ double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<E
     return solid && eps > kTol ? eps : 0.0;
 }
 
-void grasp_features(const Contour &a, int i, int j, const Contour &b, int k, FeatureSet fs,
-                    double max_opening, double *out, double rho) {
+void grasp_features(const Contour &a, int i, int j, const Contour &b, int k, FeatureSet fs, double max_opening,
+                    double *out, double rho) {
     const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j), uk = static_cast<std::size_t>(k);
     const auto f = base_features({a.points[ui], a.points[uj], b.points[uk]},
                                  {a.normals[ui], a.normals[uj], b.normals[uk]}, a.centroid);
-    for (int d = 0; d < 9; ++d) out[d] = f[static_cast<std::size_t>(d)];
-    if (fs == FeatureSet::Base) return;
+    for (int d = 0; d < 9; ++d)
+        out[d] = f[static_cast<std::size_t>(d)];
+    if (fs == FeatureSet::Base)
+        return;
     const bool sm = !a.smooth_normals.empty();
     const Eigen::Vector2d s1 = sm ? a.smooth_normals[ui] : a.normals[ui];
     const Eigen::Vector2d s2 = sm ? a.smooth_normals[uj] : a.normals[uj];
@@ -115,4 +131,4 @@ void grasp_features(const Contour &a, int i, int j, const Contour &b, int k, Fea
                     : 0.0;
 }
 
-}  // namespace brace::grasp
+} // namespace brace::grasp

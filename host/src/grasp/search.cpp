@@ -29,12 +29,13 @@ struct Cand {
 };
 
 bool better(const Cand &a, const Cand &b) {
-    if (a.s != b.s) return a.s > b.s;
+    if (a.s != b.s)
+        return a.s > b.s;
     return std::tie(a.i, a.j, a.k) < std::tie(b.i, b.j, b.k);
 }
 
 struct Worse {
-    bool operator()(const Cand &a, const Cand &b) const { return better(a, b); }  // min-heap on quality
+    bool operator()(const Cand &a, const Cand &b) const { return better(a, b); } // min-heap on quality
 };
 
 // Keeps the best `cap` candidates seen.
@@ -67,17 +68,18 @@ private:
 // sum_v c[v] exp(-g q[v]) in float over arrays, in passes the compiler vectorises: 2^(t) = 2^n 2^f
 // with n = round(t), 2^f by its Taylor series (relative error ~1e-7, float); t below -125 gives ~0.
 BRACE_SIMD_CLONES
-void weighted_exp_sum(const float *q, const float *c, std::size_t n, float g, float *t, std::int32_t *bits, float *out_sum) {
+void weighted_exp_sum(const float *q, const float *c, std::size_t n, float g, float *t, std::int32_t *bits,
+                      float *out_sum) {
     for (std::size_t v = 0; v < n; ++v) {
         const float x = -g * q[v] * 1.44269504f;
         t[v] = x < -125.0f ? -125.0f : x;
     }
     for (std::size_t v = 0; v < n; ++v) {
-        const float r = t[v] - 0.5f;                                  // round to nearest: n = floor(t + 0.5)
-        std::int32_t ti = static_cast<std::int32_t>(r);               // truncates towards 0 (r < 0)
+        const float r = t[v] - 0.5f;                    // round to nearest: n = floor(t + 0.5)
+        std::int32_t ti = static_cast<std::int32_t>(r); // truncates towards 0 (r < 0)
         ti -= static_cast<float>(ti) > r ? 1 : 0;
         ti += 1;
-        const float f = t[v] - static_cast<float>(ti);                // in [-0.5, 0.5]
+        const float f = t[v] - static_cast<float>(ti); // in [-0.5, 0.5]
         // 2^f = e^(f ln 2) by its Taylor series to degree 7 (error < 1e-8 on [-0.5, 0.5]).
         float p = 1.525273380e-5f;
         p = p * f + 1.540353040e-4f;
@@ -98,10 +100,13 @@ void weighted_exp_sum(const float *q, const float *c, std::size_t n, float g, fl
         float part[8] = {0, 0, 0, 0, 0, 0, 0, 0};
         std::size_t v = 0;
         for (; v + 8 <= m; v += 8) {
-            for (int l = 0; l < 8; ++l) part[l] += t[v0 + v + static_cast<std::size_t>(l)] * scale[v + static_cast<std::size_t>(l)];
+            for (int l = 0; l < 8; ++l)
+                part[l] += t[v0 + v + static_cast<std::size_t>(l)] * scale[v + static_cast<std::size_t>(l)];
         }
-        for (; v < m; ++v) part[0] += t[v0 + v] * scale[v];
-        for (float pl : part) acc += pl;
+        for (; v < m; ++v)
+            part[0] += t[v0 + v] * scale[v];
+        for (float pl : part)
+            acc += pl;
     }
     *out_sum = static_cast<float>(acc);
 }
@@ -110,9 +115,11 @@ void weighted_exp_sum(const float *q, const float *c, std::size_t n, float g, fl
 BRACE_SIMD_CLONES
 void add_squared(const float *s, float x, const float *from, float *q, std::size_t n) {
     if (from) {
-        for (std::size_t v = 0; v < n; ++v) q[v] = from[v] + (x - s[v]) * (x - s[v]);
+        for (std::size_t v = 0; v < n; ++v)
+            q[v] = from[v] + (x - s[v]) * (x - s[v]);
     } else {
-        for (std::size_t v = 0; v < n; ++v) q[v] = (x - s[v]) * (x - s[v]);
+        for (std::size_t v = 0; v < n; ++v)
+            q[v] = (x - s[v]) * (x - s[v]);
     }
 }
 
@@ -133,7 +140,8 @@ void add_squared5(const float *const *s, const float *x, const float *base, floa
 // adds the features that depend on the third contact (f2, f3, f5, f6, f9 and f15) for one k.
 class FastScorer {
 public:
-    FastScorer(const Scorer &sc, double max_opening, double rho) : fs_(sc.features), max_opening_(max_opening), rho_a_(rho) {
+    FastScorer(const Scorer &sc, double max_opening, double rho)
+        : fs_(sc.features), max_opening_(max_opening), rho_a_(rho) {
         const auto &rbf = sc.model->rbf();
         dim_ = feature_dim(fs_);
         const auto &s = sc.model->scaling();
@@ -141,13 +149,15 @@ public:
         b_.assign(static_cast<std::size_t>(dim_), 0.0);
         for (int d = 0; d < dim_ && d < static_cast<int>(s.min.size()); ++d) {
             const auto u = static_cast<std::size_t>(d);
-            if (s.max[u] == s.min[u]) continue;
+            if (s.max[u] == s.min[u])
+                continue;
             a_[u] = (s.upper - s.lower) / (s.max[u] - s.min[u]);
             b_[u] = s.lower - a_[u] * s.min[u];
         }
         gamma_ = static_cast<float>(rbf.gamma);
         rho_ = rbf.rho;
-        for (int d = 0; d < dim_; ++d) (feature_uses_third(d) ? k_dims_ : pair_dims_).push_back(d);
+        for (int d = 0; d < dim_; ++d)
+            (feature_uses_third(d) ? k_dims_ : pair_dims_).push_back(d);
         sv_.assign(static_cast<std::size_t>(dim_), {});
         for (std::size_t v = 0; v < rbf.sv.size(); ++v) {
             coef_.push_back(static_cast<float>(rbf.coef[v]));
@@ -156,7 +166,8 @@ public:
                 sv_[u].push_back(u < rbf.sv[v].size() ? static_cast<float>(rbf.sv[v][u]) : 0.0f);
             }
         }
-        for (int d : k_dims_) k_sv_.push_back(sv_[static_cast<std::size_t>(d)].data());
+        for (int d : k_dims_)
+            k_sv_.push_back(sv_[static_cast<std::size_t>(d)].data());
         raw_.resize(static_cast<std::size_t>(dim_));
         qpair_.resize(coef_.size());
         q_.resize(coef_.size());
@@ -165,7 +176,8 @@ public:
     }
     // Fixes the fingers (i, j) for the following score_k calls.
     void set_pair(const Contour &a, int i, int j, const Contour &b) {
-        if (i == pair_i_ && j == pair_j_) return;
+        if (i == pair_i_ && j == pair_j_)
+            return;
         pair_i_ = i;
         pair_j_ = j;
         grasp_features(a, i, j, b, 0, fs_, max_opening_, raw_.data(), rho_a_);
@@ -184,7 +196,8 @@ public:
             add_squared5(k_sv_.data(), x, qpair_.data(), q_.data(), coef_.size());
             for (std::size_t q = 5; q < k_dims_.size(); ++q) {
                 const auto u = static_cast<std::size_t>(k_dims_[q]);
-                add_squared(sv_[u].data(), static_cast<float>(a_[u] * raw_[u] + b_[u]), q_.data(), q_.data(), coef_.size());
+                add_squared(sv_[u].data(), static_cast<float>(a_[u] * raw_[u] + b_[u]), q_.data(), q_.data(),
+                            coef_.size());
             }
         } else {
             accumulate(k_dims_, q_.data(), qpair_.data());
@@ -205,21 +218,22 @@ private:
             from = q;
         }
         if (dims.empty()) {
-            for (std::size_t v = 0; v < n; ++v) q[v] = base ? base[v] : 0.0f;
+            for (std::size_t v = 0; v < n; ++v)
+                q[v] = base ? base[v] : 0.0f;
         }
     }
 
     FeatureSet fs_;
     double max_opening_;
-    double rho_a_;  // torque_scale of the fingers' contour (f15)
+    double rho_a_; // torque_scale of the fingers' contour (f15)
     int dim_ = 0;
     float gamma_ = 0;
     double rho_ = 0;
     std::vector<double> a_, b_, raw_;
     std::vector<int> pair_dims_, k_dims_;
-    int pair_i_ = -1, pair_j_ = -1;  // the pair qpair_ holds
+    int pair_i_ = -1, pair_j_ = -1; // the pair qpair_ holds
     std::vector<std::vector<float>> sv_;
-    std::vector<const float *> k_sv_;  // sv_ of the k-dependent features
+    std::vector<const float *> k_sv_; // sv_ of the k-dependent features
     std::vector<float> coef_, qpair_, q_, t_;
     std::vector<std::int32_t> bits_;
 };
@@ -231,7 +245,8 @@ int circ_dist(int a, int b, int n) {
 
 int stride_for(const Contour &c, double spacing) {
     double len = 0;
-    for (std::size_t i = 0; i < c.size(); ++i) len += (c.points[(i + 1) % c.size()] - c.points[i]).norm();
+    for (std::size_t i = 0; i < c.size(); ++i)
+        len += (c.points[(i + 1) % c.size()] - c.points[i]).norm();
     const double ds = c.size() ? len / static_cast<double>(c.size()) : 1.0;
     return std::max(1, static_cast<int>(std::lround(spacing / std::max(ds, 1e-12))));
 }
@@ -269,30 +284,37 @@ std::vector<Cand> distinct(const std::vector<Cand> &sorted, int ra, int rb, int 
                 break;
             }
         }
-        if (!near) out.push_back(c);
-        if (static_cast<int>(out.size()) >= keep) break;
+        if (!near)
+            out.push_back(c);
+        if (static_cast<int>(out.size()) >= keep)
+            break;
     }
     return out;
 }
 
-}  // namespace
+} // namespace
 
 bool pair_feasible(const SearchProblem &pb, int i, int j) {
-    if (i == j) return false;
+    if (i == j)
+        return false;
     const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j);
-    if (!pb.finger_ok.empty() && (!pb.finger_ok[ui] || !pb.finger_ok[uj])) return false;
+    if (!pb.finger_ok.empty() && (!pb.finger_ok[ui] || !pb.finger_ok[uj]))
+        return false;
     const Eigen::Vector2d d = pb.a->points[uj] - pb.a->points[ui];
     const double w = d.norm();
-    if (w < pb.limits.min_separation || w + 2 * pb.limits.clearance > pb.limits.max_opening) return false;
+    if (w < pb.limits.min_separation || w + 2 * pb.limits.clearance > pb.limits.max_opening)
+        return false;
     // Closing the gripper pushes finger i along d and finger j along -d: both must press inwards.
     const double c = pb.limits.squeeze_cos * w;
-    if (!(-pb.a->normals[ui].dot(d) >= c && pb.a->normals[uj].dot(d) >= c)) return false;
+    if (!(-pb.a->normals[ui].dot(d) >= c && pb.a->normals[uj].dot(d) >= c))
+        return false;
     return !pb.yaw.on || hand_yaw_error(pb.yaw, pb.a->points[ui], pb.a->points[uj]) <= pb.yaw.tol;
 }
 
 double hand_yaw_error(const HandYaw &yaw, const Eigen::Vector2d &p1, const Eigen::Vector2d &p2) {
     const Eigen::Vector2d r = 0.5 * (p1 + p2) - yaw.base, d = p2 - p1;
-    if (r.norm() < 1e-9 || d.norm() < 1e-12) return M_PI / 2;
+    if (r.norm() < 1e-9 || d.norm() < 1e-12)
+        return M_PI / 2;
     const Eigen::Vector2d axis = Eigen::Rotation2Dd(yaw.axis_from_radial) * r.normalized();
     return std::acos(std::min(1.0, std::abs(axis.dot(d.normalized()))));
 }
@@ -305,15 +327,17 @@ bool few_feasible(const SearchProblem &pb, std::uint64_t n_third, std::uint64_t 
     const int na = static_cast<int>(pb.a->size());
     std::uint64_t triples = 0;
     for (int i = 0; i < na; ++i) {
-        if (!pb.finger_ok.empty() && !pb.finger_ok[static_cast<std::size_t>(i)]) continue;
+        if (!pb.finger_ok.empty() && !pb.finger_ok[static_cast<std::size_t>(i)])
+            continue;
         for (int j = 0; j < na; ++j) {
-            if (pair_feasible(pb, i, j) && (triples += n_third) > limit) return false;
+            if (pair_feasible(pb, i, j) && (triples += n_third) > limit)
+                return false;
         }
     }
     return true;
 }
 
-}  // namespace
+} // namespace
 
 std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const SearchOptions &opt, SearchStats *stats) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -323,10 +347,12 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
     const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
     std::vector<int> ks;
     for (int k = 0; k < nb; ++k) {
-        if (pb.third_ok.empty() || pb.third_ok[static_cast<std::size_t>(k)]) ks.push_back(k);
+        if (pb.third_ok.empty() || pb.third_ok[static_cast<std::size_t>(k)])
+            ks.push_back(k);
     }
     if (na < 2 || ks.empty() || !sc.model) {
-        if (stats) *stats = st;
+        if (stats)
+            *stats = st;
         return out;
     }
     // The exhaustive search in place of the pruned one, its counts added to what was done so far.
@@ -338,7 +364,8 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         es.enumerated += st.enumerated;
         es.scored += st.scored;
         es.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (stats) *stats = es;
+        if (stats)
+            *stats = es;
         return r;
     };
     FastScorer fs(sc, pb.limits.max_opening, torque_scale(a));
@@ -349,7 +376,8 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         for (int i = 0; i < na; ++i) {
             for (int j = 0; j < na; ++j) {
                 st.enumerated += static_cast<std::uint64_t>(nb);
-                if (!pair_feasible(pb, i, j)) continue;
+                if (!pair_feasible(pb, i, j))
+                    continue;
                 fs.set_pair(a, i, j, b);
                 for (int k : ks) {
                     ++st.scored;
@@ -365,7 +393,8 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
     } else {
         const double anti = -std::cos(opt.antipodal_deg * M_PI / 180.0);
         auto ok = [&](int i, int j) {
-            return pair_feasible(pb, i, j) && a.normals[static_cast<std::size_t>(i)].dot(a.normals[static_cast<std::size_t>(j)]) <= anti;
+            return pair_feasible(pb, i, j) &&
+                   a.normals[static_cast<std::size_t>(i)].dot(a.normals[static_cast<std::size_t>(j)]) <= anti;
         };
         // Coarse pass: finger points every coarse_spacing of arc or coarse_turn_deg of normal turn, the
         // allowed third contacts every coarse_third_spacing or that turn (f15, the contact epsilon,
@@ -373,13 +402,15 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         TopHeap heap(4096);
         const double turn = opt.coarse_turn_deg * M_PI / 180.0;
         std::vector<int> all_a(static_cast<std::size_t>(na));
-        for (int i = 0; i < na; ++i) all_a[static_cast<std::size_t>(i)] = i;
+        for (int i = 0; i < na; ++i)
+            all_a[static_cast<std::size_t>(i)] = i;
         const auto cpts = coarse_points(a, all_a, opt.coarse_spacing, turn);
         const auto cks = coarse_points(b, ks, opt.coarse_third_spacing, turn);
         for (int i : cpts) {
             for (int j : cpts) {
                 st.enumerated += static_cast<std::uint64_t>(cks.size());
-                if (!ok(i, j)) continue;
+                if (!ok(i, j))
+                    continue;
                 fs.set_pair(a, i, j, b);
                 for (int k : cks) {
                     ++st.scored;
@@ -403,10 +434,13 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         std::unordered_map<std::uint64_t, double> seen;
         seen.reserve(8192);
         auto score = [&](int i, int j, int k) {
-            const std::uint64_t key = (static_cast<std::uint64_t>(i) * static_cast<std::uint64_t>(na) + static_cast<std::uint64_t>(j)) *
-                                          static_cast<std::uint64_t>(nb) + static_cast<std::uint64_t>(k);
+            const std::uint64_t key =
+                (static_cast<std::uint64_t>(i) * static_cast<std::uint64_t>(na) + static_cast<std::uint64_t>(j)) *
+                    static_cast<std::uint64_t>(nb) +
+                static_cast<std::uint64_t>(k);
             ++st.enumerated;
-            if (auto it = seen.find(key); it != seen.end()) return Cand{it->second, i, j, k};
+            if (auto it = seen.find(key); it != seen.end())
+                return Cand{it->second, i, j, k};
             fs.set_pair(a, i, j, b);
             ++st.scored;
             const Cand t{fs.score_k(a, i, j, b, k), i, j, k};
@@ -419,16 +453,19 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
                 const Cand centre = c;
                 for (int k : ks) {
                     const Cand t = score(c.i, c.j, k);
-                    if (better(t, c)) c = t;
+                    if (better(t, c))
+                        c = t;
                 }
                 const Cand mid = c;
                 for (int di = -sa; di <= sa; ++di) {
                     const int i = ((mid.i + di) % na + na) % na;
                     for (int dj = -sa; dj <= sa; ++dj) {
                         const int j = ((mid.j + dj) % na + na) % na;
-                        if (!ok(i, j)) continue;
+                        if (!ok(i, j))
+                            continue;
                         const Cand t = score(i, j, mid.k);
-                        if (better(t, c)) c = t;
+                        if (better(t, c))
+                            c = t;
                     }
                 }
                 // Joint moves: fingers and third contact together (f15, the contact epsilon, couples
@@ -439,16 +476,20 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
                     const int i = ((mid2.i + di) % na + na) % na;
                     for (int dj = -r; dj <= r; ++dj) {
                         const int j = ((mid2.j + dj) % na + na) % na;
-                        if (!ok(i, j)) continue;
+                        if (!ok(i, j))
+                            continue;
                         for (int dk = -r; dk <= r; ++dk) {
                             const int k = ((mid2.k + dk) % nb + nb) % nb;
-                            if (!pb.third_ok.empty() && !pb.third_ok[static_cast<std::size_t>(k)]) continue;
+                            if (!pb.third_ok.empty() && !pb.third_ok[static_cast<std::size_t>(k)])
+                                continue;
                             const Cand t = score(i, j, k);
-                            if (better(t, c)) c = t;
+                            if (better(t, c))
+                                c = t;
                         }
                     }
                 }
-                if (c.i == centre.i && c.j == centre.j && c.k == centre.k) break;
+                if (c.i == centre.i && c.j == centre.j && c.k == centre.k)
+                    break;
             }
             local.push_back(c);
         }
@@ -459,11 +500,14 @@ std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const Searc
         best = distinct(local, sa, sb, na, nb, opt.top);
     }
     for (const auto &c : best) {
-        out.push_back(Grasp{c.i, c.j, c.k, c.s, (a.points[static_cast<std::size_t>(c.i)] - a.points[static_cast<std::size_t>(c.j)]).norm()});
+        out.push_back(
+            Grasp{c.i, c.j, c.k, c.s,
+                  (a.points[static_cast<std::size_t>(c.i)] - a.points[static_cast<std::size_t>(c.j)]).norm()});
     }
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (stats) *stats = st;
+    if (stats)
+        *stats = st;
     return out;
 }
 
-}  // namespace brace::grasp
+} // namespace brace::grasp

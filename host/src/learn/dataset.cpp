@@ -9,7 +9,8 @@ namespace brace::learn {
 
 int Dataset::dim() const {
     std::size_t d = 0;
-    for (const auto &r : x) d = std::max(d, r.size());
+    for (const auto &r : x)
+        d = std::max(d, r.size());
     return static_cast<int>(d);
 }
 
@@ -27,7 +28,8 @@ Expected<Dataset> parse_libsvm(const std::string &text, const std::string &what)
         ++lineno;
         std::istringstream ls(line);
         std::string tok;
-        if (!(ls >> tok)) continue;  // blank line
+        if (!(ls >> tok))
+            continue; // blank line
         const std::string where = what + ":" + std::to_string(lineno);
         char *end = nullptr;
         const double lab = std::strtod(tok.c_str(), &end);
@@ -58,17 +60,20 @@ Expected<Dataset> parse_libsvm(const std::string &text, const std::string &what)
         d.add(lab > 0 ? 1 : -1, std::move(row));
     }
     const int dim = d.dim();
-    for (auto &r : d.x) r.resize(static_cast<std::size_t>(dim), 0.0);
+    for (auto &r : d.x)
+        r.resize(static_cast<std::size_t>(dim), 0.0);
     return Expected<Dataset>::ok(std::move(d));
 }
 
 Expected<Dataset> read_libsvm(const std::string &path) {
     std::ifstream f(path);
-    if (!f) return Expected<Dataset>::fail("cannot read dataset " + path + " (missing or unreadable)");
+    if (!f)
+        return Expected<Dataset>::fail("cannot read dataset " + path + " (missing or unreadable)");
     std::stringstream ss;
     ss << f.rdbuf();
     auto d = parse_libsvm(ss.str(), path);
-    if (d && d->size() == 0) return Expected<Dataset>::fail("dataset " + path + " is empty (no labelled lines)");
+    if (d && d->size() == 0)
+        return Expected<Dataset>::fail("dataset " + path + " is empty (no labelled lines)");
     return d;
 }
 
@@ -86,4 +91,4 @@ std::string format_libsvm(const Dataset &d) {
     return out;
 }
 
-}  // namespace brace::learn
+} // namespace brace::learn

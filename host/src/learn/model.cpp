@@ -34,13 +34,14 @@ std::string read_text(const std::string &path, bool *ok) {
 // Sparse libsvm nodes of a scaled dense row (zeros left out, -1 terminator).
 void append_nodes(const std::vector<double> &row, std::vector<svm_node> &out) {
     for (std::size_t i = 0; i < row.size(); ++i) {
-        if (row[i] != 0.0) out.push_back(svm_node{static_cast<int>(i + 1), row[i]});
+        if (row[i] != 0.0)
+            out.push_back(svm_node{static_cast<int>(i + 1), row[i]});
     }
     out.push_back(svm_node{-1, 0.0});
 }
 
 constexpr long kMaxSupportVectors = 10000000;
-constexpr long kMaxFeatureIndex = 100000;  // as parse_libsvm and parse_range accept
+constexpr long kMaxFeatureIndex = 100000; // as parse_libsvm and parse_range accept
 
 bool whole_double(const std::string &tok, double *v) {
     char *end = nullptr;
@@ -74,33 +75,41 @@ std::string model_text_problem(const std::string &text) {
         std::string key, tok;
         std::vector<std::string> vals;
         ls >> key;
-        while (ls >> tok) vals.push_back(tok);
+        while (ls >> tok)
+            vals.push_back(tok);
         if (key == "SV" && vals.empty()) {
             sv = true;
             break;
         }
-        if (!seen.insert(key).second) return "header key '" + key + "' appears twice";
+        if (!seen.insert(key).second)
+            return "header key '" + key + "' appears twice";
         double d;
         long n;
         if (key == "svm_type" || key == "kernel_type") {
             const char *want = key == "svm_type" ? "c_svc" : "rbf";
-            if (vals.size() != 1 || vals[0] != want) return key + " is not " + want;
+            if (vals.size() != 1 || vals[0] != want)
+                return key + " is not " + want;
         } else if (key == "gamma" || key == "coef0" || key == "degree") {
-            if (vals.size() != 1 || !whole_double(vals[0], &d)) return key + " is not one finite number";
+            if (vals.size() != 1 || !whole_double(vals[0], &d))
+                return key + " is not one finite number";
         } else if (key == "nr_class") {
-            if (vals.size() != 1 || !whole_long(vals[0], 2, 2, &nr_class)) return "nr_class is not 2";
+            if (vals.size() != 1 || !whole_long(vals[0], 2, 2, &nr_class))
+                return "nr_class is not 2";
         } else if (key == "total_sv") {
             if (vals.size() != 1 || !whole_long(vals[0], 1, kMaxSupportVectors, &total_sv)) {
                 return "total_sv is not a count of 1.." + std::to_string(kMaxSupportVectors);
             }
         } else if (key == "rho" || key == "label" || key == "nr_sv" || key == "probA" || key == "probB") {
-            if (nr_class != 2) return key + " before nr_class 2";
+            if (nr_class != 2)
+                return key + " before nr_class 2";
             const std::size_t want = key == "label" || key == "nr_sv" ? 2 : 1;
-            if (vals.size() != want) return key + " does not hold " + std::to_string(want) + " value(s)";
+            if (vals.size() != want)
+                return key + " does not hold " + std::to_string(want) + " value(s)";
             long sum = 0;
             for (const auto &v : vals) {
                 if (key == "label" || key == "nr_sv") {
-                    if (!whole_long(v, key == "nr_sv" ? 0 : -1000000, key == "nr_sv" ? kMaxSupportVectors : 1000000, &n)) {
+                    if (!whole_long(v, key == "nr_sv" ? 0 : -1000000, key == "nr_sv" ? kMaxSupportVectors : 1000000,
+                                    &n)) {
                         return key + " holds '" + v + "', not an integer in range";
                     }
                     sum += n;
@@ -108,25 +117,32 @@ std::string model_text_problem(const std::string &text) {
                     return key + " is not a finite number";
                 }
             }
-            if (key == "nr_sv") nr_sv_sum = sum;
+            if (key == "nr_sv")
+                nr_sv_sum = sum;
         } else {
             return "unknown header line '" + line.substr(0, 40) + "'";
         }
     }
-    if (!sv) return "no 'SV' line (truncated?)";
+    if (!sv)
+        return "no 'SV' line (truncated?)";
     for (const char *k : {"svm_type", "kernel_type", "gamma", "nr_class", "total_sv", "rho", "label", "nr_sv"}) {
-        if (!seen.count(k)) return std::string("no ") + k + " line";
+        if (!seen.count(k))
+            return std::string("no ") + k + " line";
     }
-    if (nr_sv_sum != total_sv) return "nr_sv does not add up to total_sv";
+    if (nr_sv_sum != total_sv)
+        return "nr_sv does not add up to total_sv";
     long rows = 0;
     while (std::getline(in, line)) {
         std::istringstream ls(line);
         std::string tok;
-        if (!(ls >> tok)) continue;  // blank
+        if (!(ls >> tok))
+            continue; // blank
         const std::string at = "support vector " + std::to_string(rows + 1);
-        if (++rows > total_sv) return "more support vectors than total_sv";
+        if (++rows > total_sv)
+            return "more support vectors than total_sv";
         double d;
-        if (!whole_double(tok, &d)) return at + ": coefficient '" + tok.substr(0, 40) + "' is not a finite number";
+        if (!whole_double(tok, &d))
+            return at + ": coefficient '" + tok.substr(0, 40) + "' is not a finite number";
         long last = 0;
         while (ls >> tok) {
             const auto colon = tok.find(':');
@@ -138,19 +154,22 @@ std::string model_text_problem(const std::string &text) {
             last = idx;
         }
     }
-    if (rows != total_sv) return "fewer support vectors than total_sv (truncated?)";
+    if (rows != total_sv)
+        return "fewer support vectors than total_sv (truncated?)";
     return "";
 }
 
 // The model's feature count from MODEL.json "dim": an integer 1..kMaxFeatureIndex, else nullopt.
 std::optional<int> meta_dim(const nlohmann::json &v) {
-    if (!v.is_number_integer()) return std::nullopt;
+    if (!v.is_number_integer())
+        return std::nullopt;
     const auto n = v.get<long long>();
-    if (n < 1 || n > kMaxFeatureIndex) return std::nullopt;
+    if (n < 1 || n > kMaxFeatureIndex)
+        return std::nullopt;
     return static_cast<int>(n);
 }
 
-}  // namespace
+} // namespace
 
 // Training keeps the problem's nodes alive: a trained libsvm model points into them.
 struct Model::Owned {
@@ -162,12 +181,16 @@ struct Model::Owned {
 
 Model::Model() = default;
 Model::~Model() {
-    if (model_) svm_free_and_destroy_model(&model_);
+    if (model_)
+        svm_free_and_destroy_model(&model_);
 }
-Model::Model(Model &&o) noexcept { *this = std::move(o); }
+Model::Model(Model &&o) noexcept {
+    *this = std::move(o);
+}
 Model &Model::operator=(Model &&o) noexcept {
     if (this != &o) {
-        if (model_) svm_free_and_destroy_model(&model_);
+        if (model_)
+            svm_free_and_destroy_model(&model_);
         owned_ = std::move(o.owned_);
         model_ = o.model_;
         o.model_ = nullptr;
@@ -203,7 +226,8 @@ void Model::build_rbf() {
     for (int s = 0; s < model_->l; ++s) {
         std::vector<double> v(static_cast<std::size_t>(rbf_.dim), 0.0);
         for (const svm_node *n = model_->SV[s]; n->index != -1; ++n) {
-            if (n->index >= 1 && n->index <= rbf_.dim) v[static_cast<std::size_t>(n->index - 1)] = n->value;
+            if (n->index >= 1 && n->index <= rbf_.dim)
+                v[static_cast<std::size_t>(n->index - 1)] = n->value;
         }
         rbf_.sv.push_back(std::move(v));
         rbf_.coef.push_back(sign * model_->sv_coef[0][s]);
@@ -222,8 +246,10 @@ Model Model::train(const Dataset &train, const SvmParams &p, const Scaling *scal
         starts.push_back(o.nodes.size());
         append_nodes(m.scaling_.apply(r), o.nodes);
     }
-    for (std::size_t s : starts) o.rows.push_back(&o.nodes[s]);
-    for (int lab : train.y) o.labels.push_back(lab);
+    for (std::size_t s : starts)
+        o.rows.push_back(&o.nodes[s]);
+    for (int lab : train.y)
+        o.labels.push_back(lab);
     o.prob.l = static_cast<int>(train.size());
     o.prob.y = o.labels.data();
     o.prob.x = o.rows.data();
@@ -279,17 +305,21 @@ void Model::save(const std::string &path, const std::string &meta_json_extra) co
 Expected<Model> Model::load(const std::string &path) {
     bool ok = false;
     const std::string range = read_text(path + ".range", &ok);
-    if (!ok) return Expected<Model>::fail("cannot read " + path + ".range (the scaling saved with the model is missing)");
+    if (!ok)
+        return Expected<Model>::fail("cannot read " + path + ".range (the scaling saved with the model is missing)");
     auto sc = Scaling::parse_range(range, path + ".range");
-    if (!sc) return Expected<Model>::fail(sc.error);
+    if (!sc)
+        return Expected<Model>::fail(sc.error);
     const std::string text = read_text(path, &ok);
-    if (!ok) return Expected<Model>::fail("cannot read model " + path + " (missing or unreadable)");
+    if (!ok)
+        return Expected<Model>::fail("cannot read model " + path + " (missing or unreadable)");
     if (const std::string why = model_text_problem(text); !why.empty()) {
         return Expected<Model>::fail("model " + path + " is not a two-class RBF C-SVC saved by brace (" + why + ")");
     }
     Model m;
     m.model_ = svm_load_model(path.c_str());
-    if (!m.model_) return Expected<Model>::fail("cannot read model " + path + " (missing or not a libsvm model)");
+    if (!m.model_)
+        return Expected<Model>::fail("cannot read model " + path + " (missing or not a libsvm model)");
     if (svm_get_svm_type(m.model_) != C_SVC || m.model_->param.kernel_type != RBF || m.model_->nr_class != 2) {
         return Expected<Model>::fail("model " + path + " is not a two-class RBF C-SVC");
     }
@@ -324,4 +354,4 @@ Expected<Model> Model::load(const std::string &path) {
     return Expected<Model>::ok(std::move(m));
 }
 
-}  // namespace brace::learn
+} // namespace brace::learn

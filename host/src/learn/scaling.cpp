@@ -17,7 +17,7 @@ Scaling Scaling::fit(const Dataset &d, double lower, double upper) {
     s.max.assign(dim, -std::numeric_limits<double>::infinity());
     for (const auto &row : d.x) {
         for (std::size_t i = 0; i < dim; ++i) {
-            const double v = i < row.size() ? row[i] : 0.0;  // absent = 0, as svm-scale counts it
+            const double v = i < row.size() ? row[i] : 0.0; // absent = 0, as svm-scale counts it
             s.min[i] = std::min(s.min[i], v);
             s.max[i] = std::max(s.max[i], v);
         }
@@ -27,15 +27,19 @@ Scaling Scaling::fit(const Dataset &d, double lower, double upper) {
 
 double Scaling::apply(int i, double v) const {
     const auto k = static_cast<std::size_t>(i);
-    if (k >= min.size() || min[k] == max[k]) return 0.0;
-    if (v == min[k]) return lower;
-    if (v == max[k]) return upper;
+    if (k >= min.size() || min[k] == max[k])
+        return 0.0;
+    if (v == min[k])
+        return lower;
+    if (v == max[k])
+        return upper;
     return lower + (upper - lower) * (v - min[k]) / (max[k] - min[k]);
 }
 
 std::vector<double> Scaling::apply(const std::vector<double> &x) const {
     std::vector<double> out(min.size(), 0.0);
-    for (std::size_t i = 0; i < out.size(); ++i) out[i] = apply(static_cast<int>(i), i < x.size() ? x[i] : 0.0);
+    for (std::size_t i = 0; i < out.size(); ++i)
+        out[i] = apply(static_cast<int>(i), i < x.size() ? x[i] : 0.0);
     return out;
 }
 
@@ -43,7 +47,8 @@ Dataset Scaling::apply(const Dataset &d) const {
     Dataset out;
     out.y = d.y;
     out.x.reserve(d.size());
-    for (const auto &r : d.x) out.x.push_back(apply(r));
+    for (const auto &r : d.x)
+        out.x.push_back(apply(r));
     return out;
 }
 
@@ -53,7 +58,8 @@ std::string Scaling::to_range_text() const {
     std::snprintf(buf, sizeof buf, "%.17g %.17g\n", lower, upper);
     out += buf;
     for (std::size_t i = 0; i < min.size(); ++i) {
-        if (min[i] == max[i]) continue;
+        if (min[i] == max[i])
+            continue;
         std::snprintf(buf, sizeof buf, "%zu %.17g %.17g\n", i + 1, min[i], max[i]);
         out += buf;
     }
@@ -79,16 +85,18 @@ Expected<Scaling> Scaling::parse_range(const std::string &text, const std::strin
         double lo, hi;
         std::string extra;
         if (!(fields >> idx)) {
-            if (fields.eof()) continue;  // a blank line
+            if (fields.eof())
+                continue; // a blank line
             return Expected<Scaling>::fail(what + ": bad '<index> <min> <max>' line");
         }
         if (!(fields >> lo >> hi) || (fields >> extra)) {
             return Expected<Scaling>::fail(what + ": bad '<index> <min> <max>' line (truncated file?)");
         }
-        if (idx < 1 || idx > 100000) return Expected<Scaling>::fail(what + ": feature index out of range");
+        if (idx < 1 || idx > 100000)
+            return Expected<Scaling>::fail(what + ": feature index out of range");
         const auto k = static_cast<std::size_t>(idx);
         if (s.min.size() < k) {
-            s.min.resize(k, 0.0);  // indices svm-scale left out were constant: dropped
+            s.min.resize(k, 0.0); // indices svm-scale left out were constant: dropped
             s.max.resize(k, 0.0);
         }
         s.min[k - 1] = lo;
@@ -97,4 +105,4 @@ Expected<Scaling> Scaling::parse_range(const std::string &text, const std::strin
     return Expected<Scaling>::ok(std::move(s));
 }
 
-}  // namespace brace::learn
+} // namespace brace::learn

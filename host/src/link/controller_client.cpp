@@ -9,7 +9,7 @@ namespace brace::link {
 ControllerClient::ControllerClient(SerialPort port, uint32_t rto_us, size_t fragment)
     : port_(std::move(port)), session_(true, rto_us) {
     if (fragment != 0) {
-        (void)session_.set_fragment(fragment);   // the caller checked the range (braced --link-fragment)
+        (void)session_.set_fragment(fragment); // the caller checked the range (braced --link-fragment)
     }
 }
 
@@ -95,4 +95,4 @@ RttWindow ControllerClient::take_rtt() {
     return out;
 }
 
-}  // namespace brace::link
+} // namespace brace::link

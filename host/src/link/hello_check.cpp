@@ -45,17 +45,15 @@ std::optional<std::string> check_hello(const brace_hello_t &theirs) {
         return std::nullopt;
     }
     return "controller speaks link protocol " + std::to_string(theirs.protocol_version) + " with schema " +
-           schema_id(theirs.type_fingerprint, n) + ", this host speaks " +
-           std::to_string(ours.protocol_version) + " with schema " +
-           schema_id(ours.type_fingerprint, ours.num_types) +
+           schema_id(theirs.type_fingerprint, n) + ", this host speaks " + std::to_string(ours.protocol_version) +
+           " with schema " + schema_id(ours.type_fingerprint, ours.num_types) +
            " (firmware and host built from different protocol/ revisions); "
            "flash firmware built from this tree (make flash)";
 }
 
 std::string firmware_version_text(int32_t version) {
     const auto v = static_cast<uint32_t>(version);
-    return std::to_string((v >> 16) & 0xFFu) + "." + std::to_string((v >> 8) & 0xFFu) + "." +
-           std::to_string(v & 0xFFu);
+    return std::to_string((v >> 16) & 0xFFu) + "." + std::to_string((v >> 8) & 0xFFu) + "." + std::to_string(v & 0xFFu);
 }
 
-}  // namespace brace::link
+} // namespace brace::link

@@ -16,16 +16,26 @@ namespace {
 
 speed_t speed_for(unsigned baud) {
     switch (baud) {
-    case 9600: return B9600;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 460800: return B460800;
-    case 500000: return B500000;
-    case 921600: return B921600;
-    case 1000000: return B1000000;
-    case 2000000: return B2000000;
-    default: return B0;
+        case 9600:
+            return B9600;
+        case 57600:
+            return B57600;
+        case 115200:
+            return B115200;
+        case 230400:
+            return B230400;
+        case 460800:
+            return B460800;
+        case 500000:
+            return B500000;
+        case 921600:
+            return B921600;
+        case 1000000:
+            return B1000000;
+        case 2000000:
+            return B2000000;
+        default:
+            return B0;
     }
 }
 
@@ -55,7 +65,7 @@ bool make_raw(int fd, unsigned baud, std::string *error) {
     return true;
 }
 
-}  // namespace
+} // namespace
 
 std::optional<SerialPort> SerialPort::open(const std::string &path, unsigned baud, std::string *error) {
     const int fd = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
@@ -121,7 +131,7 @@ SerialPort::Io SerialPort::read_some(std::vector<uint8_t> &out, int timeout_ms) 
             // POLLHUP with nothing to read: the other end is gone
             return (p.revents & POLLHUP) != 0 ? Io::hangup : Io::ok;
         }
-        return Io::hangup;  // 0 (end of file) or EIO/ENODEV: unplugged or the pty master closed
+        return Io::hangup; // 0 (end of file) or EIO/ENODEV: unplugged or the pty master closed
     }
 }
 
@@ -137,10 +147,10 @@ SerialPort::Io SerialPort::write_all(const uint8_t *data, size_t n, int timeout_
         if (w < 0 && errno != EAGAIN && errno != EINTR) {
             return Io::hangup;
         }
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-            deadline - std::chrono::steady_clock::now()).count();
+        const auto left =
+            std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
         if (left <= 0) {
-            return Io::hangup;  // the port has not accepted bytes for timeout_ms: treat as gone
+            return Io::hangup; // the port has not accepted bytes for timeout_ms: treat as gone
         }
         pollfd p{fd_, POLLOUT, 0};
         if (::poll(&p, 1, static_cast<int>(left)) < 0 && errno != EINTR) {
@@ -158,4 +168,4 @@ bool device_present(const std::string &path) {
     return ::stat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode);
 }
 
-}  // namespace brace::link
+} // namespace brace::link

@@ -29,7 +29,7 @@ void collect(void *ctx, const link_event *ev) {
     out->push_back(e);
 }
 
-}  // namespace
+} // namespace
 
 Session::Session(bool is_host, uint32_t rto_us) : s_(std::make_unique<link_session>()) {
     link_session_init(s_.get(), is_host, rto_us);
@@ -39,9 +39,13 @@ bool Session::set_fragment(size_t fragment) {
     return link_session_set_fragment(s_.get(), fragment) == BRACE_OK;
 }
 
-size_t Session::fragment() const { return s_->fragment; }
+size_t Session::fragment() const {
+    return s_->fragment;
+}
 
-bool Session::can_send(link_type type) const { return link_session_can_send(s_.get(), type); }
+bool Session::can_send(link_type type) const {
+    return link_session_can_send(s_.get(), type);
+}
 
 brace_err Session::send(link_type type, const link_message &msg, uint64_t now_us, uint8_t *seq_out) {
     return link_session_send(s_.get(), type, &msg, now_us, seq_out);
@@ -76,9 +80,17 @@ std::vector<uint8_t> Session::take_tx() {
     }
 }
 
-bool Session::window_full() const { return link_session_window_full(s_.get()); }
-bool Session::in_session() const { return s_->in_session; }
-const link_counters &Session::counters() const { return s_->counters; }
-const link_rx_counters &Session::rx_counters() const { return s_->rx.counters; }
+bool Session::window_full() const {
+    return link_session_window_full(s_.get());
+}
+bool Session::in_session() const {
+    return s_->in_session;
+}
+const link_counters &Session::counters() const {
+    return s_->counters;
+}
+const link_rx_counters &Session::rx_counters() const {
+    return s_->rx.counters;
+}
 
-}  // namespace brace::link
+} // namespace brace::link

@@ -13,7 +13,9 @@
 
 namespace brace::vision {
 
-double BgModel::distance_of(double t) { return std::sqrt(-2.0 * std::log(t)); }
+double BgModel::distance_of(double t) {
+    return std::sqrt(-2.0 * std::log(t));
+}
 
 double BgModel::value(int ib, int ig, int ir) const {
     const double w = 256.0 / bins;
@@ -39,19 +41,22 @@ Expected<std::uint64_t> BgHistogram::add(const cv::Mat &bgr, const cv::Mat &mask
         const std::uint8_t *p = bgr.ptr<std::uint8_t>(y);
         const std::uint8_t *m = mask.empty() ? nullptr : mask.ptr<std::uint8_t>(y);
         for (int x = 0; x < bgr.cols; ++x, p += 3) {
-            if (m != nullptr && m[x] == 0) continue;
+            if (m != nullptr && m[x] == 0)
+                continue;
             const int ib = p[0] * bins_ / 256, ig = p[1] * bins_ / 256, ir = p[2] * bins_ / 256;
             ++counts_[(static_cast<std::size_t>(ib) * bins_ + ig) * bins_ + ir];
             ++added;
         }
     }
-    if (added == 0) return R::fail("mask selects no pixels (it is all 0)");
+    if (added == 0)
+        return R::fail("mask selects no pixels (it is all 0)");
     total_ += added;
     return R::ok(added);
 }
 
 std::string bg_params_problem(int bins, std::optional<double> threshold) {
-    if (bins < 1 || bins > 256) return "bins " + std::to_string(bins) + " is outside 1..256";
+    if (bins < 1 || bins > 256)
+        return "bins " + std::to_string(bins) + " is outside 1..256";
     if (threshold && !(*threshold > 0 && *threshold < 1)) {
         return "threshold " + std::to_string(*threshold) + " is outside (0, 1)";
     }
@@ -60,13 +65,15 @@ std::string bg_params_problem(int bins, std::optional<double> threshold) {
 
 Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
     using R = Expected<BgModel>;
-    if (hist.total() == 0) return R::fail("the background model has no training pixels (every mask was empty)");
+    if (hist.total() == 0)
+        return R::fail("the background model has no training pixels (every mask was empty)");
     BgModel m;
     m.bins = hist.bins();
     m.pixels = hist.total();
     const int n = m.bins;
     const double w = 256.0 / n;
-    for (auto &mg : m.marginals) mg.assign(static_cast<std::size_t>(n), 0.0);
+    for (auto &mg : m.marginals)
+        mg.assign(static_cast<std::size_t>(n), 0.0);
     Eigen::Vector3d s1 = Eigen::Vector3d::Zero();
     Eigen::Matrix3d s2 = Eigen::Matrix3d::Zero();
     const auto &counts = hist.counts();
@@ -74,7 +81,8 @@ Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
         for (int ig = 0; ig < n; ++ig) {
             for (int ir = 0; ir < n; ++ir) {
                 const double c = static_cast<double>(counts[(static_cast<std::size_t>(ib) * n + ig) * n + ir]);
-                if (c == 0) continue;
+                if (c == 0)
+                    continue;
                 const Eigen::Vector3d x((ib + 0.5) * w, (ig + 0.5) * w, (ir + 0.5) * w);
                 s1 += c * x;
                 s2 += c * x * x.transpose();
@@ -96,12 +104,13 @@ Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
     }
     // Automatic: the value below which kAutoThresholdQuantile of the training pixels lie, as a
     // Mahalanobis radius, times kAutoDistanceFactor.
-    std::vector<std::pair<double, double>> vc;  // (value, count) of occupied bins
+    std::vector<std::pair<double, double>> vc; // (value, count) of occupied bins
     for (int ib = 0; ib < n; ++ib) {
         for (int ig = 0; ig < n; ++ig) {
             for (int ir = 0; ir < n; ++ir) {
                 const auto c = counts[(static_cast<std::size_t>(ib) * n + ig) * n + ir];
-                if (c != 0) vc.emplace_back(m.value(ib, ig, ir), static_cast<double>(c));
+                if (c != 0)
+                    vc.emplace_back(m.value(ib, ig, ir), static_cast<double>(c));
             }
         }
     }
@@ -110,7 +119,8 @@ Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
     for (const auto &[v, c] : vc) {
         acc += c;
         q = v;
-        if (acc >= kAutoThresholdQuantile * total) break;
+        if (acc >= kAutoThresholdQuantile * total)
+            break;
     }
     const double d = kAutoDistanceFactor * BgModel::distance_of(std::min(q, 1.0 - 1e-12));
     m.threshold = std::clamp(std::exp(-0.5 * d * d), 1e-300, 0.5);
@@ -122,7 +132,8 @@ Segmenter::Segmenter(const BgModel &model, double threshold, RefineOptions refin
     : refine_(refine), bins_(model.bins), table_(static_cast<std::size_t>(model.bins) * model.bins * model.bins) {
     const int n = bins_;
     for (int k = 0; k <= 8; ++k) {
-        if ((1 << k) == n) shift_ = 8 - k;
+        if ((1 << k) == n)
+            shift_ = 8 - k;
     }
     for (int v = 0; v < 256; ++v) {
         const std::uint32_t b = static_cast<std::uint32_t>(model.bin_of(v));
@@ -133,7 +144,8 @@ Segmenter::Segmenter(const BgModel &model, double threshold, RefineOptions refin
     for (int ib = 0; ib < n; ++ib) {
         for (int ig = 0; ig < n; ++ig) {
             for (int ir = 0; ir < n; ++ir) {
-                table_[(static_cast<std::size_t>(ib) * n + ig) * n + ir] = model.value(ib, ig, ir) < threshold ? 255 : 0;
+                table_[(static_cast<std::size_t>(ib) * n + ig) * n + ir] =
+                    model.value(ib, ig, ir) < threshold ? 255 : 0;
             }
         }
     }
@@ -152,7 +164,8 @@ Expected<cv::Mat> Segmenter::segment(const cv::Mat &bgr, const cv::Mat &fov) con
     }
     cv::Mat out(bgr.size(), CV_8UC1);
     segment_into(bgr, fov, out);
-    if (refine_.enabled) refine_mask(bgr, fov, out, refine_);
+    if (refine_.enabled)
+        refine_mask(bgr, fov, out, refine_);
     return R::ok(out);
 }
 
@@ -192,7 +205,7 @@ void row_lut(const std::uint8_t *p, const std::uint8_t *fov, std::uint8_t *out, 
 // table indices in vector registers; then 16 table reads; then the field of view applied 16 bytes at
 // a time over each block (kept in L1). The table read is the only scalar step left.
 struct Shuffles {
-    __m128i m[3][3];  // [channel][source vector]
+    __m128i m[3][3]; // [channel][source vector]
     Shuffles() {
         for (int c = 0; c < 3; ++c) {
             for (int v = 0; v < 3; ++v) {
@@ -208,7 +221,7 @@ struct Shuffles {
 };
 
 __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, const std::uint8_t *fov, std::uint8_t *out,
-                                                      int cols, const std::uint8_t *table, int shift, int k) {
+                                                     int cols, const std::uint8_t *table, int shift, int k) {
     static const Shuffles sh;
     const __m128i zero = _mm_setzero_si128();
     const __m128i cnt = _mm_cvtsi32_si128(shift), k1 = _mm_cvtsi32_si128(k), k2 = _mm_cvtsi32_si128(2 * k);
@@ -230,12 +243,14 @@ __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, cons
             for (int half = 0; half < 2; ++half) {
                 __m128i w[3];
                 for (int c = 0; c < 3; ++c) {
-                    w[c] = _mm_srl_epi16(half == 0 ? _mm_unpacklo_epi8(ch[c], zero) : _mm_unpackhi_epi8(ch[c], zero), cnt);
+                    w[c] =
+                        _mm_srl_epi16(half == 0 ? _mm_unpacklo_epi8(ch[c], zero) : _mm_unpackhi_epi8(ch[c], zero), cnt);
                 }
                 const __m128i i16 = _mm_or_si128(_mm_or_si128(_mm_sll_epi16(w[0], k2), _mm_sll_epi16(w[1], k1)), w[2]);
                 _mm_store_si128(reinterpret_cast<__m128i *>(idx + 8 * half), i16);
             }
-            for (int j = 0; j < 16; ++j) out[x + j] = table[idx[j]];
+            for (int j = 0; j < 16; ++j)
+                out[x + j] = table[idx[j]];
         }
         if (fov != nullptr) {
             for (int y = block; y < end; y += 16) {
@@ -245,11 +260,11 @@ __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, cons
             }
         }
     }
-    return x;  // pixels done; the caller finishes the tail
+    return x; // pixels done; the caller finishes the tail
 }
 #endif
 
-}  // namespace
+} // namespace
 
 // Eight bytes at a time: most of a row's outside part is zero.
 std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
@@ -259,12 +274,17 @@ std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
         return w;
     };
     int first = 0;
-    while (first + 8 <= cols && word(first) == 0) first += 8;
-    while (first < cols && f[first] == 0) ++first;
-    if (first == cols) return {cols, cols};
+    while (first + 8 <= cols && word(first) == 0)
+        first += 8;
+    while (first < cols && f[first] == 0)
+        ++first;
+    if (first == cols)
+        return {cols, cols};
     int end = cols;
-    while (end - 8 >= first && word(end - 8) == 0) end -= 8;
-    while (f[end - 1] == 0) --end;
+    while (end - 8 >= first && word(end - 8) == 0)
+        end -= 8;
+    while (f[end - 1] == 0)
+        --end;
     return {first, end};
 }
 
@@ -279,7 +299,8 @@ void Segmenter::segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &ou
         rows = 1;
     }
     int k = 0;
-    while ((1 << k) < bins_) ++k;
+    while ((1 << k) < bins_)
+        ++k;
     for (int y = 0; y < rows; ++y) {
         const std::uint8_t *p = bgr.ptr<std::uint8_t>(y);
         const std::uint8_t *f = fov.empty() ? nullptr : fov.ptr<std::uint8_t>(y);
@@ -289,7 +310,8 @@ void Segmenter::segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &ou
             std::tie(from, to) = nonzero_span(f, cols);
             std::memset(o, 0, static_cast<std::size_t>(from));
             std::memset(o + to, 0, static_cast<std::size_t>(cols - to));
-            if (from == to) continue;
+            if (from == to)
+                continue;
             p += 3 * from;
             f += from;
             o += from;
@@ -298,7 +320,8 @@ void Segmenter::segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &ou
         if (shift_ >= 0) {
             int done = 0;
 #if defined(__x86_64__) || defined(__i386__)
-            if (k <= 5 && __builtin_cpu_supports("ssse3")) done = row_shift_ssse3(p, f, o, n, table_.data(), shift_, k);
+            if (k <= 5 && __builtin_cpu_supports("ssse3"))
+                done = row_shift_ssse3(p, f, o, n, table_.data(), shift_, k);
 #endif
             row_shift(p + 3 * done, f == nullptr ? nullptr : f + done, o + done, n - done, table_.data(), shift_, k);
         } else {
@@ -307,4 +330,4 @@ void Segmenter::segment_into(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &ou
     }
 }
 
-}  // namespace brace::vision
+} // namespace brace::vision

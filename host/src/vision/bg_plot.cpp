@@ -21,9 +21,12 @@ void draw_panel(cv::Mat &img, int top, int channel, const BgModel &m, double rad
     const double w = 256.0 / n, sd = std::sqrt(m.cov(channel, channel)), mu = m.mean(channel);
     const double total = static_cast<double>(m.pixels);
     // Gaussian marginal as expected counts per bin.
-    auto gauss = [&](double x) { return total * w / (sd * std::sqrt(2 * M_PI)) * std::exp(-0.5 * std::pow((x - mu) / sd, 2)); };
+    auto gauss = [&](double x) {
+        return total * w / (sd * std::sqrt(2 * M_PI)) * std::exp(-0.5 * std::pow((x - mu) / sd, 2));
+    };
     double peak = gauss(mu);
-    for (double c : hist) peak = std::max(peak, c);
+    for (double c : hist)
+        peak = std::max(peak, c);
     auto px = [&](double x) { return area.x + static_cast<int>(std::lround(x / 256.0 * kPanelW)); };
     auto py = [&](double c) { return area.y + kPanelH - static_cast<int>(std::lround(c / peak * (kPanelH - 10))); };
     for (int i = 0; i < n; ++i) {
@@ -31,7 +34,8 @@ void draw_panel(cv::Mat &img, int top, int channel, const BgModel &m, double rad
                       colours[channel] * 0.5 + cv::Scalar(127, 127, 127), cv::FILLED);
     }
     std::vector<cv::Point> curve;
-    for (int x = 0; x <= 256; ++x) curve.emplace_back(px(x), py(gauss(x)));
+    for (int x = 0; x <= 256; ++x)
+        curve.emplace_back(px(x), py(gauss(x)));
     cv::polylines(img, curve, false, colours[channel], 2, cv::LINE_AA);
     for (double s : {-1.0, 1.0}) {
         const double x = std::clamp(mu + s * radius * sd, 0.0, 256.0);
@@ -46,7 +50,7 @@ void draw_panel(cv::Mat &img, int top, int channel, const BgModel &m, double rad
     }
 }
 
-}  // namespace
+} // namespace
 
 cv::Mat plot_bg_model(const BgModel &m) {
     const int h = kTextH + 3 * (kPanelH + kMargin);
@@ -59,10 +63,12 @@ cv::Mat plot_bg_model(const BgModel &m) {
     std::snprintf(line, sizeof line, "threshold %.3g (%s): foreground beyond Mahalanobis distance %.2f", m.threshold,
                   m.threshold_auto ? "auto" : "user", radius);
     cv::putText(img, line, {kMargin, 58}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
-    std::snprintf(line, sizeof line, "bars: histogram marginal; curve: Gaussian marginal; lines: mean +- %.2f sd", radius);
+    std::snprintf(line, sizeof line, "bars: histogram marginal; curve: Gaussian marginal; lines: mean +- %.2f sd",
+                  radius);
     cv::putText(img, line, {kMargin, 84}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
-    for (int c = 0; c < 3; ++c) draw_panel(img, kTextH + c * (kPanelH + kMargin), c, m, radius);
+    for (int c = 0; c < 3; ++c)
+        draw_panel(img, kTextH + c * (kPanelH + kMargin), c, m, radius);
     return img;
 }
 
-}  // namespace brace::vision
+} // namespace brace::vision

@@ -17,10 +17,11 @@ Expected<std::shared_ptr<ClickPublisher>> ClickPublisher::open(const std::string
 }
 
 std::string ClickPublisher::publish(const brace::click_t &click) {
-    if (lcm_->publish(channel_, &click) != 0) return "cannot publish on LCM channel " + channel_;
+    if (lcm_->publish(channel_, &click) != 0)
+        return "cannot publish on LCM channel " + channel_;
     return "";
 }
 
 ClickPublisher::~ClickPublisher() = default;
 
-}  // namespace brace::vision
+} // namespace brace::vision

@@ -38,7 +38,8 @@ struct Box {
         x0 = std::min(x0, b.x0), y0 = std::min(y0, b.y0), x1 = std::max(x1, b.x1), y1 = std::max(y1, b.y1);
     }
     Box grown(int pad, int cols, int rows) const {
-        return {std::max(0, x0 - pad), std::max(0, y0 - pad), std::min(cols - 1, x1 + pad), std::min(rows - 1, y1 + pad)};
+        return {std::max(0, x0 - pad), std::max(0, y0 - pad), std::min(cols - 1, x1 + pad),
+                std::min(rows - 1, y1 + pad)};
     }
     bool overlaps(const Box &b) const { return x0 <= b.x1 && b.x0 <= x1 && y0 <= b.y1 && b.y0 <= y1; }
 };
@@ -53,18 +54,18 @@ constexpr int kMaxWindow16 = 7;
 
 template <class V>
 struct Sums {
-    std::vector<V> col, prefix, win;  // column sums, their prefix sums along a run, a row's window sums
+    std::vector<V> col, prefix, win; // column sums, their prefix sums along a run, a row's window sums
 };
 
 // Buffers reused across calls (one set per thread).
 struct Workspace {
     std::vector<Box> tiles, groups;
     std::vector<std::uint8_t> nz, tmp, grown, shrunk, deep, near, band, cls, ones;
-    std::vector<const std::uint8_t *> rows;  // the rectangle's image rows, from its left edge
-    std::vector<int> col_row;                // the row whose window a column sum holds, INT_MIN: none
+    std::vector<const std::uint8_t *> rows; // the rectangle's image rows, from its left edge
+    std::vector<int> col_row;               // the row whose window a column sum holds, INT_MIN: none
     Sums<Sum16> s16;
     Sums<Sum32> s32;
-    std::vector<int> px;  // one row's band pixels
+    std::vector<int> px; // one row's band pixels
 };
 
 constexpr int kTileCols = 64, kTileRows = 8;
@@ -74,18 +75,21 @@ bool any_nonzero(const std::uint8_t *p, int n) {
     if (n == kTileCols) {
 #ifdef BRACE_REFINE_SSE2
         __m128i any = _mm_loadu_si128(reinterpret_cast<const __m128i *>(p));
-        for (int i = 16; i < kTileCols; i += 16) any = _mm_or_si128(any, _mm_loadu_si128(reinterpret_cast<const __m128i *>(p + i)));
+        for (int i = 16; i < kTileCols; i += 16)
+            any = _mm_or_si128(any, _mm_loadu_si128(reinterpret_cast<const __m128i *>(p + i)));
         return _mm_movemask_epi8(_mm_cmpeq_epi8(any, _mm_setzero_si128())) != 0xFFFF;
 #else
         std::uint64_t w[kTileCols / 8];
         std::memcpy(w, p, sizeof w);
         std::uint64_t any = 0;
-        for (std::uint64_t v : w) any |= v;
+        for (std::uint64_t v : w)
+            any |= v;
         return any != 0;
 #endif
     }
     for (int i = 0; i < n; ++i) {
-        if (p[i] != 0) return true;
+        if (p[i] != 0)
+            return true;
     }
     return false;
 }
@@ -101,16 +105,20 @@ void find_groups(const cv::Mat &mask, int pad, Workspace &ws) {
         Box *tile_row = ws.tiles.data() + static_cast<std::size_t>(y / kTileRows) * static_cast<std::size_t>(tx);
         for (int t = 0; t < tx; ++t) {
             const int a = t * kTileCols, n = std::min(kTileCols, cols - a);
-            if (!any_nonzero(m + a, n)) continue;
+            if (!any_nonzero(m + a, n))
+                continue;
             int first = a, last = a + n - 1;
-            while (m[first] == 0) ++first;
-            while (m[last] == 0) --last;
+            while (m[first] == 0)
+                ++first;
+            while (m[last] == 0)
+                --last;
             tile_row[t].add({first, y, last, y});
         }
     }
     ws.groups.clear();
     for (const Box &t : ws.tiles) {
-        if (t.empty()) continue;
+        if (t.empty())
+            continue;
         Box g = t;
         Box r = g.grown(pad, cols, rows);
         for (std::size_t i = 0; i < ws.groups.size();) {
@@ -135,7 +143,8 @@ void find_groups(const cv::Mat &mask, int pad, Workspace &ws) {
 template <int R>
 void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std::uint8_t *__restrict grown,
            std::uint8_t *__restrict shrunk, int w, int h, int r) {
-    if (R > 0) r = R;
+    if (R > 0)
+        r = R;
     const std::size_t uw = static_cast<std::size_t>(w), n = uw * static_cast<std::size_t>(h);
     std::uint8_t *__restrict hmax = tmp, *__restrict hmin = tmp + n;
     const auto edge = [&](const std::uint8_t *s, std::uint8_t *a, std::uint8_t *b, int x) {
@@ -149,9 +158,12 @@ void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std
     };
     for (int y = 0; y < h; ++y) {
         const std::uint8_t *__restrict s = src + static_cast<std::size_t>(y) * uw;
-        std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(y) * uw, *__restrict b = hmin + static_cast<std::size_t>(y) * uw;
+        std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(y) * uw, *__restrict b =
+                                                                                  hmin +
+                                                                                  static_cast<std::size_t>(y) * uw;
         const int lo = std::min(r, w), hi = std::max(lo, w - r);
-        for (int x = 0; x < lo; ++x) edge(s, a, b, x);
+        for (int x = 0; x < lo; ++x)
+            edge(s, a, b, x);
         if (R > 0) {
             for (int x = lo; x < hi; ++x) {
                 std::uint8_t mx = s[x], mn = s[x];
@@ -163,9 +175,11 @@ void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std
                 b[x] = mn;
             }
         } else {
-            for (int x = lo; x < hi; ++x) edge(s, a, b, x);
+            for (int x = lo; x < hi; ++x)
+                edge(s, a, b, x);
         }
-        for (int x = hi; x < w; ++x) edge(s, a, b, x);
+        for (int x = hi; x < w; ++x)
+            edge(s, a, b, x);
     }
     constexpr int kRows = 2 * (R > 0 ? R : 1) + 1;
     for (int y = 0; y < h; ++y) {
@@ -191,7 +205,8 @@ void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std
             std::memcpy(g, hmax + o, uw);
             std::memcpy(s, hmin + o, uw);
             for (int v = std::max(0, y - r); v <= std::min(h - 1, y + r); ++v) {
-                const std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(v) * uw, *__restrict b = hmin + static_cast<std::size_t>(v) * uw;
+                const std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(v) * uw,
+                                               *__restrict b = hmin + static_cast<std::size_t>(v) * uw;
                 for (int x = 0; x < w; ++x) {
                     g[x] = static_cast<std::uint8_t>(g[x] | a[x]);
                     s[x] = static_cast<std::uint8_t>(s[x] & b[x]);
@@ -201,13 +216,19 @@ void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std
     }
 }
 
-void morph_any(const std::uint8_t *src, std::uint8_t *tmp, std::uint8_t *grown, std::uint8_t *shrunk, int w, int h, int r) {
+void morph_any(const std::uint8_t *src, std::uint8_t *tmp, std::uint8_t *grown, std::uint8_t *shrunk, int w, int h,
+               int r) {
     switch (r) {
-        case 1: return morph<1>(src, tmp, grown, shrunk, w, h, r);
-        case 2: return morph<2>(src, tmp, grown, shrunk, w, h, r);
-        case 3: return morph<3>(src, tmp, grown, shrunk, w, h, r);
-        case 4: return morph<4>(src, tmp, grown, shrunk, w, h, r);
-        default: return morph<0>(src, tmp, grown, shrunk, w, h, r);
+        case 1:
+            return morph<1>(src, tmp, grown, shrunk, w, h, r);
+        case 2:
+            return morph<2>(src, tmp, grown, shrunk, w, h, r);
+        case 3:
+            return morph<3>(src, tmp, grown, shrunk, w, h, r);
+        case 4:
+            return morph<4>(src, tmp, grown, shrunk, w, h, r);
+        default:
+            return morph<0>(src, tmp, grown, shrunk, w, h, r);
     }
 }
 
@@ -232,14 +253,18 @@ void build_maps(const cv::Mat &fov, const cv::Mat &mask, const Box &r, const Par
     const int w = r.x1 - r.x0 + 1, h = r.y1 - r.y0 + 1;
     const std::size_t area = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
     for (auto *b : {&ws.nz, &ws.grown, &ws.shrunk, &ws.band, &ws.cls}) {
-        if (b->size() < area) b->resize(area);
+        if (b->size() < area)
+            b->resize(area);
     }
-    if (ws.tmp.size() < 2 * area) ws.tmp.resize(2 * area);
-    if (ws.ones.size() < static_cast<std::size_t>(w)) ws.ones.assign(static_cast<std::size_t>(w), 0xFF);
+    if (ws.tmp.size() < 2 * area)
+        ws.tmp.resize(2 * area);
+    if (ws.ones.size() < static_cast<std::size_t>(w))
+        ws.ones.assign(static_cast<std::size_t>(w), 0xFF);
     for (int y = 0; y < h; ++y) {
         const std::uint8_t *__restrict m = mask.ptr<std::uint8_t>(r.y0 + y) + r.x0;
         std::uint8_t *__restrict n = ws.nz.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-        for (int x = 0; x < w; ++x) n[x] = static_cast<std::uint8_t>(-static_cast<int>(m[x] != 0));
+        for (int x = 0; x < w; ++x)
+            n[x] = static_cast<std::uint8_t>(-static_cast<int>(m[x] != 0));
     }
     // Band: within `band` of the boundary on either side. References: object pixels `sure` deep inside
     // the mask, background pixels `sure` outside it and inside the field of view.
@@ -247,7 +272,8 @@ void build_maps(const cv::Mat &fov, const cv::Mat &mask, const Box &r, const Par
     const std::uint8_t *deep = ws.shrunk.data(), *near = ws.grown.data();
     if (p.sure != p.band) {
         for (auto *b : {&ws.deep, &ws.near}) {
-            if (b->size() < area) b->resize(area);
+            if (b->size() < area)
+                b->resize(area);
         }
         morph_any(ws.nz.data(), ws.tmp.data(), ws.near.data(), ws.deep.data(), w, h, p.sure);
         deep = ws.deep.data();
@@ -258,7 +284,8 @@ void build_maps(const cv::Mat &fov, const cv::Mat &mask, const Box &r, const Par
     for (int y = 0; y < h; ++y) {
         const std::size_t o = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
         const std::uint8_t *f = fov.empty() ? ws.ones.data() : fov.ptr<std::uint8_t>(r.y0 + y) + r.x0;
-        classify(ws.grown.data() + o, ws.shrunk.data() + o, deep + o, near + o, f, ws.band.data() + o, ws.cls.data() + o, w);
+        classify(ws.grown.data() + o, ws.shrunk.data() + o, deep + o, near + o, f, ws.band.data() + o,
+                 ws.cls.data() + o, w);
     }
 }
 
@@ -275,7 +302,7 @@ F2 lanes(const V &a, const V &b, int k) {
 template <class V>
 void to_pairs(const V &a, const V &b, F2 (&out)[8]) {
 #ifdef BRACE_REFINE_SSE2
-    if constexpr (std::is_same_v<V, Sum16>) {  // interleave the two, widen to 32 bits, convert
+    if constexpr (std::is_same_v<V, Sum16>) { // interleave the two, widen to 32 bits, convert
         const __m128i x = reinterpret_cast<__m128i>(a), y = reinterpret_cast<__m128i>(b), z = _mm_setzero_si128();
         const __m128i lo = _mm_unpacklo_epi16(x, y), hi = _mm_unpackhi_epi16(x, y);
         const __m128i q[4] = {_mm_unpacklo_epi16(lo, z), _mm_unpackhi_epi16(lo, z), _mm_unpacklo_epi16(hi, z),
@@ -287,7 +314,8 @@ void to_pairs(const V &a, const V &b, F2 (&out)[8]) {
         return;
     }
 #endif
-    for (int k = 0; k < 8; ++k) out[k] = lanes(a, b, k);
+    for (int k = 0; k < 8; ++k)
+        out[k] = lanes(a, b, k);
 }
 
 // Decides the n band pixels of a row (columns px, window sums win, colours c: the row from the
@@ -310,12 +338,13 @@ int decide_row(int n, V *win, int *px, const std::uint8_t *c, std::uint8_t *out,
         F2 dd = {0, 0}, de = {0, 0};
         for (int ch = 0; ch < 3; ++ch) {
             const F2 bm = v[5 + ch] / nb;
-            const F2 d = v[1 + ch] / no - bm;  // O - B
+            const F2 d = v[1 + ch] / no - bm; // O - B
             dd += d * d;
-            de += d * (F2{static_cast<double>(c[x0 + ch]), static_cast<double>(c[x1 + ch])} - bm);  // (c - B).(O - B)
+            de += d * (F2{static_cast<double>(c[x0 + ch]), static_cast<double>(c[x1 + ch])} - bm); // (c - B).(O - B)
         }
         for (int j = 0; j < 2 && i + j < n; ++j) {
-            if (no[j] == 0 || nb[j] == 0 || dd[j] < p.min_contrast2) continue;
+            if (no[j] == 0 || nb[j] == 0 || dd[j] < p.min_contrast2)
+                continue;
             const std::uint8_t val = de[j] >= p.fraction * dd[j] ? 255 : 0;
             std::uint8_t &o = out[px[i + j]];
             if (val != o) {
@@ -341,7 +370,8 @@ int next_set(const std::uint8_t *b, int x, int n, std::uint8_t skip) {
 #endif
         }
     }
-    while (x < n && b[x] == skip) ++x;
+    while (x < n && b[x] == skip)
+        ++x;
     return x;
 }
 
@@ -358,11 +388,12 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
     sums.prefix.resize(uw + 1);
     ws.col_row.assign(uw, INT_MIN);
     ws.rows.resize(static_cast<std::size_t>(h));
-    for (int y = 0; y < h; ++y) ws.rows[static_cast<std::size_t>(y)] = bgr.ptr<std::uint8_t>(r.y0 + y) + 3 * r.x0;
+    for (int y = 0; y < h; ++y)
+        ws.rows[static_cast<std::size_t>(y)] = bgr.ptr<std::uint8_t>(r.y0 + y) + 3 * r.x0;
     ws.px.resize(uw + 1);
     sums.win.resize(uw + 1);
     using Lane = std::remove_reference_t<decltype(V{}[0])>;
-    V by_class[4] = {};  // lanes kept per class: object 0..3, background 4..7
+    V by_class[4] = {}; // lanes kept per class: object 0..3, background 4..7
     for (int i = 0; i < 4; ++i) {
         by_class[kObject][i] = static_cast<Lane>(~Lane{0});
         by_class[kBackground][i + 4] = static_cast<Lane>(~Lane{0});
@@ -373,9 +404,9 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
         const V &keep = by_class[ws.cls[static_cast<std::size_t>(v) * uw + static_cast<std::size_t>(u)] & 3];
 #ifdef BRACE_REFINE_SSE2
         V c;
-        if constexpr (std::is_same_v<V, Sum16>) {  // bytes {1, B, G, R} widened to 16 bits, twice
-            const std::uint32_t bytes = 1u | static_cast<std::uint32_t>(q[0]) << 8 | static_cast<std::uint32_t>(q[1]) << 16 |
-                                        static_cast<std::uint32_t>(q[2]) << 24;
+        if constexpr (std::is_same_v<V, Sum16>) { // bytes {1, B, G, R} widened to 16 bits, twice
+            const std::uint32_t bytes = 1u | static_cast<std::uint32_t>(q[0]) << 8 |
+                                        static_cast<std::uint32_t>(q[1]) << 16 | static_cast<std::uint32_t>(q[2]) << 24;
             const __m128i x = _mm_unpacklo_epi8(_mm_cvtsi32_si128(static_cast<int>(bytes)), _mm_setzero_si128());
             c = reinterpret_cast<V>(_mm_unpacklo_epi64(x, x)) & keep;
         } else {
@@ -397,20 +428,24 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
         int n = 0;
         for (int x = 0; x < w; ++x) {
             x = next_set(b, x, w, 0);
-            if (x == w) break;
+            if (x == w)
+                break;
             const int end = next_set(b, x, w, 0xFF) - 1;
             const int u0 = std::max(0, x - win), u1 = std::min(w - 1, end + win);
-            V *pre = sums.prefix.data() - u0;  // pre[u + 1]: columns u0..u
+            V *pre = sums.prefix.data() - u0; // pre[u + 1]: columns u0..u
             pre[u0] = V{};
             for (int u = u0; u <= u1; ++u) {
                 V &a = sums.col[static_cast<std::size_t>(u)];
                 int &at = ws.col_row[static_cast<std::size_t>(u)];
                 if (at == y - 1) {
-                    if (y - 1 - win >= 0) add(a, y - 1 - win, u, false);
-                    if (y + win <= h - 1) add(a, y + win, u, true);
+                    if (y - 1 - win >= 0)
+                        add(a, y - 1 - win, u, false);
+                    if (y + win <= h - 1)
+                        add(a, y + win, u, true);
                 } else if (at != y) {
                     a = V{};
-                    for (int v = y0; v <= y1; ++v) add(a, v, u, true);
+                    for (int v = y0; v <= y1; ++v)
+                        add(a, v, u, true);
                 }
                 at = y;
                 pre[u + 1] = pre[u] + a;
@@ -421,20 +456,22 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
             }
             x = end;
         }
-        if (n == 0) continue;
+        if (n == 0)
+            continue;
         changed += decide_row(n, sums.win.data(), ws.px.data(), ws.rows[static_cast<std::size_t>(y)],
                               mask.ptr<std::uint8_t>(r.y0 + y) + r.x0, p);
     }
     return changed;
 }
 
-}  // namespace
+} // namespace
 
 int refine_mask(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &mask, const RefineOptions &opt) {
     if (!opt.enabled || bgr.empty() || bgr.type() != CV_8UC3 || mask.type() != CV_8UC1 || mask.size() != bgr.size()) {
         return 0;
     }
-    if (!fov.empty() && (fov.type() != CV_8UC1 || fov.size() != bgr.size())) return 0;
+    if (!fov.empty() && (fov.type() != CV_8UC1 || fov.size() != bgr.size()))
+        return 0;
     const int band = std::max(1, opt.band_px), sure = std::max(1, opt.sure_px), win = std::max(sure, opt.window_px);
     const Params p{band, sure, win, opt.min_contrast * opt.min_contrast, opt.fraction};
     // Every decision looks at most this far from the mask pixels (band, then window, then class).
@@ -447,9 +484,10 @@ int refine_mask(const cv::Mat &bgr, const cv::Mat &fov, cv::Mat &mask, const Ref
     for (const Box &g : ws.groups) {
         const Box r = g.grown(pad, mask.cols, mask.rows);
         build_maps(fov, mask, r, p, ws);
-        changed += win <= kMaxWindow16 ? scan_rect(bgr, mask, r, p, ws, ws.s16) : scan_rect(bgr, mask, r, p, ws, ws.s32);
+        changed +=
+            win <= kMaxWindow16 ? scan_rect(bgr, mask, r, p, ws, ws.s16) : scan_rect(bgr, mask, r, p, ws, ws.s32);
     }
     return changed;
 }
 
-}  // namespace brace::vision
+} // namespace brace::vision

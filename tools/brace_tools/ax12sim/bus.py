@@ -16,6 +16,7 @@ Protocol 1.0 as the e-Manual states it:
 - The status packet carries the ID the instruction was addressed to (a WRITE to ID answers with the
   old ID, as the RESET example in the manual does).
 """
+
 from __future__ import annotations
 
 import logging
@@ -29,7 +30,7 @@ from brace_tools.ax12sim.servo import Servo
 log = logging.getLogger("brace.ax12sim.bus")
 
 RESYNC_GAP_S = 0.100
-BITS_PER_BYTE = 10           # start + 8 data + stop
+BITS_PER_BYTE = 10  # start + 8 data + stop
 BAUD_TOLERANCE = 0.03
 
 
@@ -46,10 +47,10 @@ def packet(ident: int, code: int, params: bytes = b"") -> bytes:
 
 @dataclass(frozen=True)
 class Outgoing:
-    at: float          # perf_counter time to hand the bytes over: when the last byte would have
-                       # left the wire (pty, socket), or when the first should start (paced_wire)
+    at: float  # perf_counter time to hand the bytes over: when the last byte would have
+    # left the wire (pty, socket), or when the first should start (paced_wire)
     data: bytes
-    what: str          # "echo" or "status <id>"
+    what: str  # "echo" or "status <id>"
 
 
 @dataclass(frozen=True)
@@ -57,8 +58,8 @@ class _Answer:
     servo: Servo
     error: int
     data: bytes
-    delay_s: float     # Return Delay Time when the packet arrived
-    bps: float         # the servo's baud rate when the packet arrived
+    delay_s: float  # Return Delay Time when the packet arrived
+    bps: float  # the servo's baud rate when the packet arrived
 
 
 @dataclass
@@ -79,7 +80,7 @@ class Bus:
     table: ControlTable
     servos: list[Servo]
     wire_timing: bool = False
-    paced_wire: bool = False     # a real UART paces the bytes (--port): time the start of a reply
+    paced_wire: bool = False  # a real UART paces the bytes (--port): time the start of a reply
     echo: bool = False
     baud: float = 1_000_000.0
     seed: int = 0
@@ -92,8 +93,12 @@ class Bus:
         self.rng = random.Random(self.seed)
         i = self.table.instructions
         self._handlers = {
-            i["PING"]: self._ping, i["READ"]: self._read, i["WRITE"]: self._write,
-            i["REG_WRITE"]: self._reg_write, i["ACTION"]: self._action, i["RESET"]: self._reset,
+            i["PING"]: self._ping,
+            i["READ"]: self._read,
+            i["WRITE"]: self._write,
+            i["REG_WRITE"]: self._reg_write,
+            i["ACTION"]: self._action,
+            i["RESET"]: self._reset,
         }
         self._sync_write = i["SYNC_WRITE"]
         self._broadcast = self.table.iconst("BROADCAST_ID")
@@ -114,8 +119,7 @@ class Bus:
         return None
 
     def _hears(self, s: Servo) -> bool:
-        return (not s.faults.disconnected
-                and abs(s.baud_bps() - self.baud) <= BAUD_TOLERANCE * self.baud)
+        return not s.faults.disconnected and abs(s.baud_bps() - self.baud) <= BAUD_TOLERANCE * self.baud
 
     # ---- bytes in ---------------------------------------------------------------------------
     def feed(self, data: bytes, now: float) -> list[Outgoing]:
@@ -159,7 +163,7 @@ class Bus:
                 self.stats.discarded_bytes += 1
             return None
         if n == 2:
-            if b != 0xFF:            # extra FF before the ID is part of the header
+            if b != 0xFF:  # extra FF before the ID is part of the header
                 buf.append(b)
             return None
         if n == 3:
@@ -181,8 +185,7 @@ class Bus:
         ident, inst, params = pkt[2], pkt[4], pkt[5:-1]
         if self._debug:
             log.debug("rx %s", pkt.hex(" "))
-        targets = [s for s in self.servos
-                   if (ident == self._broadcast or s.id == ident) and self._hears(s)]
+        targets = [s for s in self.servos if (ident == self._broadcast or s.id == ident) and self._hears(s)]
         # Only the servos that execute the packet need their model brought up to `now` (each
         # integrates from its own last time; the runner's timer advances the others): advancing all
         # of them for every READ was most of the simulator's time per packet and delayed replies.
@@ -195,8 +198,7 @@ class Bus:
             for s in targets:
                 s.note_errors(err)
                 if ident != self._broadcast and s.replies_to(inst):
-                    replies.append(_Answer(s, err | s.conditions(), b"", s.return_delay_s(),
-                                           s.baud_bps()))
+                    replies.append(_Answer(s, err | s.conditions(), b"", s.return_delay_s(), s.baud_bps()))
             return self._status(ident, replies, rx_end)
         if inst == self._sync_write:
             for s in targets:
@@ -288,5 +290,5 @@ class Bus:
             return
         for k in range(0, len(body), length + 1):
             if body[k] == s.id:
-                s.write(addr, bytes(body[k + 1:k + 1 + length]))
+                s.write(addr, bytes(body[k + 1 : k + 1 + length]))
                 return

@@ -1,4 +1,5 @@
 """brace-ax12sim: simulated AX-12 servos on one bus (protocol 1.0), on a pty, a device or a socket."""
+
 from __future__ import annotations
 
 import argparse
@@ -14,8 +15,13 @@ from brace_tools.ax12sim.control import ControlServer
 from brace_tools.ax12sim.control_table import TableError, load_table
 from brace_tools.ax12sim.runner import Simulator
 from brace_tools.ax12sim.servo import DEFAULT_FIRMWARE_VERSION, Servo
-from brace_tools.ax12sim.transport import (PtyTransport, SerialTransport, SocketTransport,
-                                           Transport, TransportError)
+from brace_tools.ax12sim.transport import (
+    PtyTransport,
+    SerialTransport,
+    SocketTransport,
+    Transport,
+    TransportError,
+)
 
 log = logging.getLogger("brace.ax12sim")
 FAULT_FLAGS = ("drop", "delay", "corrupt", "disconnect", "block", "voltage", "temperature")
@@ -23,8 +29,7 @@ FAULT_FLAGS = ("drop", "delay", "corrupt", "disconnect", "block", "voltage", "te
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
-        sys.stderr.write(f"brace: error: {message} (invalid arguments); "
-                         f"see '{self.prog} --help'\n")
+        sys.stderr.write(f"brace: error: {message} (invalid arguments); see '{self.prog} --help'\n")
         sys.exit(2)
 
 
@@ -47,47 +52,98 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="brace-ax12sim",
         description="Simulate AX-12 servos on one Dynamixel protocol 1.0 bus. Prints BUS=<path> "
-                    "as its first line, then serves until SIGINT/SIGTERM.",
+        "as its first line, then serves until SIGINT/SIGTERM.",
         epilog="Fault SPEC: ID[:key=value,...] with ID a servo ID or 'all', e.g. --drop 3:prob=0.2, "
-               "--drop all:count=2, --delay 2:ms=5,count=1 (or prob=P), --corrupt 4:count=1, "
-               "--disconnect 5, "
-               "--block 2 (freeze) or --block 2:pos=600 (obstacle), --voltage 1:v=6.5, "
-               "--temperature 1:c=75. Every flag may be repeated.")
+        "--drop all:count=2, --delay 2:ms=5,count=1 (or prob=P), --corrupt 4:count=1, "
+        "--disconnect 5, "
+        "--block 2 (freeze) or --block 2:pos=600 (obstacle), --voltage 1:v=6.5, "
+        "--temperature 1:c=75. Every flag may be repeated.",
+    )
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--pty", action="store_true", help="create a pty; the master opens BUS=path")
     where.add_argument("--port", metavar="PATH", help="attach to an existing serial device (pyserial)")
-    where.add_argument("--connect", metavar="ADDR",
-                       help="connect to a stream socket: unix:PATH or HOST:PORT")
-    p.add_argument("--ids", type=parse_ids, default=[1, 2, 3, 4, 5], metavar="LIST",
-                   help="servo IDs on the bus (default 1,2,3,4,5)")
-    p.add_argument("--baud", type=int, default=1_000_000,
-                   help="bus bit rate in bps: --port speed, wire timing, and which Baud Rate "
-                        "register value the servos answer at (default 1000000)")
-    p.add_argument("--echo", action="store_true",
-                   help="echo the master's bytes back, as a single-wire half-duplex UART does")
-    p.add_argument("--wire-timing", action="store_true",
-                   help="deliver status packets when a real wire would: byte time at the baud "
-                        "rate and Return Delay Time honoured")
-    p.add_argument("--control", metavar="PATH",
-                   help="serve the JSON-lines control interface on this Unix socket")
-    p.add_argument("--initial-position", type=float, default=512.0, metavar="UNITS",
-                   help="power-on position of every servo, 0..1023 (default 512)")
-    p.add_argument("--ambient", type=float, default=32.0, metavar="C",
-                   help="ambient and power-on temperature in degrees C (default 32)")
-    p.add_argument("--supply-voltage", type=float, default=12.0, metavar="V",
-                   help="nominal supply voltage (default 12.0)")
-    p.add_argument("--firmware-version", type=int, default=DEFAULT_FIRMWARE_VERSION, metavar="N",
-                   help=f"Firmware Version register value (default {DEFAULT_FIRMWARE_VERSION})")
+    where.add_argument("--connect", metavar="ADDR", help="connect to a stream socket: unix:PATH or HOST:PORT")
+    p.add_argument(
+        "--ids",
+        type=parse_ids,
+        default=[1, 2, 3, 4, 5],
+        metavar="LIST",
+        help="servo IDs on the bus (default 1,2,3,4,5)",
+    )
+    p.add_argument(
+        "--baud",
+        type=int,
+        default=1_000_000,
+        help="bus bit rate in bps: --port speed, wire timing, and which Baud Rate "
+        "register value the servos answer at (default 1000000)",
+    )
+    p.add_argument(
+        "--echo",
+        action="store_true",
+        help="echo the master's bytes back, as a single-wire half-duplex UART does",
+    )
+    p.add_argument(
+        "--wire-timing",
+        action="store_true",
+        help="deliver status packets when a real wire would: byte time at the baud "
+        "rate and Return Delay Time honoured",
+    )
+    p.add_argument(
+        "--control", metavar="PATH", help="serve the JSON-lines control interface on this Unix socket"
+    )
+    p.add_argument(
+        "--initial-position",
+        type=float,
+        default=512.0,
+        metavar="UNITS",
+        help="power-on position of every servo, 0..1023 (default 512)",
+    )
+    p.add_argument(
+        "--ambient",
+        type=float,
+        default=32.0,
+        metavar="C",
+        help="ambient and power-on temperature in degrees C (default 32)",
+    )
+    p.add_argument(
+        "--supply-voltage",
+        type=float,
+        default=12.0,
+        metavar="V",
+        help="nominal supply voltage (default 12.0)",
+    )
+    p.add_argument(
+        "--firmware-version",
+        type=int,
+        default=DEFAULT_FIRMWARE_VERSION,
+        metavar="N",
+        help=f"Firmware Version register value (default {DEFAULT_FIRMWARE_VERSION})",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed for probabilistic faults (default 0)")
-    p.add_argument("--tick-ms", type=float, default=50.0, metavar="MS",
-                   help="model timer period when the bus is idle (default 50)")
-    p.add_argument("--table", type=Path, metavar="HEADER",
-                   help="control table header (default firmware/core/ax12_table.h)")
+    p.add_argument(
+        "--tick-ms",
+        type=float,
+        default=50.0,
+        metavar="MS",
+        help="model timer period when the bus is idle (default 50)",
+    )
+    p.add_argument(
+        "--table",
+        type=Path,
+        metavar="HEADER",
+        help="control table header (default firmware/core/ax12_table.h)",
+    )
     for flag in FAULT_FLAGS:
-        p.add_argument(f"--{flag}", action="append", default=[], metavar="SPEC",
-                       help=f"inject a '{flag}' fault at start (see SPEC below)")
-    p.add_argument("-v", "--verbose", action="store_true",
-                   help="log every packet and every discarded byte on stderr")
+        p.add_argument(
+            f"--{flag}",
+            action="append",
+            default=[],
+            metavar="SPEC",
+            help=f"inject a '{flag}' fault at start (see SPEC below)",
+        )
+    p.add_argument(
+        "-v", "--verbose", action="store_true", help="log every packet and every discarded byte on stderr"
+    )
     return p
 
 
@@ -112,26 +168,47 @@ def open_transport(args: argparse.Namespace) -> Transport:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
-                        format="brace-ax12sim: %(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.WARNING,
+        format="brace-ax12sim: %(levelname)s %(name)s: %(message)s",
+    )
     if not 0 <= args.initial_position <= 1023:
-        fail("--initial-position out of range", f"{args.initial_position:g} is not in 0..1023",
-             "give a position in 0..1023", 2)
+        fail(
+            "--initial-position out of range",
+            f"{args.initial_position:g} is not in 0..1023",
+            "give a position in 0..1023",
+            2,
+        )
     if args.baud <= 0 or args.tick_ms <= 0:
         fail("--baud and --tick-ms must be positive", "invalid arguments", "fix the value", 2)
     try:
         table = load_table(args.table)
     except TableError as e:
         fail("cannot load the AX-12 control table", str(e), "check --table or ax12_table.h")
-    servos = [Servo(table, i, position=args.initial_position, ambient=args.ambient,
-                    voltage=args.supply_voltage, firmware_version=args.firmware_version)
-              for i in args.ids]
+    servos = [
+        Servo(
+            table,
+            i,
+            position=args.initial_position,
+            ambient=args.ambient,
+            voltage=args.supply_voltage,
+            firmware_version=args.firmware_version,
+        )
+        for i in args.ids
+    ]
     try:
         apply_cli_faults(args, servos)
     except faultmod.FaultError as e:
         fail("bad fault flag", str(e), "see 'brace-ax12sim --help' for the SPEC format", 2)
-    bus = Bus(table, servos, wire_timing=args.wire_timing, paced_wire=bool(args.port),
-              echo=args.echo, baud=float(args.baud), seed=args.seed)
+    bus = Bus(
+        table,
+        servos,
+        wire_timing=args.wire_timing,
+        paced_wire=bool(args.port),
+        echo=args.echo,
+        baud=float(args.baud),
+        seed=args.seed,
+    )
     try:
         transport = open_transport(args)
     except TransportError as e:
@@ -142,8 +219,11 @@ def main(argv: list[str] | None = None) -> int:
             control = ControlServer(args.control)
         except OSError as e:
             transport.close()
-            fail("cannot serve the control interface", f"{args.control}: {e.strerror or e}",
-                 "choose a writable path for --control")
+            fail(
+                "cannot serve the control interface",
+                f"{args.control}: {e.strerror or e}",
+                "choose a writable path for --control",
+            )
     sim = Simulator(bus, transport, control, tick_s=args.tick_ms / 1000.0)
     signal.signal(signal.SIGINT, lambda *_: sim.stop())
     signal.signal(signal.SIGTERM, lambda *_: sim.stop())

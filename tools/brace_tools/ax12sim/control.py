@@ -12,6 +12,7 @@ Commands (IDs are the servos' present IDs; "id" may be "all" where a fault is ap
   {"cmd": "stats"}                      bus counters
   {"cmd": "quit"}                       stop the simulator (exit 0)
 """
+
 from __future__ import annotations
 
 import json
@@ -35,7 +36,7 @@ class CommandError(ValueError):
     pass
 
 
-def _servos(sim: "Simulator", req: dict[str, Any], default_all: bool) -> list["Servo"]:
+def _servos(sim: Simulator, req: dict[str, Any], default_all: bool) -> list[Servo]:
     ident = req.get("id", "all" if default_all else None)
     if ident is None:
         raise CommandError("missing 'id'")
@@ -49,7 +50,7 @@ def _servos(sim: "Simulator", req: dict[str, Any], default_all: bool) -> list["S
     return found
 
 
-def handle(sim: "Simulator", req: Any) -> dict[str, Any]:
+def handle(sim: Simulator, req: Any) -> dict[str, Any]:
     """Execute one request; never raises for a bad request (the answer says what is wrong)."""
     try:
         if not isinstance(req, dict) or not isinstance(req.get("cmd"), str):
@@ -75,10 +76,15 @@ def handle(sim: "Simulator", req: Any) -> dict[str, Any]:
         if cmd == "read":
             (s,) = _servos(sim, req, False)[:1]
             addr, length = req.get("addr"), req.get("len", 1)
-            if not isinstance(addr, int) or not isinstance(length, int) or \
-                    addr < 0 or length < 1 or addr + length > len(s.mem):
+            if (
+                not isinstance(addr, int)
+                or not isinstance(length, int)
+                or addr < 0
+                or length < 1
+                or addr + length > len(s.mem)
+            ):
                 raise CommandError(f"addr/len must lie inside the table (0..{len(s.mem) - 1})")
-            return {"ok": True, "data": list(s.mem[addr:addr + length])}
+            return {"ok": True, "data": list(s.mem[addr : addr + length])}
         if cmd == "power_cycle":
             for s in _servos(sim, req, True):
                 s.power_on()
@@ -115,7 +121,7 @@ class ControlServer:
         self.clients[conn.fileno()] = (conn, bytearray())
         return conn
 
-    def service(self, fd: int, sim: "Simulator") -> bool:
+    def service(self, fd: int, sim: Simulator) -> bool:
         """Read from client `fd`, answer complete lines; False once the client is gone (the
         caller then unregisters it and calls drop)."""
         conn, buf = self.clients[fd]

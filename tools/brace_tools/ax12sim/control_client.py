@@ -1,5 +1,6 @@
 """Client of brace-ax12sim's --control socket (JSON lines; commands in control.py): how tests and
 benchmarks inject faults and read the simulated servos' state."""
+
 from __future__ import annotations
 
 import json
@@ -38,7 +39,7 @@ class SimControl:
         self.file.close()
         self.sock.close()
 
-    def __enter__(self) -> "SimControl":
+    def __enter__(self) -> SimControl:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -4,6 +4,7 @@ The header is the one source of truth: its AX12_CONTROL_TABLE X-macro rows give 
 address, size, access, area, default and write range; its #defines give instructions, error bits
 and unit constants. Nothing here repeats those numbers.
 """
+
 from __future__ import annotations
 
 import functools
@@ -39,9 +40,9 @@ class Field:
 @dataclass(frozen=True)
 class ControlTable:
     fields: tuple[Field, ...]
-    end: int                    # AX12_TABLE_END: first address past the table
+    end: int  # AX12_TABLE_END: first address past the table
     instructions: dict[str, int]  # PING -> 0x01, ...
-    errors: dict[str, int]      # INPUT_VOLTAGE -> 0x01, ...
+    errors: dict[str, int]  # INPUT_VOLTAGE -> 0x01, ...
     constants: dict[str, float]  # every other numeric AX12_* define (units, IDs, ...)
 
     def __post_init__(self) -> None:
@@ -73,7 +74,8 @@ class ControlTable:
 
 _ROW = re.compile(
     r"X\(\s*(\w+)\s*,\s*(-?\d+)\s*,\s*(\d+)\s*,\s*(RW|R)\s*,\s*(EEPROM|RAM)\s*,"
-    r"\s*(-?\d+)\s*,\s*(-?\d+)\s*,\s*(-?\d+)\s*\)")
+    r"\s*(-?\d+)\s*,\s*(-?\d+)\s*,\s*(-?\d+)\s*\)"
+)
 _DEFINE = re.compile(r"^\s*#define\s+AX12_(\w+)\s+(0[xX][0-9a-fA-F]+|-?\d+(?:\.\d+)?)\b", re.M)
 _TABLE_END = re.compile(r"AX12_TABLE_END\s*=\s*(\d+)")
 
@@ -97,8 +99,18 @@ def parse_header(text: str) -> ControlTable:
     for m in _ROW.finditer(_macro_body(text)):
         name, addr, size, access, area, default, lo, hi = m.groups()
         d = int(default)
-        fields.append(Field(name, int(addr), int(size), access == "RW", area == "EEPROM",
-                            None if d < 0 else d, int(lo), int(hi)))
+        fields.append(
+            Field(
+                name,
+                int(addr),
+                int(size),
+                access == "RW",
+                area == "EEPROM",
+                None if d < 0 else d,
+                int(lo),
+                int(hi),
+            )
+        )
     if not fields:
         raise TableError("AX12_CONTROL_TABLE has no X(...) rows")
     m = _TABLE_END.search(text)
@@ -122,8 +134,15 @@ def parse_header(text: str) -> ControlTable:
     for need in ("PING", "READ", "WRITE", "REG_WRITE", "ACTION", "RESET", "SYNC_WRITE"):
         if need not in instructions:
             raise TableError(f"no AX12_INST_{need}")
-    for need in ("INPUT_VOLTAGE", "ANGLE_LIMIT", "OVERHEATING", "RANGE", "CHECKSUM",
-                 "OVERLOAD", "INSTRUCTION"):
+    for need in (
+        "INPUT_VOLTAGE",
+        "ANGLE_LIMIT",
+        "OVERHEATING",
+        "RANGE",
+        "CHECKSUM",
+        "OVERLOAD",
+        "INSTRUCTION",
+    ):
         if need not in errors:
             raise TableError(f"no AX12_ERR_{need}")
     return ControlTable(tuple(fields), end, instructions, errors, constants)

@@ -8,6 +8,7 @@ voltage (low voltage -> Input Voltage error) and temperature.
 The same fault kinds are used by the CLI flags (`--drop 3:prob=0.2`) and by the control interface
 (`{"cmd": "fault", "id": 3, "kind": "drop", "prob": 0.2}`).
 """
+
 from __future__ import annotations
 
 import random
@@ -23,9 +24,16 @@ KINDS = LINK_KINDS + PHYSICAL_KINDS + ("clear",)
 
 # kind -> accepted parameters
 PARAMS: dict[str, tuple[str, ...]] = {
-    "drop": ("prob", "count"), "delay": ("ms", "count", "prob"), "corrupt": ("prob", "count"),
-    "disconnect": (), "reconnect": (), "block": ("pos",), "unblock": (),
-    "voltage": ("v",), "temperature": ("c",), "clear": (),
+    "drop": ("prob", "count"),
+    "delay": ("ms", "count", "prob"),
+    "corrupt": ("prob", "count"),
+    "disconnect": (),
+    "reconnect": (),
+    "block": ("pos",),
+    "unblock": (),
+    "voltage": ("v",),
+    "temperature": ("c",),
+    "clear": (),
 }
 
 
@@ -38,8 +46,8 @@ class ServoFaults:
     drop_prob: float = 0.0
     drop_count: int = 0
     delay_s: float = 0.0
-    delay_count: int | None = None     # None: every reply while delay_s > 0 (or by delay_prob)
-    delay_prob: float = 0.0            # > 0: each reply is delayed with this probability
+    delay_count: int | None = None  # None: every reply while delay_s > 0 (or by delay_prob)
+    delay_prob: float = 0.0  # > 0: each reply is delayed with this probability
     corrupt_prob: float = 0.0
     corrupt_count: int = 0
     disconnected: bool = False
@@ -91,14 +99,15 @@ def _count(params: dict[str, Any]) -> int:
     return int(_number(params, "count", 0, 1e9))
 
 
-def apply_fault(servo: "Servo", kind: str, params: dict[str, Any]) -> None:
+def apply_fault(servo: Servo, kind: str, params: dict[str, Any]) -> None:
     """Apply one fault to one servo; raises FaultError for an unknown kind or bad parameters."""
     if kind not in PARAMS:
         raise FaultError(f"unknown fault kind {kind!r} (known: {', '.join(KINDS)})")
     extra = set(params) - set(PARAMS[kind])
     if extra:
-        raise FaultError(f"{kind} takes {', '.join(PARAMS[kind]) or 'no parameters'}, "
-                         f"not {', '.join(sorted(extra))}")
+        raise FaultError(
+            f"{kind} takes {', '.join(PARAMS[kind]) or 'no parameters'}, not {', '.join(sorted(extra))}"
+        )
     f, p = servo.faults, servo.phys
     if kind in ("drop", "corrupt"):
         if not params:

@@ -15,19 +15,20 @@ What is modelled (numbers chosen for a plausible AX-12A, not taken from a datash
 - Temperature rises with the square of the output torque and relaxes to ambient (first order).
 - A stall at the torque limit lasting OVERLOAD_TRIP_S is an overload.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
 UNITS_PER_DEGREE = 1024.0 / 300.0
-UNITS_PER_S_PER_RPM = 360.0 / 60.0 * UNITS_PER_DEGREE   # 20.48
-FREE_MOTION_LOAD = 0.08        # fraction of max torque needed to move freely (friction)
-HEAT_C_PER_S = 1.0             # heating rate at 100 % output
-COOL_TAU_S = 120.0             # thermal time constant toward ambient
-OVERLOAD_TRIP_S = 1.0          # stall at the torque limit for this long -> overload
-MAX_SUBSTEP_S = 0.005          # integration step
-MAX_SUBSTEPS = 4000            # bound per advance (20 s); a longer gap is integrated in big steps
+UNITS_PER_S_PER_RPM = 360.0 / 60.0 * UNITS_PER_DEGREE  # 20.48
+FREE_MOTION_LOAD = 0.08  # fraction of max torque needed to move freely (friction)
+HEAT_C_PER_S = 1.0  # heating rate at 100 % output
+COOL_TAU_S = 120.0  # thermal time constant toward ambient
+OVERLOAD_TRIP_S = 1.0  # stall at the torque limit for this long -> overload
+MAX_SUBSTEP_S = 0.005  # integration step
+MAX_SUBSTEPS = 4000  # bound per advance (20 s); a longer gap is integrated in big steps
 
 
 @dataclass
@@ -41,8 +42,8 @@ class Physics:
     ambient: float = 32.0
     voltage: float = 12.0
     stall_time: float = 0.0
-    block: float | None = None   # obstacle position, or None
-    block_side: int = 0          # side of the obstacle the joint is on: -1 below, +1 above, 0 frozen
+    block: float | None = None  # obstacle position, or None
+    block_side: int = 0  # side of the obstacle the joint is on: -1 below, +1 above, 0 frozen
     moving: bool = False
 
     def set_block(self, position: float | None) -> None:
@@ -61,15 +62,15 @@ class Physics:
 class Command:
     """What the control table asks of the motor for this step."""
 
-    torque_on: bool            # Torque Enable = 1 and Torque Limit > 0
-    torque_limit: float        # 0..1 of max torque
+    torque_on: bool  # Torque Enable = 1 and Torque Limit > 0
+    torque_limit: float  # 0..1 of max torque
     wheel_mode: bool
-    goal: float                # joint mode target (units)
-    speed: float               # joint mode: units/s (> 0); wheel mode: signed output fraction -1..1
-    max_speed: float           # no-load speed at full output (units/s), for wheel mode
-    margin: float              # compliance margin (units)
-    slope: float               # compliance slope (units from margin to full torque)
-    punch: float               # 0..1 minimum output once outside the margin
+    goal: float  # joint mode target (units)
+    speed: float  # joint mode: units/s (> 0); wheel mode: signed output fraction -1..1
+    max_speed: float  # no-load speed at full output (units/s), for wheel mode
+    margin: float  # compliance margin (units)
+    slope: float  # compliance slope (units from margin to full torque)
+    punch: float  # 0..1 minimum output once outside the margin
 
 
 def joint_speed_units_per_s(moving_speed: int, rpm_per_unit: float, speed_max: int) -> float:

@@ -4,6 +4,7 @@ Single-threaded (selectors). With wire timing, a status packet leaves when its l
 left a real 1 Mbps wire: the loop sleeps until about SPIN_S before that and busy-waits the rest on
 time.perf_counter, so sub-millisecond delays are honoured while an idle simulator sleeps.
 """
+
 from __future__ import annotations
 
 import heapq
@@ -21,8 +22,9 @@ SPIN_S = 0.002
 
 
 class Simulator:
-    def __init__(self, bus: Bus, transport: Transport, control: ControlServer | None = None,
-                 tick_s: float = 0.02) -> None:
+    def __init__(
+        self, bus: Bus, transport: Transport, control: ControlServer | None = None, tick_s: float = 0.02
+    ) -> None:
         self.bus = bus
         self.transport = transport
         self.control = control
@@ -48,7 +50,7 @@ class Simulator:
             now = self.now()
             if at - now > SPIN_S:
                 return
-            while self.now() < at:       # sub-ms: busy-wait for an honest wire time
+            while self.now() < at:  # sub-ms: busy-wait for an honest wire time
                 pass
             _, _, o = heapq.heappop(self._pending)
             self.transport.write(o.data)
@@ -63,7 +65,7 @@ class Simulator:
         if data:
             try:
                 self._queue(self.bus.feed(data, self.now()))
-            except Exception:            # the simulator must survive any input
+            except Exception:  # the simulator must survive any input
                 log.exception("internal error on input %s", data.hex(" "))
 
     def run(self) -> None:

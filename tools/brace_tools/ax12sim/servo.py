@@ -14,6 +14,7 @@ Rules (ROBOTIS e-Manual, AX-12/AX-12A, protocol 1.0; where it is silent, the AX-
 - Status packets report the errors of the instruction plus the present conditions
   (input voltage, overheating, overload).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -22,7 +23,7 @@ from brace_tools.ax12sim import motion
 from brace_tools.ax12sim.control_table import ControlTable
 from brace_tools.ax12sim.faults import ServoFaults
 
-DEFAULT_FIRMWARE_VERSION = 24   # the header leaves it to the servo; any AX-12A-like value will do
+DEFAULT_FIRMWARE_VERSION = 24  # the header leaves it to the servo; any AX-12A-like value will do
 
 
 @dataclass
@@ -44,10 +45,13 @@ class Servo:
     def __post_init__(self) -> None:
         t = self.table
         self._err = t.errors
-        self._condition_bits = (t.errors["INPUT_VOLTAGE"] | t.errors["OVERHEATING"]
-                                | t.errors["OVERLOAD"])
-        self.phys = motion.Physics(position=float(self.position), temperature=self.ambient,
-                                   ambient=self.ambient, voltage=self.voltage)
+        self._condition_bits = t.errors["INPUT_VOLTAGE"] | t.errors["OVERHEATING"] | t.errors["OVERLOAD"]
+        self.phys = motion.Physics(
+            position=float(self.position),
+            temperature=self.ambient,
+            ambient=self.ambient,
+            voltage=self.voltage,
+        )
         self.mem = bytearray(t.end)
         self._load_eeprom_defaults()
         self._set("ID", self.initial_id)
@@ -56,11 +60,11 @@ class Servo:
     # ---- raw memory -------------------------------------------------------------------------
     def get(self, name: str) -> int:
         f = self.table.field(name)
-        return int.from_bytes(self.mem[f.addr:f.end], "little")
+        return int.from_bytes(self.mem[f.addr : f.end], "little")
 
     def _set(self, name: str, value: int) -> None:
         f = self.table.field(name)
-        self.mem[f.addr:f.end] = int(value).to_bytes(f.size, "little")
+        self.mem[f.addr : f.end] = int(value).to_bytes(f.size, "little")
 
     @property
     def id(self) -> int:
@@ -94,8 +98,10 @@ class Servo:
     def wheel_mode(self, mem: bytes | bytearray | None = None) -> bool:
         m = self.mem if mem is None else mem
         cw, ccw = self.table.field("CW_ANGLE_LIMIT"), self.table.field("CCW_ANGLE_LIMIT")
-        return (int.from_bytes(m[cw.addr:cw.end], "little") == 0
-                and int.from_bytes(m[ccw.addr:ccw.end], "little") == 0)
+        return (
+            int.from_bytes(m[cw.addr : cw.end], "little") == 0
+            and int.from_bytes(m[ccw.addr : ccw.end], "little") == 0
+        )
 
     def return_delay_s(self) -> float:
         return self.get("RETURN_DELAY_TIME") * self.table.const("RETURN_DELAY_US_PER_UNIT") * 1e-6
@@ -127,16 +133,21 @@ class Servo:
         else:
             speed = motion.joint_speed_units_per_s(speed_reg, rpm, speed_max)
         goal = self.get("GOAL_POSITION")
-        slope_reg = self.get("CCW_COMPLIANCE_SLOPE" if goal >= self.phys.position
-                             else "CW_COMPLIANCE_SLOPE")
-        margin_reg = self.get("CCW_COMPLIANCE_MARGIN" if goal >= self.phys.position
-                              else "CW_COMPLIANCE_MARGIN")
+        slope_reg = self.get("CCW_COMPLIANCE_SLOPE" if goal >= self.phys.position else "CW_COMPLIANCE_SLOPE")
+        margin_reg = self.get(
+            "CCW_COMPLIANCE_MARGIN" if goal >= self.phys.position else "CW_COMPLIANCE_MARGIN"
+        )
         return motion.Command(
             torque_on=self.get("TORQUE_ENABLE") == 1 and tl > 0,
-            torque_limit=tl / t.field("TORQUE_LIMIT").hi, wheel_mode=wheel, goal=float(goal), speed=speed,
+            torque_limit=tl / t.field("TORQUE_LIMIT").hi,
+            wheel_mode=wheel,
+            goal=float(goal),
+            speed=speed,
             max_speed=motion.joint_speed_units_per_s(0, rpm, speed_max),
-            margin=float(margin_reg), slope=float(slope_reg),
-            punch=min(1.0, self.get("PUNCH") / t.field("PUNCH").hi))
+            margin=float(margin_reg),
+            slope=float(slope_reg),
+            punch=min(1.0, self.get("PUNCH") / t.field("PUNCH").hi),
+        )
 
     def advance(self, now: float) -> None:
         """Run the physics up to `now` (seconds, monotonic) and refresh the present values."""
@@ -157,8 +168,14 @@ class Servo:
         p, t = self.phys, self.table
         self._set("PRESENT_POSITION", min(t.iconst("POSITION_MAX"), max(0, int(round(p.position)))))
         if self.wheel_mode():
-            speed_mag = abs(p.velocity) / max(1e-9, motion.joint_speed_units_per_s(
-                0, t.const("RPM_PER_SPEED_UNIT"), t.iconst("SPEED_MAX"))) * t.iconst("SPEED_MAX")
+            speed_mag = (
+                abs(p.velocity)
+                / max(
+                    1e-9,
+                    motion.joint_speed_units_per_s(0, t.const("RPM_PER_SPEED_UNIT"), t.iconst("SPEED_MAX")),
+                )
+                * t.iconst("SPEED_MAX")
+            )
         else:
             speed_mag = abs(p.velocity) / (t.const("RPM_PER_SPEED_UNIT") * motion.UNITS_PER_S_PER_RPM)
         # Present Speed/Load: bit 10 set = clockwise (decreasing position)
@@ -187,7 +204,7 @@ class Servo:
         if tripped:
             self.overload_latched = True
         elif not shutdown & self._err["OVERLOAD"]:
-            self.overload_latched = False   # not latched by Alarm Shutdown: follows the condition
+            self.overload_latched = False  # not latched by Alarm Shutdown: follows the condition
         self.note_errors(self.conditions())
 
     def note_errors(self, bits: int) -> None:
@@ -210,13 +227,13 @@ class Servo:
             if addr < lo or addr + n > hi:
                 return rng
         after = bytearray(self.mem)
-        after[addr:addr + n] = data
+        after[addr : addr + n] = data
         i, written = addr, []
         while i < addr + n:
             f = t.field_at(i)
             if f is None or not f.writable or f.addr != i or f.end > addr + n:
                 return rng
-            if not f.lo <= int.from_bytes(after[f.addr:f.end], "little") <= f.hi:
+            if not f.lo <= int.from_bytes(after[f.addr : f.end], "little") <= f.hi:
                 return rng
             written.append(f.name)
             i = f.end
@@ -224,7 +241,7 @@ class Servo:
 
         def value(name: str) -> int:
             f = t.field(name)
-            return int.from_bytes(after[f.addr:f.end], "little")
+            return int.from_bytes(after[f.addr : f.end], "little")
 
         if "MOVING_SPEED" in written and not wheel and value("MOVING_SPEED") > t.iconst("SPEED_MAX"):
             return rng
@@ -239,7 +256,7 @@ class Servo:
         if err:
             self.note_errors(err)
             return err
-        self.mem[addr:addr + len(data)] = data
+        self.mem[addr : addr + len(data)] = data
         tl = self.table.field("TORQUE_LIMIT")
         if addr <= tl.addr < addr + len(data) and self.get("TORQUE_LIMIT") > 0:
             self.overload_latched = False
@@ -251,7 +268,7 @@ class Servo:
             err = self._err["RANGE"]
             self.note_errors(err)
             return err, b""
-        return 0, bytes(self.mem[addr:addr + length])
+        return 0, bytes(self.mem[addr : addr + length])
 
     def reg_write(self, addr: int, data: bytes) -> int:
         err = self.check_write(addr, data)
@@ -276,13 +293,23 @@ class Servo:
     def state(self) -> dict[str, object]:
         p = self.phys
         return {
-            "id": self.id, "position": round(p.position, 3), "goal": self.get("GOAL_POSITION"),
-            "moving_speed": self.get("MOVING_SPEED"), "present_speed": self.get("PRESENT_SPEED"),
-            "present_load": self.get("PRESENT_LOAD"), "temperature": round(p.temperature, 2),
-            "voltage": p.voltage, "torque_enable": self.get("TORQUE_ENABLE"),
-            "torque_limit": self.get("TORQUE_LIMIT"), "moving": self.get("MOVING"),
-            "errors": self.conditions(), "registered": self.get("REGISTERED"),
-            "locked": self.get("LOCK"), "alarm_led": self.alarm_led,
-            "blocked": p.block is not None, "block_position": p.block,
-            "wheel_mode": self.wheel_mode(), "faults": self.faults.describe(),
+            "id": self.id,
+            "position": round(p.position, 3),
+            "goal": self.get("GOAL_POSITION"),
+            "moving_speed": self.get("MOVING_SPEED"),
+            "present_speed": self.get("PRESENT_SPEED"),
+            "present_load": self.get("PRESENT_LOAD"),
+            "temperature": round(p.temperature, 2),
+            "voltage": p.voltage,
+            "torque_enable": self.get("TORQUE_ENABLE"),
+            "torque_limit": self.get("TORQUE_LIMIT"),
+            "moving": self.get("MOVING"),
+            "errors": self.conditions(),
+            "registered": self.get("REGISTERED"),
+            "locked": self.get("LOCK"),
+            "alarm_led": self.alarm_led,
+            "blocked": p.block is not None,
+            "block_position": p.block,
+            "wheel_mode": self.wheel_mode(),
+            "faults": self.faults.describe(),
         }

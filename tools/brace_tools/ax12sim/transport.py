@@ -1,4 +1,5 @@
 """Where the simulated bus meets the master: a new pty, an existing serial device, or a socket."""
+
 from __future__ import annotations
 
 import errno
@@ -46,7 +47,7 @@ class _FdTransport(Transport):
         except BlockingIOError:
             return b""
         except OSError as e:
-            if e.errno == errno.EIO:     # pty: no slave open right now
+            if e.errno == errno.EIO:  # pty: no slave open right now
                 return b""
             raise
 
@@ -70,10 +71,10 @@ class PtyTransport(_FdTransport):
 
     def __init__(self) -> None:
         master, slave = os.openpty()
-        tty.setraw(slave)            # no echo, no line discipline: bytes pass unchanged
+        tty.setraw(slave)  # no echo, no line discipline: bytes pass unchanged
         os.set_blocking(master, False)
         super().__init__(master)
-        self._slave = slave          # kept open so the master never sees a hang-up
+        self._slave = slave  # kept open so the master never sees a hang-up
         self.name = os.ttyname(slave)
 
     def close(self) -> None:

@@ -4,6 +4,7 @@ A benchmark module exposes ``HEADER`` (column names), ``run(...) -> list[tuple[s
 per metric, default arguments give the documented benchmark) and ``main(argv) -> int`` (its CLI).
 ``format_table`` prints such rows as a Markdown table.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence

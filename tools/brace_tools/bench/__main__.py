@@ -1,6 +1,7 @@
 """`make bench`: every benchmark, each printed as a table with its comparison run side by side in the
 same run. Also written to out/bench/report.md. A benchmark whose prerequisite is missing says so
 (and the run exits non-zero) instead of being silently skipped."""
+
 from __future__ import annotations
 
 import argparse

@@ -12,6 +12,7 @@ sent but not used). Tick overruns are only as good as the machine: the same wind
 do-nothing 200 Hz sleeper in its own process, and its missed periods and the load average are
 printed as the "os" rows (on a loaded machine the OS alone makes ticks late).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,8 +23,8 @@ import time
 
 from brace import command_t
 
-from ..ax12sim.control_client import SimControl
 from .. import paths
+from ..ax12sim.control_client import SimControl
 from ..emu import Emulator, qemu_available
 from ..link.client import ControllerClient
 from . import format_table
@@ -69,8 +70,9 @@ def measure(feedback: str, seconds: float, mode: str = "native") -> dict[str, fl
             s0 = c.wait_status(1.0)
             st0 = _sim_stats(emu)
             load = os.getloadavg()[0]
-            sleeper = subprocess.Popen([sys.executable, "-c", SLEEPER, str(seconds)], stdout=subprocess.PIPE,
-                                       text=True)
+            sleeper = subprocess.Popen(
+                [sys.executable, "-c", SLEEPER, str(seconds)], stdout=subprocess.PIPE, text=True
+            )
             end = time.monotonic() + seconds
             while time.monotonic() < end:
                 c.pump(0.02)
@@ -96,23 +98,47 @@ def _rows(label: str, m: dict[str, float], feedback: str, seconds: float) -> lis
     wire_limit = 1e6 / (5 * READ_US)  # the bus doing nothing but READs
     period_us = 1e6 / m["control_hz"]
     if feedback == "tick":
-        schedule_limit = m["control_hz"]          # one READ per servo per tick
-    else:                                      # READs fill 70% of the tick after the SYNC_WRITE
+        schedule_limit = m["control_hz"]  # one READ per servo per tick
+    else:  # READs fill 70% of the tick after the SYNC_WRITE
         reads = int((0.70 * period_us - SYNC_WRITE_US) // READ_US)
         schedule_limit = reads * m["control_hz"] / 5
     return [
-        (f"[{label}] control tick rate (Hz)", f"{m['tick_hz']:.1f}", f"{m['control_hz']:.0f}",
-         f"{m['tick_hz'] / m['control_hz']:.3f}", ">= 0.99"),
-        (f"[{label}] tick overruns in {seconds:g} s", f"{m['overruns']:.0f}", "0", "",
-         "0" + (" ok" if m["overruns"] == 0 else " MISSED")),
-        (f"[{label}] feedback per servo (Hz) vs this schedule", f"{m['feedback_hz']:.1f}",
-         f"{schedule_limit:.0f}", f"{m['feedback_hz'] / schedule_limit:.3f}",
-         ">= 0.90" + (" ok" if m["feedback_hz"] >= 0.9 * schedule_limit else " MISSED")),
-        (f"[{label}] feedback per servo (Hz) vs the wire", f"{m['feedback_hz']:.1f}",
-         f"{wire_limit:.0f}", f"{m['feedback_hz'] / wire_limit:.3f}", ""),
+        (
+            f"[{label}] control tick rate (Hz)",
+            f"{m['tick_hz']:.1f}",
+            f"{m['control_hz']:.0f}",
+            f"{m['tick_hz'] / m['control_hz']:.3f}",
+            ">= 0.99",
+        ),
+        (
+            f"[{label}] tick overruns in {seconds:g} s",
+            f"{m['overruns']:.0f}",
+            "0",
+            "",
+            "0" + (" ok" if m["overruns"] == 0 else " MISSED"),
+        ),
+        (
+            f"[{label}] feedback per servo (Hz) vs this schedule",
+            f"{m['feedback_hz']:.1f}",
+            f"{schedule_limit:.0f}",
+            f"{m['feedback_hz'] / schedule_limit:.3f}",
+            ">= 0.90" + (" ok" if m["feedback_hz"] >= 0.9 * schedule_limit else " MISSED"),
+        ),
+        (
+            f"[{label}] feedback per servo (Hz) vs the wire",
+            f"{m['feedback_hz']:.1f}",
+            f"{wire_limit:.0f}",
+            f"{m['feedback_hz'] / wire_limit:.3f}",
+            "",
+        ),
         (f"[{label}] bus timeouts (missed replies)", f"{m['timeouts']:.0f}", "", "", ""),
-        (f"[{label}] os: 200 Hz sleeper, periods missed in {seconds:g} s", f"{m['os_missed']:.0f}",
-         "0", "", f"worst {m['os_worst_ms']:.1f} ms late, load average {m['load']:.2f}"),
+        (
+            f"[{label}] os: 200 Hz sleeper, periods missed in {seconds:g} s",
+            f"{m['os_missed']:.0f}",
+            "0",
+            "",
+            f"worst {m['os_worst_ms']:.1f} ms late, load average {m['load']:.2f}",
+        ),
     ]
 
 
@@ -124,15 +150,21 @@ def run(seconds: float = 5.0) -> list[tuple[str, ...]]:
     if qemu_available() and paths.FIRMWARE_ELF.exists():
         rows += _rows("tick, qemu", measure("tick", seconds, mode="qemu"), "tick", seconds)
     else:
-        why = "qemu-system-arm missing (make setup)" if not qemu_available() else \
-            f"{paths.FIRMWARE_ELF} missing (make build)"
+        why = (
+            "qemu-system-arm missing (make setup)"
+            if not qemu_available()
+            else f"{paths.FIRMWARE_ELF} missing (make build)"
+        )
         rows.append(("[tick, qemu] not measured", "", "", "", why))
     return rows
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m brace_tools.bench.bus_schedule", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m brace_tools.bench.bus_schedule",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--seconds", type=float, default=5.0, help="measurement window per schedule (default 5)")
     args = p.parse_args(argv)
     print(format_table(HEADER, run(args.seconds)))

@@ -1,11 +1,14 @@
 """Run a C++ benchmark program that prints one Markdown table, and return it as HEADER + rows."""
+
 from __future__ import annotations
 
 import subprocess
 from pathlib import Path
 
 
-def run_table(exe: Path, args: list[str], timeout_s: float = 1800) -> tuple[tuple[str, ...], list[tuple[str, ...]]]:
+def run_table(
+    exe: Path, args: list[str], timeout_s: float = 1800
+) -> tuple[tuple[str, ...], list[tuple[str, ...]]]:
     if not exe.exists():
         raise RuntimeError(f"{exe} is missing; run make build")
     proc = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=timeout_s)

@@ -2,11 +2,11 @@
 plan published -> first motion on the emulated arm, BRACE_ARM_STATE publish rate and the link's
 request -> link_ack round trip as braced measures it (BRACE_LINK_STATS), on the native emulated
 controller and on the real ELF under QEMU, in the same run."""
+
 from __future__ import annotations
 
 import json
 import statistics
-import subprocess
 import tempfile
 import threading
 import time
@@ -25,20 +25,61 @@ HEADER = ("end to end", "native controller", "QEMU controller", "target")
 
 def prepared_inputs(out: Path) -> tuple[Path, Path]:
     bg, calib = out / "bg.yml", out / "calib.yml"
-    demo.run_cli([demo.BRACE, "bg", "train", "--images", str(demo.BACKGROUND / "[0-9]*.png"),
-                  "--masks", demo.BACKGROUND / "fov.png", "-o", bg], "brace bg train")
+    demo.run_cli(
+        [
+            demo.BRACE,
+            "bg",
+            "train",
+            "--images",
+            str(demo.BACKGROUND / "[0-9]*.png"),
+            "--masks",
+            demo.BACKGROUND / "fov.png",
+            "-o",
+            bg,
+        ],
+        "brace bg train",
+    )
     scene = json.loads((demo.SCENE / "scene.json").read_text())
-    demo.run_cli([demo.BRACE, "calib", "fit", "--pairs", demo.calibration_pairs(scene, out), "--method",
-                  "homography", "-o", calib], "brace calib fit")
+    demo.run_cli(
+        [
+            demo.BRACE,
+            "calib",
+            "fit",
+            "--pairs",
+            demo.calibration_pairs(scene, out),
+            "--method",
+            "homography",
+            "-o",
+            calib,
+        ],
+        "brace calib fit",
+    )
     return bg, calib
 
 
 def image_to_plan_ms(out: Path, bg: Path, calib: Path, url: str, runs: int) -> list[float]:
     times = []
     for k in range(runs):
-        demo.run_cli([demo.BRACE, "run", "--scene", demo.SCENE, "--bg", bg, "--calib", calib, "--lcm-url", url,
-                      "--out", out / f"run{k}"], "brace run")
-        times.append(json.loads((out / f"run{k}" / "run.json").read_text())["timings_ms"]["image -> plan published"])
+        demo.run_cli(
+            [
+                demo.BRACE,
+                "run",
+                "--scene",
+                demo.SCENE,
+                "--bg",
+                bg,
+                "--calib",
+                calib,
+                "--lcm-url",
+                url,
+                "--out",
+                out / f"run{k}",
+            ],
+            "brace run",
+        )
+        times.append(
+            json.loads((out / f"run{k}" / "run.json").read_text())["timings_ms"]["image -> plan published"]
+        )
     return times
 
 
@@ -48,7 +89,9 @@ class Recorder:
         self.states: list[tuple[float, arm_state_t]] = []
         self.stats: list[link_stats_t] = []
         self.status: list[plan_status_t] = []
-        self.lc.subscribe("BRACE_ARM_STATE", lambda c, d: self.states.append((time.monotonic(), arm_state_t.decode(d))))
+        self.lc.subscribe(
+            "BRACE_ARM_STATE", lambda c, d: self.states.append((time.monotonic(), arm_state_t.decode(d)))
+        )
         self.lc.subscribe("BRACE_LINK_STATS", lambda c, d: self.stats.append(link_stats_t.decode(d)))
         self.lc.subscribe("BRACE_PLAN_STATUS", lambda c, d: self.status.append(plan_status_t.decode(d)))
         self._stop = False
@@ -110,21 +153,34 @@ def controller_metrics(mode: str, out: Path, trials: int) -> dict[str, float]:
             end = t0 + 10
             while time.monotonic() < end and first is None:
                 for t, m in rec.states[start_states:]:
-                    if t >= t0 and m.num_joints and any(abs(m.velocity[j]) > 0.05 or abs(m.goal[j] - rec.states[start_states - 1][1].goal[j]) > 1e-3
-                                                       for j in range(m.num_joints)):
+                    if (
+                        t >= t0
+                        and m.num_joints
+                        and any(
+                            abs(m.velocity[j]) > 0.05
+                            or abs(m.goal[j] - rec.states[start_states - 1][1].goal[j]) > 1e-3
+                            for j in range(m.num_joints)
+                        )
+                    ):
                         first = t
                         break
                 time.sleep(0.002)
             if first is not None:
                 latencies.append((first - t0) * 1000)
-            while time.monotonic() < end and not any(s.plan_id == plan_id and s.state in (s.DONE, s.FAILED) for s in rec.status):
+            while time.monotonic() < end and not any(
+                s.plan_id == plan_id and s.state in (s.DONE, s.FAILED) for s in rec.status
+            ):
                 time.sleep(0.02)
         window = [t for t, _ in rec.states if t > rec.states[-1][0] - 3.0]
         rate = (len(window) - 1) / (window[-1] - window[0]) if len(window) > 1 else 0.0
         rtt = [s.rtt_ms_mean for s in rec.stats if s.rtt_ms_mean > 0]
         rtt_max = max((s.rtt_ms_max for s in rec.stats), default=float("nan"))
-    return {"first_motion_ms": statistics.median(latencies) if latencies else float("nan"),
-            "state_hz": rate, "rtt_ms": statistics.median(rtt) if rtt else float("nan"), "rtt_max_ms": rtt_max}
+    return {
+        "first_motion_ms": statistics.median(latencies) if latencies else float("nan"),
+        "state_hz": rate,
+        "rtt_ms": statistics.median(rtt) if rtt else float("nan"),
+        "rtt_max_ms": rtt_max,
+    }
 
 
 def run(runs: int = 10, trials: int = 5) -> list[tuple[str, ...]]:
@@ -133,20 +189,35 @@ def run(runs: int = 10, trials: int = 5) -> list[tuple[str, ...]]:
     bg, calib = prepared_inputs(out)
     plan_ms = image_to_plan_ms(out, bg, calib, lcm_env.unique_test_url(), runs)
     native = controller_metrics("native", out, trials)
-    qemu = controller_metrics("qemu", out, trials) if qemu_available() and paths.FIRMWARE_ELF.exists() else None
+    qemu = (
+        controller_metrics("qemu", out, trials) if qemu_available() and paths.FIRMWARE_ELF.exists() else None
+    )
 
     def q(key: str, fmt: str = "{:.1f}") -> str:
         return fmt.format(qemu[key]) if qemu else "qemu-system-arm missing"
 
     med = statistics.median(plan_ms)
     return [
-        (f"image -> plan published, demo scene 1280x800 (median of {runs}, ms)", f"{med:.1f}", "(host only)",
-         "<= 100" + (" ok" if med <= 100 else " MISSED")),
+        (
+            f"image -> plan published, demo scene 1280x800 (median of {runs}, ms)",
+            f"{med:.1f}",
+            "(host only)",
+            "<= 100" + (" ok" if med <= 100 else " MISSED"),
+        ),
         ("image -> plan published, worst (ms)", f"{max(plan_ms):.1f}", "", ""),
-        (f"plan published -> first motion (median of {trials}, ms)", f"{native['first_motion_ms']:.1f}",
-         q("first_motion_ms"), ""),
+        (
+            f"plan published -> first motion (median of {trials}, ms)",
+            f"{native['first_motion_ms']:.1f}",
+            q("first_motion_ms"),
+            "",
+        ),
         ("BRACE_ARM_STATE rate (Hz)", f"{native['state_hz']:.1f}", q("state_hz"), ">= 50"),
-        ("link round trip request -> link_ack, median of 1 s means (ms)", f"{native['rtt_ms']:.2f}", q("rtt_ms", "{:.2f}"), ""),
+        (
+            "link round trip request -> link_ack, median of 1 s means (ms)",
+            f"{native['rtt_ms']:.2f}",
+            q("rtt_ms", "{:.2f}"),
+            "",
+        ),
         ("link round trip, worst (ms)", f"{native['rtt_max_ms']:.2f}", q("rtt_max_ms", "{:.2f}"), ""),
     ]
 
@@ -154,7 +225,9 @@ def run(runs: int = 10, trials: int = 5) -> list[tuple[str, ...]]:
 def main(argv: list[str] | None = None) -> int:
     import argparse
     import sys
+
     from . import format_table
+
     p = argparse.ArgumentParser(prog="python -m brace_tools.bench.e2e", description=__doc__)
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--trials", type=int, default=5)

@@ -15,6 +15,7 @@
 - Fuzzing: executions per target of the last `make fuzz` (firmware/build/fuzz/summary.json, and the
   host's file parsers in host/build-fuzz/summary.json).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,14 +29,22 @@ import sys
 import tempfile
 import threading
 import time
-from pathlib import Path
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-from brace import (arm_state_t, command_t, controller_status_t, joint_config_t, link_stats_t, plan_status_t, plan_t,
-                   segment_t)
 from tqdm import tqdm
+
+from brace import (
+    arm_state_t,
+    command_t,
+    controller_status_t,
+    joint_config_t,
+    link_stats_t,
+    plan_status_t,
+    plan_t,
+    segment_t,
+)
 
 from .. import demo, paths
 from ..ax12sim.control_client import SimControl
@@ -46,8 +55,8 @@ from . import format_table
 
 HEADER = ("reliability", "outcome", "detail")
 S = controller_status_t
-STEP_RAD = 0.005          # tiny moves: one or two AX-12 position units
-STILL_RAD_S = 0.05        # "motion stopped": every joint slower than this
+STEP_RAD = 0.005  # tiny moves: one or two AX-12 position units
+STILL_RAD_S = 0.05  # "motion stopped": every joint slower than this
 FUZZ_SUMMARY = paths.FIRMWARE / "build" / "fuzz" / "summary.json"
 HOST_FUZZ_SUMMARY = paths.ROOT / "host" / "build-fuzz" / "summary.json"
 # Fast tiny moves: acceleration and jerk limits raised so that a 0.005 rad step takes ~45 ms
@@ -56,6 +65,7 @@ FAST = {"max_acceleration": [100.0] * 5 + [0.0] * 3, "max_jerk": [2000.0] * 5 + 
 
 
 # ---- helpers shared with tests/test_reliability_*.py -------------------------------------------
+
 
 def stock_config(**overrides: Any) -> joint_config_t:
     """The firmware's default joint configuration (firmware/core/joint_config.c: 5 joints on IDs 1-5,
@@ -116,10 +126,11 @@ def tiny_segments(c: ControllerClient, n: int, first_id: int = 1) -> list:
 
 
 def still(st: controller_status_t) -> bool:
-    return all(abs(v) < STILL_RAD_S for v in st.velocity[:st.num_joints])
+    return all(abs(v) < STILL_RAD_S for v in st.velocity[: st.num_joints])
 
 
 # ---- link ------------------------------------------------------------------------------------------
+
 
 @dataclass
 class LinkRun:
@@ -142,23 +153,34 @@ class LinkRun:
         st = self.status
         if st is None:
             return self.reason
-        return (f"sent {self.segments}, executed {st.segments_done}, last {st.last_done_segment}, "
-                f"duplicated {max(0, st.segments_done - max(0, st.last_done_segment))}, "
-                f"lost {max(0, self.segments - st.segments_done)}; retransmits host {self.host_retransmits} / "
-                f"controller {st.retransmits}; controller rejected crc {st.rx_crc_errors}, cobs "
-                f"{st.rx_cobs_errors}, size {st.rx_size_errors}, duplicates {st.rx_duplicates}, out of order "
-                f"{st.rx_out_of_order}; host rejected crc {self.host_counters.get('rx_crc_errors', 0)}, cobs "
-                f"{self.host_counters.get('rx_cobs_errors', 0)}, size {self.host_counters.get('rx_size_errors', 0)}; "
-                f"{self.elapsed_s:.1f} s")
+        return (
+            f"sent {self.segments}, executed {st.segments_done}, last {st.last_done_segment}, "
+            f"duplicated {max(0, st.segments_done - max(0, st.last_done_segment))}, "
+            f"lost {max(0, self.segments - st.segments_done)}; retransmits host {self.host_retransmits} / "
+            f"controller {st.retransmits}; controller rejected crc {st.rx_crc_errors}, cobs "
+            f"{st.rx_cobs_errors}, size {st.rx_size_errors}, duplicates {st.rx_duplicates}, out of order "
+            f"{st.rx_out_of_order}; host rejected crc {self.host_counters.get('rx_crc_errors', 0)}, cobs "
+            f"{self.host_counters.get('rx_cobs_errors', 0)}, size {self.host_counters.get('rx_size_errors', 0)}; "
+            f"{self.elapsed_s:.1f} s"
+        )
 
 
-def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults, seed: int,
-                               timeout_s: float | None = None, progress: bool = False,
-                               fragment: int | None = None) -> LinkRun:
+def run_segments_through_proxy(
+    emu: Emulator,
+    segments: int,
+    faults: LinkFaults,
+    seed: int,
+    timeout_s: float | None = None,
+    progress: bool = False,
+    fragment: int | None = None,
+) -> LinkRun:
     """Through the faulty line from the first byte: handshake, configuration, `segments` tiny segments,
     and the firmware's counters read at the end over the same line (STATUS, answered reliably)."""
     run = LinkRun(segments)
-    with LinkProxy(emu.link_path, faults, seed=seed) as proxy, ControllerClient.open(proxy.path, fragment) as c:
+    with (
+        LinkProxy(emu.link_path, faults, seed=seed) as proxy,
+        ControllerClient.open(proxy.path, fragment) as c,
+    ):
         start = time.monotonic()
         bar = tqdm(total=segments, desc="segments", disable=not progress, unit="seg")
 
@@ -175,18 +197,21 @@ def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults,
             c.configure(stock_config(**FAST))  # the emulated controller's watchdog, fast tiny moves
             ready(c)
             c.on_status = watch
-            result = c.run_segments(tiny_segments(c, segments), timeout_s=timeout_s or 60.0 + 0.5 * segments,
-                                    tolerance_rad=0.02)
+            result = c.run_segments(
+                tiny_segments(c, segments), timeout_s=timeout_s or 60.0 + 0.5 * segments, tolerance_rad=0.02
+            )
             run.ok, run.reason = result.ok, result.reason
         except LinkError as e:
             run.ok, run.reason = False, f"{type(e).__name__}: {e}"
         if c.faults:
             run.reason += "; faults reported: " + ", ".join(
-                f"{fault_names(f.fault)} (joint {f.joint}, servo {f.servo_id}, detail {f.detail})" for f in c.faults)
+                f"{fault_names(f.fault)} (joint {f.joint}, servo {f.servo_id}, detail {f.detail})"
+                for f in c.faults
+            )
         run.elapsed_s = time.monotonic() - start
         bar.close()
         try:
-            run.status = c.read_status()          # still through the faults
+            run.status = c.read_status()  # still through the faults
             watch(run.status)
         except LinkError as e:
             run.reason += f"; no status after the run ({e})"
@@ -200,11 +225,11 @@ def run_segments_through_proxy(emu: Emulator, segments: int, faults: LinkFaults,
 @dataclass
 class BracedRun:
     segments: int
-    outcome: str = ""                  # braced's final plan status (DONE / FAILED: reason)
+    outcome: str = ""  # braced's final plan status (DONE / FAILED: reason)
     ok: bool = False
     elapsed_s: float = 0.0
     status: controller_status_t | None = None
-    link: link_stats_t | None = None   # braced's last BRACE_LINK_STATS
+    link: link_stats_t | None = None  # braced's last BRACE_LINK_STATS
     proxy: dict[str, dict[str, int]] = field(default_factory=dict)
     log: str = ""
 
@@ -247,14 +272,22 @@ def _tiny_plan(plan_id: int, segments: int) -> plan_t:
 BRACED_PLAN_SEGMENTS = 100
 
 
-def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, seed: int,
-                            timeout_s: float | None = None, progress: bool = False) -> BracedRun:
+def run_plan_through_braced(
+    emu: Emulator,
+    segments: int,
+    faults: LinkFaults,
+    seed: int,
+    timeout_s: float | None = None,
+    progress: bool = False,
+) -> BracedRun:
     """braced on brace-linkproxy (faults from the first byte) with the emulated controller's 1 s watchdog;
     `segments` tiny segments as consecutive BRACE_PLANs of BRACED_PLAN_SEGMENTS; then braced is stopped
     and the firmware's counters are read over the same faulty line (a new session: STATUS, answered
     reliably)."""
-    import lcm   # only this run needs it
+    import lcm  # only this run needs it
+
     from ..lcm_env import ensure_multicast_route, unique_test_url
+
     ensure_multicast_route()
     url = unique_test_url()
     braced = demo.BRACED
@@ -265,8 +298,8 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
     done = threading.Event()
     heard = threading.Event()
     final: list[plan_status_t] = []
-    current = [0]                                      # the plan id being run
-    base = [0]                                         # segments done by the plans before it
+    current = [0]  # the plan id being run
+    base = [0]  # segments done by the plans before it
     stats: list[link_stats_t] = []
     ready = threading.Event()
 
@@ -291,18 +324,25 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
     lc.subscribe("BRACE_LINK_STATS", lambda _, d: stats.append(link_stats_t.decode(d)))
     lc.subscribe("BRACE_ARM_STATE", on_arm)
     stop = threading.Event()
-    spin = threading.Thread(target=lambda: [lc.handle_timeout(20) for _ in iter(stop.is_set, True)], daemon=True)
+    spin = threading.Thread(
+        target=lambda: [lc.handle_timeout(20) for _ in iter(stop.is_set, True)], daemon=True
+    )
     spin.start()
-    with tempfile.TemporaryDirectory(prefix="brace-rel-") as tmp, \
-            LinkProxy(emu.link_path, faults, seed=seed) as proxy:
+    with (
+        tempfile.TemporaryDirectory(prefix="brace-rel-") as tmp,
+        LinkProxy(emu.link_path, faults, seed=seed) as proxy,
+    ):
         log = Path(tmp) / "braced.log"
         with log.open("w") as fh:
-            proc = subprocess.Popen(demo.braced_command(proxy.path, url, _arm_file(Path(tmp))) +
-                                    ["--connect-timeout", "60", "--ledger", "none"],
-                                    stdout=fh, stderr=subprocess.STDOUT)
+            proc = subprocess.Popen(
+                demo.braced_command(proxy.path, url, _arm_file(Path(tmp)))
+                + ["--connect-timeout", "60", "--ledger", "none"],
+                stdout=fh,
+                stderr=subprocess.STDOUT,
+            )
         try:
             start = time.monotonic()
-            ready.wait(60.0)                               # braced: link up, controller idle, no faults
+            ready.wait(60.0)  # braced: link up, controller idle, no faults
             end = start + (timeout_s or 120.0 + 0.5 * segments)
             run.ok, run.outcome = True, "DONE"
             for first in range(0, segments, BRACED_PLAN_SEGMENTS):
@@ -311,15 +351,16 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
                 done.clear()
                 heard.clear()
                 plan = _tiny_plan(current[0], n).encode()
-                while not heard.is_set() and time.monotonic() < end:   # a lost datagram: publish again
-                    lc.publish("BRACE_PLAN", plan)                      # (a repeat is a DUPLICATE)
+                while not heard.is_set() and time.monotonic() < end:  # a lost datagram: publish again
+                    lc.publish("BRACE_PLAN", plan)  # (a repeat is a DUPLICATE)
                     heard.wait(2.0)
                 done.wait(max(0.0, end - time.monotonic()))
                 f = final[-1] if final and done.is_set() else None
                 if f is None or f.state != plan_status_t.DONE:
                     run.ok = False
-                    run.outcome = (f"plan {current[0] - 9000} of {-(-segments // BRACED_PLAN_SEGMENTS)}: " +
-                                   (f"state {f.state}: {f.reason}" if f else "no final plan status (timed out)"))
+                    run.outcome = f"plan {current[0] - 9000} of {-(-segments // BRACED_PLAN_SEGMENTS)}: " + (
+                        f"state {f.state}: {f.reason}" if f else "no final plan status (timed out)"
+                    )
                     break
             run.elapsed_s = time.monotonic() - start
             run.link = stats[-1] if stats else None
@@ -334,7 +375,7 @@ def run_plan_through_braced(emu: Emulator, segments: int, faults: LinkFaults, se
             spin.join(2)
             bar.close()
             run.log = log.read_text(errors="replace")[-2000:]
-        with ControllerClient.open(proxy.path) as c:   # the firmware's own counters, same line
+        with ControllerClient.open(proxy.path) as c:  # the firmware's own counters, same line
             try:
                 hello_through(c)
                 run.status = c.read_status()
@@ -353,29 +394,39 @@ def braced_row(segments: int, seed: int) -> tuple[str, str, str]:
         return what, f"FAILED ({run.outcome})", run.log[-300:]
     exact = run.ok and st.segments_done == segments and st.last_done_segment == segments
     once = st.segments_done == max(0, st.last_done_segment)
-    outcome = "every segment once, in order" if exact else \
-        f"FAILED ({run.outcome}); what ran ran {'once, in order' if once else 'OUT OF ORDER/TWICE'}"
-    host = (f"braced tx {ls.tx_frames} frames, retransmits {ls.retransmits}, rx crc {ls.rx_crc_errors} cobs "
-            f"{ls.rx_cobs_errors}" if ls is not None else "no BRACE_LINK_STATS")
-    detail = (f"sent {segments}, executed {st.segments_done}, last {st.last_done_segment}, duplicated "
-              f"{max(0, st.segments_done - max(0, st.last_done_segment))}, lost {max(0, segments - st.segments_done)}; "
-              f"retransmits braced {ls.retransmits if ls else '?'} / controller {st.retransmits}; {host}; controller "
-              f"rejected crc {st.rx_crc_errors}, cobs {st.rx_cobs_errors}, size {st.rx_size_errors}, out of order "
-              f"{st.rx_out_of_order}; {run.elapsed_s:.1f} s (start to DONE); line: corrupted "
-              f"{p['to_controller']['corrupted']} / {p['to_host']['corrupted']}, dropped {p['to_controller']['dropped']} / "
-              f"{p['to_host']['dropped']} (to controller / to host)")
+    outcome = (
+        "every segment once, in order"
+        if exact
+        else f"FAILED ({run.outcome}); what ran ran {'once, in order' if once else 'OUT OF ORDER/TWICE'}"
+    )
+    host = (
+        f"braced tx {ls.tx_frames} frames, retransmits {ls.retransmits}, rx crc {ls.rx_crc_errors} cobs "
+        f"{ls.rx_cobs_errors}"
+        if ls is not None
+        else "no BRACE_LINK_STATS"
+    )
+    detail = (
+        f"sent {segments}, executed {st.segments_done}, last {st.last_done_segment}, duplicated "
+        f"{max(0, st.segments_done - max(0, st.last_done_segment))}, lost {max(0, segments - st.segments_done)}; "
+        f"retransmits braced {ls.retransmits if ls else '?'} / controller {st.retransmits}; {host}; controller "
+        f"rejected crc {st.rx_crc_errors}, cobs {st.rx_cobs_errors}, size {st.rx_size_errors}, out of order "
+        f"{st.rx_out_of_order}; {run.elapsed_s:.1f} s (start to DONE); line: corrupted "
+        f"{p['to_controller']['corrupted']} / {p['to_host']['corrupted']}, dropped {p['to_controller']['dropped']} / "
+        f"{p['to_host']['dropped']} (to controller / to host)"
+    )
     return what, outcome, detail
 
 
 # ---- bus faults --------------------------------------------------------------------------------
 
+
 @dataclass(frozen=True)
 class BusFault:
     name: str
-    inject: dict[str, Any]        # the simulator's {"cmd": "fault", ...} request (without "cmd")
-    fault: int                    # the FAULT_* bit the controller must report
-    joint: int                    # ... naming this joint (index) and its servo
-    error_bits: int = 0           # AX-12 error bits that must be set in the report (0: none expected)
+    inject: dict[str, Any]  # the simulator's {"cmd": "fault", ...} request (without "cmd")
+    fault: int  # the FAULT_* bit the controller must report
+    joint: int  # ... naming this joint (index) and its servo
+    error_bits: int = 0  # AX-12 error bits that must be set in the report (0: none expected)
 
     @property
     def servo_id(self) -> int:
@@ -383,12 +434,29 @@ class BusFault:
 
 
 BUS_FAULTS = (
-    BusFault("lost replies (servo 2 answers nothing)", {"id": 2, "kind": "drop", "prob": 1.0}, S.FAULT_SERVO_MISSING, 1),
-    BusFault("corrupted checksums (every reply of servo 2)", {"id": 2, "kind": "corrupt", "prob": 1.0},
-             S.FAULT_BUS_TIMEOUT, 1),
+    BusFault(
+        "lost replies (servo 2 answers nothing)",
+        {"id": 2, "kind": "drop", "prob": 1.0},
+        S.FAULT_SERVO_MISSING,
+        1,
+    ),
+    BusFault(
+        "corrupted checksums (every reply of servo 2)",
+        {"id": 2, "kind": "corrupt", "prob": 1.0},
+        S.FAULT_BUS_TIMEOUT,
+        1,
+    ),
     BusFault("servo 4 unplugged mid-move", {"id": 4, "kind": "disconnect"}, S.FAULT_SERVO_MISSING, 3),
-    BusFault("overload on joint 3 (blocked mid-move)", {"id": 3, "kind": "block"}, S.FAULT_SERVO_ALARM, 2, 0x20),
-    BusFault("low voltage (servo 1 supply 5.0 V)", {"id": 1, "kind": "voltage", "v": 5.0}, S.FAULT_SERVO_ALARM, 0, 0x01),
+    BusFault(
+        "overload on joint 3 (blocked mid-move)", {"id": 3, "kind": "block"}, S.FAULT_SERVO_ALARM, 2, 0x20
+    ),
+    BusFault(
+        "low voltage (servo 1 supply 5.0 V)",
+        {"id": 1, "kind": "voltage", "v": 5.0},
+        S.FAULT_SERVO_ALARM,
+        0,
+        0x01,
+    ),
 )
 MOVE = [0.8, -0.8, 0.8, -0.8, 0.8]
 
@@ -398,10 +466,10 @@ class BusResult:
     fault: BusFault
     ok: bool = False
     reason: str = ""
-    report_s: float = float("nan")      # injection -> controller_fault_t at the host
-    reaction_s: float = float("nan")    # injection -> first status in STOPPING or FAULT
-    still_s: float = float("nan")       # injection -> first status with every answering joint still
-    reported: Any = None                # the controller_fault_t
+    report_s: float = float("nan")  # injection -> controller_fault_t at the host
+    reaction_s: float = float("nan")  # injection -> first status in STOPPING or FAULT
+    still_s: float = float("nan")  # injection -> first status with every answering joint still
+    reported: Any = None  # the controller_fault_t
     final: controller_status_t | None = None
     recovered: bool = False
 
@@ -430,8 +498,12 @@ def measure_bus_fault(emu: Emulator, fault: BusFault, timeout_s: float = 6.0) ->
                 now = time.monotonic() - t0
                 if st.state in (S.STATE_STOPPING, S.STATE_FAULT) and res.reaction_s != res.reaction_s:
                     res.reaction_s = now
-                if st.faults & fault.fault and st.state == S.STATE_FAULT and res.still_s != res.still_s and all(
-                        abs(st.velocity[i]) < STILL_RAD_S for i in range(st.num_joints) if st.servo_ok[i]):
+                if (
+                    st.faults & fault.fault
+                    and st.state == S.STATE_FAULT
+                    and res.still_s != res.still_s
+                    and all(abs(st.velocity[i]) < STILL_RAD_S for i in range(st.num_joints) if st.servo_ok[i])
+                ):
                     res.still_s = now
 
             c.on_status = watch
@@ -447,14 +519,21 @@ def measure_bus_fault(emu: Emulator, fault: BusFault, timeout_s: float = 6.0) ->
             c.on_status = None
             res.final = c.status
             if res.reported is None:
-                res.reason = f"no {fault_names(fault.fault)} reported within {timeout_s:g} s " \
-                             f"(reported: {[fault_names(f.fault) for f in c.faults]})"
+                res.reason = (
+                    f"no {fault_names(fault.fault)} reported within {timeout_s:g} s "
+                    f"(reported: {[fault_names(f.fault) for f in c.faults]})"
+                )
                 return res
             f = res.reported
-            if f.joint != fault.joint or f.servo_id != fault.servo_id or \
-                    (f.error_bits & fault.error_bits) != fault.error_bits:
-                res.reason = f"reported joint {f.joint} servo {f.servo_id} bits {f.error_bits:#x}, expected " \
-                             f"joint {fault.joint} servo {fault.servo_id} bits {fault.error_bits:#x}"
+            if (
+                f.joint != fault.joint
+                or f.servo_id != fault.servo_id
+                or (f.error_bits & fault.error_bits) != fault.error_bits
+            ):
+                res.reason = (
+                    f"reported joint {f.joint} servo {f.servo_id} bits {f.error_bits:#x}, expected "
+                    f"joint {fault.joint} servo {fault.servo_id} bits {fault.error_bits:#x}"
+                )
                 return res
             if res.still_s != res.still_s:
                 res.reason = f"motion did not stop within {timeout_s:g} s"
@@ -462,7 +541,7 @@ def measure_bus_fault(emu: Emulator, fault: BusFault, timeout_s: float = 6.0) ->
             # recovery
             sim(cmd="clear", id=fault.servo_id)
             c.command(command_t.CLEAR_FAULTS)
-            st = c.wait_status(3.0, lambda s: s.faults == 0 and all(s.servo_ok[:s.num_joints]))
+            st = c.wait_status(3.0, lambda s: s.faults == 0 and all(s.servo_ok[: s.num_joints]))
             c.command(command_t.TORQUE_ON)
             back = c.run_segments([c.segment([0.0] * st.num_joints)], timeout_s=15.0, tolerance_rad=0.02)
             res.recovered = back.ok
@@ -479,12 +558,22 @@ def bus_rows(mode: str = "native") -> list[tuple[str, str, str]]:
         with Emulator(mode) as emu:
             r = measure_bus_fault(emu, fault)
         f = r.reported
-        said = (f"{fault_names(f.fault)}, joint {f.joint}, servo {f.servo_id}, bits {f.error_bits:#04x}, "
-                f"detail {f.detail}") if f is not None else "nothing"
-        rows.append((f"bus ({mode}): {fault.name}",
-                     f"reported {r.report_s * 1e3:.0f} ms, stopping {r.reaction_s * 1e3:.0f} ms, "
-                     f"still {r.still_s * 1e3:.0f} ms after injection",
-                     f"{said}; {r.reason}"))
+        said = (
+            (
+                f"{fault_names(f.fault)}, joint {f.joint}, servo {f.servo_id}, bits {f.error_bits:#04x}, "
+                f"detail {f.detail}"
+            )
+            if f is not None
+            else "nothing"
+        )
+        rows.append(
+            (
+                f"bus ({mode}): {fault.name}",
+                f"reported {r.report_s * 1e3:.0f} ms, stopping {r.reaction_s * 1e3:.0f} ms, "
+                f"still {r.still_s * 1e3:.0f} ms after injection",
+                f"{said}; {r.reason}",
+            )
+        )
     return rows
 
 
@@ -522,9 +611,9 @@ LONG_MOVE = [1.5, -1.5, 1.5, -1.5, 1.5]
 @dataclass
 class WatchdogResult:
     watchdog_ms: int
-    still_s: float = float("nan")        # host killed -> every simulated servo at rest
-    faults: int = 0                      # what the controller shows to the next host
-    short_of_target_rad: float = 0.0     # it stopped; it did not finish the move
+    still_s: float = float("nan")  # host killed -> every simulated servo at rest
+    faults: int = 0  # what the controller shows to the next host
+    short_of_target_rad: float = 0.0  # it stopped; it did not finish the move
     reason: str = ""
 
 
@@ -544,8 +633,11 @@ def measure_host_killed(emu: Emulator, watchdog_ms: int = 200, timeout_s: float 
     """Kill the host (SIGKILL) mid-move; time until the simulated servos are at rest (the
     controller's watchdog stops the arm); then a new host sees FAULT_WATCHDOG."""
     res = WatchdogResult(watchdog_ms)
-    host = subprocess.Popen([sys.executable, "-c", HOST_SCRIPT, emu.link_path, str(watchdog_ms)],
-                            stdout=subprocess.PIPE, text=True)
+    host = subprocess.Popen(
+        [sys.executable, "-c", HOST_SCRIPT, emu.link_path, str(watchdog_ms)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     sim = SimControl(emu.control_path)
     try:
         line = host.stdout.readline() if host.stdout else ""
@@ -563,8 +655,11 @@ def measure_host_killed(emu: Emulator, watchdog_ms: int = 200, timeout_s: float 
         window: list[tuple[float, list[float]]] = []
         while time.monotonic() - t0 < timeout_s:
             window = (window + [(time.monotonic(), _sim_positions(sim))])[-6:]
-            if len(window) == 6 and window[-1][0] - window[0][0] >= 0.1 and all(
-                    max(abs(a - b) for a, b in zip(pos, window[0][1])) < 0.5 for _, pos in window[1:]):
+            if (
+                len(window) == 6
+                and window[-1][0] - window[0][0] >= 0.1
+                and all(max(abs(a - b) for a, b in zip(pos, window[0][1])) < 0.5 for _, pos in window[1:])
+            ):
                 res.still_s = window[0][0] - t0
                 break
             time.sleep(0.02)
@@ -576,8 +671,11 @@ def measure_host_killed(emu: Emulator, watchdog_ms: int = 200, timeout_s: float 
             st = c.wait_status(2.0)
             res.faults = st.faults
             res.short_of_target_rad = abs(st.position[0] - LONG_MOVE[0])
-        res.reason = "stopped by the watchdog" if res.faults & S.FAULT_WATCHDOG else \
-            f"stopped, but the controller shows {fault_names(res.faults)}, not watchdog"
+        res.reason = (
+            "stopped by the watchdog"
+            if res.faults & S.FAULT_WATCHDOG
+            else f"stopped, but the controller shows {fault_names(res.faults)}, not watchdog"
+        )
     finally:
         if host.poll() is None:
             host.kill()
@@ -588,8 +686,8 @@ def measure_host_killed(emu: Emulator, watchdog_ms: int = 200, timeout_s: float 
 
 @dataclass
 class RestartResult:
-    detect_s: float = float("nan")       # controller killed -> the host client's LinkError
-    how: str = ""                        # what told the host
+    detect_s: float = float("nan")  # controller killed -> the host client's LinkError
+    how: str = ""  # what told the host
     boot_ids: tuple[int, int] = (0, 0)
     after: controller_status_t | None = None
     reason: str = ""
@@ -597,8 +695,13 @@ class RestartResult:
 
 def _start_firmware(bus_path: str) -> tuple[subprocess.Popen, str]:
     exe = paths.FIRMWARE_HOST_BUILD / "brace-fw-emu"
-    proc = subprocess.Popen([str(exe), "--bus", bus_path, "--link", "pty"], stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        [str(exe), "--bus", bus_path, "--link", "pty"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        start_new_session=True,
+    )
     line = proc.stdout.readline().strip() if proc.stdout else ""
     if not line.startswith("LINK="):
         proc.kill()
@@ -651,16 +754,25 @@ def process_rows() -> list[tuple[str, str, str]]:
     for wd in (200, 500):
         with Emulator("native") as emu:
             r = measure_host_killed(emu, wd)
-        rows.append((f"process: host killed mid-move, watchdog {wd} ms",
-                     f"servos at rest {r.still_s * 1e3:.0f} ms after the kill",
-                     f"{r.reason}; {r.short_of_target_rad:.2f} rad short of the target"))
+        rows.append(
+            (
+                f"process: host killed mid-move, watchdog {wd} ms",
+                f"servos at rest {r.still_s * 1e3:.0f} ms after the kill",
+                f"{r.reason}; {r.short_of_target_rad:.2f} rad short of the target",
+            )
+        )
     with Emulator("native") as emu:
         r = measure_controller_restart(emu)
     after = r.after
-    rows.append(("process: controller restarted mid-move", f"host told after {r.detect_s * 1e3:.0f} ms",
-                 f"{r.how}; boot_id {r.boot_ids[0]:#x} -> {r.boot_ids[1]:#x}; after hello: state "
-                 f"{after.state if after else '?'}, queue {after.queue_depth if after else '?'}, "
-                 f"segments_done {after.segments_done if after else '?'} (the plan is not resumed)"))
+    rows.append(
+        (
+            "process: controller restarted mid-move",
+            f"host told after {r.detect_s * 1e3:.0f} ms",
+            f"{r.how}; boot_id {r.boot_ids[0]:#x} -> {r.boot_ids[1]:#x}; after hello: state "
+            f"{after.state if after else '?'}, queue {after.queue_depth if after else '?'}, "
+            f"segments_done {after.segments_done if after else '?'} (the plan is not resumed)",
+        )
+    )
     return rows
 
 
@@ -678,18 +790,31 @@ def link_rows(segments: int, seed: int) -> list[tuple[str, str, str]]:
         with Emulator("native") as emu:
             run = run_segments_through_proxy(emu, segments, faults, seed, progress=True)
             after = run.status
-            if after is None:        # the link went down: ask the controller directly what ran
+            if after is None:  # the link went down: ask the controller directly what ran
                 with ControllerClient.open(emu.link_path) as c:
                     c.hello()
                     after = run.status = c.wait_status(2.0)
-        exact = run.ok and after.segments_done == segments and after.last_done_segment == segments and run.in_order
+        exact = (
+            run.ok
+            and after.segments_done == segments
+            and after.last_done_segment == segments
+            and run.in_order
+        )
         once = after.segments_done == max(0, after.last_done_segment) and run.in_order
-        outcome = "every segment once, in order" if exact else \
-            f"FAILED ({run.reason.split(';')[0]}); what ran ran {'once, in order' if once else 'OUT OF ORDER/TWICE'}"
+        outcome = (
+            "every segment once, in order"
+            if exact
+            else f"FAILED ({run.reason.split(';')[0]}); what ran ran {'once, in order' if once else 'OUT OF ORDER/TWICE'}"
+        )
         p = run.proxy
-        rows.append((f"link: {what}, both directions, {segments} segments (seed {seed})", outcome,
-                     f"{run.summary()}; line: corrupted {p['to_controller']['corrupted']} / {p['to_host']['corrupted']}, "
-                     f"dropped {p['to_controller']['dropped']} / {p['to_host']['dropped']} (to controller / to host)"))
+        rows.append(
+            (
+                f"link: {what}, both directions, {segments} segments (seed {seed})",
+                outcome,
+                f"{run.summary()}; line: corrupted {p['to_controller']['corrupted']} / {p['to_host']['corrupted']}, "
+                f"dropped {p['to_controller']['dropped']} / {p['to_host']['dropped']} (to controller / to host)",
+            )
+        )
     return rows
 
 
@@ -700,9 +825,13 @@ def fuzz_rows(summary: Path = FUZZ_SUMMARY, what: str = "fuzzing") -> list[tuple
     when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(data["utime"] / 1e6))
     rows = []
     for t in data["targets"]:
-        rows.append((f"fuzz_{t['target']} ({data['seconds_per_target']:g} s, {when} UTC)",
-                     f"{t['executions']:,} executions, {t['crashes']} crashes",
-                     f"corpus {t['corpus']}, regression inputs replayed {t['regressions']}"))
+        rows.append(
+            (
+                f"fuzz_{t['target']} ({data['seconds_per_target']:g} s, {when} UTC)",
+                f"{t['executions']:,} executions, {t['crashes']} crashes",
+                f"corpus {t['corpus']}, regression inputs replayed {t['regressions']}",
+            )
+        )
     return rows
 
 
@@ -711,8 +840,9 @@ def host_fuzz_rows() -> list[tuple[str, str, str]]:
     return fuzz_rows(HOST_FUZZ_SUMMARY, "fuzzing the host's file parsers")
 
 
-def run(segments: int = 2000, seed: int = 1, parts: tuple[str, ...] = ("link", "braced", "bus", "process", "fuzz")
-        ) -> list[tuple[str, str, str]]:
+def run(
+    segments: int = 2000, seed: int = 1, parts: tuple[str, ...] = ("link", "braced", "bus", "process", "fuzz")
+) -> list[tuple[str, str, str]]:
     rows: list[tuple[str, str, str]] = []
     if "link" in parts:
         rows += link_rows(segments, seed)
@@ -728,8 +858,11 @@ def run(segments: int = 2000, seed: int = 1, parts: tuple[str, ...] = ("link", "
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m brace_tools.bench.reliability", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m brace_tools.bench.reliability",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--segments", type=int, default=2000, help="segments in the link run (default 2000)")
     p.add_argument("--seed", type=int, default=1, help="link proxy seed (default 1)")
     p.add_argument("--parts", default="link,braced,bus,process,fuzz", help="comma-separated subset")

@@ -9,6 +9,7 @@ every controller_status_t (tick_cycles_last, tick_cycles_max). The budget is 3,4
 168 MHz); instructions are what QEMU can count, cycles per instruction on the real chip are about 1
 from flash with the ART accelerator.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,7 +51,9 @@ def measure(moves: int, seed: int) -> tuple[list[int], int, int]:
     with Emulator("qemu", ids=range(1, JOINTS + 1), icount=True) as emu:
         with ControllerClient.open(emu.link_path) as c:
             c.hello(timeout_s=10.0)
-            c.link.session.rto_us = 300_000  # reconfiguring 6 servos blocks the controller for ~0.5 s under QEMU
+            c.link.session.rto_us = (
+                300_000  # reconfiguring 6 servos blocks the controller for ~0.5 s under QEMU
+            )
             c.configure(six_joint_config())
             c.link.session.rto_us = 30_000
             c.command(command_t.TORQUE_ON)
@@ -79,14 +82,21 @@ def run(moves: int = 5, seed: int = 3) -> list[tuple[str, ...]]:
         ("ticks sampled while moving", f"{len(samples)} of {ticks}", "", ""),
         ("instructions per tick, median", f"{median:.0f}", f"{BUDGET_CYCLES}", ok(median)),
         ("instructions per tick, 99th percentile", f"{p99:.0f}", f"{BUDGET_CYCLES}", ok(p99)),
-        ("instructions per tick, max since boot (incl. planning a segment)", f"{mx:.0f}", f"{BUDGET_CYCLES}",
-         "(planning happens once per segment)"),
+        (
+            "instructions per tick, max since boot (incl. planning a segment)",
+            f"{mx:.0f}",
+            f"{BUDGET_CYCLES}",
+            "(planning happens once per segment)",
+        ),
     ]
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m brace_tools.bench.tick_cost", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m brace_tools.bench.tick_cost",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--moves", type=int, default=5)
     p.add_argument("--seed", type=int, default=3)
     args = p.parse_args(argv)

@@ -13,6 +13,7 @@ Limit checks, the same for both planners:
     mean value theorem they never exceed the true max |v| and |a|), with a tolerance for float32
     position rounding; plus arrival at the target at T.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,16 +39,16 @@ HEADER = ("trajectories vs Ruckig", "brace", "ruckig", "target")
 DOFS = 6
 BRACE_TRAJ = FIRMWARE_HOST_BUILD / "brace-traj"
 ANALYTIC_REL_TOL = 1e-5
-POS_EPS = 1e-6       # rad: float32 rounding of positions up to ~3 rad (a few ulps)
-ARRIVAL_TOL = 1e-5   # rad
+POS_EPS = 1e-6  # rad: float32 rounding of positions up to ~3 rad (a few ulps)
+ARRIVAL_TOL = 1e-5  # rad
 RATIO_TARGET = 1.02
 
 # Random limits: AX-12-like joints and well beyond, so that vmax-limited, amax-limited and
 # jerk-only profiles all occur.
-Q_RANGE = (-2.6, 2.6)       # rad (AX-12: +-150 deg)
-V_RANGE = (0.3, 6.0)        # rad/s
-A_RANGE = (1.0, 40.0)       # rad/s^2
-J_RANGE = (5.0, 400.0)      # rad/s^3
+Q_RANGE = (-2.6, 2.6)  # rad (AX-12: +-150 deg)
+V_RANGE = (0.3, 6.0)  # rad/s
+A_RANGE = (1.0, 40.0)  # rad/s^2
+J_RANGE = (5.0, 400.0)  # rad/s^3
 
 
 @dataclass
@@ -59,15 +60,23 @@ class Move:
     jmax: np.ndarray
 
     def to_json(self, dt: float) -> str:
-        return json.dumps({"q0": self.q0.tolist(), "q1": self.q1.tolist(), "vmax": self.vmax.tolist(),
-                           "amax": self.amax.tolist(), "jmax": self.jmax.tolist(), "dt": dt})
+        return json.dumps(
+            {
+                "q0": self.q0.tolist(),
+                "q1": self.q1.tolist(),
+                "vmax": self.vmax.tolist(),
+                "amax": self.amax.tolist(),
+                "jmax": self.jmax.tolist(),
+                "dt": dt,
+            }
+        )
 
 
 @dataclass
 class Result:
     duration: float
-    times: np.ndarray       # sample times
-    positions: np.ndarray   # (samples, dofs)
+    times: np.ndarray  # sample times
+    positions: np.ndarray  # (samples, dofs)
     max_v: np.ndarray
     max_a: np.ndarray
     max_j: np.ndarray
@@ -82,8 +91,16 @@ def random_moves(count: int, seed: int, dofs: int = DOFS) -> list[Move]:
         x = np.exp(rng.uniform(np.log(lo), np.log(hi), dofs)) if log else rng.uniform(lo, hi, dofs)
         return x.astype(np.float32).astype(np.float64)
 
-    return [Move(draw(*Q_RANGE), draw(*Q_RANGE), draw(*V_RANGE, log=True), draw(*A_RANGE, log=True),
-                 draw(*J_RANGE, log=True)) for _ in range(count)]
+    return [
+        Move(
+            draw(*Q_RANGE),
+            draw(*Q_RANGE),
+            draw(*V_RANGE, log=True),
+            draw(*A_RANGE, log=True),
+            draw(*J_RANGE, log=True),
+        )
+        for _ in range(count)
+    ]
 
 
 def run_brace(moves: list[Move], dt: float, exe: Path = BRACE_TRAJ) -> tuple[list[Result], float]:
@@ -103,8 +120,17 @@ def run_brace(moves: list[Move], dt: float, exe: Path = BRACE_TRAJ) -> tuple[lis
     for line in lines:
         out = json.loads(line)
         samples = np.asarray(out["samples"], dtype=np.float64)
-        results.append(Result(out["duration"], samples[:, 0], samples[:, 1:], np.asarray(out["max_abs_v"]),
-                              np.asarray(out["max_abs_a"]), np.asarray(out["max_abs_j"]), out["plan_time_us"]))
+        results.append(
+            Result(
+                out["duration"],
+                samples[:, 0],
+                samples[:, 1:],
+                np.asarray(out["max_abs_v"]),
+                np.asarray(out["max_abs_a"]),
+                np.asarray(out["max_abs_j"]),
+                out["plan_time_us"],
+            )
+        )
     return results, wall
 
 
@@ -113,7 +139,10 @@ def _ruckig_extremes(traj: ruckig.Trajectory, dofs: int) -> tuple[np.ndarray, np
     mv, ma, mj = np.zeros(dofs), np.zeros(dofs), np.zeros(dofs)
     for section in traj.profiles:
         for i, prof in enumerate(section):
-            parts = [(prof.brake.t, prof.brake.j, prof.brake.v, prof.brake.a), (prof.t, prof.j, prof.v, prof.a)]
+            parts = [
+                (prof.brake.t, prof.brake.j, prof.brake.v, prof.brake.a),
+                (prof.t, prof.j, prof.v, prof.a),
+            ]
             for ts, js, vs, as_ in parts:
                 for k, (tk, jk) in enumerate(zip(ts, js)):
                     if tk <= 0.0:
@@ -161,7 +190,9 @@ def run_ruckig(moves: list[Move], dt: float, progress: bool = True) -> list[Resu
 
 def analytic_violation(r: Result, m: Move) -> bool:
     tol = 1.0 + ANALYTIC_REL_TOL
-    return bool(np.any(r.max_v > m.vmax * tol) or np.any(r.max_a > m.amax * tol) or np.any(r.max_j > m.jmax * tol))
+    return bool(
+        np.any(r.max_v > m.vmax * tol) or np.any(r.max_a > m.amax * tol) or np.any(r.max_j > m.jmax * tol)
+    )
 
 
 def sampled_violation(r: Result, m: Move, dt: float) -> bool:
@@ -182,16 +213,19 @@ def sampled_violation(r: Result, m: Move, dt: float) -> bool:
 
 
 def arrival_failure(r: Result, m: Move) -> bool:
-    return bool(abs(r.times[-1] - r.duration) > 1e-6 * max(1.0, r.duration)
-                or np.any(np.abs(r.positions[-1] - m.q1) > ARRIVAL_TOL))
+    return bool(
+        abs(r.times[-1] - r.duration) > 1e-6 * max(1.0, r.duration)
+        or np.any(np.abs(r.positions[-1] - m.q1) > ARRIVAL_TOL)
+    )
 
 
 def worst_ratio(r: Result, m: Move) -> float:
     return float(max(np.max(r.max_v / m.vmax), np.max(r.max_a / m.amax), np.max(r.max_j / m.jmax)))
 
 
-def run(moves: int = 1000, seed: int = 1, dt: float = 0.005, brace_traj: Path = BRACE_TRAJ,
-        progress: bool = True) -> list[tuple[str, str, str, str]]:
+def run(
+    moves: int = 1000, seed: int = 1, dt: float = 0.005, brace_traj: Path = BRACE_TRAJ, progress: bool = True
+) -> list[tuple[str, str, str, str]]:
     """The benchmark: rows of (metric, brace, ruckig, target)."""
     cases = random_moves(moves, seed)
     LOG.info("planning %d moves with %s", moves, brace_traj)
@@ -206,34 +240,78 @@ def run(moves: int = 1000, seed: int = 1, dt: float = 0.005, brace_traj: Path = 
     def ok(good: bool) -> str:
         return "ok" if good else "MISSED"
 
-    viol = {name: (count(fn, brace, *extra), count(fn, rk, *extra))
-            for name, fn, extra in (("analytic", analytic_violation, ()), ("sampled", sampled_violation, (dt,)),
-                                    ("arrival", arrival_failure, ()))}
+    viol = {
+        name: (count(fn, brace, *extra), count(fn, rk, *extra))
+        for name, fn, extra in (
+            ("analytic", analytic_violation, ()),
+            ("sampled", sampled_violation, (dt,)),
+            ("arrival", arrival_failure, ()),
+        )
+    }
     worst_b = max(worst_ratio(r, m) for r, m in zip(brace, cases))
     worst_r = max(worst_ratio(r, m) for r, m in zip(rk, cases))
     b_us = [r.plan_us for r in brace]
     r_us = [r.plan_us for r in rk]
     return [
-        ("moves (6 joints, seed %d, dt %g s)" % (seed, dt), str(moves), str(moves), ""),
-        ("duration ratio brace/ruckig, median", f"{med:.7f}", "1", f"<= {RATIO_TARGET} {ok(med <= RATIO_TARGET)}"),
-        ("duration ratio brace/ruckig, max", f"{worst:.7f}", "1", f"<= {RATIO_TARGET} {ok(worst <= RATIO_TARGET)}"),
-        (f"moves over a limit, analytic v/a/j (rel tol {ANALYTIC_REL_TOL:g})", str(viol["analytic"][0]),
-         str(viol["analytic"][1]), f"0 {ok(viol['analytic'][0] == 0)}"),
-        ("moves over a limit, sampled positions (divided differences)", str(viol["sampled"][0]),
-         str(viol["sampled"][1]), f"0 {ok(viol['sampled'][0] == 0)}"),
-        (f"moves not at target at T (> {ARRIVAL_TOL:g} rad)", str(viol["arrival"][0]), str(viol["arrival"][1]),
-         f"0 {ok(viol['arrival'][0] == 0)}"),
-        ("worst peak / limit over v, a, j", f"{worst_b:.7f}", f"{worst_r:.7f}", f"<= 1 + {ANALYTIC_REL_TOL:g}"),
-        ("time per plan, median (us)", f"{statistics.median(b_us):.2f}", f"{statistics.median(r_us):.2f}", ""),
-        ("time per plan, 99th percentile (us)", f"{np.percentile(b_us, 99):.2f}", f"{np.percentile(r_us, 99):.2f}",
-         ""),
+        (f"moves (6 joints, seed {seed}, dt {dt:g} s)", str(moves), str(moves), ""),
+        (
+            "duration ratio brace/ruckig, median",
+            f"{med:.7f}",
+            "1",
+            f"<= {RATIO_TARGET} {ok(med <= RATIO_TARGET)}",
+        ),
+        (
+            "duration ratio brace/ruckig, max",
+            f"{worst:.7f}",
+            "1",
+            f"<= {RATIO_TARGET} {ok(worst <= RATIO_TARGET)}",
+        ),
+        (
+            f"moves over a limit, analytic v/a/j (rel tol {ANALYTIC_REL_TOL:g})",
+            str(viol["analytic"][0]),
+            str(viol["analytic"][1]),
+            f"0 {ok(viol['analytic'][0] == 0)}",
+        ),
+        (
+            "moves over a limit, sampled positions (divided differences)",
+            str(viol["sampled"][0]),
+            str(viol["sampled"][1]),
+            f"0 {ok(viol['sampled'][0] == 0)}",
+        ),
+        (
+            f"moves not at target at T (> {ARRIVAL_TOL:g} rad)",
+            str(viol["arrival"][0]),
+            str(viol["arrival"][1]),
+            f"0 {ok(viol['arrival'][0] == 0)}",
+        ),
+        (
+            "worst peak / limit over v, a, j",
+            f"{worst_b:.7f}",
+            f"{worst_r:.7f}",
+            f"<= 1 + {ANALYTIC_REL_TOL:g}",
+        ),
+        (
+            "time per plan, median (us)",
+            f"{statistics.median(b_us):.2f}",
+            f"{statistics.median(r_us):.2f}",
+            "",
+        ),
+        (
+            "time per plan, 99th percentile (us)",
+            f"{np.percentile(b_us, 99):.2f}",
+            f"{np.percentile(r_us, 99):.2f}",
+            "",
+        ),
         ("brace-traj process per move incl. sampling + JSON (us)", f"{wall / moves * 1e6:.0f}", "", ""),
     ]
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m brace_tools.bench.traj_vs_ruckig", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m brace_tools.bench.traj_vs_ruckig",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("--moves", type=int, default=1000, help="random 6-joint moves (default 1000)")
     ap.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     ap.add_argument("--dt", type=float, default=0.005, help="sample period in s (default 0.005, 200 Hz)")
@@ -241,17 +319,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("-v", "--verbose", action="store_true", help="log diagnostics")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s"
+    )
     if args.moves < 1 or not args.dt > 0:
         ap.error("--moves must be >= 1 and --dt > 0")
     try:
         rows = run(args.moves, args.seed, args.dt, args.brace_traj, progress=not args.no_progress)
     except FileNotFoundError as e:
-        print(f"brace: error: cannot run the trajectory benchmark ({e}); build it with make -C firmware host",
-              file=sys.stderr)
+        print(
+            f"brace: error: cannot run the trajectory benchmark ({e}); build it with make -C firmware host",
+            file=sys.stderr,
+        )
         return 1
     except RuntimeError as e:
-        print(f"brace: error: trajectory benchmark failed ({e}); run brace-traj by hand on the moves", file=sys.stderr)
+        print(
+            f"brace: error: trajectory benchmark failed ({e}); run brace-traj by hand on the moves",
+            file=sys.stderr,
+        )
         return 1
     print(format_table(HEADER, rows))
     return 0

@@ -1,5 +1,6 @@
 """Vision: mask F1 and time per 1280x800 frame for brace, OpenCV MOG2 and KNN side by side, components
 and contours, memory bandwidth, calibration error (host/build/brace-bench-vision, see its --help)."""
+
 from __future__ import annotations
 
 from .. import paths

@@ -6,6 +6,7 @@ A pump therefore reads both directions all the time. Towards a host that does no
 pty), it drops what does not fit at once, as a USB-serial adapter does when its buffer overflows;
 the link protocol recovers what mattered. Towards QEMU it waits a bounded time for room.
 """
+
 from __future__ import annotations
 
 import errno
@@ -21,8 +22,9 @@ log = logging.getLogger(__name__)
 class Pump(threading.Thread):
     """Copy bytes both ways between pairs of fds until stopped."""
 
-    def __init__(self, pairs: list[tuple[int, int]], name: str = "pump",
-                 lossy: frozenset[int] = frozenset()) -> None:
+    def __init__(
+        self, pairs: list[tuple[int, int]], name: str = "pump", lossy: frozenset[int] = frozenset()
+    ) -> None:
         """lossy: destination fds that get what fits and lose the rest (a host side's pty)."""
         super().__init__(name=name, daemon=True)
         self._pairs = pairs

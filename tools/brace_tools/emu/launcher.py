@@ -1,5 +1,6 @@
 """Start the AX-12 bus simulator and an emulated controller (native process or the real ELF under
 QEMU), and stop every child on exit. Used by `brace-emu`, the tests and `make demo`."""
+
 from __future__ import annotations
 
 import logging
@@ -13,8 +14,9 @@ import tempfile
 import threading
 import time
 import tty
+from collections.abc import Sequence
 from pathlib import Path
-from typing import IO, Sequence
+from typing import IO
 
 from .. import paths
 from .bridge import Pump
@@ -75,9 +77,15 @@ class Emulator:
     under qemu-system-arm -M netduinoplus2) or "auto" (qemu where installed, else native).
     """
 
-    def __init__(self, mode: str = "auto", ids: Sequence[int] = (1, 2, 3, 4, 5),
-                 sim_args: Sequence[str] = (), fw_args: Sequence[str] = (), log_dir: str | None = None,
-                 icount: bool = False) -> None:
+    def __init__(
+        self,
+        mode: str = "auto",
+        ids: Sequence[int] = (1, 2, 3, 4, 5),
+        sim_args: Sequence[str] = (),
+        fw_args: Sequence[str] = (),
+        log_dir: str | None = None,
+        icount: bool = False,
+    ) -> None:
         if mode == "auto":
             mode = "qemu" if qemu_available() and paths.FIRMWARE_ELF.exists() else "native"
         if mode not in ("native", "qemu"):
@@ -100,13 +108,13 @@ class Emulator:
         self._socks: list[socket.socket] = []
 
     # ---- lifecycle ------------------------------------------------------------------------------
-    def __enter__(self) -> "Emulator":
+    def __enter__(self) -> Emulator:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
 
-    def start(self) -> "Emulator":
+    def start(self) -> Emulator:
         try:
             if self.mode == "native":
                 self._start_simulator(["--pty"])
@@ -122,7 +130,7 @@ class Emulator:
         for pump in self._pumps:
             pump.stop()
         self._pumps.clear()
-        for name, proc in reversed(self._procs):
+        for _name, proc in reversed(self._procs):
             if proc.poll() is None:
                 try:
                     os.killpg(proc.pid, signal.SIGTERM)
@@ -167,14 +175,22 @@ class Emulator:
         log.info("starting %s: %s", name, " ".join(argv))
         err = open(self.log_dir / f"{name}.log", "wb")
         self._logs.append(err)
-        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=err, stdin=subprocess.DEVNULL,
-                                start_new_session=True)
+        proc = subprocess.Popen(
+            argv, stdout=subprocess.PIPE, stderr=err, stdin=subprocess.DEVNULL, start_new_session=True
+        )
         self._procs.append((name, proc))
         return proc
 
     def _start_simulator(self, where: list[str]) -> None:
-        argv = [_venv_command("brace-ax12sim"), *where, "--ids", ",".join(map(str, self.ids)),
-                "--control", self.control_path, *self.sim_args]
+        argv = [
+            _venv_command("brace-ax12sim"),
+            *where,
+            "--ids",
+            ",".join(map(str, self.ids)),
+            "--control",
+            self.control_path,
+            *self.sim_args,
+        ]
         sim = self._spawn("ax12sim", argv)
         self.bus_path = _read_line_with(sim, "BUS", START_TIMEOUT_S, "brace-ax12sim")
 
@@ -193,10 +209,25 @@ class Emulator:
             raise EmulatorError(f"{elf} is missing (the STM32 firmware is not built); run make build")
         link_sock = os.path.join(self._tmp, "link.sock")
         bus_sock = os.path.join(self._tmp, "bus.sock")
-        argv = [QEMU, "-M", "netduinoplus2", "-kernel", str(elf), "-display", "none", "-monitor", "none",
-                "-chardev", f"socket,id=link,path={link_sock},server=on,wait=on",
-                "-chardev", f"socket,id=bus,path={bus_sock},server=on,wait=on",
-                "-serial", "chardev:link", "-serial", "chardev:bus"]
+        argv = [
+            QEMU,
+            "-M",
+            "netduinoplus2",
+            "-kernel",
+            str(elf),
+            "-display",
+            "none",
+            "-monitor",
+            "none",
+            "-chardev",
+            f"socket,id=link,path={link_sock},server=on,wait=on",
+            "-chardev",
+            f"socket,id=bus,path={bus_sock},server=on,wait=on",
+            "-serial",
+            "chardev:link",
+            "-serial",
+            "chardev:bus",
+        ]
         if self.icount:
             argv += ["-icount", "shift=0"]
         qemu = self._spawn("qemu", argv)
@@ -217,7 +248,9 @@ class Emulator:
         deadline = time.monotonic() + START_TIMEOUT_S
         while not os.path.exists(path):
             if qemu.poll() is not None:
-                raise EmulatorError(f"qemu exited with status {qemu.returncode}; see {self.log_dir / 'qemu.log'}")
+                raise EmulatorError(
+                    f"qemu exited with status {qemu.returncode}; see {self.log_dir / 'qemu.log'}"
+                )
             if time.monotonic() > deadline:
                 raise EmulatorError(f"qemu did not create {path} within {START_TIMEOUT_S:.0f} s")
             time.sleep(0.02)
@@ -226,7 +259,9 @@ class Emulator:
         deadline = time.monotonic() + START_TIMEOUT_S
         while time.monotonic() < deadline:
             if qemu.poll() is not None:
-                raise EmulatorError(f"qemu exited with status {qemu.returncode}; see {self.log_dir / 'qemu.log'}")
+                raise EmulatorError(
+                    f"qemu exited with status {qemu.returncode}; see {self.log_dir / 'qemu.log'}"
+                )
             if os.path.exists(path):
                 s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
                 try:

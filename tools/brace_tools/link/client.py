@@ -1,40 +1,59 @@
 """A host-side client of the arm controller over the link: handshake, requests answered by
 link_ack_t, telemetry, faults, keepalives, and whole moves. The hands of `brace-link` and of the
 integration tests; single-threaded (everything happens inside pump loops)."""
+
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 import serial
 
-from brace import (command_t, controller_fault_t, controller_status_t, hello_t, joint_config_t,
-                   link_ack_t, segment_t)
+from brace import (
+    command_t,
+    controller_fault_t,
+    controller_status_t,
+    hello_t,
+    joint_config_t,
+    link_ack_t,
+    segment_t,
+)
 
 from .frame import FLAG_DATA
-from .session import (LINK_DOWN_US, Event, EventKind, HandshakeError, LinkError, PortLink, Session)
+from .session import LINK_DOWN_US, Event, EventKind, HandshakeError, LinkError, PortLink, Session
 from .types import fill_fingerprints
 
-KEEPALIVE_S = 0.05           # LINK.md: the host sends something at least every 50 ms
-BAD_MESSAGE_RETRIES = 2      # request(): a BAD_MESSAGE answer is asked again this often
-STATUS_POLL_S = 0.25         # wait_done asks for a status (STATUS, answered reliably) when telemetry is this old
+KEEPALIVE_S = 0.05  # LINK.md: the host sends something at least every 50 ms
+BAD_MESSAGE_RETRIES = 2  # request(): a BAD_MESSAGE answer is asked again this often
+STATUS_POLL_S = 0.25  # wait_done asks for a status (STATUS, answered reliably) when telemetry is this old
 
 
 # A request is unanswered only after both its frames and its answer's frames could have been resent
 # until their senders gave up (LINK_DOWN_US each): a shorter wait reports a request lost while the
 # link is still repairing it (v1's 2 s did, for 1 segment in ~500 at 0.4% byte loss).
 REQUEST_TIMEOUT_S = 2 * LINK_DOWN_US / 1e6 + 0.5
-POSITION_UNIT_RAD = math.radians(300.0 / 1024.0)   # one AX-12 position unit
+POSITION_UNIT_RAD = math.radians(300.0 / 1024.0)  # one AX-12 position unit
 DEFAULT_TOLERANCE_RAD = 2 * POSITION_UNIT_RAD
 
 ACK_NAMES = {v: k for k, v in vars(link_ack_t).items() if k.isupper() and isinstance(v, int)}
-STATE_NAMES = {v: k[len("STATE_"):].lower() for k, v in vars(controller_status_t).items()
-               if k.startswith("STATE_")}
-FAULT_NAMES = {v: k[len("FAULT_"):].lower() for k, v in vars(controller_status_t).items()
-               if k.startswith("FAULT_")}
-AX12_ERROR_NAMES = ["input voltage", "angle limit", "overheating", "range", "checksum", "overload", "instruction"]
+STATE_NAMES = {
+    v: k[len("STATE_") :].lower() for k, v in vars(controller_status_t).items() if k.startswith("STATE_")
+}
+FAULT_NAMES = {
+    v: k[len("FAULT_") :].lower() for k, v in vars(controller_status_t).items() if k.startswith("FAULT_")
+}
+AX12_ERROR_NAMES = [
+    "input voltage",
+    "angle limit",
+    "overheating",
+    "range",
+    "checksum",
+    "overload",
+    "instruction",
+]
 
 
 def blank(cls: type) -> Any:
@@ -92,13 +111,13 @@ class ControllerClient:
     next_segment_id: int = 1
     _last_tx: float = 0.0
     on_status: Callable[[controller_status_t], None] | None = None
-    _keepalive_seqs: set[int] = field(default_factory=set)   # keepalives pump() sent, ack not yet seen
-    reliable_status: controller_status_t | None = None       # the last status that came as DATA (STATUS)
-    bad_message_retries: int = 0                              # requests sent again after BAD_MESSAGE
-    _status_at: float = 0.0                                   # when self.status last changed
+    _keepalive_seqs: set[int] = field(default_factory=set)  # keepalives pump() sent, ack not yet seen
+    reliable_status: controller_status_t | None = None  # the last status that came as DATA (STATUS)
+    bad_message_retries: int = 0  # requests sent again after BAD_MESSAGE
+    _status_at: float = 0.0  # when self.status last changed
 
     @classmethod
-    def open(cls, path: str, fragment: int | None = None) -> "ControllerClient":
+    def open(cls, path: str, fragment: int | None = None) -> ControllerClient:
         """fragment: payload bytes per DATA frame this host sends (default session.FRAGMENT_HOST)."""
         try:
             port = serial.Serial(path, baudrate=1_000_000, timeout=0, exclusive=False)
@@ -109,7 +128,7 @@ class ControllerClient:
     def close(self) -> None:
         self.port.close()
 
-    def __enter__(self) -> "ControllerClient":
+    def __enter__(self) -> ControllerClient:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -118,9 +137,13 @@ class ControllerClient:
     # ---- plumbing ---------------------------------------------------------------------------
     def _absorb(self, events: Iterable[Event]) -> None:
         for ev in events:
-            if ev.kind is EventKind.MESSAGE and isinstance(ev.msg, link_ack_t) \
-                    and (ev.msg.request_seq & 0xFF) in self._keepalive_seqs \
-                    and ev.msg.request_type == _fingerprint_of(command_t) and ev.msg.ref == command_t.KEEPALIVE:
+            if (
+                ev.kind is EventKind.MESSAGE
+                and isinstance(ev.msg, link_ack_t)
+                and (ev.msg.request_seq & 0xFF) in self._keepalive_seqs
+                and ev.msg.request_type == _fingerprint_of(command_t)
+                and ev.msg.ref == command_t.KEEPALIVE
+            ):
                 # the answer to pump()'s own keepalive: nobody waits for it, and left in the event
                 # list it would answer a later request whose frame reuses the seq (256 frames on)
                 self._keepalive_seqs.discard(ev.msg.request_seq & 0xFF)
@@ -139,8 +162,11 @@ class ControllerClient:
 
     def pump(self, timeout_s: float = 0.01) -> list[Event]:
         """Process link input for up to timeout_s, keeping the link alive."""
-        if self.hello_reply is not None and time.monotonic() - self._last_tx > KEEPALIVE_S \
-                and self.link.session.can_send(command_t()):
+        if (
+            self.hello_reply is not None
+            and time.monotonic() - self._last_tx > KEEPALIVE_S
+            and self.link.session.can_send(command_t())
+        ):
             self._keepalive_seqs.add(self._send(self._command_msg(command_t.KEEPALIVE)))
         events = self.link.pump(timeout_s)
         self._absorb(events)
@@ -154,8 +180,11 @@ class ControllerClient:
         seq = self.link.send(msg)
         self._last_tx = time.monotonic()
         # an answer still queued for this seq belongs to the frame that used it 256 frames ago
-        self.link.events = [e for e in self.link.events
-                            if not (isinstance(e.msg, link_ack_t) and (e.msg.request_seq & 0xFF) == seq)]
+        self.link.events = [
+            e
+            for e in self.link.events
+            if not (isinstance(e.msg, link_ack_t) and (e.msg.request_seq & 0xFF) == seq)
+        ]
         if not isinstance(msg, command_t) or msg.op != command_t.KEEPALIVE:
             self._keepalive_seqs.discard(seq)
         return seq
@@ -167,8 +196,11 @@ class ControllerClient:
             for i, ev in enumerate(self.link.events):
                 if predicate(ev):
                     return self.link.events.pop(i)
-            self.link.events = [e for e in self.link.events
-                                if not isinstance(e.msg, (controller_status_t, controller_fault_t))]
+            self.link.events = [
+                e
+                for e in self.link.events
+                if not isinstance(e.msg, (controller_status_t, controller_fault_t))
+            ]
             left = end - time.monotonic()
             if left <= 0:
                 if last_look:
@@ -189,8 +221,10 @@ class ControllerClient:
             self.hello_reply = self.link.handshake(h, timeout_s)
         except HandshakeError as e:
             if "no controller hello" in str(e):
-                raise HandshakeError(f"{e} on {self.port.port}; is the controller running on this port "
-                                     "(brace-emu prints LINK=<path>)?") from e
+                raise HandshakeError(
+                    f"{e} on {self.port.port}; is the controller running on this port "
+                    "(brace-emu prints LINK=<path>)?"
+                ) from e
             raise
         self._last_tx = time.monotonic()
         self.next_segment_id = 1
@@ -209,9 +243,14 @@ class ControllerClient:
         fingerprint = _fingerprint_of(type(msg))
         for attempt in range(BAD_MESSAGE_RETRIES + 1):
             seq = self._send(msg)
-            ev = self._wait(lambda e: isinstance(e.msg, link_ack_t) and (e.msg.request_seq & 0xFF) == seq
-                            and (e.msg.request_type == fingerprint or e.msg.code == link_ack_t.BAD_MESSAGE),
-                            timeout_s)
+            ev = self._wait(
+                lambda e: (
+                    isinstance(e.msg, link_ack_t)
+                    and (e.msg.request_seq & 0xFF) == seq
+                    and (e.msg.request_type == fingerprint or e.msg.code == link_ack_t.BAD_MESSAGE)
+                ),
+                timeout_s,
+            )
             if ev is None:
                 raise LinkError(f"no answer to {what} within {timeout_s:g} s")
             if ev.msg.code == link_ack_t.BAD_MESSAGE and attempt < BAD_MESSAGE_RETRIES:
@@ -231,7 +270,9 @@ class ControllerClient:
         return c
 
     def command(self, op: int, arg: int = 0, what: str | None = None) -> link_ack_t:
-        name = what or next((k.lower() for k, v in vars(command_t).items() if k.isupper() and v == op), str(op))
+        name = what or next(
+            (k.lower() for k, v in vars(command_t).items() if k.isupper() and v == op), str(op)
+        )
         return self.request(self._command_msg(op, arg), f"command {name}")
 
     def configure(self, cfg: joint_config_t) -> link_ack_t:
@@ -247,19 +288,27 @@ class ControllerClient:
             raise LinkError("STATUS was answered without a status (firmware older than link protocol 2?)")
         return self.reliable_status
 
-    def wait_status(self, timeout_s: float = 1.0,
-                    predicate: Callable[[controller_status_t], bool] | None = None) -> controller_status_t:
+    def wait_status(
+        self, timeout_s: float = 1.0, predicate: Callable[[controller_status_t], bool] | None = None
+    ) -> controller_status_t:
         """The next telemetry frame (matching predicate, if given)."""
         end = time.monotonic() + timeout_s
         seen = self.statuses
         while time.monotonic() < end:
             self.pump(0.02)
-            if self.statuses != seen and self.status is not None and (predicate is None or predicate(self.status)):
+            if (
+                self.statuses != seen
+                and self.status is not None
+                and (predicate is None or predicate(self.status))
+            ):
                 return self.status
         last = self.status
-        seen_text = ("none received" if last is None else
-                     f"last: state {STATE_NAMES.get(last.state, last.state)}, faults {fault_names(last.faults)}, "
-                     f"fault joint {last.fault_joint}, servo error bits 0x{last.fault_error_bits:02x}")
+        seen_text = (
+            "none received"
+            if last is None
+            else f"last: state {STATE_NAMES.get(last.state, last.state)}, faults {fault_names(last.faults)}, "
+            f"fault joint {last.fault_joint}, servo error bits 0x{last.fault_error_bits:02x}"
+        )
         raise LinkError(f"no (matching) controller status within {timeout_s:g} s ({seen_text})")
 
     def wait_fault(self, fault: int, timeout_s: float = 1.0) -> controller_fault_t:
@@ -273,9 +322,15 @@ class ControllerClient:
                 raise LinkError(f"no {FAULT_NAMES.get(fault, fault)} fault reported within {timeout_s:g} s")
             self.pump(0.02)
 
-    def segment(self, positions: Sequence[float], min_duration: float = 0.0,
-                vmax: Sequence[float] | None = None, amax: Sequence[float] | None = None,
-                jmax: Sequence[float] | None = None, plan_id: int = 0) -> segment_t:
+    def segment(
+        self,
+        positions: Sequence[float],
+        min_duration: float = 0.0,
+        vmax: Sequence[float] | None = None,
+        amax: Sequence[float] | None = None,
+        jmax: Sequence[float] | None = None,
+        plan_id: int = 0,
+    ) -> segment_t:
         s = segment_t()
         s.utime = time.time_ns() // 1000
         s.segment_id = self.next_segment_id
@@ -293,8 +348,9 @@ class ControllerClient:
         self.next_segment_id = seg.segment_id + 1
         return ack
 
-    def run_segments(self, segments: Sequence[segment_t], timeout_s: float,
-                     tolerance_rad: float = DEFAULT_TOLERANCE_RAD) -> MoveResult:
+    def run_segments(
+        self, segments: Sequence[segment_t], timeout_s: float, tolerance_rad: float = DEFAULT_TOLERANCE_RAD
+    ) -> MoveResult:
         """Queue segments with flow control, START, and wait until the last is done and every joint
         is within tolerance of its final target. Torque must be on."""
         start = time.monotonic()
@@ -303,7 +359,7 @@ class ControllerClient:
         started = False
         while pending:
             ack = self._try_queue(pending[0])
-            if ack is None:          # queue full: let the arm work, then retry
+            if ack is None:  # queue full: let the arm work, then retry
                 if not started:
                     self.command(command_t.START)
                     started = True
@@ -333,22 +389,31 @@ class ControllerClient:
         while time.monotonic() - start < timeout_s:
             self.pump(0.02)
             if time.monotonic() - self._status_at > STATUS_POLL_S:
-                self.read_status()       # telemetry is not getting through: ask
+                self.read_status()  # telemetry is not getting through: ask
             st = self.status
             if st is None:
                 continue
             if st.faults:
-                return MoveResult(False, f"controller fault: {fault_names(st.faults)} (joint {st.fault_joint}, "
-                                         f"servo error {servo_error_names(st.fault_error_bits)})",
-                                  st, time.monotonic() - start)
+                return MoveResult(
+                    False,
+                    f"controller fault: {fault_names(st.faults)} (joint {st.fault_joint}, "
+                    f"servo error {servo_error_names(st.fault_error_bits)})",
+                    st,
+                    time.monotonic() - start,
+                )
             if st.last_done_segment == last.segment_id:
                 err = max(abs(st.position[i] - target[i]) for i in range(n))
                 if err <= tolerance_rad:
                     return MoveResult(True, "done", st, time.monotonic() - start, err)
         st = self.status
         err = max(abs(st.position[i] - target[i]) for i in range(n)) if st else float("nan")
-        return MoveResult(False, f"not done within {timeout_s:g} s (max joint error {err:.4f} rad)", st,
-                          time.monotonic() - start, err)
+        return MoveResult(
+            False,
+            f"not done within {timeout_s:g} s (max joint error {err:.4f} rad)",
+            st,
+            time.monotonic() - start,
+            err,
+        )
 
     def fileno(self) -> int:
         return self.port.fileno()
@@ -357,4 +422,3 @@ class ControllerClient:
 def default_timeout_for(segments: Sequence[segment_t]) -> float:
     """A generous bound for a move: 10 s plus the sum of the requested durations, times two."""
     return 10.0 + 2.0 * sum(max(0.0, s.min_duration) for s in segments)
-

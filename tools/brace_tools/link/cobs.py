@@ -3,6 +3,7 @@
 The encoder never appends an empty block after a final run of 254 non-zero bytes (the form shown
 on Wikipedia); the decoder accepts that form too.
 """
+
 from __future__ import annotations
 
 
@@ -36,9 +37,12 @@ def cobs_decode(stuffed: bytes) -> bytes:
     while i < n:
         code = stuffed[i]
         if code == 0 or i + code > n:
-            raise CobsError(f"code byte {code:#04x} at offset {i} runs past the end ({n} bytes)"
-                            if code else f"0x00 at offset {i}")
-        block = stuffed[i + 1:i + code]
+            raise CobsError(
+                f"code byte {code:#04x} at offset {i} runs past the end ({n} bytes)"
+                if code
+                else f"0x00 at offset {i}"
+            )
+        block = stuffed[i + 1 : i + code]
         if 0 in block:
             raise CobsError(f"0x00 inside the block at offset {i}")
         out += block

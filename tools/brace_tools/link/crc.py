@@ -1,4 +1,5 @@
 """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final xor): the link frame check."""
+
 from __future__ import annotations
 
 POLY = 0x1021

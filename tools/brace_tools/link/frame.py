@@ -3,6 +3,7 @@
 encode_frame / decode_frame are pure; FrameDecoder is the streaming receiver that counts every
 rejection by its LINK.md reason.
 """
+
 from __future__ import annotations
 
 from collections import Counter
@@ -15,17 +16,17 @@ FLAG_DATA = 0x01
 FLAG_NAK = 0x02
 FLAG_RESET = 0x04
 FLAG_DATAGRAM = 0x08
-FLAG_MORE = 0x10              # v2: the DATA message continues in the next seq (a fragment)
+FLAG_MORE = 0x10  # v2: the DATA message continues in the next seq (a fragment)
 FLAGS_RESERVED = 0xE0
 
 HEADER_SIZE = 3
 CRC_SIZE = 2
 FINGERPRINT_SIZE = 8
 MAX_PAYLOAD = 320
-MIN_FRAME = HEADER_SIZE + CRC_SIZE                   # 5
-MAX_FRAME = HEADER_SIZE + MAX_PAYLOAD + CRC_SIZE     # 325, unstuffed
-MAX_STUFFED = MAX_FRAME + 2                          # 327
-MAX_WIRE = MAX_STUFFED + 1                           # 328, with the delimiter
+MIN_FRAME = HEADER_SIZE + CRC_SIZE  # 5
+MAX_FRAME = HEADER_SIZE + MAX_PAYLOAD + CRC_SIZE  # 325, unstuffed
+MAX_STUFFED = MAX_FRAME + 2  # 327
+MAX_WIRE = MAX_STUFFED + 1  # 328, with the delimiter
 
 #: Frame-level rejection reasons (LINK.md table); the session adds duplicate, order, unknown_type, decode.
 FRAME_REASONS = ("size", "cobs", "crc", "flags")
@@ -109,7 +110,7 @@ class FrameDecoder:
         self._buf = bytearray()
         self._skipping = False
         self.counters: Counter[str] = Counter({k: 0 for k in ("frames", *FRAME_REASONS)})
-        self.rejected: list[FrameError] = []   # the most recent rejections (bounded), for diagnostics
+        self.rejected: list[FrameError] = []  # the most recent rejections (bounded), for diagnostics
 
     def _reject(self, err: FrameError) -> None:
         self.counters[err.reason] += 1

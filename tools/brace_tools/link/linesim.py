@@ -9,6 +9,7 @@ included). Reported: requests per second, mean and worst round trip, retransmiss
 
     python -m brace_tools.link.linesim --fragments 16,20,24,32,48,320 --corrupt 0.01 --drop 0.01
 """
+
 from __future__ import annotations
 
 import argparse
@@ -18,8 +19,9 @@ import random
 import sys
 from dataclasses import dataclass
 
-from brace import command_t, controller_status_t, hello_t, link_ack_t, segment_t
 from tqdm import tqdm
+
+from brace import command_t, controller_status_t, hello_t, link_ack_t, segment_t
 
 from .frame import MAX_PAYLOAD
 from .session import FRAGMENT_MIN, EventKind, Session
@@ -33,8 +35,8 @@ class SimResult:
     fragment: int
     requests: int
     answered: int
-    handshake_s: float            # until the host was in session
-    seconds: float                # from the first request to the last answer
+    handshake_s: float  # until the host was in session
+    seconds: float  # from the first request to the last answer
     mean_rtt_ms: float
     max_rtt_ms: float
     host_retransmits: int
@@ -71,14 +73,22 @@ class _Line:
         return out
 
 
-def simulate(fragment: int, requests: int = 300, corrupt: float = 0.01, drop: float = 0.01,
-             baud: int = 1_000_000, telemetry_ms: float = 10.0, seed: int = 1,
-             poll_us: int = 500, limit_s: float = 600.0) -> SimResult:
+def simulate(
+    fragment: int,
+    requests: int = 300,
+    corrupt: float = 0.01,
+    drop: float = 0.01,
+    baud: int = 1_000_000,
+    telemetry_ms: float = 10.0,
+    seed: int = 1,
+    poll_us: int = 500,
+    limit_s: float = 600.0,
+) -> SimResult:
     """Run `requests` segment_t requests through the simulated line; see the module docstring."""
     rnd = random.Random(seed)
     host, ctl = Session(is_host=True, fragment=fragment), Session(is_host=False, fragment=fragment)
     to_ctl, to_host = _Line(baud, corrupt, drop, rnd), _Line(baud, corrupt, drop, rnd)
-    arrivals: list[tuple[float, int, str, bytes]] = []     # (time, order, "ctl"/"host", byte)
+    arrivals: list[tuple[float, int, str, bytes]] = []  # (time, order, "ctl"/"host", byte)
     order = 0
     now = 0.0
     answered = 0
@@ -102,8 +112,9 @@ def simulate(fragment: int, requests: int = 300, corrupt: float = 0.01, drop: fl
         for ev in events:
             if ev.is_hello_reset:
                 ctl.send_hello(fill_fingerprints(_hello(hello_t.ROLE_CONTROLLER)), int(now))
-            elif (ev.kind is EventKind.MESSAGE and isinstance(ev.msg, (segment_t, command_t))) or \
-                    ev.kind is EventKind.BAD_MESSAGE:    # answered too (BAD_MESSAGE), like the controller
+            elif (
+                ev.kind is EventKind.MESSAGE and isinstance(ev.msg, (segment_t, command_t))
+            ) or ev.kind is EventKind.BAD_MESSAGE:  # answered too (BAD_MESSAGE), like the controller
                 ack = new_message(link_ack_t)
                 ack.request_seq = ev.seq - 256 if ev.seq > 127 else ev.seq
                 if ctl.can_send(ack):
@@ -122,8 +133,12 @@ def simulate(fragment: int, requests: int = 300, corrupt: float = 0.01, drop: fl
                 ctl_events(ctl.receive(b, int(now)))
             else:
                 for ev in host.receive(b, int(now)):
-                    if ev.kind is EventKind.MESSAGE and isinstance(ev.msg, link_ack_t) and \
-                            (ev.msg.request_seq & 0xFF) == waiting_seq and sent_at is not None:
+                    if (
+                        ev.kind is EventKind.MESSAGE
+                        and isinstance(ev.msg, link_ack_t)
+                        and (ev.msg.request_seq & 0xFF) == waiting_seq
+                        and sent_at is not None
+                    ):
                         rtts.append(now - sent_at)
                         answered += 1
                         waiting_seq = sent_at = None
@@ -145,10 +160,18 @@ def simulate(fragment: int, requests: int = 300, corrupt: float = 0.01, drop: fl
         push("ctl", host.take_tx())
         push("host", ctl.take_tx())
     start = first_request if first_request is not None else now
-    return SimResult(fragment, requests, answered, start / 1e6, (now - start) / 1e6,
-                     1e-3 * sum(rtts) / max(1, len(rtts)),
-                     1e-3 * max(rtts, default=0.0), host.counters["retransmits"], ctl.counters["retransmits"],
-                     link_down)
+    return SimResult(
+        fragment,
+        requests,
+        answered,
+        start / 1e6,
+        (now - start) / 1e6,
+        1e-3 * sum(rtts) / max(1, len(rtts)),
+        1e-3 * max(rtts, default=0.0),
+        host.counters["retransmits"],
+        ctl.counters["retransmits"],
+        link_down,
+    )
 
 
 def _hello(role: int) -> hello_t:
@@ -159,12 +182,20 @@ def _hello(role: int) -> hello_t:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m brace_tools.link.linesim", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--fragments", default="16,20,24,32,48,320",
-                   help=f"comma-separated fragment sizes to try ({FRAGMENT_MIN}..{MAX_PAYLOAD})")
+    p = argparse.ArgumentParser(
+        prog="python -m brace_tools.link.linesim",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--fragments",
+        default="16,20,24,32,48,320",
+        help=f"comma-separated fragment sizes to try ({FRAGMENT_MIN}..{MAX_PAYLOAD})",
+    )
     p.add_argument("--requests", type=int, default=300, help="requests per run (default 300)")
-    p.add_argument("--corrupt", type=float, default=0.01, help="per-byte corruption probability (default 0.01)")
+    p.add_argument(
+        "--corrupt", type=float, default=0.01, help="per-byte corruption probability (default 0.01)"
+    )
     p.add_argument("--drop", type=float, default=0.01, help="per-byte drop probability (default 0.01)")
     p.add_argument("--baud", type=int, default=1_000_000)
     p.add_argument("--seeds", type=int, default=3, help="runs per fragment size, seeds 1..N (default 3)")
@@ -176,16 +207,24 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--fragments {args.fragments!r} is not a list of integers")
     if any(not FRAGMENT_MIN <= n <= MAX_PAYLOAD for n in sizes) or args.requests < 1:
         p.error(f"fragment sizes must be in {FRAGMENT_MIN}..{MAX_PAYLOAD}, --requests at least 1")
-    print("fragment  handshake/s  requests/s  mean RTT/ms  max RTT/ms  retransmits host/controller  link down")
+    print(
+        "fragment  handshake/s  requests/s  mean RTT/ms  max RTT/ms  retransmits host/controller  link down"
+    )
     for n in tqdm(sizes, desc="fragment sizes", disable=not sys.stderr.isatty()):
-        runs = [simulate(n, args.requests, args.corrupt, args.drop, args.baud, seed=s) for s in range(1, args.seeds + 1)]
+        runs = [
+            simulate(n, args.requests, args.corrupt, args.drop, args.baud, seed=s)
+            for s in range(1, args.seeds + 1)
+        ]
         rate = sum(r.per_second for r in runs) / len(runs)
         mean = sum(r.mean_rtt_ms for r in runs) / len(runs)
         worst = max(r.max_rtt_ms for r in runs)
         hs = sum(r.handshake_s for r in runs) / len(runs)
-        print(f"{n:8d}  {hs:11.2f}  {rate:10.1f}  {mean:11.1f}  {worst:10.1f}  "
-              f"{sum(r.host_retransmits for r in runs) // len(runs):14d} / {sum(r.controller_retransmits for r in runs) // len(runs):<10d}"
-              f"  {sum(r.link_down for r in runs)} of {len(runs)}", flush=True)
+        print(
+            f"{n:8d}  {hs:11.2f}  {rate:10.1f}  {mean:11.1f}  {worst:10.1f}  "
+            f"{sum(r.host_retransmits for r in runs) // len(runs):14d} / {sum(r.controller_retransmits for r in runs) // len(runs):<10d}"
+            f"  {sum(r.link_down for r in runs)} of {len(runs)}",
+            flush=True,
+        )
     return 0
 
 

@@ -11,6 +11,7 @@ and can play either role (the tests run a controller-role Session too).
 PortLink wraps a Session around a file descriptor (a pty, a serial device, pyserial's fileno())
 with blocking helpers: handshake(), send() that waits for window room, pump() and wait_for().
 """
+
 from __future__ import annotations
 
 import enum
@@ -20,60 +21,74 @@ import select
 import time
 import zlib
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 from brace import hello_t
 
 from .crc import crc16
-from .frame import (FLAG_DATA, FLAG_DATAGRAM, FLAG_MORE, FLAG_NAK, FLAG_RESET, MAX_PAYLOAD, Frame,
-                    FrameDecoder, encode_frame)
-from .types import (LinkType, MessageError, decode_message, encode_message, fingerprints, type_of)
+from .frame import (
+    FLAG_DATA,
+    FLAG_DATAGRAM,
+    FLAG_MORE,
+    FLAG_NAK,
+    FLAG_RESET,
+    MAX_PAYLOAD,
+    Frame,
+    FrameDecoder,
+    encode_frame,
+)
+from .types import LinkType, MessageError, decode_message, encode_message, fingerprints, type_of
 
 log = logging.getLogger(__name__)
 
-WINDOW = 32                         # unacknowledged DATA frames (fragments) per sender
+WINDOW = 32  # unacknowledged DATA frames (fragments) per sender
 # 16: a hello's first fragment holds its fingerprint and whole utime (a new hello is told from a resent
 # one by it); the largest message must also fit the window (ceil(320 / 32) = 10)
 FRAGMENT_MIN = max(16, -(-MAX_PAYLOAD // WINDOW))
-TX_MESSAGES = 8                     # messages in flight per sender (link_session.h LINK_TX_MESSAGES)
-HOLD_MAX = 48                       # a frame after a gap is held only up to this payload (LINK_HOLD_MAX)
-MSG_CHECK_SIZE = 4                  # a DATA message ends with the CRC-32 of its LCM bytes, big-endian
+TX_MESSAGES = 8  # messages in flight per sender (link_session.h LINK_TX_MESSAGES)
+HOLD_MAX = 48  # a frame after a gap is held only up to this payload (LINK_HOLD_MAX)
+MSG_CHECK_SIZE = 4  # a DATA message ends with the CRC-32 of its LCM bytes, big-endian
 
 
 def with_check(message: bytes) -> bytes:
     """A DATA message as v2 sends it: the LCM bytes and their CRC-32 (IEEE), big-endian."""
     return message + zlib.crc32(message).to_bytes(MSG_CHECK_SIZE, "big")
-FRAGMENT_CONTROLLER = 16            # firmware/core/link_config.h LINK_FRAGMENT_CONTROLLER
-FRAGMENT_HOST = 16                  # ... LINK_FRAGMENT_HOST: the host's default
-LINK_DOWN_US = 5_000_000           # no acknowledgement progress this long while frames wait: link down
-ACK_DELAY_US = 2000                 # LINK.md: a receiver answers an accepted DATA frame within 2 ms
-ACK_HOLD_US = ACK_DELAY_US // 2     # a pending pure ack leaves after this unless a frame carries it
+
+
+FRAGMENT_CONTROLLER = 16  # firmware/core/link_config.h LINK_FRAGMENT_CONTROLLER
+FRAGMENT_HOST = 16  # ... LINK_FRAGMENT_HOST: the host's default
+LINK_DOWN_US = 5_000_000  # no acknowledgement progress this long while frames wait: link down
+ACK_DELAY_US = 2000  # LINK.md: a receiver answers an accepted DATA frame within 2 ms
+ACK_HOLD_US = ACK_DELAY_US // 2  # a pending pure ack leaves after this unless a frame carries it
 RTO_CONTROLLER_US = 20_000
 RTO_HOST_US = 30_000
 
 
 class EventKind(enum.Enum):
-    MESSAGE = "message"             # delivered in order, once (or a datagram)
-    PEER_RESET = "peer_reset"       # host: the controller has no session (a pure RESET frame)
-    LINK_DOWN = "link_down"         # no acknowledgement progress for LINK_DOWN_US while frames wait
-    BAD_MESSAGE = "bad_message"     # a reassembled DATA message / datagram that did not decode
+    MESSAGE = "message"  # delivered in order, once (or a datagram)
+    PEER_RESET = "peer_reset"  # host: the controller has no session (a pure RESET frame)
+    LINK_DOWN = "link_down"  # no acknowledgement progress for LINK_DOWN_US while frames wait
+    BAD_MESSAGE = "bad_message"  # a reassembled DATA message / datagram that did not decode
 
 
 @dataclass
 class Event:
     kind: EventKind
-    seq: int = 0                    # the message's first fragment's seq
-    flags: int = 0                  # ... and flags
+    seq: int = 0  # the message's first fragment's seq
+    flags: int = 0  # ... and flags
     type: LinkType | None = None
     msg: Any = None
     fingerprint: bytes = b""
-    error: str = ""                 # BAD_MESSAGE: "unknown_type", "decode", "size" or "crc" (message check)
+    error: str = ""  # BAD_MESSAGE: "unknown_type", "decode", "size" or "crc" (message check)
 
     @property
     def is_hello_reset(self) -> bool:
         """A hello that (re)started the session (DATA | RESET)."""
-        return self.kind is EventKind.MESSAGE and bool(self.flags & FLAG_RESET) and isinstance(self.msg, hello_t)
+        return (
+            self.kind is EventKind.MESSAGE and bool(self.flags & FLAG_RESET) and isinstance(self.msg, hello_t)
+        )
 
 
 class LinkError(RuntimeError):
@@ -108,7 +123,7 @@ class _Reassembly:
 
 
 def _fragments(payload: bytes, fragment: int) -> list[bytes]:
-    return [payload[i:i + fragment] for i in range(0, len(payload), fragment)]
+    return [payload[i : i + fragment] for i in range(0, len(payload), fragment)]
 
 
 @dataclass
@@ -119,7 +134,7 @@ class Session:
     rto_us: int | None = None
     fragment: int | None = None
     in_session: bool = False
-    rx_open: bool = False           # DATA frames are taken in (in session, handshaking, receiving a hello)
+    rx_open: bool = False  # DATA frames are taken in (in session, handshaking, receiving a hello)
     tx_seq: int = 0
     rx_expected: int = 0
     counters: Counter[str] = field(default_factory=Counter)
@@ -128,8 +143,11 @@ class Session:
     def __post_init__(self) -> None:
         if self.rto_us is None:
             self.rto_us = RTO_HOST_US if self.is_host else RTO_CONTROLLER_US
-        self.set_fragment(self.fragment if self.fragment is not None else
-                          (FRAGMENT_HOST if self.is_host else FRAGMENT_CONTROLLER))
+        self.set_fragment(
+            self.fragment
+            if self.fragment is not None
+            else (FRAGMENT_HOST if self.is_host else FRAGMENT_CONTROLLER)
+        )
         self._window: list[_Slot] = []
         self._oldest_sent_us = 0
         self._progress_us = 0
@@ -137,15 +155,26 @@ class Session:
         self._ack_pending = False
         self._ack_due_us = 0
         self._nak_sent = False
-        self._held: dict[int, Frame] = {}          # frames after a gap, by seq
-        self._held_pre: set[int] = set()           # ... of those, held before the session's hello completed
+        self._held: dict[int, Frame] = {}  # frames after a gap, by seq
+        self._held_pre: set[int] = set()  # ... of those, held before the session's hello completed
         self._reasm: _Reassembly | None = None
-        self._hello_start: tuple[int, bytes] = (0, b"")   # length and first bytes of the last hello start
+        self._hello_start: tuple[int, bytes] = (0, b"")  # length and first bytes of the last hello start
         self._tx = bytearray()
         self.last_rx_us = 0
-        for name in ("rx_frames", "tx_frames", "rx_duplicates", "rx_out_of_order", "rx_unknown_type",
-                     "rx_decode_errors", "rx_size_errors", "rx_crc_errors", "rx_msg_check_errors", "retransmits",
-                     "rx_buffered", "tx_naks"):
+        for name in (
+            "rx_frames",
+            "tx_frames",
+            "rx_duplicates",
+            "rx_out_of_order",
+            "rx_unknown_type",
+            "rx_decode_errors",
+            "rx_size_errors",
+            "rx_crc_errors",
+            "rx_msg_check_errors",
+            "retransmits",
+            "rx_buffered",
+            "tx_naks",
+        ):
             self.counters[name] = 0
 
     # ---- state ---------------------------------------------------------------------------------
@@ -162,8 +191,12 @@ class Session:
 
     def can_send(self, msg_or_type: Any) -> bool:
         """A message (or a LinkType) fits the window now."""
-        size = MSG_CHECK_SIZE + (msg_or_type.size if isinstance(msg_or_type, LinkType) else type_of(msg_or_type).size)
-        return len(self._window) + self.fragments_of(size) <= WINDOW and self._messages_in_flight() < TX_MESSAGES
+        size = MSG_CHECK_SIZE + (
+            msg_or_type.size if isinstance(msg_or_type, LinkType) else type_of(msg_or_type).size
+        )
+        return (
+            len(self._window) + self.fragments_of(size) <= WINDOW and self._messages_in_flight() < TX_MESSAGES
+        )
 
     def _messages_in_flight(self) -> int:
         return sum(1 for slot in self._window if not slot.flags & FLAG_MORE)
@@ -208,8 +241,10 @@ class Session:
         assert self.fragment is not None
         parts = _fragments(with_check(encode_message(msg)), self.fragment)
         if len(self._window) + len(parts) > WINDOW or self._messages_in_flight() >= TX_MESSAGES:
-            raise WindowFull(f"{len(self._window)} of {WINDOW} frames unacknowledged, "
-                             f"{type(msg).__name__} needs {len(parts)}")
+            raise WindowFull(
+                f"{len(self._window)} of {WINDOW} frames unacknowledged, "
+                f"{type(msg).__name__} needs {len(parts)}"
+            )
         if not self._window:
             self._oldest_sent_us = now_us
             self._progress_us = now_us
@@ -301,7 +336,9 @@ class Session:
             self._nak_sent = True
             self.counters["tx_naks"] += 1
 
-    def _decode(self, seq: int, flags: int, payload: bytes, oversize: bool = False, checked: bool = False) -> Event:
+    def _decode(
+        self, seq: int, flags: int, payload: bytes, oversize: bool = False, checked: bool = False
+    ) -> Event:
         """A whole message's event; checked: a DATA message, ending with its CRC-32."""
         if oversize or (checked and len(payload) < MSG_CHECK_SIZE):
             self.counters["rx_size_errors"] += 1
@@ -317,8 +354,9 @@ class Session:
             ltype, msg = decode_message(payload)
         except MessageError as exc:
             reason = exc.reason if exc.reason in ("unknown_type", "size") else "decode"
-            self.counters[{"unknown_type": "rx_unknown_type", "size": "rx_size_errors"}.get(
-                reason, "rx_decode_errors")] += 1
+            self.counters[
+                {"unknown_type": "rx_unknown_type", "size": "rx_size_errors"}.get(reason, "rx_decode_errors")
+            ] += 1
             return Event(EventKind.BAD_MESSAGE, seq, flags, fingerprint=payload[:8], error=reason)
         return Event(EventKind.MESSAGE, seq, flags, ltype, msg, ltype.packed)
 
@@ -346,13 +384,15 @@ class Session:
                 return ev
             if not self.in_session:
                 if ev.kind is EventKind.MESSAGE:
-                    self.counters["rx_decode_errors"] += 1   # a broken hello: no session
+                    self.counters["rx_decode_errors"] += 1  # a broken hello: no session
                 return None
             if ev.kind is EventKind.MESSAGE:
-                ev = Event(EventKind.BAD_MESSAGE, ev.seq, ev.flags, fingerprint=ev.fingerprint, error="decode")
+                ev = Event(
+                    EventKind.BAD_MESSAGE, ev.seq, ev.flags, fingerprint=ev.fingerprint, error="decode"
+                )
                 self.counters["rx_decode_errors"] += 1
             return ev
-        return ev if self.in_session else None      # pre-session frames of no handshake: consumed
+        return ev if self.in_session else None  # pre-session frames of no handshake: consumed
 
     def _deliver_run(self, f: Frame, now_us: int) -> list[Event]:
         """f has seq == rx_expected: take it and every held frame that now follows without a gap."""
@@ -369,7 +409,7 @@ class Session:
             ev = self._take_fragment(g.seq, g.flags, g.payload)
             events += [ev] if ev else []
         if self._held:
-            self._nak()      # another gap before frames we hold: ask for it now
+            self._nak()  # another gap before frames we hold: ask for it now
         return events
 
     def _data(self, f: Frame, now_us: int) -> list[Event]:
@@ -393,7 +433,7 @@ class Session:
     def _hello_start_is_new(self, f: Frame, now_us: int) -> bool:
         """DATA|RESET seq 0: a resend of the hello start already taken (or any controller hello while
         the host is in session) is a duplicate; a new one restarts the receiver."""
-        start = (len(f.payload), f.payload[:HOLD_MAX])        # what link_session.c keeps of it
+        start = (len(f.payload), f.payload[:HOLD_MAX])  # what link_session.c keeps of it
         if start == self._hello_start or (self.is_host and self.in_session):
             self.counters["rx_duplicates"] += 1
             self._schedule_ack(now_us)
@@ -405,13 +445,13 @@ class Session:
             self.tx_seq = 0
             self.in_session = False
             if self.rx_open:
-                self._clear_rx()        # the old session's frames
+                self._clear_rx()  # the old session's frames
             else:
-                self._reasm = None      # no session: later fragments of this hello may be held already
+                self._reasm = None  # no session: later fragments of this hello may be held already
                 self._nak_sent = False
             self.rx_open = True
         else:
-            self._reasm = None          # the answer starts here; its later fragments may be held already
+            self._reasm = None  # the answer starts here; its later fragments may be held already
             self._nak_sent = False
         self.rx_expected = 0
         return True
@@ -433,7 +473,7 @@ class Session:
             if not self.is_host and data:
                 self._emit(0, FLAG_RESET)
                 if 0 < f.seq < WINDOW:
-                    self._hold(f)           # perhaps a hello fragment that overtook its first one
+                    self._hold(f)  # perhaps a hello fragment that overtook its first one
             return []
         self._apply_ack(f.ack, now_us)
         if f.flags & FLAG_NAK and self._window and self._window[0].seq == f.ack:
@@ -492,6 +532,7 @@ class Session:
 
 # ---- the hello check (LINK.md handshake step 3) ---------------------------------------------------
 
+
 def schema_id(fps: list[int]) -> str:
     """The short name of a fingerprint list: CRC-16/CCITT-FALSE of the fingerprints (8 bytes each,
     big-endian), 4 hex digits."""
@@ -502,16 +543,18 @@ def schema_id(fps: list[int]) -> str:
 def check_hello(theirs: hello_t) -> None:
     """Raise HandshakeError, naming both versions, if the controller's hello does not match this build."""
     ours = fingerprints()
-    their_fps = list(theirs.type_fingerprint[:max(0, min(theirs.num_types, hello_t.MAX_TYPES))])
+    their_fps = list(theirs.type_fingerprint[: max(0, min(theirs.num_types, hello_t.MAX_TYPES))])
     if theirs.protocol_version != hello_t.PROTOCOL_VERSION or their_fps != ours:
         raise HandshakeError(
             f"controller speaks link protocol {theirs.protocol_version} with schema {schema_id(their_fps)}, "
             f"this host speaks {hello_t.PROTOCOL_VERSION} with schema {schema_id(ours)} "
             "(firmware and host built from different protocol/ revisions); "
-            "flash firmware built from this tree (make flash)")
+            "flash firmware built from this tree (make flash)"
+        )
 
 
 # ---- blocking helper over a file descriptor -------------------------------------------------------
+
 
 def _now_us() -> int:
     return time.monotonic_ns() // 1000

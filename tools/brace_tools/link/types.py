@@ -3,28 +3,35 @@
 Fingerprints come from each class's _get_packed_fingerprint(); every link type has fixed-size arrays
 only, so each has one encoded size and a payload of any other size is refused.
 """
+
 from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
 from typing import Any
 
-from brace import (command_t, controller_fault_t, controller_status_t, hello_t, joint_config_t,
-                   link_ack_t, segment_t)
+from brace import (
+    command_t,
+    controller_fault_t,
+    controller_status_t,
+    hello_t,
+    joint_config_t,
+    link_ack_t,
+    segment_t,
+)
 
 from .frame import FINGERPRINT_SIZE, MAX_PAYLOAD
 
-_ORDER = (hello_t, joint_config_t, segment_t, command_t, link_ack_t, controller_status_t,
-          controller_fault_t)
+_ORDER = (hello_t, joint_config_t, segment_t, command_t, link_ack_t, controller_status_t, controller_fault_t)
 
 
 @dataclass(frozen=True)
 class LinkType:
-    index: int            # position in LINK.md (and in hello_t.type_fingerprint)
-    name: str             # "segment_t"
+    index: int  # position in LINK.md (and in hello_t.type_fingerprint)
+    name: str  # "segment_t"
     cls: type
-    packed: bytes         # the 8-byte big-endian fingerprint the encoding starts with
-    size: int             # encoded size, fingerprint included
+    packed: bytes  # the 8-byte big-endian fingerprint the encoding starts with
+    size: int  # encoded size, fingerprint included
 
     @property
     def fingerprint(self) -> int:
@@ -32,8 +39,16 @@ class LinkType:
         return struct.unpack(">q", self.packed)[0]
 
 
-_PRIMITIVE_SIZE = {"int8_t": 1, "byte": 1, "boolean": 1, "int16_t": 2, "int32_t": 4, "int64_t": 8,
-                   "float": 4, "double": 8}
+_PRIMITIVE_SIZE = {
+    "int8_t": 1,
+    "byte": 1,
+    "boolean": 1,
+    "int16_t": 2,
+    "int32_t": 4,
+    "int64_t": 8,
+    "float": 4,
+    "double": 8,
+}
 
 
 def _encoded_size(cls: type) -> int:
@@ -90,8 +105,10 @@ def encode_message(msg: Any) -> bytes:
     """LCM encoding of a link message (fingerprint first)."""
     data = msg.encode()
     if len(data) != type_of(msg).size:
-        raise ValueError(f"{type(msg).__name__} encoded to {len(data)} bytes, not {type_of(msg).size} "
-                         "(an array field has the wrong length)")
+        raise ValueError(
+            f"{type(msg).__name__} encoded to {len(data)} bytes, not {type_of(msg).size} "
+            "(an array field has the wrong length)"
+        )
     return data
 
 
@@ -104,8 +121,9 @@ def decode_message(payload: bytes) -> tuple[LinkType, Any]:
     if ltype is None:
         raise MessageError("unknown_type", f"fingerprint {packed.hex()}", packed)
     if len(payload) != ltype.size:
-        raise MessageError("decode", f"{ltype.name} is {ltype.size} bytes, payload has {len(payload)}",
-                           packed)
+        raise MessageError(
+            "decode", f"{ltype.name} is {ltype.size} bytes, payload has {len(payload)}", packed
+        )
     try:
         return ltype, ltype.cls.decode(bytes(payload))
     except (ValueError, struct.error) as exc:

@@ -13,13 +13,13 @@ delimiter) instead of per byte: a dropped frame is lost whole, a corrupted frame
 bytes (never the delimiter) replaced, a duplicated or reordered frame is repeated or swapped whole.
 Bytes of an unfinished frame wait for its delimiter (or until flush_held, when the line is quiet).
 """
+
 from __future__ import annotations
 
 import math
 import random
 from collections import deque
 from dataclasses import asdict, dataclass, fields
-
 
 UNITS = ("byte", "frame")
 
@@ -32,7 +32,7 @@ class LinkFaults:
     reorder: float = 0.0
     delay: float = 0.0
     delay_ms: float = 5.0
-    unit: str = "byte"            # "byte" or "frame": what one probability applies to
+    unit: str = "byte"  # "byte" or "frame": what one probability applies to
 
     def __post_init__(self) -> None:
         if self.unit not in UNITS:
@@ -56,7 +56,7 @@ class LinkFaults:
 class FaultCounters:
     bytes_in: int = 0
     bytes_out: int = 0
-    units_in: int = 0             # bytes, or frames with unit="frame"
+    units_in: int = 0  # bytes, or frames with unit="frame"
     dropped: int = 0
     corrupted: int = 0
     duplicated: int = 0
@@ -82,9 +82,9 @@ class ByteFaults:
     def __init__(self, faults: LinkFaults, seed: int) -> None:
         self.rng = random.Random(seed)
         self.counters = FaultCounters()
-        self._queue: deque[tuple[float, bytes]] = deque()   # (release time, bytes), times monotonic
-        self._held: bytes | None = None                     # a unit waiting to be swapped with the next
-        self._partial = bytearray()                         # unit="frame": bytes before the delimiter
+        self._queue: deque[tuple[float, bytes]] = deque()  # (release time, bytes), times monotonic
+        self._held: bytes | None = None  # a unit waiting to be swapped with the next
+        self._partial = bytearray()  # unit="frame": bytes before the delimiter
         self._last_release = 0.0
         self.faults = faults
 
@@ -119,7 +119,7 @@ class ByteFaults:
             self._push(first, now_s, stall_s)
             self._push(self._held, now_s)
             self._held = None
-            self._push(unit[len(first):], now_s)
+            self._push(unit[len(first) :], now_s)
         else:
             self._push(unit, now_s, stall_s)
 
@@ -130,7 +130,7 @@ class ByteFaults:
             c.dropped += 1
             return
         if "corrupt" in hits:
-            body = len(unit) - 1 if len(unit) > 1 and unit[-1] == 0 else len(unit)   # never the delimiter
+            body = len(unit) - 1 if len(unit) > 1 and unit[-1] == 0 else len(unit)  # never the delimiter
             at = self.rng.randrange(body) if body > 1 else 0
             b = bytearray(unit)
             b[at] ^= self.rng.randrange(1, 256)
@@ -145,14 +145,16 @@ class ByteFaults:
             copies = 2
             c.duplicated += 1
         if "reorder" in hits and self._held is None:
-            self._held = unit * copies          # goes out after the next unit
+            self._held = unit * copies  # goes out after the next unit
             c.reordered += 1
             return
         self._emit(unit * copies, now_s, stall)
 
     def _unit_faults(self) -> set[str]:
         """Per-unit Bernoulli draws (unit="frame": few units, no need for countdowns)."""
-        return {k for k in KINDS if getattr(self._faults, k) > 0 and self.rng.random() < getattr(self._faults, k)}
+        return {
+            k for k in KINDS if getattr(self._faults, k) > 0 and self.rng.random() < getattr(self._faults, k)
+        }
 
     def feed(self, data: bytes, now_s: float) -> None:
         self.counters.bytes_in += len(data)
@@ -170,23 +172,23 @@ class ByteFaults:
         i, n = 0, len(data)
         while i < n:
             k = min(cd.values())
-            if k >= n - i:                      # no fault in the rest of this chunk
+            if k >= n - i:  # no fault in the rest of this chunk
                 self._emit(data[i:], now_s)
                 for kind in cd:
                     cd[kind] -= n - i
                 return
             k = int(k)
-            self._emit(data[i:i + k], now_s)
+            self._emit(data[i : i + k], now_s)
             i += k
             hits = set()
             for kind in cd:
                 cd[kind] -= k
                 if cd[kind] == 0:
                     hits.add(kind)
-                    cd[kind] = self._gap(getattr(self._faults, kind)) + 1   # counts from this byte
+                    cd[kind] = self._gap(getattr(self._faults, kind)) + 1  # counts from this byte
             for kind in cd:
-                cd[kind] -= 1                   # this byte has passed every fault
-            self._hit(data[i:i + 1], hits, now_s)
+                cd[kind] -= 1  # this byte has passed every fault
+            self._hit(data[i : i + 1], hits, now_s)
             i += 1
 
     def flush_held(self, now_s: float) -> None:

@@ -5,6 +5,7 @@ target, and a thread moving bytes both ways through ByteFaults. Python API:
         ControllerClient.open(proxy.path) ...
         proxy.counters()   # {"to_controller": {...}, "to_host": {...}}
 """
+
 from __future__ import annotations
 
 import errno
@@ -20,7 +21,7 @@ from .faults import ByteFaults, LinkFaults
 
 log = logging.getLogger(__name__)
 DIRECTIONS = ("both", "to-controller", "to-host")
-MAX_BACKLOG = 1 << 20      # bytes a stalled peer may owe before the proxy drops (and counts) them
+MAX_BACKLOG = 1 << 20  # bytes a stalled peer may owe before the proxy drops (and counts) them
 
 
 class ProxyError(RuntimeError):
@@ -31,18 +32,21 @@ def _open_target(path: str) -> int:
     try:
         fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
     except OSError as e:
-        raise ProxyError(f"cannot open the controller link {path} ({e.strerror}); "
-                         "check --target (brace-emu prints LINK=<path>)") from e
+        raise ProxyError(
+            f"cannot open the controller link {path} ({e.strerror}); "
+            "check --target (brace-emu prints LINK=<path>)"
+        ) from e
     try:
         tty.setraw(fd)
     except termios.error:
-        pass   # not a tty (a fifo or socket file in tests): raw mode does not apply
+        pass  # not a tty (a fifo or socket file in tests): raw mode does not apply
     return fd
 
 
 class LinkProxy:
-    def __init__(self, target: str, faults: LinkFaults = LinkFaults(), seed: int = 1,
-                 direction: str = "both") -> None:
+    def __init__(
+        self, target: str, faults: LinkFaults = LinkFaults(), seed: int = 1, direction: str = "both"
+    ) -> None:
         if direction not in DIRECTIONS:
             raise ValueError(f"direction must be one of {', '.join(DIRECTIONS)}, not {direction!r}")
         self.target = target
@@ -59,7 +63,7 @@ class LinkProxy:
         self.overflow_drops = 0
 
     # ---- lifecycle ------------------------------------------------------------------------------
-    def start(self) -> "LinkProxy":
+    def start(self) -> LinkProxy:
         self._target_fd = _open_target(self.target)
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)
@@ -101,7 +105,7 @@ class LinkProxy:
                     pass
         self._stop_r = self._stop_w = self._target_fd = self._master = self._slave = -1
 
-    def __enter__(self) -> "LinkProxy":
+    def __enter__(self) -> LinkProxy:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:
@@ -118,13 +122,17 @@ class LinkProxy:
 
     def counters(self) -> dict[str, dict[str, int]]:
         with self._lock:
-            return {"to_controller": self.to_controller.counters.as_dict(),
-                    "to_host": self.to_host.counters.as_dict()}
+            return {
+                "to_controller": self.to_controller.counters.as_dict(),
+                "to_host": self.to_host.counters.as_dict(),
+            }
 
     # ---- the pump -------------------------------------------------------------------------------
     def _run(self) -> None:
-        routes = {self._master: (self.to_controller, self._target_fd),
-                  self._target_fd: (self.to_host, self._master)}
+        routes = {
+            self._master: (self.to_controller, self._target_fd),
+            self._target_fd: (self.to_host, self._master),
+        }
         backlog = {self._target_fd: bytearray(), self._master: bytearray()}
         quiet_since = {id(self.to_controller): 0.0, id(self.to_host): 0.0}
         while True:
@@ -144,7 +152,7 @@ class LinkProxy:
                 except BlockingIOError:
                     continue
                 except OSError as e:
-                    if e.errno == errno.EIO:   # pty with nobody on the other side yet
+                    if e.errno == errno.EIO:  # pty with nobody on the other side yet
                         time.sleep(0.005)
                         continue
                     log.warning("link proxy: read failed: %s", e)

@@ -6,6 +6,7 @@ outline (at the shoulder where the receiving object's rim ends up) and the two m
 the receiving object. The final relative transform (pose of the receiving object in the inserted
 object's frame) is the rigid 2D fit of those pairs.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -29,9 +30,9 @@ PAIRS = tuple(_PAIRS)
 class AssemblyPair:
     inserted: str
     receiving: str
-    points_inserted: np.ndarray      # 2 x 2, object frame of `inserted` (mm)
-    points_receiving: np.ndarray     # 2 x 2, object frame of `receiving` (mm)
-    relative: tuple[float, float, float]   # pose of `receiving` in the frame of `inserted` when assembled
+    points_inserted: np.ndarray  # 2 x 2, object frame of `inserted` (mm)
+    points_receiving: np.ndarray  # 2 x 2, object frame of `receiving` (mm)
+    relative: tuple[float, float, float]  # pose of `receiving` in the frame of `inserted` when assembled
 
 
 def rigid_from_pairs(src: np.ndarray, dst: np.ndarray) -> tuple[float, float, float]:
@@ -59,8 +60,9 @@ def assembly_pair(inserted: str, receiving: str) -> AssemblyPair:
     pr = sr.from_profile(np.array([q for _, q in pairs]))
     # receiving-frame points land on inserted-frame points: pose of receiving in inserted's frame.
     rel = rigid_from_pairs(pr, pi)
-    return AssemblyPair(inserted=inserted, receiving=receiving, points_inserted=pi, points_receiving=pr,
-                        relative=rel)
+    return AssemblyPair(
+        inserted=inserted, receiving=receiving, points_inserted=pi, points_receiving=pr, relative=rel
+    )
 
 
 def pair_of(name: str) -> tuple[str, str] | None:

@@ -6,6 +6,7 @@ pixel (u, v) through the homography H = K [r1 r2 t] of the pinhole camera (pixel
 coordinates). Both H and the four sheet-corner correspondences are stored, because calibration fits its
 bilinear and homography models to the four pairs.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -22,9 +23,9 @@ SHEET_H_MM = 340.0
 class Camera:
     """Table (mm) -> image (px) homography, its inverse, and the four corner correspondences."""
 
-    homography: np.ndarray            # 3x3, table mm -> image px
-    table_corners: np.ndarray         # 4x2 mm: the sheet corners (0,0), (w,0), (w,h), (0,h)
-    image_corners: np.ndarray         # 4x2 px: where those corners are in the image
+    homography: np.ndarray  # 3x3, table mm -> image px
+    table_corners: np.ndarray  # 4x2 mm: the sheet corners (0,0), (w,0), (w,h), (0,h)
+    image_corners: np.ndarray  # 4x2 px: where those corners are in the image
     width: int = IMAGE_W
     height: int = IMAGE_H
 
@@ -45,14 +46,17 @@ class Camera:
             "model": "homography",
             "homography_table_to_image": [[float(f"{v:.10g}") for v in row] for row in self.homography],
             "correspondences": [
-                {"table_mm": [round(float(t[0]), 4), round(float(t[1]), 4)],
-                 "image_px": [round(float(i[0]), 4), round(float(i[1]), 4)]}
-                for t, i in zip(self.table_corners, self.image_corners)],
+                {
+                    "table_mm": [round(float(t[0]), 4), round(float(t[1]), 4)],
+                    "image_px": [round(float(i[0]), 4), round(float(i[1]), 4)],
+                }
+                for t, i in zip(self.table_corners, self.image_corners)
+            ],
             "image_size": [self.width, self.height],
         }
 
     @staticmethod
-    def from_json(d: dict) -> "Camera":
+    def from_json(d: dict) -> Camera:
         """Reads what to_json writes; a real scene may give only the correspondences (H is then fitted)."""
         corr = d["correspondences"]
         table = np.array([c["table_mm"] for c in corr], dtype=float)
@@ -101,12 +105,18 @@ def _rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
-def pinhole(focal_px: float, height_mm: float, centre_mm: tuple[float, float],
-            yaw: float = 0.0, pitch: float = 0.0, roll: float = 0.0,
-            principal: tuple[float, float] = ((IMAGE_W - 1) / 2, (IMAGE_H - 1) / 2)) -> Camera:
+def pinhole(
+    focal_px: float,
+    height_mm: float,
+    centre_mm: tuple[float, float],
+    yaw: float = 0.0,
+    pitch: float = 0.0,
+    roll: float = 0.0,
+    principal: tuple[float, float] = ((IMAGE_W - 1) / 2, (IMAGE_H - 1) / 2),
+) -> Camera:
     """A camera height_mm above table point centre_mm, looking down, tilted by small angles (rad)."""
     k = np.array([[focal_px, 0, principal[0]], [0, focal_px, principal[1]], [0, 0, 1]])
-    looking_down = np.diag([1.0, -1.0, -1.0])          # camera x = table x, camera y = -table y
+    looking_down = np.diag([1.0, -1.0, -1.0])  # camera x = table x, camera y = -table y
     r = _rot_x(pitch) @ _rot_y(roll) @ _rot_z(yaw) @ looking_down
     c = np.array([centre_mm[0], centre_mm[1], height_mm])
     t = -r @ c

@@ -1,11 +1,12 @@
 """brace-scenes: generate table scenes, background frames, grasp labels and contact sheets.
 
-    brace-scenes bundle --out data                     # the committed set (data/scenes, data/grasps)
-    brace-scenes generate --count 200 --out out/scenes-train --seed 1000
-    brace-scenes grasps --scenes data/scenes --out out/grasps.svm
-    brace-scenes sheet --scenes data/scenes --out out/sheet.png
-    brace-scenes check --scenes data/scenes
+brace-scenes bundle --out data                     # the committed set (data/scenes, data/grasps)
+brace-scenes generate --count 200 --out out/scenes-train --seed 1000
+brace-scenes grasps --scenes data/scenes --out out/grasps.svm
+brace-scenes sheet --scenes data/scenes --out out/sheet.png
+brace-scenes check --scenes data/scenes
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,13 +18,29 @@ from pathlib import Path
 from tqdm import tqdm
 
 from .dataset import GraspRecord, write_dataset, write_extended
-from .generate import (STREAM_LABELS, generator, make_background, make_cell, make_demo, make_scene, set_camera,
-                       write_scene_folder)
+from .generate import (
+    STREAM_LABELS,
+    generator,
+    make_background,
+    make_cell,
+    make_demo,
+    make_scene,
+    set_camera,
+    write_scene_folder,
+)
 from .labelling import LabellingError, label_scene
 from .layout import LayoutError
 from .oracle import OracleParams
-from .scene_io import (SceneFormatError, image_path, load_scene, read_png, read_scene_image, scene_folders,
-                       write_json_atomic, write_png_atomic)
+from .scene_io import (
+    SceneFormatError,
+    image_path,
+    load_scene,
+    read_png,
+    read_scene_image,
+    scene_folders,
+    write_json_atomic,
+    write_png_atomic,
+)
 from .sheet import write_contact_sheet
 
 log = logging.getLogger("brace-scenes")
@@ -41,8 +58,9 @@ def _jpeg(q: int | None) -> int | None:
     return None if q is None or q < 0 else q
 
 
-def generate_scenes(out: Path, seed: int, count: int, prefix: str, jpeg: int | None, first: int = 0,
-                    make=make_scene) -> None:
+def generate_scenes(
+    out: Path, seed: int, count: int, prefix: str, jpeg: int | None, first: int = 0, make=make_scene
+) -> None:
     """Scenes first..first+count-1 of the set `seed` (make_scene: random layouts; make_cell: laid out
     for an arm that cannot turn its hand) into out/<prefix><index>."""
     cam = set_camera(seed)
@@ -62,9 +80,17 @@ def generate_backgrounds(out: Path, seed: int, count: int, jpeg: int | None) -> 
         fov = rendered.fov
     if fov is not None:
         write_png_atomic(out / "fov.png", fov)
-    write_json_atomic(out / "background.json", {
-        "version": 1, "source": "synthetic", "camera": cam.to_json(), "fov": "fov.png",
-        "synthetic": {"set_seed": seed}, "frames": frames})
+    write_json_atomic(
+        out / "background.json",
+        {
+            "version": 1,
+            "source": "synthetic",
+            "camera": cam.to_json(),
+            "fov": "fov.png",
+            "synthetic": {"set_seed": seed},
+            "frames": frames,
+        },
+    )
 
 
 def generate_demo(out: Path, seed: int, jpeg: int | None) -> None:
@@ -76,7 +102,9 @@ def label_folders(root: Path, seed: int, per_object: int, params: OracleParams) 
     records: list[GraspRecord] = []
     folders = scene_folders(root)
     if not folders:
-        raise CliError(f"no scenes in {root}", "no sub-folder has a scene.json", "point --scenes at a scene root")
+        raise CliError(
+            f"no scenes in {root}", "no sub-folder has a scene.json", "point --scenes at a scene root"
+        )
     for f in tqdm(folders, desc="grasp labels", unit="scene"):
         rng = generator(seed, STREAM_LABELS, zlib.crc32(f.name.encode()))
         records += label_scene(f, rng, per_object, params)
@@ -85,10 +113,17 @@ def label_folders(root: Path, seed: int, per_object: int, params: OracleParams) 
 
 def write_grasps(path: Path, root: Path, seed: int, per_object: int, params: OracleParams) -> int:
     records = label_folders(root, seed, per_object, params)
-    write_dataset(path, records, {"seed": seed, "per_object": per_object,
-                                  "oracle": params.to_json(),
-                                  "features": "see brace_tools/scenes/features.py and data/README.md",
-                                  "extended": extended_path(path).name})
+    write_dataset(
+        path,
+        records,
+        {
+            "seed": seed,
+            "per_object": per_object,
+            "oracle": params.to_json(),
+            "features": "see brace_tools/scenes/features.py and data/README.md",
+            "extended": extended_path(path).name,
+        },
+    )
     write_extended(extended_path(path), records)
     return len(records)
 
@@ -106,8 +141,9 @@ def cmd_bundle(a: argparse.Namespace) -> None:
     generate_backgrounds(scenes / "background", a.seed, a.backgrounds, _jpeg(a.jpeg_quality))
     n = write_grasps(out / "grasps" / "bundled.svm", scenes, a.seed, a.per_object, _params(a))
     write_contact_sheet(scenes, scenes / "contact_sheet.png")
-    log.info("bundle: %d scenes, demo, %d background frames, %d grasp labels in %s",
-             a.count, a.backgrounds, n, out)
+    log.info(
+        "bundle: %d scenes, demo, %d background frames, %d grasp labels in %s", a.count, a.backgrounds, n, out
+    )
 
 
 def cmd_generate(a: argparse.Namespace) -> None:
@@ -144,14 +180,18 @@ def cmd_sheet(a: argparse.Namespace) -> None:
 def cmd_check(a: argparse.Namespace) -> None:
     folders = scene_folders(Path(a.scenes))
     if not folders:
-        raise CliError(f"no scenes in {a.scenes}", "no sub-folder has a scene.json", "point --scenes at a scene root")
+        raise CliError(
+            f"no scenes in {a.scenes}", "no sub-folder has a scene.json", "point --scenes at a scene root"
+        )
     for f in folders:
         scene = load_scene(f)
         img = read_scene_image(f)
         for name in ("fov.png", "mask.png", "labels.png"):
             m = read_png(f / name, colour=False)
             if m.shape != img.shape[:2]:
-                raise SceneFormatError(f"{f / name}: size {m.shape} differs from {image_path(f).name} {img.shape[:2]}")
+                raise SceneFormatError(
+                    f"{f / name}: size {m.shape} differs from {image_path(f).name} {img.shape[:2]}"
+                )
         labels = read_png(f / "labels.png", colour=False)
         mask = read_png(f / "mask.png", colour=False)
         if ((labels > 0) != (mask > 0)).any():
@@ -163,32 +203,51 @@ def cmd_check(a: argparse.Namespace) -> None:
 
 
 def _params(a: argparse.Namespace) -> OracleParams:
-    return OracleParams(mu=a.mu, eps_good=a.eps_good, keep_good_min=a.keep_good_min,
-                        keep_bad_max=a.keep_bad_max)
+    return OracleParams(
+        mu=a.mu, eps_good=a.eps_good, keep_good_min=a.keep_good_min, keep_bad_max=a.keep_bad_max
+    )
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="brace-scenes", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="brace-scenes", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("-v", "--verbose", action="store_true", help="log progress details")
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp: argparse.ArgumentParser, seed: int) -> None:
         sp.add_argument("--seed", type=int, default=seed, help=f"set seed (default {seed})")
-        sp.add_argument("--jpeg-quality", type=int, default=None,
-                        help="webcam JPEG stage: quality 1..100, 0 = off (lossless), default: random 65..80")
+        sp.add_argument(
+            "--jpeg-quality",
+            type=int,
+            default=None,
+            help="webcam JPEG stage: quality 1..100, 0 = off (lossless), default: random 65..80",
+        )
 
     def oracle(sp: argparse.ArgumentParser) -> None:
         d = OracleParams()
-        sp.add_argument("--per-object", type=int, default=10, help="labels per object and role, half good (10)")
+        sp.add_argument(
+            "--per-object", type=int, default=10, help="labels per object and role, half good (10)"
+        )
         sp.add_argument("--mu", type=float, default=d.mu, help=f"Coulomb friction (default {d.mu})")
-        sp.add_argument("--eps-good", type=float, default=d.eps_good,
-                        help=f"epsilon at or above which a grasp is good (default {d.eps_good})")
-        sp.add_argument("--keep-good-min", type=float, default=d.keep_good_min,
-                        help=f"keep good grasps with epsilon >= this only (default {d.keep_good_min})")
-        sp.add_argument("--keep-bad-max", type=float, default=d.keep_bad_max,
-                        help=f"keep bad grasps with epsilon <= this only (default {d.keep_bad_max}: "
-                             "no force closure)")
+        sp.add_argument(
+            "--eps-good",
+            type=float,
+            default=d.eps_good,
+            help=f"epsilon at or above which a grasp is good (default {d.eps_good})",
+        )
+        sp.add_argument(
+            "--keep-good-min",
+            type=float,
+            default=d.keep_good_min,
+            help=f"keep good grasps with epsilon >= this only (default {d.keep_good_min})",
+        )
+        sp.add_argument(
+            "--keep-bad-max",
+            type=float,
+            default=d.keep_bad_max,
+            help=f"keep bad grasps with epsilon <= this only (default {d.keep_bad_max}: no force closure)",
+        )
 
     b = sub.add_parser("bundle", help="write the committed set: scenes, demo, background, grasps, sheet")
     b.add_argument("--out", default="data", help="data root (default data)")
@@ -230,8 +289,11 @@ def parser() -> argparse.ArgumentParser:
 
     gr = sub.add_parser("grasps", help="label grasps of every scene folder under SCENES (libsvm)")
     gr.add_argument("--scenes", required=True)
-    gr.add_argument("--out", required=True,
-                    help="output .svm (a .json of the same stem and a _extended.svm are written too)")
+    gr.add_argument(
+        "--out",
+        required=True,
+        help="output .svm (a .json of the same stem and a _extended.svm are written too)",
+    )
     gr.add_argument("--seed", type=int, default=BUNDLE_SEED)
     oracle(gr)
     gr.set_defaults(func=cmd_grasps)
@@ -249,8 +311,9 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="brace-scenes: %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING, format="brace-scenes: %(message)s"
+    )
     for name in ("count", "backgrounds", "per_object"):
         if getattr(args, name, 1) is not None and getattr(args, name, 1) < 0:
             parser().error(f"--{name.replace('_', '-')} must be >= 0")
@@ -260,12 +323,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"brace: error: {e}", file=sys.stderr)
         return 1
     except (SceneFormatError, LabellingError) as e:
-        print(f"brace: error: {e} (the scene folder does not fit the documented layout or labels); "
-              f"see data/README.md", file=sys.stderr)
+        print(
+            f"brace: error: {e} (the scene folder does not fit the documented layout or labels); "
+            f"see data/README.md",
+            file=sys.stderr,
+        )
         return 1
     except OSError as e:
-        print(f"brace: error: {e.filename or ''} ({e.strerror}); check the path and permissions",
-              file=sys.stderr)
+        print(
+            f"brace: error: {e.filename or ''} ({e.strerror}); check the path and permissions",
+            file=sys.stderr,
+        )
         return 1
     except LayoutError as e:
         print(f"brace: error: cannot lay out a scene ({e}); try another --seed", file=sys.stderr)

@@ -5,6 +5,7 @@ decimals so files are byte-identical across runs. A companion JSON file (same st
 record per line of the .svm file (scene, objects, contacts, epsilon) for tracing a label back. The
 extended dataset (`<stem>_extended.svm`, 15 features) has the same lines in the same order.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -22,21 +23,27 @@ class LibsvmFormatError(ValueError):
 @dataclass
 class GraspRecord:
     scene: str
-    fingers: str                  # object the two fingers are on
+    fingers: str  # object the two fingers are on
     fingers_id: int
-    third: str                    # object of the third contact
+    third: str  # object of the third contact
     third_id: int
-    contacts_mm: np.ndarray       # 3 x 2 true contact points (table mm)
+    contacts_mm: np.ndarray  # 3 x 2 true contact points (table mm)
     epsilon: float
     label: int
-    features: np.ndarray          # 9 features from the image contours
-    extended: np.ndarray | None = None   # the 6 extended features f10..f15 (features.extended_features)
+    features: np.ndarray  # 9 features from the image contours
+    extended: np.ndarray | None = None  # the 6 extended features f10..f15 (features.extended_features)
 
     def to_json(self) -> dict:
-        return {"scene": self.scene, "fingers": self.fingers, "fingers_id": self.fingers_id,
-                "third": self.third, "third_id": self.third_id,
-                "contacts_mm": [[round(float(v), 4) for v in p] for p in self.contacts_mm],
-                "epsilon": round(float(self.epsilon), 6), "label": self.label}
+        return {
+            "scene": self.scene,
+            "fingers": self.fingers,
+            "fingers_id": self.fingers_id,
+            "third": self.third,
+            "third_id": self.third_id,
+            "contacts_mm": [[round(float(v), 4) for v in p] for p in self.contacts_mm],
+            "epsilon": round(float(self.epsilon), 6),
+            "label": self.label,
+        }
 
 
 def format_line(label: int, feats: np.ndarray) -> str:
@@ -51,8 +58,9 @@ def write_dataset(path: Path, records: list[GraspRecord], meta: dict) -> None:
     path = Path(path)
     text = "".join(format_line(r.label, r.features) + "\n" for r in records)
     write_text_atomic(path, text)
-    write_json_atomic(path.with_suffix(".json"), {"version": 1, **meta,
-                                                  "records": [r.to_json() for r in records]})
+    write_json_atomic(
+        path.with_suffix(".json"), {"version": 1, **meta, "records": [r.to_json() for r in records]}
+    )
 
 
 def write_extended(path: Path, records: list[GraspRecord]) -> None:

@@ -26,6 +26,7 @@ f10..f14 are functions of the fingers alone; f15 involves the third contact (the
 grasp from its per-contact mirror images; f15 can). The host's `brace grasp features` computes the
 same numbers from the same contour (tools/tests/test_grasp_features_agree.py).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -43,9 +44,9 @@ MIN_AREA_PX = 150
 NORMAL_HALF_WINDOW = 4
 N_FEATURES = 9
 N_EXTENDED = 15
-FEATURE_MU = 0.5             # f15's friction: the oracle's (OracleParams.mu)
-FINGER_WIDTH_MM = 10.0       # data/arm/pincher.yaml gripper.finger_width
-MAX_OPENING_MM = 30.0        # data/arm/pincher.yaml gripper.max_opening
+FEATURE_MU = 0.5  # f15's friction: the oracle's (OracleParams.mu)
+FINGER_WIDTH_MM = 10.0  # data/arm/pincher.yaml gripper.finger_width
+MAX_OPENING_MM = 30.0  # data/arm/pincher.yaml gripper.max_opening
 
 
 def segment(image: np.ndarray, fov: np.ndarray) -> np.ndarray:
@@ -59,13 +60,13 @@ def segment(image: np.ndarray, fov: np.ndarray) -> np.ndarray:
 @dataclass
 class ImageContour:
     object_id: int
-    points_px: np.ndarray      # N x 2 image px
-    points_mm: np.ndarray      # N x 2 table mm
-    normals_mm: np.ndarray     # N x 2 outward unit normals in the table frame
+    points_px: np.ndarray  # N x 2 image px
+    points_mm: np.ndarray  # N x 2 table mm
+    normals_mm: np.ndarray  # N x 2 outward unit normals in the table frame
     centroid_mm: np.ndarray
     tree: cKDTree
-    smooth_normals_mm: np.ndarray   # N x 2 smoothed outward unit normals (smoothed_normals)
-    spread: np.ndarray              # N, 0 on a straight side, up to 1 around a tip
+    smooth_normals_mm: np.ndarray  # N x 2 smoothed outward unit normals (smoothed_normals)
+    spread: np.ndarray  # N, 0 on a straight side, up to 1 around a tip
 
     def nearest_index(self, p_mm: np.ndarray) -> int:
         """Index of the contour point nearest p_mm."""
@@ -85,8 +86,9 @@ def _normals(pts: np.ndarray) -> np.ndarray:
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
-def smoothed_normals(pts: np.ndarray, normals: np.ndarray,
-                     finger_width: float = FINGER_WIDTH_MM) -> tuple[np.ndarray, np.ndarray]:
+def smoothed_normals(
+    pts: np.ndarray, normals: np.ndarray, finger_width: float = FINGER_WIDTH_MM
+) -> tuple[np.ndarray, np.ndarray]:
     """(smoothed normals, spread) of a closed contour, as the host's grasp::add_smoothed.
 
     Smoothed normal: the normalised Gaussian-weighted sum of the normals, sigma = finger_width / 2 of
@@ -111,8 +113,9 @@ def smoothed_normals(pts: np.ndarray, normals: np.ndarray,
     return smooth, spread
 
 
-def extract_contours(image: np.ndarray, fov: np.ndarray, labels: np.ndarray,
-                     cam: Camera) -> dict[int, ImageContour]:
+def extract_contours(
+    image: np.ndarray, fov: np.ndarray, labels: np.ndarray, cam: Camera
+) -> dict[int, ImageContour]:
     """Object id -> the largest image contour assigned to it."""
     fg = segment(image, fov)
     contours, _ = cv2.findContours(fg, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
@@ -132,8 +135,16 @@ def extract_contours(image: np.ndarray, fov: np.ndarray, labels: np.ndarray,
         _, cen = polygon_area_centroid(mm)
         nrm = _normals(mm)
         smooth, spread = smoothed_normals(mm, nrm)
-        ic = ImageContour(object_id=oid, points_px=px, points_mm=mm, normals_mm=nrm,
-                          centroid_mm=cen, tree=cKDTree(mm), smooth_normals_mm=smooth, spread=spread)
+        ic = ImageContour(
+            object_id=oid,
+            points_px=px,
+            points_mm=mm,
+            normals_mm=nrm,
+            centroid_mm=cen,
+            tree=cKDTree(mm),
+            smooth_normals_mm=smooth,
+            spread=spread,
+        )
         if oid not in best or area > best[oid][0]:
             best[oid] = (area, ic)
     return {k: v for k, (_, v) in best.items()}
@@ -159,14 +170,33 @@ def torque_scale(points: np.ndarray, centroid: np.ndarray) -> float:
     return float(np.linalg.norm(np.asarray(points, dtype=float) - centroid, axis=1).max())
 
 
-def extended_features(p: np.ndarray, n: np.ndarray, s: np.ndarray, spread: np.ndarray, c: np.ndarray,
-                      rho: float, max_opening: float = MAX_OPENING_MM) -> np.ndarray:
+def extended_features(
+    p: np.ndarray,
+    n: np.ndarray,
+    s: np.ndarray,
+    spread: np.ndarray,
+    c: np.ndarray,
+    rho: float,
+    max_opening: float = MAX_OPENING_MM,
+) -> np.ndarray:
     """The 6 extended features f10..f15: contacts p (3 x 2), their contour normals n (3 x 2), the
     fingers' smoothed normals s (2 x 2) and spreads (2,), A's centroid c and torque scale rho."""
     p = np.asarray(p, dtype=float)
     n = np.asarray(n, dtype=float)
     d = p[0] - p[1]
     dn = max(float(np.linalg.norm(d)), 1e-12)
-    eps = grasp_epsilon(p, np.stack([-n[0], -n[1], n[2]]), FEATURE_MU, np.asarray(c, dtype=float), rho) if rho > 0 else 0.0
-    return np.array([float(s[0] @ s[1]), float(d @ s[0]) / dn, float(-d @ s[1]) / dn,
-                     float(max(spread[0], spread[1])), dn / max_opening, eps])
+    eps = (
+        grasp_epsilon(p, np.stack([-n[0], -n[1], n[2]]), FEATURE_MU, np.asarray(c, dtype=float), rho)
+        if rho > 0
+        else 0.0
+    )
+    return np.array(
+        [
+            float(s[0] @ s[1]),
+            float(d @ s[0]) / dn,
+            float(-d @ s[1]) / dn,
+            float(max(spread[0], spread[1])),
+            dn / max_opening,
+            eps,
+        ]
+    )

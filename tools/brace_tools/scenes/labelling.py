@@ -11,6 +11,7 @@ The true outline is scene.json's `outline_mm` when present (synthetic scenes, or
 that records polygons); otherwise the object's region of labels.png, mapped to the table with the
 scene's camera (real photos with hand-painted labels).
 """
+
 from __future__ import annotations
 
 import logging
@@ -21,7 +22,7 @@ import numpy as np
 
 from .dataset import GraspRecord
 from .features import extended_features, extract_contours, features, torque_scale
-from .oracle import Outline, OracleParams, label_contacts
+from .oracle import OracleParams, Outline, label_contacts
 from .scene_io import Scene, SceneFormatError, load_scene, read_png, read_scene_image
 
 log = logging.getLogger(__name__)
@@ -45,11 +46,19 @@ def true_outline(scene: Scene, oid: int, labels: np.ndarray) -> np.ndarray:
     return scene.camera.to_table(c)
 
 
-def _role(scene: Scene, fa: int, fb: int, outlines: dict[int, Outline], contours: dict,
-          rng: np.random.Generator, per_object: int, params: OracleParams) -> list[GraspRecord]:
+def _role(
+    scene: Scene,
+    fa: int,
+    fb: int,
+    outlines: dict[int, Outline],
+    contours: dict,
+    rng: np.random.Generator,
+    per_object: int,
+    params: OracleParams,
+) -> list[GraspRecord]:
     a, b = outlines[fa], outlines[fb]
     ca, cb = contours[fa], contours[fb]
-    rho_a = torque_scale(ca.points_mm, ca.centroid_mm)   # f15's torque scale
+    rho_a = torque_scale(ca.points_mm, ca.centroid_mm)  # f15's torque scale
     half = per_object // 2
     need = {1: half, -1: per_object - half}
     kept: dict[int, list[GraspRecord]] = {1: [], -1: []}
@@ -71,18 +80,31 @@ def _role(scene: Scene, fa: int, fb: int, outlines: dict[int, Outline], contours
         n = np.stack([ca.normals_mm[i], ca.normals_mm[j], cb.normals_mm[k]])
         f = features(p, n, ca.centroid_mm)
         ext = extended_features(p, n, ca.smooth_normals_mm[[i, j]], ca.spread[[i, j]], ca.centroid_mm, rho_a)
-        kept[lab].append(GraspRecord(
-            scene=scene.id, fingers=scene.object(fa).name, fingers_id=fa, third=scene.object(fb).name,
-            third_id=fb, contacts_mm=np.stack([c1.point, c2.point, c3.point]), epsilon=eps, label=lab,
-            features=f, extended=ext))
+        kept[lab].append(
+            GraspRecord(
+                scene=scene.id,
+                fingers=scene.object(fa).name,
+                fingers_id=fa,
+                third=scene.object(fb).name,
+                third_id=fb,
+                contacts_mm=np.stack([c1.point, c2.point, c3.point]),
+                epsilon=eps,
+                label=lab,
+                features=f,
+                extended=ext,
+            )
+        )
     if any(len(kept[k]) < need[k] for k in need):
-        raise LabellingError(f"scene {scene.id}: only {len(kept[1])} good / {len(kept[-1])} bad grasps "
-                             f"for {scene.object(fa).name} after {MAX_DRAWS} draws")
+        raise LabellingError(
+            f"scene {scene.id}: only {len(kept[1])} good / {len(kept[-1])} bad grasps "
+            f"for {scene.object(fa).name} after {MAX_DRAWS} draws"
+        )
     return kept[1] + kept[-1]
 
 
-def label_scene(folder: Path, rng: np.random.Generator, per_object: int = 10,
-                params: OracleParams = OracleParams()) -> list[GraspRecord]:
+def label_scene(
+    folder: Path, rng: np.random.Generator, per_object: int = 10, params: OracleParams = OracleParams()
+) -> list[GraspRecord]:
     """Balanced grasp records for every object of every assembly pair of the scene in `folder`."""
     scene = load_scene(folder)
     image = read_scene_image(Path(folder))

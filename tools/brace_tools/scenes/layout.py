@@ -4,6 +4,7 @@ Poses are (x mm, y mm, theta rad) of the object frame (centroid origin) in the t
 placed outlines are kept at least `gap_mm` apart (measured between outlines resampled every 0.5 mm,
 plus a containment test), and every outline stays `margin_mm` inside the sheet.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,8 +24,8 @@ SAMPLE_STEP_MM = 0.5
 class Placed:
     shape: Shape
     pose: Pose
-    outline: np.ndarray          # table mm
-    dense: np.ndarray            # the outline resampled every SAMPLE_STEP_MM, table mm
+    outline: np.ndarray  # table mm
+    dense: np.ndarray  # the outline resampled every SAMPLE_STEP_MM, table mm
 
 
 class LayoutError(RuntimeError):
@@ -47,34 +48,50 @@ def clearance(a: Placed, b: Placed) -> float:
 def inside_sheet(p: Placed, margin_mm: float) -> bool:
     lo = p.outline.min(axis=0)
     hi = p.outline.max(axis=0)
-    return bool(lo[0] >= margin_mm and lo[1] >= margin_mm and
-                hi[0] <= SHEET_W_MM - margin_mm and hi[1] <= SHEET_H_MM - margin_mm)
+    return bool(
+        lo[0] >= margin_mm
+        and lo[1] >= margin_mm
+        and hi[0] <= SHEET_W_MM - margin_mm
+        and hi[1] <= SHEET_H_MM - margin_mm
+    )
 
 
 def random_pose(rng: np.random.Generator, margin_mm: float) -> Pose:
-    return (float(rng.uniform(margin_mm, SHEET_W_MM - margin_mm)),
-            float(rng.uniform(margin_mm, SHEET_H_MM - margin_mm)),
-            float(rng.uniform(-np.pi, np.pi)))
+    return (
+        float(rng.uniform(margin_mm, SHEET_W_MM - margin_mm)),
+        float(rng.uniform(margin_mm, SHEET_H_MM - margin_mm)),
+        float(rng.uniform(-np.pi, np.pi)),
+    )
 
 
 def obstacle_pose(rng: np.random.Generator, shape: Shape, margin_mm: float) -> Pose:
     """The obstacle lies along one of the sheet's four edges, nearly parallel to it."""
     edge = int(rng.integers(4))
-    half = np.abs(shape.outline).max(axis=0)          # half length (x) and half width (y)
+    half = np.abs(shape.outline).max(axis=0)  # half length (x) and half width (y)
     inset = margin_mm + half[1] + float(rng.uniform(0, 25))
     tilt = float(rng.uniform(-0.15, 0.15))
-    if edge in (0, 1):                                # bottom / top edge, obstacle along x
+    if edge in (0, 1):  # bottom / top edge, obstacle along x
         x = float(rng.uniform(margin_mm + half[0] + 10, SHEET_W_MM - margin_mm - half[0] - 10))
         y = inset if edge == 0 else SHEET_H_MM - inset
         return (x, y, tilt)
-    y = float(rng.uniform(min(SHEET_H_MM / 2, margin_mm + half[0] + 10),
-                          max(SHEET_H_MM / 2, SHEET_H_MM - margin_mm - half[0] - 10)))
+    y = float(
+        rng.uniform(
+            min(SHEET_H_MM / 2, margin_mm + half[0] + 10),
+            max(SHEET_H_MM / 2, SHEET_H_MM - margin_mm - half[0] - 10),
+        )
+    )
     x = inset if edge == 2 else SHEET_W_MM - inset
     return (x, y, np.pi / 2 + tilt)
 
 
-def layout(rng: np.random.Generator, obstacle: Shape, shapes: list[Shape], gap_mm: float = 10.0,
-           margin_mm: float = 12.0, attempts: int = 4000) -> list[Placed]:
+def layout(
+    rng: np.random.Generator,
+    obstacle: Shape,
+    shapes: list[Shape],
+    gap_mm: float = 10.0,
+    margin_mm: float = 12.0,
+    attempts: int = 4000,
+) -> list[Placed]:
     """Place the obstacle, then each shape, at random poses that touch nothing. Obstacle first."""
     placed: list[Placed] = []
     for _ in range(attempts):

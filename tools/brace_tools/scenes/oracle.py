@@ -13,6 +13,7 @@ wrench origin to the nearest hull facet when the origin is strictly inside (forc
 (including degenerate hulls, e.g. every frictionless 3-contact grasp). Label +1 when
 epsilon >= eps_good, -1 otherwise. Everything is computed from the TRUE outlines (table mm).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -25,9 +26,9 @@ from .shapes import outward_normals, polygon_area_centroid
 
 @dataclass(frozen=True)
 class OracleParams:
-    mu: float = 0.5            # Coulomb friction coefficient at every contact
-    eps_good: float = 0.05     # epsilon at or above which a grasp is labelled good
-    norm: str = "L1"           # grasp wrench space: hull of the union of primitive wrenches
+    mu: float = 0.5  # Coulomb friction coefficient at every contact
+    eps_good: float = 0.05  # epsilon at or above which a grasp is labelled good
+    norm: str = "L1"  # grasp wrench space: hull of the union of primitive wrenches
     # Which labelled candidates a dataset keeps (clear cases only, as the original's hand labels):
     # good ones with epsilon >= keep_good_min, bad ones with epsilon <= keep_bad_max (0: no force
     # closure at all). Candidates in between are drawn, labelled and discarded.
@@ -39,13 +40,19 @@ class OracleParams:
         return eps >= self.keep_good_min if label > 0 else eps <= self.keep_bad_max
 
     def to_json(self) -> dict:
-        return {"mu": self.mu, "eps_good": self.eps_good, "norm": self.norm,
-                "keep_good_min": self.keep_good_min, "keep_bad_max": self.keep_bad_max,
-                "torque_scale": "rho = max distance from the fingers object's centroid to its outline"}
+        return {
+            "mu": self.mu,
+            "eps_good": self.eps_good,
+            "norm": self.norm,
+            "keep_good_min": self.keep_good_min,
+            "keep_bad_max": self.keep_bad_max,
+            "torque_scale": "rho = max distance from the fingers object's centroid to its outline",
+        }
 
 
-def primitive_wrenches(points: np.ndarray, forces: np.ndarray, mu: float, centre: np.ndarray,
-                       rho: float) -> np.ndarray:
+def primitive_wrenches(
+    points: np.ndarray, forces: np.ndarray, mu: float, centre: np.ndarray, rho: float
+) -> np.ndarray:
     """(2N) x 3 wrenches (fx, fy, tau/rho) of the friction-cone edges of N contacts.
 
     points: N x 2 contact positions; forces: N x 2 unit normal-force directions (pushing into the
@@ -54,7 +61,7 @@ def primitive_wrenches(points: np.ndarray, forces: np.ndarray, mu: float, centre
     pts = np.asarray(points, dtype=float)
     f = np.asarray(forces, dtype=float)
     f = f / np.linalg.norm(f, axis=1, keepdims=True)
-    t = np.stack([-f[:, 1], f[:, 0]], axis=1)             # tangent
+    t = np.stack([-f[:, 1], f[:, 0]], axis=1)  # tangent
     edges = []
     for sign in (1.0, -1.0):
         e = f + sign * mu * t
@@ -73,22 +80,21 @@ def epsilon_l1(wrenches: np.ndarray) -> float:
     try:
         hull = ConvexHull(w)
     except QhullError:
-        return 0.0                                           # flat hull: no force closure
-    offsets = -hull.equations[:, -1]                          # distance origin -> facet plane
+        return 0.0  # flat hull: no force closure
+    offsets = -hull.equations[:, -1]  # distance origin -> facet plane
     m = float(offsets.min())
     return m if m > 1e-12 else 0.0
 
 
-def grasp_epsilon(points: np.ndarray, forces: np.ndarray, mu: float, centre: np.ndarray,
-                  rho: float) -> float:
+def grasp_epsilon(points: np.ndarray, forces: np.ndarray, mu: float, centre: np.ndarray, rho: float) -> float:
     """Epsilon quality of contacts `points` pushing along `forces` on a body with `centre`, `rho`."""
     return epsilon_l1(primitive_wrenches(points, forces, mu, centre, rho))
 
 
 @dataclass(frozen=True)
 class Contact:
-    point: np.ndarray      # table mm
-    normal: np.ndarray     # outward unit normal of the outline it lies on
+    point: np.ndarray  # table mm
+    normal: np.ndarray  # outward unit normal of the outline it lies on
 
 
 class Outline:
@@ -136,8 +142,9 @@ class Outline:
         return self.at(best_s + float(rng.uniform(-spread_mm, spread_mm)))
 
 
-def label_contacts(fingers: Outline, c1: Contact, c2: Contact, c3: Contact,
-                   params: OracleParams) -> tuple[int, float]:
+def label_contacts(
+    fingers: Outline, c1: Contact, c2: Contact, c3: Contact, params: OracleParams
+) -> tuple[int, float]:
     """(+1 / -1, epsilon) of fingers at c1, c2 on `fingers` and the other object's contact c3."""
     pts = np.stack([c1.point, c2.point, c3.point])
     forces = np.stack([-c1.normal, -c2.normal, c3.normal])

@@ -14,6 +14,7 @@ and the ground truth agree on where an edge is. Shadows darken the sheet but are
 The field of view is the part of the image that shows the sheet (minus a thin border), where vision
 looks.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
@@ -28,7 +29,7 @@ from .shapes import inverse_transform
 SHEET_RGB = (55, 135, 65)
 TABLE_RGB = (178, 168, 150)
 FOV_BORDER_PX = 6
-SUPERSAMPLE = 8              # coverage samples per pixel side (64 per pixel)
+SUPERSAMPLE = 8  # coverage samples per pixel side (64 per pixel)
 JPEG_QUALITY_RANGE = (60, 75)  # drawn per frame, inclusive
 # UVC webcams' MJPEG is 4:2:2 (chroma halved horizontally only), not the 4:2:0 of still-image JPEG
 JPEG_SAMPLING = "4:2:2"
@@ -39,24 +40,32 @@ class RenderParams:
     """Per-frame camera and lighting effects (all drawn from the scene's Generator)."""
 
     sheet_rgb: tuple[float, float, float]
-    light_dir: float                 # rad, direction the light comes from (shadows fall opposite)
-    shadow_scale: float              # shadow offset in mm per mm of object height
-    shadow_strength: float           # 0..1 darkening under a full shadow
+    light_dir: float  # rad, direction the light comes from (shadows fall opposite)
+    shadow_scale: float  # shadow offset in mm per mm of object height
+    shadow_strength: float  # 0..1 darkening under a full shadow
     shadow_blur_px: float
-    gradient: float                  # relative brightness change across the image diagonal
-    gradient_dir: float              # rad
-    vignetting: float                # relative darkening at the image corners
+    gradient: float  # relative brightness change across the image diagonal
+    gradient_dir: float  # rad
+    vignetting: float  # relative darkening at the image corners
     cast: tuple[float, float, float]  # per-channel gains (R, G, B)
-    blur_px: float                   # Gaussian sigma of the optics
-    isp_blur_px: float               # Gaussian sigma of demosaicing and noise reduction (after noise)
-    read_noise: float                # DN (8-bit levels), standard deviation
-    shot_gain: float                 # DN per DN: variance grows as shot_gain * signal
-    jpeg_quality: int                # 0 = lossless PNG only
+    blur_px: float  # Gaussian sigma of the optics
+    isp_blur_px: float  # Gaussian sigma of demosaicing and noise reduction (after noise)
+    read_noise: float  # DN (8-bit levels), standard deviation
+    shot_gain: float  # DN per DN: variance grows as shot_gain * signal
+    jpeg_quality: int  # 0 = lossless PNG only
 
     def to_json(self) -> dict:
         d = asdict(self)
-        return {k: (round(v, 6) if isinstance(v, float) else
-                    [round(x, 6) for x in v] if isinstance(v, tuple) else v) for k, v in d.items()}
+        return {
+            k: (
+                round(v, 6)
+                if isinstance(v, float)
+                else [round(x, 6) for x in v]
+                if isinstance(v, tuple)
+                else v
+            )
+            for k, v in d.items()
+        }
 
 
 def random_params(rng: np.random.Generator, jpeg_quality: int | None) -> RenderParams:
@@ -84,11 +93,13 @@ def random_params(rng: np.random.Generator, jpeg_quality: int | None) -> RenderP
 
 @dataclass
 class Rendered:
-    image: np.ndarray      # H x W x 3 uint8, RGB
-    labels: np.ndarray     # H x W uint8, object id, 0 = background
-    mask: np.ndarray       # H x W uint8, 255 = object (obstacle included)
-    fov: np.ndarray        # H x W uint8, 255 = inside the field of view
-    jpeg: bytes | None = None  # the camera's own JPEG of `image` (its exact bytes), None without the JPEG stage
+    image: np.ndarray  # H x W x 3 uint8, RGB
+    labels: np.ndarray  # H x W uint8, object id, 0 = background
+    mask: np.ndarray  # H x W uint8, 255 = object (obstacle included)
+    fov: np.ndarray  # H x W uint8, 255 = inside the field of view
+    jpeg: bytes | None = (
+        None  # the camera's own JPEG of `image` (its exact bytes), None without the JPEG stage
+    )
 
 
 def _smooth_noise(rng: np.random.Generator, shape: tuple[int, int], cells: int) -> np.ndarray:
@@ -102,7 +113,7 @@ def _smooth_noise(rng: np.random.Generator, shape: tuple[int, int], cells: int) 
 
 def table_coordinates(cam: Camera) -> np.ndarray:
     """H x W x 2 float32: the table mm seen at every pixel centre."""
-    v, u = np.mgrid[0:cam.height, 0:cam.width].astype(np.float64)
+    v, u = np.mgrid[0 : cam.height, 0 : cam.width].astype(np.float64)
     pts = np.stack([u.ravel(), v.ravel()], axis=1)
     return cam.to_table(pts).reshape(cam.height, cam.width, 2).astype(np.float32)
 
@@ -118,8 +129,9 @@ def field_of_view(cam: Camera) -> np.ndarray:
 def _surface(cam: Camera, xy: np.ndarray, p: RenderParams, rng: np.random.Generator) -> np.ndarray:
     """Sheet and table colours, with paper and wood texture, as float32 RGB."""
     h, w = cam.height, cam.width
-    on_sheet = ((xy[..., 0] >= 0) & (xy[..., 0] <= SHEET_W_MM) &
-                (xy[..., 1] >= 0) & (xy[..., 1] <= SHEET_H_MM)).astype(np.float32)
+    on_sheet = (
+        (xy[..., 0] >= 0) & (xy[..., 0] <= SHEET_W_MM) & (xy[..., 1] >= 0) & (xy[..., 1] <= SHEET_H_MM)
+    ).astype(np.float32)
     paper = 1.0 + 0.03 * _smooth_noise(rng, (h, w), 24)
     grain = 1.0 + 0.03 * np.sin(xy[..., 1] * 0.2 + 3.0 * _smooth_noise(rng, (h, w), 8))
     sheet = np.array(p.sheet_rgb, np.float32)[None, None, :] * paper[..., None]
@@ -151,8 +163,8 @@ def _object_colour(obj: Placed, xy: np.ndarray, rng: np.random.Generator) -> np.
     wn = np.clip(py / half, -1.0, 1.0).astype(np.float32)
     fine = rng.normal(0, 1, (h, w)).astype(np.float32)
     if s.texture in ("cylinder", "ridges"):
-        shade = 0.72 + 0.28 * np.sqrt(np.clip(1 - wn ** 2, 0, 1))
-        spec = 70.0 * np.exp(-((wn - 0.35) / 0.12) ** 2)
+        shade = 0.72 + 0.28 * np.sqrt(np.clip(1 - wn**2, 0, 1))
+        spec = 70.0 * np.exp(-(((wn - 0.35) / 0.12) ** 2))
         if s.texture == "ridges":
             shade = shade * (1.0 + 0.10 * np.sin(2 * np.pi * py / 3.0)).astype(np.float32)
         col = col * shade[..., None] + spec[..., None] * 0.6
@@ -163,7 +175,7 @@ def _object_colour(obj: Placed, xy: np.ndarray, rng: np.random.Generator) -> np.
         brushed = 1.0 + 0.04 * cv2.GaussianBlur(fine, (0, 0), 3.0) * 4 + 0.06 * wn
         col = col * brushed[..., None].astype(np.float32)
     else:  # matte
-        col = col * (0.9 + 0.1 * np.sqrt(np.clip(1 - wn ** 2, 0, 1)))[..., None].astype(np.float32)
+        col = col * (0.9 + 0.1 * np.sqrt(np.clip(1 - wn**2, 0, 1)))[..., None].astype(np.float32)
     return col
 
 
@@ -182,13 +194,13 @@ def coverage(px: np.ndarray, box: tuple[int, int, int, int], s: int = SUPERSAMPL
     lo, hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
     rows, edges = np.nonzero((ys[:, None] >= lo[None, :]) & (ys[:, None] < hi[None, :]))
     ea, eb = a[edges], b[edges]
-    t = (ys[rows] - ea[:, 1]) / (eb[:, 1] - ea[:, 1])        # denominator != 0 on a crossing row
+    t = (ys[rows] - ea[:, 1]) / (eb[:, 1] - ea[:, 1])  # denominator != 0 on a crossing row
     xc = ea[:, 0] + t * (eb[:, 0] - ea[:, 0])
     # the first sample column j whose centre x0 - 1/2 + (j + 1/2)/s lies right of the crossing
     col = np.clip(np.floor((xc - x0 + 0.5) * s - 0.5).astype(np.int64) + 1, 0, w * s)
     toggles = np.zeros((h * s, w * s + 1), np.int32)
     np.add.at(toggles, (rows, col), 1)
-    inside = np.bitwise_xor.accumulate((toggles[:, :w * s] & 1).astype(np.uint8), axis=1)
+    inside = np.bitwise_xor.accumulate((toggles[:, : w * s] & 1).astype(np.uint8), axis=1)
     return (inside.reshape(h, s, w, s).sum(axis=(1, 3), dtype=np.int32) / float(s * s)).astype(np.float32)
 
 
@@ -207,8 +219,9 @@ def ground_truth(cam: Camera, covers: list[tuple[int, tuple[int, int, int, int],
     return labels
 
 
-def render(cam: Camera, objects: list[tuple[int, Placed]], p: RenderParams,
-           rng: np.random.Generator) -> Rendered:
+def render(
+    cam: Camera, objects: list[tuple[int, Placed]], p: RenderParams, rng: np.random.Generator
+) -> Rendered:
     """Render placed objects (with their ids, 1..255) seen by `cam` with effects `p`."""
     h, w = cam.height, cam.width
     xy = table_coordinates(cam)
@@ -237,18 +250,25 @@ def render(cam: Camera, objects: list[tuple[int, Placed]], p: RenderParams,
     cu, cv_ = (w - 1) / 2, (h - 1) / 2
     diag = float(np.hypot(cu, cv_))
     grad = 1.0 + p.gradient * ((u - cu) * np.cos(p.gradient_dir) + (v - cv_) * np.sin(p.gradient_dir)) / diag
-    vig = 1.0 - p.vignetting * ((u - cu) ** 2 + (v - cv_) ** 2) / diag ** 2
+    vig = 1.0 - p.vignetting * ((u - cu) ** 2 + (v - cv_) ** 2) / diag**2
     img *= (grad * vig)[..., None] * np.array(p.cast, np.float32)[None, None, :]
 
     img = cv2.GaussianBlur(img, (0, 0), p.blur_px)
-    sigma = np.sqrt(p.read_noise ** 2 + p.shot_gain * np.clip(img, 0, None))
+    sigma = np.sqrt(p.read_noise**2 + p.shot_gain * np.clip(img, 0, None))
     img = img + sigma * rng.standard_normal(img.shape, dtype=np.float32)
     img = cv2.GaussianBlur(img, (0, 0), p.isp_blur_px)
     out = np.clip(np.round(img), 0, 255).astype(np.uint8)
     if p.jpeg_quality > 0:
-        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out, cv2.COLOR_RGB2BGR),
-                               [cv2.IMWRITE_JPEG_QUALITY, p.jpeg_quality,
-                                cv2.IMWRITE_JPEG_SAMPLING_FACTOR, cv2.IMWRITE_JPEG_SAMPLING_FACTOR_422])
+        ok, buf = cv2.imencode(
+            ".jpg",
+            cv2.cvtColor(out, cv2.COLOR_RGB2BGR),
+            [
+                cv2.IMWRITE_JPEG_QUALITY,
+                p.jpeg_quality,
+                cv2.IMWRITE_JPEG_SAMPLING_FACTOR,
+                cv2.IMWRITE_JPEG_SAMPLING_FACTOR_422,
+            ],
+        )
         if not ok:
             raise RuntimeError("JPEG encoding failed")
         out = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)

@@ -8,6 +8,7 @@ in ~3x the bytes). A folder holds one of them (image.png is used if both are the
 written atomically (temp file in the same folder, then rename). See data/README.md for the schema;
 the fields a real scene may leave out are marked optional there and are optional here.
 """
+
 from __future__ import annotations
 
 import json
@@ -24,7 +25,7 @@ from .camera import Camera
 
 SCENE_VERSION = 1
 IMAGE_NAMES = ("image.png", "image.jpg")
-SCENE_FILES = ("fov.png", "mask.png", "labels.png", "scene.json")   # besides one of IMAGE_NAMES
+SCENE_FILES = ("fov.png", "mask.png", "labels.png", "scene.json")  # besides one of IMAGE_NAMES
 PNG_LEVEL = 9
 # zlib Z_FILTERED: 5 % smaller than the default strategy on the noisy camera frames, the same on masks
 PNG_STRATEGY = cv2.IMWRITE_PNG_STRATEGY_FILTERED
@@ -81,8 +82,9 @@ def write_png_atomic(path: Path, img: np.ndarray) -> None:
     if img.dtype != np.uint8:
         raise ValueError("PNG images are 8-bit")
     arr = cv2.cvtColor(img, cv2.COLOR_RGB2BGR) if img.ndim == 3 else img
-    ok, buf = cv2.imencode(".png", arr, [cv2.IMWRITE_PNG_COMPRESSION, PNG_LEVEL,
-                                         cv2.IMWRITE_PNG_STRATEGY, PNG_STRATEGY])
+    ok, buf = cv2.imencode(
+        ".png", arr, [cv2.IMWRITE_PNG_COMPRESSION, PNG_LEVEL, cv2.IMWRITE_PNG_STRATEGY, PNG_STRATEGY]
+    )
     if not ok:
         raise RuntimeError(f"PNG encoding failed for {path}")
     write_bytes_atomic(path, buf.tobytes())
@@ -100,9 +102,9 @@ def read_png(path: Path, colour: bool) -> np.ndarray:
 class SceneObject:
     id: int
     name: str
-    role: str                                   # "object" or "obstacle"
-    pose: tuple[float, float, float] | None = None      # optional: x mm, y mm, theta rad
-    outline_mm: np.ndarray | None = None                # optional: true outline, table mm, CCW
+    role: str  # "object" or "obstacle"
+    pose: tuple[float, float, float] | None = None  # optional: x mm, y mm, theta rad
+    outline_mm: np.ndarray | None = None  # optional: true outline, table mm, CCW
 
 
 @dataclass
@@ -157,8 +159,15 @@ def parse_scene(d: dict, folder: Path | None = None) -> Scene:
         outline = np.array(o["outline_mm"], dtype=float) if "outline_mm" in o else None
         if outline is not None and (outline.ndim != 2 or outline.shape[1] != 2 or len(outline) < 3):
             raise SceneFormatError(f"{where}: object {oid} outline_mm is not a polygon")
-        objs.append(SceneObject(id=oid, name=str(_require(o, "name", where)),
-                                role=str(o.get("role", "object")), pose=pose, outline_mm=outline))
+        objs.append(
+            SceneObject(
+                id=oid,
+                name=str(_require(o, "name", where)),
+                role=str(o.get("role", "object")),
+                pose=pose,
+                outline_mm=outline,
+            )
+        )
     obstacle = d.get("obstacle")
     obstacle_id = int(obstacle["id"]) if obstacle else None
     if obstacle_id is not None and obstacle_id not in ids:
@@ -167,9 +176,16 @@ def parse_scene(d: dict, folder: Path | None = None) -> Scene:
         for k in ("inserted", "receiving"):
             if int(_require(_require(a, k, where), "id", where)) not in ids:
                 raise SceneFormatError(f"{where}: assembly {k} id is not an object")
-    return Scene(id=str(_require(d, "id", where)), camera=Camera.from_json(_require(d, "camera", where)),
-                 objects=objs, obstacle_id=obstacle_id, assemblies=list(d.get("assemblies", [])),
-                 source=str(d.get("source", "synthetic")), folder=folder, raw=d)
+    return Scene(
+        id=str(_require(d, "id", where)),
+        camera=Camera.from_json(_require(d, "camera", where)),
+        objects=objs,
+        obstacle_id=obstacle_id,
+        assemblies=list(d.get("assemblies", [])),
+        source=str(d.get("source", "synthetic")),
+        folder=folder,
+        raw=d,
+    )
 
 
 def load_scene(folder: Path) -> Scene:
@@ -195,8 +211,10 @@ def image_path(folder: Path) -> Path:
     for name in IMAGE_NAMES:
         if (folder / name).is_file():
             return folder / name
-    raise SceneFormatError(f"{folder}: no camera frame (image.png or image.jpg); "
-                           "put the photo there (see data/README.md for the layout)")
+    raise SceneFormatError(
+        f"{folder}: no camera frame (image.png or image.jpg); "
+        "put the photo there (see data/README.md for the layout)"
+    )
 
 
 def read_scene_image(folder: Path) -> np.ndarray:

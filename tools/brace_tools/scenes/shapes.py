@@ -5,6 +5,7 @@ centroid of its outline, the outline a counter-clockwise polygon (mm). Long obje
 half-width profile along x (tail at small x, tip at large x) that is mirrored about the axis; the
 slotted block and the obstacles are explicit polygons. Colours are sRGB 0..255.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -30,9 +31,9 @@ class Shape:
     name: str
     outline: np.ndarray
     rgb: tuple[int, int, int]
-    texture: str                      # "cylinder", "ridges", "wood", "matte", "metal"
-    height_mm: float                  # above the table, sets the shadow offset
-    offset: np.ndarray                # profile-frame position of the centroid (to place bands, pairs)
+    texture: str  # "cylinder", "ridges", "wood", "matte", "metal"
+    height_mm: float  # above the table, sets the shadow offset
+    offset: np.ndarray  # profile-frame position of the centroid (to place bands, pairs)
     bands: tuple[Band, ...] = field(default_factory=tuple)
 
     def to_profile(self, pts: np.ndarray) -> np.ndarray:
@@ -89,32 +90,58 @@ def _smooth_profile(points: list[tuple[float, float]], step: float = 2.0) -> lis
     return [(float(x), float(np.interp(x, xs, ws))) for x in grid]
 
 
-def _make(name: str, poly: np.ndarray, rgb: tuple[int, int, int], texture: str, height: float,
-          bands: tuple[Band, ...] = ()) -> Shape:
+def _make(
+    name: str,
+    poly: np.ndarray,
+    rgb: tuple[int, int, int],
+    texture: str,
+    height: float,
+    bands: tuple[Band, ...] = (),
+) -> Shape:
     area, c = polygon_area_centroid(poly)
     if area < 0:
         poly = poly[::-1].copy()
-    return Shape(name=name, outline=poly - c, rgb=rgb, texture=texture, height_mm=height, offset=c,
-                 bands=bands)
+    return Shape(
+        name=name, outline=poly - c, rgb=rgb, texture=texture, height_mm=height, offset=c, bands=bands
+    )
 
 
 def _pen() -> Shape:
     prof = _smooth_profile([(0, 4.5), (118, 4.5), (132, 1.8), (137, 1.0), (140, 0.5)])
-    return _make("pen", _profile_polygon(prof, True, False), (35, 70, 175), "cylinder", 9.0,
-                 (Band(-5, 12, (230, 230, 235)), Band(110, 141, (200, 200, 205))))
+    return _make(
+        "pen",
+        _profile_polygon(prof, True, False),
+        (35, 70, 175),
+        "cylinder",
+        9.0,
+        (Band(-5, 12, (230, 230, 235)), Band(110, 141, (200, 200, 205))),
+    )
 
 
 def _pen_cap() -> Shape:
     prof = _smooth_profile([(0, 6.0), (50, 6.0)])
-    return _make("pen_cap", _profile_polygon(prof, False, True), (25, 55, 150), "cylinder", 12.0,
-                 (Band(38, 57, (190, 190, 200)),))
+    return _make(
+        "pen_cap",
+        _profile_polygon(prof, False, True),
+        (25, 55, 150),
+        "cylinder",
+        12.0,
+        (Band(38, 57, (190, 190, 200)),),
+    )
 
 
 def _screwdriver() -> Shape:
-    prof = _smooth_profile([(0, 11.0), (10, 14.0), (80, 13.0), (92, 9.0), (100, 6.0), (102, 3.0),
-                            (194, 3.0), (200, 2.2)])
-    return _make("screwdriver", _profile_polygon(prof, True, False), (190, 35, 30), "ridges", 28.0,
-                 (Band(99, 201, (165, 165, 170)),))
+    prof = _smooth_profile(
+        [(0, 11.0), (10, 14.0), (80, 13.0), (92, 9.0), (100, 6.0), (102, 3.0), (194, 3.0), (200, 2.2)]
+    )
+    return _make(
+        "screwdriver",
+        _profile_polygon(prof, True, False),
+        (190, 35, 30),
+        "ridges",
+        28.0,
+        (Band(99, 201, (165, 165, 170)),),
+    )
 
 
 def _screwdriver_sleeve() -> Shape:
@@ -124,27 +151,43 @@ def _screwdriver_sleeve() -> Shape:
 
 def _marker() -> Shape:
     prof = _smooth_profile([(0, 9.0), (100, 9.0), (110, 6.0), (117, 4.5), (118, 2.5), (125, 2.0)])
-    return _make("marker", _profile_polygon(prof, True, False), (40, 40, 45), "cylinder", 18.0,
-                 (Band(20, 75, (235, 235, 230)),))
+    return _make(
+        "marker",
+        _profile_polygon(prof, True, False),
+        (40, 40, 45),
+        "cylinder",
+        18.0,
+        (Band(20, 75, (235, 235, 230)),),
+    )
 
 
 def _marker_cap() -> Shape:
     prof = _smooth_profile([(0, 10.5), (44, 10.5)])
-    return _make("marker_cap", _profile_polygon(prof, False, True), (45, 45, 50), "cylinder", 21.0,
-                 (Band(40, 56, (200, 40, 40)),))
+    return _make(
+        "marker_cap",
+        _profile_polygon(prof, False, True),
+        (45, 45, 50),
+        "cylinder",
+        21.0,
+        (Band(40, 56, (200, 40, 40)),),
+    )
 
 
 def _peg() -> Shape:
     c = 1.5
-    poly = np.array([(0, -7 + c), (c, -7), (60 - c, -7), (60, -7 + c), (60, 7 - c), (60 - c, 7),
-                     (c, 7), (0, 7 - c)], dtype=float)
+    poly = np.array(
+        [(0, -7 + c), (c, -7), (60 - c, -7), (60, -7 + c), (60, 7 - c), (60 - c, 7), (c, 7), (0, 7 - c)],
+        dtype=float,
+    )
     return _make("peg", poly, (205, 165, 110), "wood", 14.0)
 
 
 def _slotted_block() -> Shape:
     # 80 x 50 mm block, a 15 mm wide slot 30 mm deep cut into its +x face.
-    poly = np.array([(-40, -25), (40, -25), (40, -7.5), (10, -7.5), (10, 7.5), (40, 7.5), (40, 25),
-                     (-40, 25)], dtype=float)
+    poly = np.array(
+        [(-40, -25), (40, -25), (40, -7.5), (10, -7.5), (10, 7.5), (40, 7.5), (40, 25), (-40, 25)],
+        dtype=float,
+    )
     return _make("slotted_block", poly, (165, 115, 70), "wood", 20.0)
 
 
@@ -159,10 +202,16 @@ def _obstacle_rail() -> Shape:
 
 
 _FACTORIES = {
-    "pen": _pen, "pen_cap": _pen_cap, "screwdriver": _screwdriver,
-    "screwdriver_sleeve": _screwdriver_sleeve, "marker": _marker, "marker_cap": _marker_cap,
-    "peg": _peg, "slotted_block": _slotted_block,
-    "obstacle_block": _obstacle_block, "obstacle_rail": _obstacle_rail,
+    "pen": _pen,
+    "pen_cap": _pen_cap,
+    "screwdriver": _screwdriver,
+    "screwdriver_sleeve": _screwdriver_sleeve,
+    "marker": _marker,
+    "marker_cap": _marker_cap,
+    "peg": _peg,
+    "slotted_block": _slotted_block,
+    "obstacle_block": _obstacle_block,
+    "obstacle_rail": _obstacle_rail,
 }
 
 OBJECT_NAMES = tuple(n for n in _FACTORIES if n not in OBSTACLE_NAMES)

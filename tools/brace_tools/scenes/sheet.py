@@ -3,6 +3,7 @@
 It is a preview, not data: the thumbnails keep 5 bits per channel (32 levels), which makes the PNG
 about a third of its size with full 8-bit thumbnails (the noise of the downscaled frames does not
 compress)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,9 +16,21 @@ from .scene_io import read_png, read_scene_image, scene_folders, write_png_atomi
 THUMB_W, THUMB_H = 160, 100
 THUMB_BITS = 5
 COLUMNS = 4
-_PALETTE = np.array([[0, 0, 0], [150, 150, 150], [230, 60, 60], [60, 120, 230], [240, 200, 40],
-                     [60, 200, 200], [200, 80, 200], [250, 140, 40], [140, 90, 40], [255, 255, 255]],
-                    np.uint8)
+_PALETTE = np.array(
+    [
+        [0, 0, 0],
+        [150, 150, 150],
+        [230, 60, 60],
+        [60, 120, 230],
+        [240, 200, 40],
+        [60, 200, 200],
+        [200, 80, 200],
+        [250, 140, 40],
+        [140, 90, 40],
+        [255, 255, 255],
+    ],
+    np.uint8,
+)
 
 
 def _labels_rgb(labels: np.ndarray, fov: np.ndarray) -> np.ndarray:
@@ -39,13 +52,14 @@ def contact_sheet(root: Path) -> np.ndarray:
         lab = _labels_rgb(read_png(f / "labels.png", colour=False), read_png(f / "fov.png", colour=False))
         a = cv2.resize(img, (THUMB_W, THUMB_H), interpolation=cv2.INTER_AREA)
         drop = 8 - THUMB_BITS
-        a = ((a >> drop) << drop) | (1 << (drop - 1))      # the middle of each of the 32 levels
+        a = ((a >> drop) << drop) | (1 << (drop - 1))  # the middle of each of the 32 levels
         b = cv2.resize(lab, (THUMB_W, THUMB_H), interpolation=cv2.INTER_NEAREST)
         y, x = 4 + (k // COLUMNS) * cell_h, 4 + (k % COLUMNS) * cell_w
-        sheet[y:y + THUMB_H, x:x + THUMB_W] = a
-        sheet[y:y + THUMB_H, x + THUMB_W + 2:x + 2 * THUMB_W + 2] = b
-        cv2.putText(sheet, f.name, (x + 2, y + THUMB_H + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1,
-                    cv2.LINE_AA)
+        sheet[y : y + THUMB_H, x : x + THUMB_W] = a
+        sheet[y : y + THUMB_H, x + THUMB_W + 2 : x + 2 * THUMB_W + 2] = b
+        cv2.putText(
+            sheet, f.name, (x + 2, y + THUMB_H + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA
+        )
     return sheet
 
 
