@@ -13,7 +13,7 @@ APT_PACKAGES := build-essential cmake ninja-build pkg-config python3 python3-ven
                 gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi \
                 libopencv-dev libeigen3-dev libsvm-dev libsvm-tools libcmocka-dev libgtest-dev \
                 qemu-system-arm clang llvm libclang-rt-14-dev iproute2 \
-                nlohmann-json3-dev libyaml-cpp-dev
+                nlohmann-json3-dev libyaml-cpp-dev clang-format
 
 # Generated protocol code (never committed): C, C++ and Python from protocol/lcm/*.lcm.
 LCM_SOURCES := $(wildcard protocol/lcm/*.lcm)
@@ -25,7 +25,7 @@ export LCM_INCLUDE := $(SITE)/include
 export LCM_CMAKE_DIR := $(SITE)/lib/lcm/cmake
 export PROTOCOL_GEN := $(GEN)
 
-.PHONY: help setup build firmware host protocol test demo bench fuzz fuzz-host flash clean distclean
+.PHONY: help setup build firmware host protocol test lint format demo bench fuzz fuzz-host flash clean distclean
 
 help:            ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -67,8 +67,16 @@ host: $(GEN_STAMP)      ## build the host CLI (brace) and daemon (braced)
 
 build: firmware host    ## build everything
 
-test: build             ## build and run every test suite (firmware cmocka, host ctest, pytest)
+test: build             ## build and run every test suite (lint first, then cmocka, ctest, pytest, sanitizers, fuzz smoke)
 	$(PY) tests/run_suites.py
+
+lint: setup             ## check the style: clang-format, ruff format and check, no function over 60 lines
+	$(PY) -m brace_tools.lint
+
+format: setup           ## apply the style: clang-format -i on C/C++, ruff format and ruff check --fix on Python
+	git ls-files -z -- '*.c' '*.h' '*.cpp' '*.hpp' | xargs -0 clang-format -i
+	$(PY) -m ruff format .
+	$(PY) -m ruff check --fix .
 
 demo: build             ## the end-to-end run on the emulated arm (writes out/demo/)
 	$(PY) -m brace_tools.demo

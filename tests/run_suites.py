@@ -33,6 +33,11 @@ class Suite:
 def suites() -> list[Suite]:
     fw_results = ROOT / "firmware" / "build" / "host" / "results"
     return [
+        Suite(
+            "lint (clang-format, ruff)",
+            [PY, "-m", "brace_tools.lint", f"--junit={RESULTS / 'lint.xml'}"],
+            str(RESULTS / "lint.xml"),
+        ),
         Suite("firmware (cmocka)", ["make", "-s", "-C", "firmware", "test"], str(fw_results / "*.xml")),
         Suite(
             "host (ctest)",
