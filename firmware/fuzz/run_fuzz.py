@@ -96,9 +96,8 @@ def write_junit(results: list[Result], path: Path, name: str = "fuzz smoke (libF
         case = ET.SubElement(
             suite, "testcase", classname="fuzz", name=f"fuzz_{r.target}_no_crash", time=f"{r.seconds:g}"
         )
-        ET.SubElement(case, "system-out").text = (
-            f"executions {r.executions}, regressions replayed {r.regressions}, corpus {r.corpus}"
-        )
+        summary = f"executions {r.executions}, regressions replayed {r.regressions}, corpus {r.corpus}"
+        ET.SubElement(case, "system-out").text = summary
         if r.crashes:
             ET.SubElement(case, "failure", message="crash").text = r.failure
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -52,7 +52,7 @@ def clang_format() -> tuple[bool, str]:
 
 
 def ruff(*args: str) -> tuple[bool, str]:
-    ok, text = run([sys.executable, "-m", "ruff", *args])
+    ok, text = run([sys.executable, "-m", "ruff", *args, "--no-cache"])
     return ok, text if ok else text + "\nfix: make format (ruff format; ruff check --fix)"
 
 
