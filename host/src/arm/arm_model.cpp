@@ -3,12 +3,80 @@
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "arm_yaml.hpp"
 #include "brace/arm.hpp"
 
 namespace brace::arm {
+namespace {
+
+// Written as v > 0, not !(v <= 0), so that NaN fails too.
+bool positive(double v) {
+    return v > 0 && std::isfinite(v);
+}
+
+// The links section into m; the error when it is missing or a length is not usable.
+std::optional<std::string> parse_links(const YAML::Node &y, const std::string &what, ArmModel &m) {
+    const auto l = y["links"];
+    if (!l)
+        return what + ": no links";
+    m.base_height = l["base_height"].as<double>();
+    m.upper_arm = l["upper_arm"].as<double>();
+    m.forearm = l["forearm"].as<double>();
+    m.hand = l["hand"].as<double>();
+    if (!(m.base_height >= 0 && std::isfinite(m.base_height)) || !positive(m.upper_arm) || !positive(m.forearm) ||
+        !positive(m.hand)) {
+        return what + ": link lengths must be positive finite numbers (metres)";
+    }
+    return std::nullopt;
+}
+
+// The gripper: its joint mapping from the arm file, its geometry from the gripper section.
+std::optional<std::string> parse_gripper(const YAML::Node &y, const ArmFile &file, const std::string &what,
+                                         ArmModel &m) {
+    if (!file.gripper)
+        return what + ": no gripper";
+    const auto g = y["gripper"];
+    m.gripper.joint = file.joints[static_cast<std::size_t>(file.gripper->joint)].name;
+    m.gripper.closed_at = file.gripper->closed_at;
+    m.gripper.opening_per_rad = file.gripper->opening_per_rad;
+    m.gripper.max_opening = g["max_opening"].as<double>();
+    m.gripper.finger_width = g["finger_width"].as<double>();
+    if (!positive(m.gripper.opening_per_rad) || !positive(m.gripper.max_opening) || !positive(m.gripper.finger_width))
+        return what + ": gripper opening_per_rad, max_opening and finger_width must be positive";
+    if (g["finger_axis"]) {
+        m.gripper.finger_axis = g["finger_axis"].as<double>();
+        if (!(m.gripper.finger_axis >= 0 && m.gripper.finger_axis <= M_PI))
+            return what + ": gripper finger_axis must be an angle from 0 to pi (rad, from the radial direction)";
+    }
+    return std::nullopt;
+}
+
+// The planner's joints by name (waist, shoulder, elbow, wrist, the gripper's) into their indices.
+std::optional<std::string> find_named_joints(const std::string &what, ArmModel &m) {
+    auto find = [&](const std::string &name, int *idx) {
+        for (std::size_t i = 0; i < m.joints.size(); ++i) {
+            if (m.joints[i].name == name) {
+                *idx = static_cast<int>(i);
+                return true;
+            }
+        }
+        return false;
+    };
+    for (const auto &[name, idx] : {std::pair<std::string, int *>{"waist", &m.waist},
+                                    {"shoulder", &m.shoulder},
+                                    {"elbow", &m.elbow},
+                                    {"wrist", &m.wrist},
+                                    {m.gripper.joint, &m.grip}}) {
+        if (!find(name, idx))
+            return what + ": no joint named " + name + " (a 4-DOF arm with a gripper)";
+    }
+    return std::nullopt;
+}
+
+} // namespace
 
 Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &what) {
     using E = Expected<ArmModel>;
@@ -24,55 +92,12 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
         ArmModel m;
         m.name = file->name.empty() ? "arm" : file->name;
         m.joints = file->joints;
-        const auto l = y["links"];
-        if (!l)
-            return E::fail(what + ": no links");
-        m.base_height = l["base_height"].as<double>();
-        m.upper_arm = l["upper_arm"].as<double>();
-        m.forearm = l["forearm"].as<double>();
-        m.hand = l["hand"].as<double>();
-        // Written so NaN fails too (NaN <= 0 is false: a `vmax: .nan` was accepted; found with host/fuzz)
-        auto positive = [](double v) { return v > 0 && std::isfinite(v); };
-        if (!(m.base_height >= 0 && std::isfinite(m.base_height)) || !positive(m.upper_arm) || !positive(m.forearm) ||
-            !positive(m.hand)) {
-            return E::fail(what + ": link lengths must be positive finite numbers (metres)");
-        }
-        if (!file->gripper)
-            return E::fail(what + ": no gripper");
-        const auto g = y["gripper"];
-        m.gripper.joint = file->joints[static_cast<std::size_t>(file->gripper->joint)].name;
-        m.gripper.closed_at = file->gripper->closed_at;
-        m.gripper.opening_per_rad = file->gripper->opening_per_rad;
-        m.gripper.max_opening = g["max_opening"].as<double>();
-        m.gripper.finger_width = g["finger_width"].as<double>();
-        if (!positive(m.gripper.opening_per_rad) || !positive(m.gripper.max_opening) ||
-            !positive(m.gripper.finger_width)) {
-            return E::fail(what + ": gripper opening_per_rad, max_opening and finger_width must be positive");
-        }
-        if (g["finger_axis"]) {
-            m.gripper.finger_axis = g["finger_axis"].as<double>();
-            if (!(m.gripper.finger_axis >= 0 && m.gripper.finger_axis <= M_PI)) {
-                return E::fail(what +
-                               ": gripper finger_axis must be an angle from 0 to pi (rad, from the radial direction)");
-            }
-        }
-        auto find = [&](const std::string &name, int *idx) {
-            for (std::size_t i = 0; i < m.joints.size(); ++i) {
-                if (m.joints[i].name == name) {
-                    *idx = static_cast<int>(i);
-                    return true;
-                }
-            }
-            return false;
-        };
-        for (const auto &[name, idx] : {std::pair<std::string, int *>{"waist", &m.waist},
-                                        {"shoulder", &m.shoulder},
-                                        {"elbow", &m.elbow},
-                                        {"wrist", &m.wrist},
-                                        {m.gripper.joint, &m.grip}}) {
-            if (!find(name, idx))
-                return E::fail(what + ": no joint named " + name + " (a 4-DOF arm with a gripper)");
-        }
+        if (auto error = parse_links(y, what, m))
+            return E::fail(*error);
+        if (auto error = parse_gripper(y, *file, what, m))
+            return E::fail(*error);
+        if (auto error = find_named_joints(what, m))
+            return E::fail(*error);
         return E::ok(std::move(m));
     } catch (const YAML::Exception &e) {
         return E::fail(what + ": not a valid arm model (" + std::string(e.what()) + ")");
