@@ -132,83 +132,84 @@ void Connection::on_hello(const brace_hello_t &h, uint64_t now, Update &up) {
     state_ = State::configuring;
 }
 
-Connection::Update Connection::step(int timeout_ms) {
-    Update up;
-    const uint64_t start = link::monotonic_us();
-    if (state_ == State::down) {
-        try_open(start, up);
-        return up;
+// A controller hello outside the handshake is either the late answer to a repeat of ours or a new
+// session; false when the step ends here.
+bool Connection::on_controller_hello(const brace_hello_t &h, uint64_t now, Update &up) {
+    const bool repeat_answer = have_boot_id_ && h.boot_id == boot_id_ && now - hello_sent_us_ < kLateHelloUs;
+    if (state_ != State::handshaking && repeat_answer) {
+        return true; // the answer to a repeated hello of ours: same controller, same session
     }
-    std::vector<link::Event> events = client_->pump(timeout_ms);
-    const uint64_t now = link::monotonic_us();
-    for (const link::Event &ev : events) {
-        if (ev.kind == LINK_EVENT_PEER_RESET) {
-            lose("the controller was reset (it answered with RESET: no session)", up, true);
-            return up;
-        }
-        if (ev.kind == LINK_EVENT_LINK_DOWN) {
-            lose("the link is down (no acknowledgement for 5 s while frames waited)", up, true);
-            return up;
-        }
-        if (ev.kind != LINK_EVENT_MESSAGE) {
-            continue;
-        }
-        if (ev.type == LINK_TYPE_HELLO && ev.msg.hello.role == BRACE_HELLO_T_ROLE_CONTROLLER) {
-            const bool repeat_answer =
-                have_boot_id_ && ev.msg.hello.boot_id == boot_id_ && now - hello_sent_us_ < kLateHelloUs;
-            if (state_ != State::handshaking && repeat_answer) {
-                continue; // the answer to a repeated hello of ours: same controller, same session
-            }
-            if (state_ != State::handshaking) {
-                lose(ev.msg.hello.boot_id != boot_id_ ? "the controller was reset (new boot_id)"
-                                                      : "the controller restarted the session",
-                     up, true);
-                return up;
-            }
-            on_hello(ev.msg.hello, now, up);
-            if (up.fatal || state_ == State::down) {
-                return up;
-            }
-            continue;
-        }
-        if (ev.type == LINK_TYPE_STATUS && state_ != State::handshaking) {
-            last_status_ = ev.msg.status;
-            status_at_us_ = now;
-            if (state_ == State::syncing) {
-                status_ = ev.msg.status;
-                state_ = State::ready;
-                up.became_ready = true;
-                if (ever_ready_) {
-                    reconnects_++;
-                }
-                ever_ready_ = true;
-                continue; // telemetry from before readiness is not passed on
-            }
-            status_ = ev.msg.status;
-        }
-        if (state_ == State::configuring && ev.type == LINK_TYPE_LINK_ACK &&
-            static_cast<uint8_t>(ev.msg.link_ack.request_seq) == config_seq_) {
-            const brace_link_ack_t &a = ev.msg.link_ack;
-            if (a.code != BRACE_LINK_ACK_T_OK) {
-                up.fatal = "controller refused the joint configuration from " + config_name_ + ": " +
-                           ack_code_name(a.code) +
-                           (a.joint >= 0 ? " (joint " + std::to_string(a.joint) + ")" : std::string()) +
-                           "; fix the arm file (ids, center, limits within the servo's range)";
-                close(*up.fatal, up);
-                return up;
-            }
-            state_ = State::syncing;
-            phase_start_us_ = now;
-            continue;
-        }
-        if (state_ == State::ready) {
-            up.events.push_back(ev);
-        }
+    if (state_ != State::handshaking) {
+        lose(h.boot_id != boot_id_ ? "the controller was reset (new boot_id)" : "the controller restarted the session",
+             up, true);
+        return false;
     }
-    if (client_->hung_up()) {
-        lose("the device went away (" + path_ + " closed or unplugged)", up, false);
-        return up;
+    on_hello(h, now, up);
+    return !(up.fatal || state_ == State::down);
+}
+
+// Fresh telemetry; true when it is the first of the session, which makes the connection ready.
+bool Connection::take_status(const brace_controller_status_t &st, uint64_t now, Update &up) {
+    last_status_ = st;
+    status_at_us_ = now;
+    status_ = st;
+    if (state_ != State::syncing) {
+        return false;
     }
+    state_ = State::ready;
+    up.became_ready = true;
+    if (ever_ready_) {
+        reconnects_++;
+    }
+    ever_ready_ = true;
+    return true;
+}
+
+// The controller's answer to the joint configuration; false when it refused it (fatal).
+bool Connection::on_config_ack(const brace_link_ack_t &a, uint64_t now, Update &up) {
+    if (a.code != BRACE_LINK_ACK_T_OK) {
+        up.fatal = "controller refused the joint configuration from " + config_name_ + ": " + ack_code_name(a.code) +
+                   (a.joint >= 0 ? " (joint " + std::to_string(a.joint) + ")" : std::string()) +
+                   "; fix the arm file (ids, center, limits within the servo's range)";
+        close(*up.fatal, up);
+        return false;
+    }
+    state_ = State::syncing;
+    phase_start_us_ = now;
+    return true;
+}
+
+// One event of the link; false when the step ends here (the session was lost or closed).
+bool Connection::on_event(const link::Event &ev, uint64_t now, Update &up) {
+    if (ev.kind == LINK_EVENT_PEER_RESET) {
+        lose("the controller was reset (it answered with RESET: no session)", up, true);
+        return false;
+    }
+    if (ev.kind == LINK_EVENT_LINK_DOWN) {
+        lose("the link is down (no acknowledgement for 5 s while frames waited)", up, true);
+        return false;
+    }
+    if (ev.kind != LINK_EVENT_MESSAGE) {
+        return true;
+    }
+    if (ev.type == LINK_TYPE_HELLO && ev.msg.hello.role == BRACE_HELLO_T_ROLE_CONTROLLER) {
+        return on_controller_hello(ev.msg.hello, now, up);
+    }
+    if (ev.type == LINK_TYPE_STATUS && state_ != State::handshaking && take_status(ev.msg.status, now, up)) {
+        return true; // telemetry from before readiness is not passed on
+    }
+    if (state_ == State::configuring && ev.type == LINK_TYPE_LINK_ACK &&
+        static_cast<uint8_t>(ev.msg.link_ack.request_seq) == config_seq_) {
+        return on_config_ack(ev.msg.link_ack, now, up);
+    }
+    if (state_ == State::ready) {
+        up.events.push_back(ev);
+    }
+    return true;
+}
+
+// Each phase before readiness has a deadline; hellos are repeated, a ready link polls for status.
+void Connection::check_phase(uint64_t now, Update &up) {
     if (state_ == State::handshaking) {
         if (now - phase_start_us_ > kHandshakeTimeoutUs) {
             close("no controller hello within 3 s on " + path_ + "; is the controller running on this port?", up);
@@ -223,6 +224,27 @@ Connection::Update Connection::step(int timeout_ms) {
     } else if (state_ == State::syncing || state_ == State::ready) {
         poll_status(now);
     }
+}
+
+Connection::Update Connection::step(int timeout_ms) {
+    Update up;
+    const uint64_t start = link::monotonic_us();
+    if (state_ == State::down) {
+        try_open(start, up);
+        return up;
+    }
+    std::vector<link::Event> events = client_->pump(timeout_ms);
+    const uint64_t now = link::monotonic_us();
+    for (const link::Event &ev : events) {
+        if (!on_event(ev, now, up)) {
+            return up;
+        }
+    }
+    if (client_->hung_up()) {
+        lose("the device went away (" + path_ + " closed or unplugged)", up, false);
+        return up;
+    }
+    check_phase(now, up);
     return up;
 }
 

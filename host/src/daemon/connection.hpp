@@ -52,6 +52,11 @@ private:
     void lose(const std::string &why, Update &up, bool reopen);
     void try_open(uint64_t now, Update &up);
     void on_hello(const brace_hello_t &h, uint64_t now, Update &up);
+    bool on_controller_hello(const brace_hello_t &h, uint64_t now, Update &up);
+    bool take_status(const brace_controller_status_t &st, uint64_t now, Update &up);
+    bool on_config_ack(const brace_link_ack_t &a, uint64_t now, Update &up);
+    bool on_event(const link::Event &ev, uint64_t now, Update &up);
+    void check_phase(uint64_t now, Update &up);
     void poll_status(uint64_t now);
 
     std::string path_;
