@@ -55,12 +55,95 @@ bool parse_number(const char *text, double lo, double hi, double *out) {
     return true;
 }
 
-} // namespace
-
-int main(int argc, char **argv) {
+// What the command line gives, before the arm file is read.
+struct CommandLine {
     brace::daemon::Options opt;
     bool ledger_given = false;
     double watchdog_ms = 0.0; // 0: the arm file's
+};
+
+// One "--name value" pair into cl; 0, or the usage error's exit code.
+int apply_option(const std::string &a, const char *value, CommandLine &cl) {
+    brace::daemon::Options &opt = cl.opt;
+    if (a == "--port") {
+        opt.port = value;
+    } else if (a == "--lcm-url") {
+        opt.lcm_url = value;
+    } else if (a == "--arm") {
+        opt.arm_path = value;
+    } else if (a == "--ledger") {
+        opt.ledger_path = std::string(value) == "none" ? "" : value;
+        cl.ledger_given = true;
+    } else if (a == "--state-hz") {
+        if (!parse_number(value, 1.0, 1000.0, &opt.state_hz)) {
+            return usage_error(std::string("--state-hz ") + value + " (must be a number in 1..1000)");
+        }
+    } else if (a == "--connect-timeout") {
+        if (!parse_number(value, 0.1, 3600.0, &opt.connect_timeout_s)) {
+            return usage_error(std::string("--connect-timeout ") + value + " (must be seconds in 0.1..3600)");
+        }
+    } else if (a == "--link-fragment") {
+        double n = 0.0;
+        if (!parse_number(value, LINK_FRAGMENT_MIN, LINK_MAX_PAYLOAD, &n) ||
+            n != static_cast<double>(static_cast<size_t>(n))) {
+            return usage_error(std::string("--link-fragment ") + value + " (must be an integer in " +
+                               std::to_string(LINK_FRAGMENT_MIN) + ".." + std::to_string(LINK_MAX_PAYLOAD) + ")");
+        }
+        opt.link_fragment = static_cast<size_t>(n);
+    } else if (a == "--watchdog-ms") {
+        if (!parse_number(value, 50.0, 10000.0, &cl.watchdog_ms) ||
+            cl.watchdog_ms != static_cast<double>(static_cast<int>(cl.watchdog_ms))) {
+            return usage_error(std::string("--watchdog-ms ") + value + " (must be an integer in 50..10000)");
+        }
+    } else {
+        return usage_error("unknown option " + a);
+    }
+    return 0;
+}
+
+// The options that depend on each other or on the environment; 0, or the usage error's exit code.
+int complete_options(CommandLine &cl) {
+    brace::daemon::Options &opt = cl.opt;
+    if (opt.port.empty()) {
+        return usage_error("--port is required (the controller's serial device)");
+    }
+    // systemd's StateDirectory= (host/daemon/braced.service) names where state survives restarts.
+    if (const char *state = std::getenv("STATE_DIRECTORY"); !cl.ledger_given && state != nullptr && *state != '\0') {
+        opt.ledger_path = std::string(state) + "/plan_ledger";
+    }
+    if (cl.watchdog_ms > 0 && opt.arm_path.empty()) {
+        return usage_error("--watchdog-ms needs --arm (it replaces a value of the arm file's configuration)");
+    }
+    return 0;
+}
+
+// The --arm file into cl.opt.arm; false (after the error line) when it is bad.
+bool load_arm(CommandLine &cl) {
+    const auto arm = brace::arm::load_arm_file(cl.opt.arm_path);
+    if (!arm) {
+        std::fprintf(stderr, "brace: error: bad arm file (%s); fix it or leave out --arm\n", arm.error.c_str());
+        return false;
+    }
+    cl.opt.arm = *arm;
+    if (cl.watchdog_ms > 0) {
+        cl.opt.arm->control.watchdog_ms = static_cast<int>(cl.watchdog_ms);
+    }
+    return true;
+}
+
+void install_signal_handlers() {
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    std::signal(SIGPIPE, SIG_IGN);
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+    CommandLine cl;
     for (int i = 1; i < argc; i++) {
         const std::string a = argv[i];
         if (a == "--help" || a == "-h") {
@@ -70,67 +153,16 @@ int main(int argc, char **argv) {
         if (i + 1 >= argc) {
             return usage_error("unknown option or missing value: " + a);
         }
-        const char *value = argv[++i];
-        if (a == "--port") {
-            opt.port = value;
-        } else if (a == "--lcm-url") {
-            opt.lcm_url = value;
-        } else if (a == "--arm") {
-            opt.arm_path = value;
-        } else if (a == "--ledger") {
-            opt.ledger_path = std::string(value) == "none" ? "" : value;
-            ledger_given = true;
-        } else if (a == "--state-hz") {
-            if (!parse_number(value, 1.0, 1000.0, &opt.state_hz)) {
-                return usage_error(std::string("--state-hz ") + value + " (must be a number in 1..1000)");
-            }
-        } else if (a == "--connect-timeout") {
-            if (!parse_number(value, 0.1, 3600.0, &opt.connect_timeout_s)) {
-                return usage_error(std::string("--connect-timeout ") + value + " (must be seconds in 0.1..3600)");
-            }
-        } else if (a == "--link-fragment") {
-            double n = 0.0;
-            if (!parse_number(value, LINK_FRAGMENT_MIN, LINK_MAX_PAYLOAD, &n) ||
-                n != static_cast<double>(static_cast<size_t>(n))) {
-                return usage_error(std::string("--link-fragment ") + value + " (must be an integer in " +
-                                   std::to_string(LINK_FRAGMENT_MIN) + ".." + std::to_string(LINK_MAX_PAYLOAD) + ")");
-            }
-            opt.link_fragment = static_cast<size_t>(n);
-        } else if (a == "--watchdog-ms") {
-            if (!parse_number(value, 50.0, 10000.0, &watchdog_ms) ||
-                watchdog_ms != static_cast<double>(static_cast<int>(watchdog_ms))) {
-                return usage_error(std::string("--watchdog-ms ") + value + " (must be an integer in 50..10000)");
-            }
-        } else {
-            return usage_error("unknown option " + a);
+        if (const int rc = apply_option(a, argv[++i], cl); rc != 0) {
+            return rc;
         }
     }
-    if (opt.port.empty()) {
-        return usage_error("--port is required (the controller's serial device)");
+    if (const int rc = complete_options(cl); rc != 0) {
+        return rc;
     }
-    // systemd's StateDirectory= (host/daemon/braced.service) names where state survives restarts.
-    if (const char *state = std::getenv("STATE_DIRECTORY"); !ledger_given && state != nullptr && *state != '\0') {
-        opt.ledger_path = std::string(state) + "/plan_ledger";
+    if (!cl.opt.arm_path.empty() && !load_arm(cl)) {
+        return 1;
     }
-    if (watchdog_ms > 0 && opt.arm_path.empty()) {
-        return usage_error("--watchdog-ms needs --arm (it replaces a value of the arm file's configuration)");
-    }
-    if (!opt.arm_path.empty()) {
-        const auto arm = brace::arm::load_arm_file(opt.arm_path);
-        if (!arm) {
-            std::fprintf(stderr, "brace: error: bad arm file (%s); fix it or leave out --arm\n", arm.error.c_str());
-            return 1;
-        }
-        opt.arm = *arm;
-        if (watchdog_ms > 0) {
-            opt.arm->control.watchdog_ms = static_cast<int>(watchdog_ms);
-        }
-    }
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-    std::signal(SIGPIPE, SIG_IGN);
-    return brace::daemon::run_daemon(opt, &g_stop_flag);
+    install_signal_handlers();
+    return brace::daemon::run_daemon(cl.opt, &g_stop_flag);
 }
