@@ -277,88 +277,125 @@ void progress_bar(const brace::plan_status_t &s) {
                  s.segments_done, s.num_segments, state_name(s.state), tty ? "   " : "\n");
 }
 
-int run(const std::vector<std::string> &args) {
+// The command line, every usage error found before anything is read.
+struct RunArgs {
+    bool help = false;
+    std::optional<long> camera;
+    fs::path scene_dir, out;
+    std::string bg_path, calib_path, spec_path, lcm_url, arm_path, model_path;
+    std::optional<std::string> fov;
+    bool execute = false, refine = true;
+    double timeout_s = 300.0;
+    PlanOptions plan;
+    int64_t plan_id = 0;
+};
+
+RunArgs parse_run_args(const std::vector<std::string> &args) {
     Options o(std::vector<std::string>(args.begin() + 1, args.end()),
               {"--scene", "--camera", "--fov", "--bg", "--calib", "--spec", "--out", "--lcm-url", "--arm", "--model",
                "--plan-id", "--timeout", "--depth", "--arm-base"},
               {"--execute", "--no-refine"});
-    if (o.help()) {
-        std::printf("%s", kHelp);
-        return 0;
-    }
+    RunArgs a;
+    a.help = o.help();
+    if (a.help)
+        return a;
     if (!o.positional().empty())
         throw UsageError("unexpected argument '" + o.positional().front() + "'");
-    const auto camera = o.integer("--camera");
-    if (camera.has_value() == o.get("--scene").has_value())
+    a.camera = o.integer("--camera");
+    if (a.camera.has_value() == o.get("--scene").has_value())
         throw UsageError("give exactly one of --scene DIR and --camera N");
-    if (camera && !o.get("--spec"))
+    if (a.camera && !o.get("--spec"))
         throw UsageError("--camera needs --spec (the assembly spec in table mm)");
-    const fs::path scene_dir = camera ? fs::path("camera" + std::to_string(*camera)) : fs::path(*o.get("--scene"));
-    const std::string bg_path = o.required("--bg"), calib_path = o.required("--calib");
-    const fs::path out = o.get("--out").value_or("out/run");
-    const std::string spec_path = o.get("--spec").value_or((scene_dir / "spec.json").string());
-    const bool execute = o.flag("--execute");
-    const double timeout_s = o.number("--timeout").value_or(300.0);
-    if (!(timeout_s > 0))
+    a.scene_dir = a.camera ? fs::path("camera" + std::to_string(*a.camera)) : fs::path(*o.get("--scene"));
+    a.bg_path = o.required("--bg");
+    a.calib_path = o.required("--calib");
+    a.out = o.get("--out").value_or("out/run");
+    a.spec_path = o.get("--spec").value_or((a.scene_dir / "spec.json").string());
+    a.execute = o.flag("--execute");
+    a.timeout_s = o.number("--timeout").value_or(300.0);
+    if (!(a.timeout_s > 0))
         throw UsageError("--timeout must be a positive number of seconds");
-    PlanOptions po;
-    po.depth = static_cast<int>(o.integer("--depth").value_or(2));
-    if (po.depth < 0 || po.depth > 6)
+    a.plan.depth = static_cast<int>(o.integer("--depth").value_or(2));
+    if (a.plan.depth < 0 || a.plan.depth > 6)
         throw UsageError("--depth is 0..6");
-    po.base = arm_base_option(o);
-    const int64_t plan_id = o.integer("--plan-id")
-                                .value_or(std::chrono::duration_cast<std::chrono::microseconds>(
-                                              std::chrono::system_clock::now().time_since_epoch())
-                                              .count());
+    a.plan.base = arm_base_option(o);
+    a.plan_id = o.integer("--plan-id")
+                    .value_or(std::chrono::duration_cast<std::chrono::microseconds>(
+                                  std::chrono::system_clock::now().time_since_epoch())
+                                  .count());
+    a.fov = o.get("--fov");
+    a.refine = !o.flag("--no-refine");
+    a.lcm_url = o.get("--lcm-url").value_or("");
+    a.arm_path = o.get("--arm").value_or("");
+    a.model_path = o.get("--model").value_or("");
+    return a;
+}
 
-    nlohmann::json timings;
-    const auto t_start = Clock::now();
-    // inputs (read everything before writing anything, so bad input leaves no output behind)
-    auto t = Clock::now();
-    const cv::Mat image =
-        camera ? grab_frame(static_cast<int>(*camera)) : must(vision::read_colour_image(scene_image_path(scene_dir)));
+struct RunInputs {
+    cv::Mat image, fov;
+    vision::BgModel model;
+    calib::Calibration cal;
+    RunSpec spec;
+    Planning planning;
+};
+
+// Every input file, read before anything is written so that bad input leaves no output behind.
+RunInputs load_inputs(const RunArgs &a) {
+    const cv::Mat image = a.camera ? grab_frame(static_cast<int>(*a.camera))
+                                   : must(vision::read_colour_image(scene_image_path(a.scene_dir)));
     cv::Mat fov;
-    const std::string fov_path = o.get("--fov").value_or(camera ? "" : (scene_dir / "fov.png").string());
-    if (!fov_path.empty() && (o.get("--fov") || fs::exists(fov_path)))
+    const std::string fov_path = a.fov.value_or(a.camera ? "" : (a.scene_dir / "fov.png").string());
+    if (!fov_path.empty() && (a.fov || fs::exists(fov_path)))
         fov = must(vision::read_mask(fov_path, image.size()));
-    const vision::BgModel model = must(vision::load_bg_model(bg_path));
-    const calib::Calibration cal = must(calib::load_calibration(calib_path));
-    const RunSpec spec = load_run_spec(spec_path);
-    const Planning planning = load_planning(o.get("--arm").value_or(""), o.get("--model").value_or(""));
-    timings["load inputs"] = ms_since(t);
+    // a braced list is evaluated left to right: the files are read (and fail) in this order
+    return RunInputs{image,
+                     fov,
+                     must(vision::load_bg_model(a.bg_path)),
+                     must(calib::load_calibration(a.calib_path)),
+                     load_run_spec(a.spec_path),
+                     load_planning(a.arm_path, a.model_path)};
+}
 
-    t = Clock::now();
+// What the camera saw: the foreground mask and its components in table coordinates.
+struct Perception {
+    cv::Mat mask;
+    vision::ComponentOptions copt;
+    std::vector<vision::Component> comps;
+};
+
+Perception perceive(const RunArgs &a, const RunInputs &in, nlohmann::json &timings) {
+    Perception p;
+    auto t = Clock::now();
     vision::RefineOptions refine;
-    refine.enabled = !o.flag("--no-refine");
-    const cv::Mat mask = must(vision::Segmenter(model, model.threshold, refine).segment(image, fov));
+    refine.enabled = a.refine;
+    p.mask = must(vision::Segmenter(in.model, in.model.threshold, refine).segment(in.image, in.fov));
     timings["background subtraction"] = ms_since(t);
 
     t = Clock::now();
-    vision::ComponentOptions copt;
-    copt.calibration = &cal;
-    copt.obstacle_id = spec.obstacle;
-    if (!spec.obstacle)
-        copt.obstacle_table_mm = spec.obstacle_table_mm;
-    const auto comps = must(vision::find_components(mask, copt));
+    p.copt.calibration = &in.cal;
+    p.copt.obstacle_id = in.spec.obstacle;
+    if (!in.spec.obstacle)
+        p.copt.obstacle_table_mm = in.spec.obstacle_table_mm;
+    p.comps = must(vision::find_components(p.mask, p.copt));
     timings["components and contours"] = ms_since(t);
+    return p;
+}
 
-    fs::create_directories(out);
-    const std::string comps_path = (out / "components.json").string();
-    calib::write_file_atomic(comps_path,
-                             vision::components_to_json(comps, copt, scene_image_path(scene_dir), image.size()));
-
-    t = Clock::now();
+// The planner's scene from the components file just written, with the spec resolved onto its objects.
+assembly::Scene resolve_scene(const RunArgs &a, const RunInputs &in, const Perception &seen,
+                              const std::string &comps_path) {
     assembly::Scene scene;
-    scene.id = scene_dir.filename().string();
-    scene.objects = must(assembly::load_components(comps_path, 0.001, planning.arm.gripper.finger_width));
-    scene.image = scene_image_path(scene_dir);
-    for (const auto &c : comps) {
+    scene.id = a.scene_dir.filename().string();
+    scene.objects = must(assembly::load_components(comps_path, 0.001, in.planning.arm.gripper.finger_width));
+    scene.image = scene_image_path(a.scene_dir);
+    for (const auto &c : seen.comps) {
         if (c.obstacle)
             scene.obstacle = c.id;
     }
     if (scene.obstacle == 0)
         throw std::runtime_error("the support obstacle is not among the components; check obstacle_table in " +
-                                 spec_path);
+                                 a.spec_path);
+    const RunSpec &spec = in.spec;
     scene.spec.obstacle = scene.obstacle;
     scene.spec.pairs = spec.pairs;
     scene.spec.inserted =
@@ -370,57 +407,37 @@ int run(const std::vector<std::string> &args) {
                                  std::to_string(scene.spec.inserted) +
                                  "); the objects touch in the image or the points are wrong");
     }
-    const Planned planned = plan_assembly(planning, scene, po, "assemble " + scene.id);
-    if (!planned.result.ok)
-        throw std::runtime_error(no_plan_message(scene, planned.result));
-    timings["assembly plan"] = ms_since(t);
+    return scene;
+}
 
-    const std::string plan_path = (out / "plan.json").string(), seq_path = (out / "sequence.png").string();
-    calib::write_file_atomic(plan_path,
-                             planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
+// The LCM side of a run: BRACE_PLAN out, braced's BRACE_PLAN_STATUS for this plan back.
+class PlanChannel {
+public:
+    PlanChannel(const std::string &url, int64_t plan_id) : lc_(url) {
+        if (!lc_.good())
+            throw std::runtime_error("cannot open LCM (" + (url.empty() ? std::string("default URL") : url) +
+                                     "); check --lcm-url and the multicast route (brace-lcm-env)");
+        follower_.plan_id = plan_id;
+        lc_.subscribe("BRACE_PLAN_STATUS", &StatusFollower::on, &follower_);
+    }
 
-    t = Clock::now();
-    const std::string url = o.get("--lcm-url").value_or("");
-    lcm::LCM lc(url);
-    if (!lc.good())
-        throw std::runtime_error("cannot open LCM (" + (url.empty() ? std::string("default URL") : url) +
-                                 "); check --lcm-url and the multicast route (brace-lcm-env)");
-    StatusFollower follower;
-    follower.plan_id = plan_id;
-    lc.subscribe("BRACE_PLAN_STATUS", &StatusFollower::on, &follower);
-    const brace::plan_t msg = to_lcm(planned.plan, plan_id);
-    if (lc.publish("BRACE_PLAN", &msg) != 0)
-        throw std::runtime_error("cannot publish BRACE_PLAN on LCM");
-    timings["publish plan"] = ms_since(t);
-    timings["image -> plan published"] = ms_since(t_start);
+    void publish(const arm::Plan &plan) {
+        const brace::plan_t msg = to_lcm(plan, follower_.plan_id);
+        if (lc_.publish("BRACE_PLAN", &msg) != 0)
+            throw std::runtime_error("cannot publish BRACE_PLAN on LCM");
+    }
 
-    // pictures after publishing: they are for people, the arm need not wait for them
-    t = Clock::now();
-    planner::write_sequence_png(planned.problem, planned.result, planned.simulation, seq_path);
-    write_pipeline_png((out / "pipeline.png").string(), image, mask, comps, seq_path);
-    timings["pictures"] = ms_since(t);
-
-    std::printf(
-        "plan %lld: %zu moves, %zu segments, simulated final pair error %.3f mm (%s); published on BRACE_PLAN\n",
-        static_cast<long long>(plan_id), planned.result.moves.size(), planned.plan.segments.size(),
-        planned.simulation.pair_error_m * 1000,
-        planned.simulation.within_tolerance ? "within tolerance" : "OUT OF TOLERANCE");
-    std::fflush(stdout);
-
-    std::string status = "published";
-    bool executed = false;
-    if (execute) {
-        t = Clock::now();
+    // Follows the plan's status with a progress bar until it ends or timeout_s pass; the last status.
+    std::optional<brace::plan_status_t> follow(double timeout_s) {
         const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
-        int8_t state = -1;
         while (Clock::now() < deadline) {
-            lc.handleTimeout(50);
-            if (!follower.have) {
+            lc_.handleTimeout(50);
+            if (!follower_.have) {
                 // braced may have missed a publication made before it subscribed: nothing to do but wait
                 continue;
             }
-            progress_bar(follower.last);
-            state = follower.last.state;
+            progress_bar(follower_.last);
+            const int8_t state = follower_.last.state;
             if (state == brace::plan_status_t::DONE || state == brace::plan_status_t::FAILED ||
                 state == brace::plan_status_t::DUPLICATE || state == brace::plan_status_t::REJECTED) {
                 break;
@@ -428,25 +445,54 @@ int run(const std::vector<std::string> &args) {
         }
         if (isatty(fileno(stderr)) != 0)
             std::fprintf(stderr, "\n"); // end the redrawn bar
-        timings["execution on the arm"] = ms_since(t);
-        if (!follower.have) {
-            status = "no answer from braced";
-        } else {
-            status = state_name(follower.last.state);
-            if (!follower.last.reason.empty())
-                status += ": " + follower.last.reason;
-            executed = follower.last.state == brace::plan_status_t::DONE;
-        }
+        if (!follower_.have)
+            return std::nullopt;
+        return follower_.last;
     }
 
+private:
+    lcm::LCM lc_;
+    StatusFollower follower_;
+};
+
+// How the run ended: "published" without --execute, else what braced said.
+struct Outcome {
+    std::string status = "published";
+    bool executed = false;
+};
+
+Outcome execution_outcome(const std::optional<brace::plan_status_t> &last) {
+    Outcome r;
+    if (!last) {
+        r.status = "no answer from braced";
+        return r;
+    }
+    r.status = state_name(last->state);
+    if (!last->reason.empty())
+        r.status += ": " + last->reason;
+    r.executed = last->state == brace::plan_status_t::DONE;
+    return r;
+}
+
+void print_planned(int64_t plan_id, const Planned &planned) {
+    std::printf(
+        "plan %lld: %zu moves, %zu segments, simulated final pair error %.3f mm (%s); published on BRACE_PLAN\n",
+        static_cast<long long>(plan_id), planned.result.moves.size(), planned.plan.segments.size(),
+        planned.simulation.pair_error_m * 1000,
+        planned.simulation.within_tolerance ? "within tolerance" : "OUT OF TOLERANCE");
+    std::fflush(stdout);
+}
+
+// run.json, the stage timings on stdout and, with --execute, how it went (a failure throws).
+void report(const RunArgs &a, const Planned &planned, const Outcome &outcome, const nlohmann::json &timings) {
     nlohmann::json run_json = {
         {"version", 1},
-        {"plan_id", plan_id},
-        {"scene", scene_dir.string()},
+        {"plan_id", a.plan_id},
+        {"scene", a.scene_dir.string()},
         {"moves", planned.result.moves.size()},
         {"segments", planned.plan.segments.size()},
-        {"status", status},
-        {"executed", executed},
+        {"status", outcome.status},
+        {"executed", outcome.executed},
         {"simulation",
          {{"within_tolerance", planned.simulation.within_tolerance},
           {"final_error_m", planned.simulation.final_error_m},
@@ -454,15 +500,67 @@ int run(const std::vector<std::string> &args) {
           {"pair_error_m", planned.simulation.pair_error_m}}},
         {"timings_ms", timings},
     };
-    calib::write_file_atomic((out / "run.json").string(), run_json.dump(2) + "\n");
+    calib::write_file_atomic((a.out / "run.json").string(), run_json.dump(2) + "\n");
     for (const auto &[k, v] : timings.items())
         std::printf("  %-28s %8.1f ms\n", k.c_str(), v.get<double>());
-    if (execute) {
-        std::printf("execution: %s\n", status.c_str());
-        if (!executed) {
-            throw std::runtime_error("the plan was not carried out (" + status + "); see braced's log and BRACE_FAULT");
+    if (a.execute) {
+        std::printf("execution: %s\n", outcome.status.c_str());
+        if (!outcome.executed) {
+            throw std::runtime_error("the plan was not carried out (" + outcome.status +
+                                     "); see braced's log and BRACE_FAULT");
         }
     }
+}
+
+int run(const std::vector<std::string> &args) {
+    const RunArgs a = parse_run_args(args);
+    if (a.help) {
+        std::printf("%s", kHelp);
+        return 0;
+    }
+    nlohmann::json timings;
+    const auto t_start = Clock::now();
+    auto t = Clock::now();
+    const RunInputs in = load_inputs(a);
+    timings["load inputs"] = ms_since(t);
+    const Perception seen = perceive(a, in, timings);
+
+    fs::create_directories(a.out);
+    const std::string comps_path = (a.out / "components.json").string();
+    calib::write_file_atomic(
+        comps_path, vision::components_to_json(seen.comps, seen.copt, scene_image_path(a.scene_dir), in.image.size()));
+
+    t = Clock::now();
+    const assembly::Scene scene = resolve_scene(a, in, seen, comps_path);
+    const Planned planned = plan_assembly(in.planning, scene, a.plan, "assemble " + scene.id);
+    if (!planned.result.ok)
+        throw std::runtime_error(no_plan_message(scene, planned.result));
+    timings["assembly plan"] = ms_since(t);
+    const std::string plan_path = (a.out / "plan.json").string(), seq_path = (a.out / "sequence.png").string();
+    calib::write_file_atomic(plan_path,
+                             planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
+
+    t = Clock::now();
+    PlanChannel channel(a.lcm_url, a.plan_id);
+    channel.publish(planned.plan);
+    timings["publish plan"] = ms_since(t);
+    timings["image -> plan published"] = ms_since(t_start);
+
+    // pictures after publishing: they are for people, the arm need not wait for them
+    t = Clock::now();
+    planner::write_sequence_png(planned.problem, planned.result, planned.simulation, seq_path);
+    write_pipeline_png((a.out / "pipeline.png").string(), in.image, seen.mask, seen.comps, seq_path);
+    timings["pictures"] = ms_since(t);
+    print_planned(a.plan_id, planned);
+
+    Outcome outcome;
+    if (a.execute) {
+        t = Clock::now();
+        const auto last = channel.follow(a.timeout_s);
+        timings["execution on the arm"] = ms_since(t);
+        outcome = execution_outcome(last);
+    }
+    report(a, planned, outcome, timings);
     return planned.simulation.within_tolerance ? 0 : 1;
 }
 
