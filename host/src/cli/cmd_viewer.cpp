@@ -78,6 +78,108 @@ void on_mouse(int event, int x, int y, int, void *user) {
     std::fflush(stdout);
 }
 
+// Where the frames come from: every image file, or a camera read as it goes.
+struct Source {
+    std::vector<std::string> files;
+    cv::VideoCapture cap;
+    std::string cam_source;
+};
+
+void open_source(const Options &o, Source &src) {
+    if (auto cam = o.integer("--camera")) {
+        src.cam_source = "camera:" + std::to_string(*cam);
+        if (!src.cap.open(static_cast<int>(*cam)))
+            throw std::runtime_error("cannot open camera " + std::to_string(*cam) + " (not present or busy)");
+    } else {
+        src.files = must(expand_glob(*o.get("--images")));
+    }
+}
+
+// An image file, or a video file's first frame.
+Frame read_file(const std::string &path) {
+    auto img = read_colour_image(path);
+    if (img)
+        return {path, *img};
+    cv::VideoCapture video(path); // a video file: its first frame here; the window plays it
+    cv::Mat f;
+    if (!video.isOpened() || !video.read(f) || f.empty())
+        throw std::runtime_error(img.error);
+    return {path, f};
+}
+
+// The --click points and the fields they are published with.
+struct ClickRequest {
+    std::vector<std::pair<double, double>> points;
+    int button = 1;
+    std::string key;
+};
+
+// The headless path: one camera frame or every file, each of the points published on it.
+void publish_clicks(Source &src, ClickPublisher &pub, const ClickRequest &req) {
+    std::vector<Frame> frames;
+    if (src.cap.isOpened()) {
+        cv::Mat f;
+        if (!src.cap.read(f) || f.empty())
+            throw std::runtime_error("cannot read a frame from " + src.cam_source);
+        frames.push_back({src.cam_source, f});
+    }
+    for (const auto &file : src.files)
+        frames.push_back(read_file(file));
+    for (const auto &fr : frames) {
+        for (const auto &[u, v] : req.points) {
+            if (u < 0 || v < 0 || u > fr.image.cols - 1 || v > fr.image.rows - 1) {
+                throw std::runtime_error("click (" + std::to_string(u) + ", " + std::to_string(v) + ") is outside " +
+                                         fr.source + " (" + std::to_string(fr.image.cols) + "x" +
+                                         std::to_string(fr.image.rows) + ")");
+            }
+            const std::string err = pub.publish(make_click(fr.source, fr.image.size(), u, v, req.button, req.key));
+            if (!err.empty())
+                throw std::runtime_error(err);
+            std::printf("published %s %g %g\n", fr.source.c_str(), u, v);
+        }
+    }
+}
+
+// The window until q or Esc: clicks are published by on_mouse, keys page through the files.
+int show_window(Source &src, ClickPublisher &pub) {
+    const std::string win = "brace viewer";
+    cv::namedWindow(win, cv::WINDOW_AUTOSIZE);
+    Window w;
+    w.pub = &pub;
+    cv::setMouseCallback(win, on_mouse, &w);
+    std::size_t index = 0;
+    Frame frame;
+    if (!src.files.empty())
+        frame = read_file(src.files[0]);
+    for (;;) {
+        if (src.cap.isOpened()) {
+            cv::Mat f;
+            if (!src.cap.read(f) || f.empty())
+                throw std::runtime_error("camera stream ended (" + src.cam_source + ")");
+            frame = {src.cam_source, f};
+        }
+        w.frame = &frame;
+        cv::imshow(win, frame.image);
+        const int key = cv::waitKey(src.cap.isOpened() ? 15 : 50);
+        if (!w.error.empty())
+            throw std::runtime_error(w.error);
+        if (key < 0)
+            continue;
+        if (key == 'q' || key == 27)
+            return 0;
+        const std::size_t n = src.files.size();
+        if ((key == 'n' || key == ' ') && n != 0) {
+            index = (index + 1) % n;
+            frame = read_file(src.files[index]);
+        } else if (key == 'p' && n != 0) {
+            index = (index + n - 1) % n;
+            frame = read_file(src.files[index]);
+        } else {
+            w.key = std::string(1, static_cast<char>(key & 0xFF));
+        }
+    }
+}
+
 int viewer(const std::vector<std::string> &args) {
     Options o(std::vector<std::string>(args.begin() + 1, args.end()),
               {"--camera", "--images", "--click", "--key", "--button", "--channel", "--lcm-url"}, {});
@@ -89,103 +191,24 @@ int viewer(const std::vector<std::string> &args) {
         throw UsageError("unexpected argument '" + o.positional().front() + "'");
     if (o.get("--camera").has_value() == o.get("--images").has_value())
         throw UsageError("give --camera N or --images GLOB");
-    const int button = static_cast<int>(o.integer("--button").value_or(1));
-    if (button < 1 || button > 3)
+    ClickRequest req;
+    req.button = static_cast<int>(o.integer("--button").value_or(1));
+    if (req.button < 1 || req.button > 3)
         throw UsageError("--button must be 1, 2 or 3");
-    std::vector<std::pair<double, double>> clicks;
     for (const auto &c : o.all("--click"))
-        clicks.push_back(Options::parse_pair("--click", c));
-    if (clicks.empty() && !display_available()) {
+        req.points.push_back(Options::parse_pair("--click", c));
+    req.key = o.get("--key").value_or("");
+    if (req.points.empty() && !display_available()) {
         throw std::runtime_error(
             "no display to show the viewer (DISPLAY is not set); use --click U,V to publish points without a window");
     }
-
-    // The frames: every image file, or a camera / video read as it goes.
-    std::vector<std::string> files;
-    cv::VideoCapture cap;
-    std::string cam_source;
-    if (auto cam = o.integer("--camera")) {
-        cam_source = "camera:" + std::to_string(*cam);
-        if (!cap.open(static_cast<int>(*cam)))
-            throw std::runtime_error("cannot open camera " + std::to_string(*cam) + " (not present or busy)");
-    } else {
-        files = must(expand_glob(*o.get("--images")));
-    }
+    Source src;
+    open_source(o, src);
     auto pub = must(ClickPublisher::open(o.get("--lcm-url").value_or(""), o.get("--channel").value_or(kClickChannel)));
-
-    auto read_file = [&](std::size_t i) -> Frame {
-        auto img = read_colour_image(files[i]);
-        if (img)
-            return {files[i], *img};
-        cv::VideoCapture video(files[i]); // a video file: its first frame here; the window plays it
-        cv::Mat f;
-        if (!video.isOpened() || !video.read(f) || f.empty())
-            throw std::runtime_error(img.error);
-        return {files[i], f};
-    };
-
-    if (!clicks.empty()) {
-        std::vector<Frame> frames;
-        if (cap.isOpened()) {
-            cv::Mat f;
-            if (!cap.read(f) || f.empty())
-                throw std::runtime_error("cannot read a frame from " + cam_source);
-            frames.push_back({cam_source, f});
-        }
-        for (std::size_t i = 0; i < files.size(); ++i)
-            frames.push_back(read_file(i));
-        for (const auto &fr : frames) {
-            for (const auto &[u, v] : clicks) {
-                if (u < 0 || v < 0 || u > fr.image.cols - 1 || v > fr.image.rows - 1) {
-                    throw std::runtime_error("click (" + std::to_string(u) + ", " + std::to_string(v) +
-                                             ") is outside " + fr.source + " (" + std::to_string(fr.image.cols) + "x" +
-                                             std::to_string(fr.image.rows) + ")");
-                }
-                const std::string err =
-                    pub->publish(make_click(fr.source, fr.image.size(), u, v, button, o.get("--key").value_or("")));
-                if (!err.empty())
-                    throw std::runtime_error(err);
-                std::printf("published %s %g %g\n", fr.source.c_str(), u, v);
-            }
-        }
-        return 0;
-    }
-
-    const std::string win = "brace viewer";
-    cv::namedWindow(win, cv::WINDOW_AUTOSIZE);
-    Window w;
-    w.pub = pub.get();
-    cv::setMouseCallback(win, on_mouse, &w);
-    std::size_t index = 0;
-    Frame frame;
-    if (!files.empty())
-        frame = read_file(0);
-    for (;;) {
-        if (cap.isOpened()) {
-            cv::Mat f;
-            if (!cap.read(f) || f.empty())
-                throw std::runtime_error("camera stream ended (" + cam_source + ")");
-            frame = {cam_source, f};
-        }
-        w.frame = &frame;
-        cv::imshow(win, frame.image);
-        const int key = cv::waitKey(cap.isOpened() ? 15 : 50);
-        if (!w.error.empty())
-            throw std::runtime_error(w.error);
-        if (key < 0)
-            continue;
-        if (key == 'q' || key == 27)
-            return 0;
-        if ((key == 'n' || key == ' ') && !files.empty()) {
-            index = (index + 1) % files.size();
-            frame = read_file(index);
-        } else if (key == 'p' && !files.empty()) {
-            index = (index + files.size() - 1) % files.size();
-            frame = read_file(index);
-        } else {
-            w.key = std::string(1, static_cast<char>(key & 0xFF));
-        }
-    }
+    if (req.points.empty())
+        return show_window(src, *pub);
+    publish_clicks(src, *pub, req);
+    return 0;
 }
 
 BRACE_COMMAND("viewer", "show a camera or images and publish clicked points to LCM BRACE_CLICKS", viewer);
