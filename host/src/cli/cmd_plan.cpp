@@ -77,34 +77,30 @@ Args parse(const std::vector<std::string> &argv) {
     return r;
 }
 
-int run(const std::vector<std::string> &argv) {
-    const Args a = parse(argv);
-    if (a.spec.empty()) { // --help
-        std::printf("%s", kHelp);
-        return 0;
-    }
-    const Planning planning = load_planning(a.arm, a.model);
-    const double spacing = a.spacing_mm / 1000.0, fw = planning.arm.gripper.finger_width;
-
-    // The scene: a scene folder, or a spec naming a scene folder or a components file.
+// The spec: a scene folder stands for its assembly a.assembly, else a spec file is read.
+assembly::SpecFile load_spec(const Args &a) {
     assembly::SpecFile sf;
     if (fs::is_directory(a.spec)) {
         sf.scene = a.spec;
         sf.assembly_index = a.assembly;
-    } else {
-        auto s = assembly::load_spec_file(a.spec);
-        if (!s)
-            throw std::runtime_error(s.error + "; see brace plan --help for the spec format");
-        sf = *s;
+        return sf;
     }
+    auto s = assembly::load_spec_file(a.spec);
+    if (!s)
+        throw std::runtime_error(s.error + "; see brace plan --help for the spec format");
+    return *s;
+}
+
+// The scene the spec names (a scene folder or a components file), with the spec's choices over it.
+assembly::Scene load_scene(const assembly::SpecFile &sf, double spacing, double finger_width) {
     assembly::Scene scene;
     if (!sf.scene.empty()) {
-        auto s = assembly::load_scene_folder(sf.scene, spacing, fw, sf.assembly_index);
+        auto s = assembly::load_scene_folder(sf.scene, spacing, finger_width, sf.assembly_index);
         if (!s)
             throw std::runtime_error(s.error + "; check the scene folder");
         scene = std::move(*s);
     } else {
-        auto objs = assembly::load_components(sf.components, spacing, fw);
+        auto objs = assembly::load_components(sf.components, spacing, finger_width);
         if (!objs)
             throw std::runtime_error(objs.error + "; check the components file");
         scene.id = fs::path(sf.components).stem().string();
@@ -122,19 +118,62 @@ int run(const std::vector<std::string> &argv) {
     if (!scene.object(scene.obstacle))
         throw std::runtime_error("no obstacle (id " + std::to_string(scene.obstacle) +
                                  " is not an object); give obstacle: ID in the spec");
+    return scene;
+}
+
+void print_suggestions(const std::vector<assembly::Suggestion> &sug) {
+    std::printf("suggested assemblies (best first; confirm one by writing it into a spec):\n");
+    for (std::size_t i = 0; i < sug.size() && i < 5; ++i) {
+        const auto &s = sug[i];
+        std::printf("  %zu. fit %.3f  inserted %d, receiving %d: %s\n", i + 1, s.fit, s.spec.inserted, s.spec.receiving,
+                    s.why.c_str());
+        for (const auto &pp : s.spec.pairs) {
+            std::printf("       point pair: inserted [%.1f, %.1f] mm, receiving [%.1f, %.1f] mm\n",
+                        pp.inserted.x() * 1000, pp.inserted.y() * 1000, pp.receiving.x() * 1000,
+                        pp.receiving.y() * 1000);
+        }
+    }
+}
+
+// The arm's base: --arm-base, else the spec's arm_base, else automatic placement.
+PlanOptions plan_options(const Args &a, const assembly::SpecFile &sf) {
+    PlanOptions po;
+    po.depth = a.depth;
+    po.exhaustive = a.exhaustive;
+    if (a.base)
+        po.base = a.base;
+    else if (sf.arm_base)
+        po.base = sf.arm_base;
+    return po;
+}
+
+// plan.json, the pictures when asked for, and the one-line summary.
+void write_plan(const Args &a, const Planned &p) {
+    const auto &result = p.result;
+    const auto &sim = p.simulation;
+    calib::write_file_atomic(a.out, planner::plan_json(p.problem, result, sim, p.plan));
+    if (!a.png.empty())
+        planner::write_sequence_png(p.problem, result, sim, a.png);
+    std::printf("%s: %zu moves, %zu segments, %zu steps; final pair error %.3f mm (%s); planned in %.1f ms "
+                "(%d grasp searches %.1f ms, %llu candidates scored)\n",
+                a.out.c_str(), result.moves.size(), p.plan.segments.size(), p.plan.steps.size(),
+                sim.pair_error_m * 1000, sim.within_tolerance ? "within tolerance" : "OUT OF TOLERANCE",
+                result.stats.seconds * 1000, result.stats.searches, result.stats.search.seconds * 1000,
+                static_cast<unsigned long long>(result.stats.search.scored));
+}
+
+int run(const std::vector<std::string> &argv) {
+    const Args a = parse(argv);
+    if (a.spec.empty()) { // --help
+        std::printf("%s", kHelp);
+        return 0;
+    }
+    const Planning planning = load_planning(a.arm, a.model);
+    const assembly::SpecFile sf = load_spec(a);
+    assembly::Scene scene = load_scene(sf, a.spacing_mm / 1000.0, planning.arm.gripper.finger_width);
     if (a.suggest) {
         const auto sug = assembly::suggest(scene.objects, scene.obstacle);
-        std::printf("suggested assemblies (best first; confirm one by writing it into a spec):\n");
-        for (std::size_t i = 0; i < sug.size() && i < 5; ++i) {
-            const auto &s = sug[i];
-            std::printf("  %zu. fit %.3f  inserted %d, receiving %d: %s\n", i + 1, s.fit, s.spec.inserted,
-                        s.spec.receiving, s.why.c_str());
-            for (const auto &pp : s.spec.pairs) {
-                std::printf("       point pair: inserted [%.1f, %.1f] mm, receiving [%.1f, %.1f] mm\n",
-                            pp.inserted.x() * 1000, pp.inserted.y() * 1000, pp.receiving.x() * 1000,
-                            pp.receiving.y() * 1000);
-            }
-        }
+        print_suggestions(sug);
         if (a.out.empty())
             return 0;
         if (scene.spec.pairs.empty() && !sug.empty())
@@ -144,34 +183,15 @@ int run(const std::vector<std::string> &argv) {
         throw std::runtime_error("the spec has no point pairs (none given and the scene has no assembly); give "
                                  "point_pairs or use --suggest");
 
-    PlanOptions po;
-    po.depth = a.depth;
-    po.exhaustive = a.exhaustive;
-    if (a.base)
-        po.base = a.base;
-    else if (sf.arm_base)
-        po.base = sf.arm_base;
-    const Planned p = plan_assembly(planning, scene, po, "assemble " + scene.id);
+    const Planned p = plan_assembly(planning, scene, plan_options(a, sf), "assemble " + scene.id);
     if (a.trace) {
         for (const auto &t : p.result.trace)
             std::printf("  %s\n", t.c_str());
     }
     if (!p.result.ok)
         throw std::runtime_error(no_plan_message(scene, p.result));
-    const auto &pb = p.problem;
-    const auto &result = p.result;
-    const auto &sim = p.simulation;
-    const auto *ap = &p.plan;
-    calib::write_file_atomic(a.out, planner::plan_json(pb, result, sim, *ap));
-    if (!a.png.empty())
-        planner::write_sequence_png(pb, result, sim, a.png);
-    std::printf("%s: %zu moves, %zu segments, %zu steps; final pair error %.3f mm (%s); planned in %.1f ms "
-                "(%d grasp searches %.1f ms, %llu candidates scored)\n",
-                a.out.c_str(), result.moves.size(), ap->segments.size(), ap->steps.size(), sim.pair_error_m * 1000,
-                sim.within_tolerance ? "within tolerance" : "OUT OF TOLERANCE", result.stats.seconds * 1000,
-                result.stats.searches, result.stats.search.seconds * 1000,
-                static_cast<unsigned long long>(result.stats.search.scored));
-    return sim.within_tolerance ? 0 : 1;
+    write_plan(a, p);
+    return p.simulation.within_tolerance ? 0 : 1;
 }
 
 } // namespace
