@@ -40,25 +40,8 @@ background colour to the local object colour (their object fraction >= 0.5).
 Every output is computed before any is written; each is written atomically.
 )";
 
-int segment(const std::vector<std::string> &args) {
-    Options o(std::vector<std::string>(args.begin() + 1, args.end()),
-              {"--model", "--output", "--fov", "--threshold", "--components", "--overlay", "--min-area", "--max-area",
-               "--calib", "--min-area-mm2", "--max-area-mm2", "--obstacle-id", "--obstacle-table", "--gradient-sigma",
-               "--smoothing-scale"},
-              {"--no-refine"}, {{"-o", "--output"}});
-    if (o.help()) {
-        std::fputs(kHelp, stdout);
-        return 0;
-    }
-    if (o.positional().size() != 1)
-        throw UsageError("expected one IMAGE");
-    const std::string image_path = o.positional()[0];
-    const std::string out = o.required("--output");
-    const std::string model_path = o.required("--model");
-    const auto threshold = o.number("--threshold");
-    if (threshold && !(*threshold > 0 && *threshold < 1))
-        throw UsageError("--threshold must be in (0, 1)");
-
+// The component filters and the obstacle from the command line (usage errors for contradictions).
+ComponentOptions component_options(const Options &o) {
     ComponentOptions copt;
     copt.min_area_px = o.number("--min-area").value_or(copt.min_area_px);
     copt.max_area_px = o.number("--max-area").value_or(std::numeric_limits<double>::infinity());
@@ -77,6 +60,42 @@ int segment(const std::vector<std::string> &args) {
     const bool needs_calib = copt.min_area_mm2 || copt.max_area_mm2 || copt.obstacle_table_mm;
     if (needs_calib && !o.get("--calib"))
         throw UsageError("mm^2 limits and --obstacle-table need --calib");
+    return copt;
+}
+
+// The mask (to out), and the components JSON and overlay when asked for.
+void write_outputs(const Options &o, const std::string &out, const std::string &image_path, const cv::Mat &image,
+                   const cv::Mat &mask, const std::vector<Component> &comps, const ComponentOptions &copt) {
+    // Encode everything first, then write: a failure leaves no partial set of outputs behind.
+    std::vector<std::pair<std::string, std::string>> files;
+    files.emplace_back(out, encode_png(mask));
+    if (auto c = o.get("--components"))
+        files.emplace_back(*c, components_to_json(comps, copt, image_path, image.size()));
+    if (auto ov = o.get("--overlay"))
+        files.emplace_back(*ov, encode_png(draw_overlay(image, mask, comps)));
+    for (const auto &[path, bytes] : files)
+        calib::write_file_atomic(path, bytes);
+}
+
+int segment(const std::vector<std::string> &args) {
+    Options o(std::vector<std::string>(args.begin() + 1, args.end()),
+              {"--model", "--output", "--fov", "--threshold", "--components", "--overlay", "--min-area", "--max-area",
+               "--calib", "--min-area-mm2", "--max-area-mm2", "--obstacle-id", "--obstacle-table", "--gradient-sigma",
+               "--smoothing-scale"},
+              {"--no-refine"}, {{"-o", "--output"}});
+    if (o.help()) {
+        std::fputs(kHelp, stdout);
+        return 0;
+    }
+    if (o.positional().size() != 1)
+        throw UsageError("expected one IMAGE");
+    const std::string image_path = o.positional()[0];
+    const std::string out = o.required("--output");
+    const std::string model_path = o.required("--model");
+    const auto threshold = o.number("--threshold");
+    if (threshold && !(*threshold > 0 && *threshold < 1))
+        throw UsageError("--threshold must be in (0, 1)");
+    ComponentOptions copt = component_options(o);
     const bool want_components = o.get("--components") || o.get("--overlay");
 
     const BgModel model = must(load_bg_model(model_path));
@@ -96,16 +115,7 @@ int segment(const std::vector<std::string> &args) {
     std::vector<Component> comps;
     if (want_components)
         comps = must(find_components(mask, copt));
-
-    // Encode everything first, then write: a failure leaves no partial set of outputs behind.
-    std::vector<std::pair<std::string, std::string>> files;
-    files.emplace_back(out, encode_png(mask));
-    if (auto c = o.get("--components"))
-        files.emplace_back(*c, components_to_json(comps, copt, image_path, image.size()));
-    if (auto ov = o.get("--overlay"))
-        files.emplace_back(*ov, encode_png(draw_overlay(image, mask, comps)));
-    for (const auto &[path, bytes] : files)
-        calib::write_file_atomic(path, bytes);
+    write_outputs(o, out, image_path, image, mask, comps, copt);
 
     std::printf("%s: %d foreground pixels of %d", out.c_str(), cv::countNonZero(mask), image.cols * image.rows);
     if (want_components)
