@@ -96,8 +96,8 @@ struct Grasp {
 struct SearchStats {
     std::uint64_t enumerated = 0; // triples visited (exhaustive: n_A^2 n_B)
     std::uint64_t scored = 0;     // SVM evaluations of full triples
-    std::uint64_t bounds = 0;     // pair score bounds evaluated (none since the pruned search became a
-                                  // coordinate ascent; kept for plan.json's stats)
+    std::uint64_t bounds = 0;     // pair score bounds evaluated (0: the coordinate ascent needs none;
+                                  // plan.json's stats keep the field)
     double seconds = 0;
 };
 

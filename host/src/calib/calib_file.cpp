@@ -40,7 +40,7 @@ Expected<std::vector<PointPair>> parse_pairs_json(const std::string &text) {
     nlohmann::json doc;
     try {
         doc = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception &e) { // parse_error, and out_of_range for 1e99999 (found with host/fuzz)
+    } catch (const nlohmann::json::exception &e) { // parse_error, and out_of_range for 1e99999
         return R::fail(std::string("pairs file is not JSON (") + e.what() + ")");
     }
     if (!doc.is_object() || !doc.contains("version") || !doc["version"].is_number_integer()) {

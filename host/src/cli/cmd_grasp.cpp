@@ -194,8 +194,8 @@ int run(const std::vector<std::string> &argv) {
                                  " features (--features " + a.features + " expects " +
                                  std::to_string(grasp::feature_dim(fs)) + "); pass the matching --features");
     }
-    // More folds than samples only adds empty folds, each still copying the whole set per grid point:
-    // --folds 100000 on 1,120 samples had done 1 of the 110 grid points after a minute.
+    // More folds than samples only adds empty folds, each still copying the whole set per grid point,
+    // so a huge --folds would take hours to get through the grid.
     if (static_cast<std::size_t>(a.folds) > data->size()) {
         throw std::runtime_error("--folds " + std::to_string(a.folds) + " is more than the " +
                                  std::to_string(data->size()) + " samples of " + a.data +

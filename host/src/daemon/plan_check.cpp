@@ -87,8 +87,8 @@ std::optional<std::string> precheck_plan_bytes(const uint8_t *data, size_t size)
     if (!r.i32(&steps) || steps < 0 || static_cast<size_t>(steps) * 9u > r.left()) {
         return count_error("num_steps", steps);
     }
-    // The step names too: a negative length (INT_MIN) made the generated decoder compute len - 1 with
-    // signed overflow and copy ~2 GB past the message (found by host/fuzz fuzz_plan).
+    // The step names too: the generated decoder computes len - 1 in signed arithmetic, so a negative
+    // length (INT_MIN) would overflow and copy ~2 GB past the message.
     for (int32_t i = 0; i < steps; i++) {
         if (!r.string()) {
             return "step_names[" + std::to_string(i) + "] has a bad length (below 1 or past the end)";
