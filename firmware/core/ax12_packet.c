@@ -116,69 +116,90 @@ static brace_err parser_reject(ax12_parser *p, uint8_t byte, brace_err why) {
     return why;
 }
 
-brace_err ax12_parser_feed(ax12_parser *p, uint8_t byte, ax12_status *out) {
-    switch (p->state) {
-        case PARSE_HEADER1:
-            if (byte == AX12_HEADER_BYTE) {
-                p->state = PARSE_HEADER2;
-            }
-            return BRACE_ERR_EMPTY;
-        case PARSE_HEADER2:
-            p->state = (byte == AX12_HEADER_BYTE) ? PARSE_ID : PARSE_HEADER1;
-            return BRACE_ERR_EMPTY;
-        case PARSE_ID:
-            if (byte == AX12_HEADER_BYTE) {
-                return BRACE_ERR_EMPTY; /* FF FF FF ..: still in the header */
-            }
-            if (byte > AX12_MAX_ID) {
-                return parser_reject(p, byte, BRACE_ERR_BAD_PACKET); /* 0xFE never answers */
-            }
-            p->id = byte;
-            p->sum = byte;
-            p->state = PARSE_LENGTH;
-            return BRACE_ERR_EMPTY;
-        case PARSE_LENGTH:
-            if (byte < 2u || (uint32_t)byte - 2u > AX12_MAX_PARAMS) {
-                return parser_reject(p, byte, BRACE_ERR_BAD_PACKET);
-            }
-            p->len = byte;
-            p->sum = (uint8_t)(p->sum + byte);
-            p->state = PARSE_ERROR;
-            return BRACE_ERR_EMPTY;
-        case PARSE_ERROR:
-            p->error = byte;
-            p->sum = (uint8_t)(p->sum + byte);
-            p->idx = 0;
-            p->state = (p->len > 2u) ? PARSE_PARAMS : PARSE_CHECKSUM;
-            return BRACE_ERR_EMPTY;
-        case PARSE_PARAMS:
-            p->params[p->idx++] = byte;
-            p->sum = (uint8_t)(p->sum + byte);
-            if (p->idx >= (uint8_t)(p->len - 2u)) {
-                p->state = PARSE_CHECKSUM;
-            }
-            return BRACE_ERR_EMPTY;
-        case PARSE_CHECKSUM:
-        default: {
-            uint8_t expect = (uint8_t)~p->sum;
-            if (byte != expect || p->state != PARSE_CHECKSUM) {
-                return parser_reject(p, byte, BRACE_ERR_CHECKSUM);
-            }
-            if ((p->error & AX12_ERR_BIT7) != 0u) {
-                /* Checksum fine, but a servo never sets bit 7: not a status packet. */
-                ax12_parser_reset(p);
-                return BRACE_ERR_BAD_PACKET;
-            }
-            if (out != NULL) {
-                out->id = p->id;
-                out->error = p->error;
-                out->n_params = (uint8_t)(p->len - 2u);
-                memcpy(out->params, p->params, out->n_params);
-            }
-            ax12_parser_reset(p);
-            return BRACE_OK;
-        }
+static brace_err parse_header1(ax12_parser *p, uint8_t byte) {
+    if (byte == AX12_HEADER_BYTE) {
+        p->state = PARSE_HEADER2;
     }
+    return BRACE_ERR_EMPTY;
+}
+
+static brace_err parse_header2(ax12_parser *p, uint8_t byte) {
+    p->state = (byte == AX12_HEADER_BYTE) ? PARSE_ID : PARSE_HEADER1;
+    return BRACE_ERR_EMPTY;
+}
+
+static brace_err parse_id(ax12_parser *p, uint8_t byte) {
+    if (byte == AX12_HEADER_BYTE) {
+        return BRACE_ERR_EMPTY; /* FF FF FF ..: still in the header */
+    }
+    if (byte > AX12_MAX_ID) {
+        return parser_reject(p, byte, BRACE_ERR_BAD_PACKET); /* 0xFE never answers */
+    }
+    p->id = byte;
+    p->sum = byte;
+    p->state = PARSE_LENGTH;
+    return BRACE_ERR_EMPTY;
+}
+
+static brace_err parse_length(ax12_parser *p, uint8_t byte) {
+    if (byte < 2u || (uint32_t)byte - 2u > AX12_MAX_PARAMS) {
+        return parser_reject(p, byte, BRACE_ERR_BAD_PACKET);
+    }
+    p->len = byte;
+    p->sum = (uint8_t)(p->sum + byte);
+    p->state = PARSE_ERROR;
+    return BRACE_ERR_EMPTY;
+}
+
+static brace_err parse_error(ax12_parser *p, uint8_t byte) {
+    p->error = byte;
+    p->sum = (uint8_t)(p->sum + byte);
+    p->idx = 0;
+    p->state = (p->len > 2u) ? PARSE_PARAMS : PARSE_CHECKSUM;
+    return BRACE_ERR_EMPTY;
+}
+
+static brace_err parse_param(ax12_parser *p, uint8_t byte) {
+    p->params[p->idx++] = byte;
+    p->sum = (uint8_t)(p->sum + byte);
+    if (p->idx >= (uint8_t)(p->len - 2u)) {
+        p->state = PARSE_CHECKSUM;
+    }
+    return BRACE_ERR_EMPTY;
+}
+
+/* The last byte: the packet is complete, or rejected. */
+static brace_err parse_checksum(ax12_parser *p, uint8_t byte, ax12_status *out) {
+    uint8_t expect = (uint8_t)~p->sum;
+    if (byte != expect || p->state != PARSE_CHECKSUM) {
+        return parser_reject(p, byte, BRACE_ERR_CHECKSUM);
+    }
+    if ((p->error & AX12_ERR_BIT7) != 0u) {
+        /* Checksum fine, but a servo never sets bit 7: not a status packet. */
+        ax12_parser_reset(p);
+        return BRACE_ERR_BAD_PACKET;
+    }
+    if (out != NULL) {
+        out->id = p->id;
+        out->error = p->error;
+        out->n_params = (uint8_t)(p->len - 2u);
+        memcpy(out->params, p->params, out->n_params);
+    }
+    ax12_parser_reset(p);
+    return BRACE_OK;
+}
+
+/* Where each byte before the checksum goes, by parser state. */
+static brace_err (*const parse_steps[PARSE_CHECKSUM])(ax12_parser *p, uint8_t byte) = {
+    [PARSE_HEADER1] = parse_header1, [PARSE_HEADER2] = parse_header2, [PARSE_ID] = parse_id,
+    [PARSE_LENGTH] = parse_length,   [PARSE_ERROR] = parse_error,     [PARSE_PARAMS] = parse_param,
+};
+
+brace_err ax12_parser_feed(ax12_parser *p, uint8_t byte, ax12_status *out) {
+    if (p->state < PARSE_CHECKSUM) {
+        return parse_steps[p->state](p, byte);
+    }
+    return parse_checksum(p, byte, out); /* a corrupted state ends like a bad checksum */
 }
 
 /* Highest bit first, so 0x24 reads "overload,overheating" as the e-Manual explains it. */

@@ -44,8 +44,8 @@ static int positive_finite(float x) {
     return isfinite(x) && x > 0.0f;
 }
 
-brace_err joint_config_from_msg(joint_config *cfg, const brace_joint_config_t *msg, int8_t *bad_joint) {
-    *bad_joint = -1;
+/* The fields that concern no joint: joint count, rates, watchdog, bus settings, estop mode. */
+static brace_err check_global_fields(const brace_joint_config_t *msg) {
     if (msg->num_joints < 1 || msg->num_joints > (int8_t)JOINTS_MAX) {
         return BRACE_ERR_BAD_ARG;
     }
@@ -56,54 +56,86 @@ brace_err joint_config_from_msg(joint_config *cfg, const brace_joint_config_t *m
          msg->estop_mode != BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF)) {
         return BRACE_ERR_RANGE;
     }
+    return BRACE_OK;
+}
+
+/* A servo ID on the bus, not shared with an earlier joint. */
+static brace_err check_servo_id(const brace_joint_config_t *msg, uint8_t i) {
+    if (msg->servo_id[i] > AX12_MAX_ID) {
+        return BRACE_ERR_RANGE;
+    }
+    for (uint8_t k = 0; k < i; k++) {
+        if (msg->servo_id[k] == msg->servo_id[i]) {
+            return BRACE_ERR_BAD_ARG; /* two joints on one servo */
+        }
+    }
+    return BRACE_OK;
+}
+
+/* Position limits lo < hi, inside what the servo can reach from this center and direction. */
+static brace_err check_position_limits(float lo, float hi, int16_t center, int8_t direction) {
+    if (!isfinite(lo) || !isfinite(hi) || lo >= hi) {
+        return BRACE_ERR_RANGE;
+    }
+    float reach_lo = raw_to_rad(0, center);
+    float reach_hi = raw_to_rad(AX12_POSITION_MAX, center);
+    if (direction < 0) {
+        float t = reach_lo;
+        reach_lo = -reach_hi;
+        reach_hi = -t;
+    }
+    if (lo < reach_lo - 1e-3f || hi > reach_hi + 1e-3f) {
+        return BRACE_ERR_RANGE;
+    }
+    return BRACE_OK;
+}
+
+/* Joint i of msg, checked, into next. */
+static brace_err joint_from_msg(joint_config *next, const brace_joint_config_t *msg, uint8_t i) {
+    brace_err r = check_servo_id(msg, i);
+    if (r != BRACE_OK) {
+        return r;
+    }
+    if (msg->center[i] < 0 || msg->center[i] > AX12_POSITION_MAX ||
+        (msg->direction[i] != 1 && msg->direction[i] != -1)) {
+        return BRACE_ERR_RANGE;
+    }
+    r = check_position_limits(msg->min_position[i], msg->max_position[i], msg->center[i], msg->direction[i]);
+    if (r != BRACE_OK) {
+        return r;
+    }
+    if (!positive_finite(msg->max_velocity[i]) || !positive_finite(msg->max_acceleration[i]) ||
+        !positive_finite(msg->max_jerk[i])) {
+        return BRACE_ERR_BAD_ARG;
+    }
+    next->id[i] = msg->servo_id[i];
+    next->center[i] = msg->center[i];
+    next->direction[i] = msg->direction[i];
+    next->min_position[i] = msg->min_position[i];
+    next->max_position[i] = msg->max_position[i];
+    next->limits.vmax[i] = msg->max_velocity[i];
+    next->limits.amax[i] = msg->max_acceleration[i];
+    next->limits.jmax[i] = msg->max_jerk[i];
+    return BRACE_OK;
+}
+
+brace_err joint_config_from_msg(joint_config *cfg, const brace_joint_config_t *msg, int8_t *bad_joint) {
+    *bad_joint = -1;
+    brace_err r = check_global_fields(msg);
+    if (r != BRACE_OK) {
+        return r;
+    }
     joint_config next;
     memset(&next, 0, sizeof(next));
     next.n = (uint8_t)msg->num_joints;
     next.limits.n = next.n;
     for (uint8_t i = 0; i < next.n; i++) {
-        *bad_joint = (int8_t)i;
-        if (msg->servo_id[i] > AX12_MAX_ID) {
-            return BRACE_ERR_RANGE;
+        r = joint_from_msg(&next, msg, i);
+        if (r != BRACE_OK) {
+            *bad_joint = (int8_t)i;
+            return r;
         }
-        for (uint8_t k = 0; k < i; k++) {
-            if (msg->servo_id[k] == msg->servo_id[i]) {
-                return BRACE_ERR_BAD_ARG; /* two joints on one servo */
-            }
-        }
-        if (msg->center[i] < 0 || msg->center[i] > AX12_POSITION_MAX ||
-            (msg->direction[i] != 1 && msg->direction[i] != -1)) {
-            return BRACE_ERR_RANGE;
-        }
-        float lo = msg->min_position[i];
-        float hi = msg->max_position[i];
-        if (!isfinite(lo) || !isfinite(hi) || lo >= hi) {
-            return BRACE_ERR_RANGE;
-        }
-        /* The limits must lie inside what the servo can reach from this center. */
-        float reach_lo = raw_to_rad(0, msg->center[i]);
-        float reach_hi = raw_to_rad(AX12_POSITION_MAX, msg->center[i]);
-        if (msg->direction[i] < 0) {
-            float t = reach_lo;
-            reach_lo = -reach_hi;
-            reach_hi = -t;
-        }
-        if (lo < reach_lo - 1e-3f || hi > reach_hi + 1e-3f) {
-            return BRACE_ERR_RANGE;
-        }
-        if (!positive_finite(msg->max_velocity[i]) || !positive_finite(msg->max_acceleration[i]) ||
-            !positive_finite(msg->max_jerk[i])) {
-            return BRACE_ERR_BAD_ARG;
-        }
-        next.id[i] = msg->servo_id[i];
-        next.center[i] = msg->center[i];
-        next.direction[i] = msg->direction[i];
-        next.min_position[i] = lo;
-        next.max_position[i] = hi;
-        next.limits.vmax[i] = msg->max_velocity[i];
-        next.limits.amax[i] = msg->max_acceleration[i];
-        next.limits.jmax[i] = msg->max_jerk[i];
     }
-    *bad_joint = -1;
     next.control_hz = (uint16_t)msg->control_hz;
     next.telemetry_hz = (uint16_t)msg->telemetry_hz;
     next.watchdog_ms = (uint16_t)msg->watchdog_ms;
