@@ -9,23 +9,13 @@
 #define US_PER_S      1000000u
 #define RX_CHUNK      32u
 
-/* What a transaction waits for after its packet left the wire. */
-typedef enum {
-    WAIT_NONE,  /* nothing answers (broadcast, or the Status Return Level says so) */
-    WAIT_REPLY, /* a status packet must come: missing is a timeout */
-    WAIT_DRAIN  /* a status may come (the level is being changed): wait so it cannot collide */
-} wait_mode;
-
 typedef struct {
     const uint8_t *tx;
     size_t tx_len;
     uint8_t id;
     uint8_t expect_params;
-    wait_mode mode;
+    ax12_wait mode;
 } transaction;
-
-/* Errors in a status byte that mean "this write was not taken". */
-#define WRITE_REJECTED_BITS (AX12_ERR_RANGE | AX12_ERR_INSTRUCTION | AX12_ERR_CHECKSUM)
 
 void ax12_bus_init(ax12_bus *bus, uint32_t baud, uint32_t return_delay_us, uint8_t max_retries, const uint8_t *ids,
                    uint8_t n_ids) {
@@ -276,7 +266,7 @@ static brace_err transact(ax12_bus *bus, const transaction *t, ax12_status *st) 
         }
         uint64_t sent_us = hal_micros();
         bus->counters.packets++;
-        if (t->mode == WAIT_NONE) {
+        if (t->mode == AX12_WAIT_NONE) {
             return BRACE_OK;
         }
         last = wait_status(bus, t, servo, st);
@@ -284,7 +274,7 @@ static brace_err transact(ax12_bus *bus, const transaction *t, ax12_status *st) 
             record_status(bus, servo, st);
             return BRACE_OK;
         }
-        if (last == BRACE_ERR_TIMEOUT && t->mode == WAIT_DRAIN) {
+        if (last == BRACE_ERR_TIMEOUT && t->mode == AX12_WAIT_DRAIN) {
             return BRACE_OK; /* no answer was allowed too */
         }
         record_failure(bus, servo, last, sent_us);
@@ -303,8 +293,8 @@ static brace_err run(ax12_bus *bus, const transaction *t, ax12_status *st, uint8
     return r;
 }
 
-static wait_mode write_wait_mode(const ax12_bus *bus, uint8_t id) {
-    return (id != AX12_BROADCAST_ID && bus->status_return_level >= AX12_SRL_ALL) ? WAIT_REPLY : WAIT_NONE;
+static ax12_wait write_wait_mode(const ax12_bus *bus, uint8_t id) {
+    return (id != AX12_BROADCAST_ID && bus->status_return_level >= AX12_SRL_ALL) ? AX12_WAIT_REPLY : AX12_WAIT_NONE;
 }
 
 brace_err ax12_bus_ping(ax12_bus *bus, uint8_t id, uint8_t *error_out) {
@@ -313,13 +303,13 @@ brace_err ax12_bus_ping(ax12_bus *bus, uint8_t id, uint8_t *error_out) {
     if (n == 0) {
         return BRACE_ERR_BAD_ARG;
     }
-    transaction t = {tx, n, id, 0, id == AX12_BROADCAST_ID ? WAIT_NONE : WAIT_REPLY};
+    transaction t = {tx, n, id, 0, id == AX12_BROADCAST_ID ? AX12_WAIT_NONE : AX12_WAIT_REPLY};
     ax12_status st;
     return run(bus, &t, &st, error_out);
 }
 
-/* READ regardless of the bus-wide Status Return Level (configure needs it before it is known). */
-static brace_err read_raw(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len, uint8_t *data, uint8_t *error_out) {
+brace_err ax12_bus_read_any_level(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len, uint8_t *data,
+                                  uint8_t *error_out) {
     if (id > AX12_MAX_ID || data == NULL) {
         return BRACE_ERR_BAD_ARG;
     }
@@ -328,7 +318,7 @@ static brace_err read_raw(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len, 
     if (n == 0) {
         return BRACE_ERR_BAD_ARG;
     }
-    transaction t = {tx, n, id, len, WAIT_REPLY};
+    transaction t = {tx, n, id, len, AX12_WAIT_REPLY};
     ax12_status st;
     brace_err r = run(bus, &t, &st, error_out);
     if (r == BRACE_OK) {
@@ -341,18 +331,18 @@ brace_err ax12_bus_read(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len, ui
     if (bus->status_return_level < AX12_SRL_READ) {
         return BRACE_ERR_STATE;
     }
-    return read_raw(bus, id, addr, len, data, error_out);
+    return ax12_bus_read_any_level(bus, id, addr, len, data, error_out);
 }
 
 static brace_err write_inst(ax12_bus *bus, uint8_t inst, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n,
-                            wait_mode mode, uint8_t *error_out) {
+                            ax12_wait mode, uint8_t *error_out) {
     uint8_t tx[AX12_MAX_PACKET];
     size_t len = inst == AX12_INST_REG_WRITE ? ax12_build_reg_write(id, addr, data, n, tx, sizeof tx)
                                              : ax12_build_write(id, addr, data, n, tx, sizeof tx);
     if (len == 0) {
         return BRACE_ERR_BAD_ARG;
     }
-    transaction t = {tx, len, id, 0, id == AX12_BROADCAST_ID ? WAIT_NONE : mode};
+    transaction t = {tx, len, id, 0, id == AX12_BROADCAST_ID ? AX12_WAIT_NONE : mode};
     ax12_status st;
     if (error_out != NULL) {
         *error_out = 0;
@@ -362,6 +352,11 @@ static brace_err write_inst(ax12_bus *bus, uint8_t inst, uint8_t id, uint8_t add
 
 brace_err ax12_bus_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *error_out) {
     return write_inst(bus, AX12_INST_WRITE, id, addr, data, n, write_wait_mode(bus, id), error_out);
+}
+
+brace_err ax12_bus_write_wait(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, ax12_wait wait,
+                              uint8_t *error_out) {
+    return write_inst(bus, AX12_INST_WRITE, id, addr, data, n, wait, error_out);
 }
 
 brace_err ax12_bus_write_u8(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t value, uint8_t *error_out) {
@@ -381,7 +376,7 @@ brace_err ax12_bus_reg_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint
 brace_err ax12_bus_action(ax12_bus *bus) {
     uint8_t tx[AX12_MAX_PACKET];
     size_t n = ax12_build_action(AX12_BROADCAST_ID, tx, sizeof tx);
-    transaction t = {tx, n, AX12_BROADCAST_ID, 0, WAIT_NONE};
+    transaction t = {tx, n, AX12_BROADCAST_ID, 0, AX12_WAIT_NONE};
     ax12_status st;
     return run(bus, &t, &st, NULL);
 }
@@ -393,7 +388,7 @@ brace_err ax12_bus_sync_write(ax12_bus *bus, uint8_t addr, uint8_t data_len, con
     if (len == 0) {
         return BRACE_ERR_BAD_ARG;
     }
-    transaction t = {tx, len, AX12_BROADCAST_ID, 0, WAIT_NONE};
+    transaction t = {tx, len, AX12_BROADCAST_ID, 0, AX12_WAIT_NONE};
     ax12_status st;
     return run(bus, &t, &st, NULL);
 }
@@ -433,7 +428,7 @@ brace_err ax12_bus_read_poll(ax12_bus *bus, uint8_t *data, uint8_t *error_out) {
     if (!p->active) {
         return BRACE_ERR_EMPTY;
     }
-    transaction t = {p->tx, AX12_READ_PACKET_LEN, p->id, p->len, WAIT_REPLY};
+    transaction t = {p->tx, AX12_READ_PACKET_LEN, p->id, p->len, AX12_WAIT_REPLY};
     ax12_servo_stats *servo = ax12_bus_servo(bus, p->id);
     wait_state w = {p->first_packet, false, p->failure};
     ax12_status st;
@@ -477,75 +472,4 @@ uint8_t ax12_bus_read_abandon(ax12_bus *bus) {
         servo->late_len = p->len;
     }
     return p->id;
-}
-
-/* The servo's present Status Return Level: READ it; a servo that answers PING but not READ is at 0. */
-static brace_err present_return_level(ax12_bus *bus, uint8_t id, uint8_t *level) {
-    brace_err r = read_raw(bus, id, AX12_ADDR_STATUS_RETURN_LEVEL, 1, level, NULL);
-    if (r != BRACE_ERR_TIMEOUT) {
-        return r;
-    }
-    r = ax12_bus_ping(bus, id, NULL);
-    if (r == BRACE_OK) {
-        *level = AX12_SRL_PING_ONLY;
-    }
-    return r;
-}
-
-static brace_err configure(ax12_bus *bus, uint8_t id, uint8_t return_delay, uint8_t srl, uint16_t cw, uint16_t ccw) {
-    uint8_t level = 0;
-    brace_err r = present_return_level(bus, id, &level);
-    if (r != BRACE_OK) {
-        return r;
-    }
-    /* Return Delay Time (5), CW Angle Limit (6, 7), CCW Angle Limit (8, 9): one WRITE. */
-    const uint8_t eeprom[5] = {return_delay, (uint8_t)(cw & 0xFFu), (uint8_t)(cw >> 8), (uint8_t)(ccw & 0xFFu),
-                               (uint8_t)(ccw >> 8)};
-    uint8_t error = 0;
-    r = write_inst(bus, AX12_INST_WRITE, id, AX12_ADDR_RETURN_DELAY_TIME, eeprom, sizeof eeprom,
-                   level >= AX12_SRL_ALL ? WAIT_REPLY : WAIT_NONE, &error);
-    if (r != BRACE_OK) {
-        return r;
-    }
-    if ((error & WRITE_REJECTED_BITS) != 0u) {
-        return BRACE_ERR_SERVO;
-    }
-    /* Status Return Level last: whether this very write is answered depends on old or new level. */
-    r = write_inst(bus, AX12_INST_WRITE, id, AX12_ADDR_STATUS_RETURN_LEVEL, &srl, 1, WAIT_DRAIN, &error);
-    if (r != BRACE_OK) {
-        return r;
-    }
-    if ((error & WRITE_REJECTED_BITS) != 0u) {
-        return BRACE_ERR_SERVO;
-    }
-    if (srl < AX12_SRL_READ) {
-        return BRACE_OK; /* nothing can be read back */
-    }
-    /* Read back addresses 5..16 in one READ. */
-    enum { FIRST = AX12_ADDR_RETURN_DELAY_TIME, COUNT = AX12_ADDR_STATUS_RETURN_LEVEL - FIRST + 1 };
-    uint8_t back[COUNT];
-    r = read_raw(bus, id, FIRST, COUNT, back, NULL);
-    if (r != BRACE_OK) {
-        return r;
-    }
-    if (memcmp(back, eeprom, sizeof eeprom) != 0 || back[AX12_ADDR_STATUS_RETURN_LEVEL - FIRST] != srl) {
-        return BRACE_ERR_SERVO; /* e.g. EEPROM locked (Lock, address 47) */
-    }
-    return BRACE_OK;
-}
-
-brace_err ax12_bus_configure_servo(ax12_bus *bus, uint8_t id, uint8_t return_delay, uint8_t status_return_level,
-                                   uint16_t cw_limit, uint16_t ccw_limit) {
-    if (id > AX12_MAX_ID || return_delay > 254u || status_return_level > AX12_SRL_ALL ||
-        ccw_limit > AX12_POSITION_MAX || cw_limit > ccw_limit || (cw_limit == 0u && ccw_limit == 0u)) {
-        return BRACE_ERR_RANGE;
-    }
-    /* Until this servo runs the new Return Delay Time it may still wait up to 508 us. */
-    uint32_t saved_delay = bus->return_delay_us;
-    if (bus->return_delay_us < AX12_BUS_MAX_RETURN_DELAY_US) {
-        bus->return_delay_us = AX12_BUS_MAX_RETURN_DELAY_US;
-    }
-    brace_err r = configure(bus, id, return_delay, status_return_level, cw_limit, ccw_limit);
-    bus->return_delay_us = saved_delay;
-    return r;
 }

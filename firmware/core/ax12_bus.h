@@ -24,6 +24,13 @@
 #define AX12_SRL_READ      1u
 #define AX12_SRL_ALL       2u
 
+/* What a transaction waits for after its packet left the wire. */
+typedef enum {
+    AX12_WAIT_NONE,  /* nothing answers (broadcast, or the Status Return Level says so) */
+    AX12_WAIT_REPLY, /* a status packet must come: missing is a timeout */
+    AX12_WAIT_DRAIN  /* a status may come (the level is being changed): wait so it cannot collide */
+} ax12_wait;
+
 typedef struct {
     uint32_t packets; /* instruction packets sent */
     uint32_t timeouts;
@@ -106,6 +113,12 @@ brace_err ax12_bus_ping(ax12_bus *bus, uint8_t id, uint8_t *error_out);
 brace_err ax12_bus_read(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len, uint8_t *data, uint8_t *error_out);
 /* WRITE waits for a status only when status_return_level == 2 and id is not broadcast. */
 brace_err ax12_bus_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, uint8_t *error_out);
+/* READ whatever the bus-wide status_return_level says (a servo's own level may not be known yet). */
+brace_err ax12_bus_read_any_level(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t len, uint8_t *data,
+                                  uint8_t *error_out);
+/* WRITE that waits as told (never for broadcast), for a servo whose level differs from the bus-wide one. */
+brace_err ax12_bus_write_wait(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n, ax12_wait wait,
+                              uint8_t *error_out);
 brace_err ax12_bus_write_u8(ax12_bus *bus, uint8_t id, uint8_t addr, uint8_t value, uint8_t *error_out);
 brace_err ax12_bus_write_u16(ax12_bus *bus, uint8_t id, uint8_t addr, uint16_t value, uint8_t *error_out);
 brace_err ax12_bus_reg_write(ax12_bus *bus, uint8_t id, uint8_t addr, const uint8_t *data, uint8_t n,
@@ -139,18 +152,6 @@ bool ax12_bus_read_pending(const ax12_bus *bus);
 uint8_t ax12_bus_read_abandon(ax12_bus *bus);
 /* Nothing in flight: take what arrived (late answers), drop the rest. Never waits. */
 void ax12_bus_idle(ax12_bus *bus);
-
-/* Boot configuration of one servo: Return Delay Time (register units of 2 us, 0..254), angle limits
- * (raw, cw <= ccw <= 1023, not both 0 = wheel mode), Status Return Level (0..2). Order: read the
- * servo's present Status Return Level (PING if it does not answer READ: level 0), write Return Delay
- * Time + both angle limits in one WRITE (addresses 5..9) and read them back, then the Status
- * Return Level last, awaiting a possible reply so it can never collide with the next packet, and read
- * it back. Uses AX12_BUS_MAX_RETURN_DELAY_US for its own deadlines. Leaves bus-wide fields alone:
- * after configuring every servo, set bus->return_delay_us = 2 * return_delay and
- * bus->status_return_level = status_return_level. BRACE_ERR_RANGE: argument out of range;
- * BRACE_ERR_SERVO: the servo flagged an error or the read-back differs. */
-brace_err ax12_bus_configure_servo(ax12_bus *bus, uint8_t id, uint8_t return_delay, uint8_t status_return_level,
-                                   uint16_t cw_limit, uint16_t ccw_limit);
 
 /* Statistics of servo id, NULL if not configured. */
 ax12_servo_stats *ax12_bus_servo(ax12_bus *bus, uint8_t id);

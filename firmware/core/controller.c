@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "ax12_setup.h"
 #include "ax12_table.h"
 #include "ax12_units.h"
 #include "brace_controller_status_t.h"
@@ -420,21 +421,6 @@ static void on_link_event(void *ctx, const link_event *ev) {
 
 /* ---- boot and main loop --------------------------------------------------------------------- */
 
-/* True when servo id already has these settings (the usual case after the first boot), so the
- * slow write-and-verify of ax12_bus_configure_servo can be skipped. */
-static bool servo_configured(controller *c, uint8_t id, uint8_t rdt, uint8_t srl, uint16_t cw, uint16_t ccw) {
-    uint8_t d[AX12_ADDR_STATUS_RETURN_LEVEL - AX12_ADDR_RETURN_DELAY_TIME + 1];
-    uint8_t err = 0;
-    if (ax12_bus_read(&c->bus, id, AX12_ADDR_RETURN_DELAY_TIME, (uint8_t)sizeof(d), d, &err) != BRACE_OK) {
-        return false;
-    }
-#define AT(addr) d[(addr)-AX12_ADDR_RETURN_DELAY_TIME]
-    return AT(AX12_ADDR_RETURN_DELAY_TIME) == rdt && AT(AX12_ADDR_STATUS_RETURN_LEVEL) == srl &&
-           (AT(AX12_ADDR_CW_ANGLE_LIMIT) | (AT(AX12_ADDR_CW_ANGLE_LIMIT + 1) << 8)) == cw &&
-           (AT(AX12_ADDR_CCW_ANGLE_LIMIT) | (AT(AX12_ADDR_CCW_ANGLE_LIMIT + 1) << 8)) == ccw;
-#undef AT
-}
-
 void controller_apply_config(controller *c) {
     joint_config *cfg = &c->cfg;
     ax12_bus_init(&c->bus, hal_bus_baud(), AX12_BUS_MAX_RETURN_DELAY_US, CONTROLLER_BUS_RETRIES, cfg->id, cfg->n);
@@ -449,8 +435,8 @@ void controller_apply_config(controller *c) {
         uint16_t a = ax12_position_from_rad(cfg->min_position[i], cfg->center[i], cfg->direction[i]);
         uint16_t b = ax12_position_from_rad(cfg->max_position[i], cfg->center[i], cfg->direction[i]);
         uint16_t cw = a < b ? a : b, ccw = a < b ? b : a;
-        if (!servo_configured(c, cfg->id[i], cfg->return_delay, cfg->status_return_level, cw, ccw)) {
-            (void)ax12_bus_configure_servo(&c->bus, cfg->id[i], cfg->return_delay, cfg->status_return_level, cw, ccw);
+        if (!ax12_setup_matches(&c->bus, cfg->id[i], cfg->return_delay, cfg->status_return_level, cw, ccw)) {
+            (void)ax12_setup_servo(&c->bus, cfg->id[i], cfg->return_delay, cfg->status_return_level, cw, ccw);
         }
     }
     c->bus.return_delay_us = (uint32_t)cfg->return_delay * AX12_RETURN_DELAY_US_PER_UNIT;

@@ -18,13 +18,7 @@ static const uint8_t ids[] = {1, 2};
 
 static int setup(void **state) {
     (void)state;
-    fake_hal_reset();
-    memset(&bench, 0, sizeof bench);
-    bench.n = 2;
-    test_servo_factory(&bench.servo[0], 1);
-    test_servo_factory(&bench.servo[1], 2);
-    fake_hal_set_responder(test_bench_responder, &bench);
-    ax12_bus_init(&bus, 0, 0, 2, ids, 2);
+    test_bench_bus(&bus, 2);
     return 0;
 }
 
@@ -32,22 +26,6 @@ static size_t written(const uint8_t **bytes) {
     size_t n = 0;
     *bytes = fake_hal_bus_written(&n);
     return n;
-}
-
-/* Instruction bytes of the k-th packet in the written log (0 if there are fewer). */
-static uint8_t written_inst(size_t k, uint8_t *addr_out) {
-    const uint8_t *b;
-    size_t n = written(&b), pos = 0;
-    for (size_t i = 0; pos + 4 < n; i++) {
-        if (i == k) {
-            if (addr_out != NULL) {
-                *addr_out = b[pos + 5];
-            }
-            return b[pos + 4];
-        }
-        pos += (size_t)b[pos + 3] + 4u;
-    }
-    return 0;
 }
 
 /* ---- timing --------------------------------------------------------------------------------- */
@@ -353,99 +331,6 @@ static void test_bad_arguments_send_nothing(void **state) {
     assert_int_equal(bus.counters.packets, 0);
 }
 
-/* ---- boot configuration --------------------------------------------------------------------- */
-
-static void assert_configured(const test_servo *s, uint8_t rdt, uint8_t srl, uint16_t cw, uint16_t ccw) {
-    assert_int_equal(s->mem[AX12_ADDR_RETURN_DELAY_TIME], rdt);
-    assert_int_equal(s->mem[AX12_ADDR_STATUS_RETURN_LEVEL], srl);
-    assert_int_equal(s->mem[AX12_ADDR_CW_ANGLE_LIMIT] | (s->mem[AX12_ADDR_CW_ANGLE_LIMIT + 1] << 8), cw);
-    assert_int_equal(s->mem[AX12_ADDR_CCW_ANGLE_LIMIT] | (s->mem[AX12_ADDR_CCW_ANGLE_LIMIT + 1] << 8), ccw);
-}
-
-static void test_configure_factory_servo_writes_status_level_last(void **state) {
-    (void)state;
-    bus.return_delay_us = 0;
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 100, 900), BRACE_OK);
-    assert_configured(&bench.servo[0], 0, 1, 100, 900);
-    /* READ level, WRITE 5..9, WRITE 16, READ back 5..16 */
-    uint8_t addr = 0;
-    assert_int_equal(written_inst(0, &addr), AX12_INST_READ);
-    assert_int_equal(addr, AX12_ADDR_STATUS_RETURN_LEVEL);
-    assert_int_equal(written_inst(1, &addr), AX12_INST_WRITE);
-    assert_int_equal(addr, AX12_ADDR_RETURN_DELAY_TIME);
-    assert_int_equal(written_inst(2, &addr), AX12_INST_WRITE);
-    assert_int_equal(addr, AX12_ADDR_STATUS_RETURN_LEVEL);
-    assert_int_equal(written_inst(3, &addr), AX12_INST_READ);
-    assert_int_equal(written_inst(4, NULL), 0);
-    assert_int_equal(bus.counters.timeouts, 0);
-    /* bus-wide settings are the caller's to change */
-    assert_int_equal(bus.return_delay_us, 0);
-    assert_int_equal(bus.status_return_level, 2);
-    /* the other servo was not touched */
-    assert_configured(&bench.servo[1], 250, 2, 0, 1023);
-}
-
-static void test_configure_servo_left_at_level_0_by_an_earlier_boot(void **state) {
-    (void)state;
-    bench.servo[0].mem[AX12_ADDR_STATUS_RETURN_LEVEL] = 0;
-    bench.servo[0].mem[AX12_ADDR_RETURN_DELAY_TIME] = 0;
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 200, 800), BRACE_OK);
-    assert_configured(&bench.servo[0], 0, 1, 200, 800);
-}
-
-static void test_configure_works_whichever_level_answers_the_level_write(void **state) {
-    (void)state;
-    bench.servo[0].reply_at_old_level = true; /* 2 -> 1: this write is still answered */
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 0, 1023), BRACE_OK);
-    assert_configured(&bench.servo[0], 0, 1, 0, 1023);
-    bench.servo[1].reply_at_old_level = true; /* 2 -> 0: answered once more, drained */
-    assert_int_equal(ax12_bus_configure_servo(&bus, 2, 0, 0, 0, 1023), BRACE_OK);
-    assert_configured(&bench.servo[1], 0, 0, 0, 1023);
-    uint8_t left[8];
-    assert_int_equal(hal_bus_read(left, sizeof left), 0); /* its answer was taken, not left to collide */
-    assert_int_equal(bus.counters.timeouts, 0);
-}
-
-static void test_configure_reports_a_locked_eeprom(void **state) {
-    (void)state;
-    bench.servo[0].eeprom_locked = true;
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 100, 900), BRACE_ERR_SERVO);
-}
-
-static void test_configure_reports_a_missing_servo(void **state) {
-    (void)state;
-    bench.servo[0].present = false;
-    uint32_t saved = bus.return_delay_us = 40;
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 100, 900), BRACE_ERR_TIMEOUT);
-    assert_int_equal(bus.return_delay_us, saved);
-}
-
-static void test_configure_rejects_out_of_range_arguments(void **state) {
-    (void)state;
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 900, 100), BRACE_ERR_RANGE);
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 0, 0), BRACE_ERR_RANGE); /* wheel mode */
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 0, 1024), BRACE_ERR_RANGE);
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 255, 1, 0, 1023), BRACE_ERR_RANGE);
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 3, 0, 1023), BRACE_ERR_RANGE);
-    assert_int_equal(ax12_bus_configure_servo(&bus, AX12_BROADCAST_ID, 0, 1, 0, 1023), BRACE_ERR_RANGE);
-    const uint8_t *b;
-    assert_int_equal(written(&b), 0);
-}
-
-static void test_configure_waits_for_a_servo_still_at_500_us_return_delay(void **state) {
-    (void)state;
-    /* The bus was told 0 us, but a factory servo answers after 500 us: configure must still hear it.
-     * The fake answers at once, so check the deadline configure used instead. */
-    bus.return_delay_us = 0;
-    bench.servo[0].silent_next = 1; /* its first READ times out: measure how long that took */
-    bus.max_retries = 1;
-    uint64_t t0 = hal_micros();
-    assert_int_equal(ax12_bus_configure_servo(&bus, 1, 0, 1, 100, 900), BRACE_OK);
-    uint64_t elapsed = hal_micros() - t0;
-    assert_true(elapsed >= 6u * 10u + AX12_BUS_MAX_RETURN_DELAY_US + bus.margin_us);
-    assert_int_equal(bus.return_delay_us, 0);
-}
-
 /* ---- non-blocking READ (the control tick's feedback) ----------------------------------------- */
 
 static void test_nonblocking_read_returns_at_once_and_takes_the_answer_when_it_arrives(void **state) {
@@ -626,13 +511,6 @@ int main(void) {
         T(test_sync_write_sends_emanual_vector_and_moves_both_servos),
         T(test_reg_write_waits_for_action),
         T(test_bad_arguments_send_nothing),
-        T(test_configure_factory_servo_writes_status_level_last),
-        T(test_configure_servo_left_at_level_0_by_an_earlier_boot),
-        T(test_configure_works_whichever_level_answers_the_level_write),
-        T(test_configure_reports_a_locked_eeprom),
-        T(test_configure_reports_a_missing_servo),
-        T(test_configure_rejects_out_of_range_arguments),
-        T(test_configure_waits_for_a_servo_still_at_500_us_return_delay),
         T(test_nonblocking_read_returns_at_once_and_takes_the_answer_when_it_arrives),
         T(test_nonblocking_read_times_out_at_its_deadline_and_is_counted),
         T(test_abandoned_read_is_a_missed_reply_and_its_late_answer_is_not_taken_for_the_next),

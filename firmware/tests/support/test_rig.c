@@ -13,12 +13,7 @@ void test_rig_start(controller *ctl, link_session *host, uint32_t boot_id) {
 void test_rig_start_bus(controller *ctl, link_session *host, uint32_t boot_id, uint32_t bus_latency_us) {
     fake_hal_reset();
     fake_hal_set_bus_latency_us(bus_latency_us);
-    memset(&bench, 0, sizeof bench);
-    bench.n = 5;
-    for (uint8_t i = 0; i < 5u; i++) {
-        test_servo_factory(&bench.servo[i], (uint8_t)(i + 1u));
-    }
-    fake_hal_set_responder(test_bench_responder, &bench);
+    test_bench_start(5);
     controller_init(ctl, boot_id, FEEDBACK_PER_TICK);
     link_session_init(host, true, 30000u);
     brace_hello_t h;

@@ -164,3 +164,38 @@ void test_servo_factory(test_servo *s, uint8_t id) {
     s->mem[AX12_ADDR_PRESENT_POSITION] = 0x00;
     s->mem[AX12_ADDR_PRESENT_POSITION + 1] = 0x02; /* 512 */
 }
+
+void test_bench_start(int n) {
+    memset(&bench, 0, sizeof bench);
+    bench.n = n;
+    for (int i = 0; i < n; i++) {
+        test_servo_factory(&bench.servo[i], (uint8_t)(i + 1));
+    }
+    fake_hal_set_responder(test_bench_responder, &bench);
+}
+
+void test_bench_bus(ax12_bus *bus, int n) {
+    uint8_t ids[8];
+    fake_hal_reset();
+    test_bench_start(n);
+    for (int i = 0; i < n; i++) {
+        ids[i] = (uint8_t)(i + 1);
+    }
+    ax12_bus_init(bus, 0, 0, 2, ids, (uint8_t)n);
+}
+
+uint8_t test_bench_written_inst(size_t k, uint8_t *addr_out) {
+    size_t n = 0;
+    const uint8_t *b = fake_hal_bus_written(&n);
+    size_t pos = 0;
+    for (size_t i = 0; pos + 4 < n; i++) {
+        if (i == k) {
+            if (addr_out != NULL) {
+                *addr_out = b[pos + 5];
+            }
+            return b[pos + 4];
+        }
+        pos += (size_t)b[pos + 3] + 4u;
+    }
+    return 0;
+}

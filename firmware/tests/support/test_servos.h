@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ax12_bus.h"
 #include "ax12_table.h"
 
 typedef struct {
@@ -41,5 +42,12 @@ extern test_bench bench;
 void test_bench_responder(void *ctx, const uint8_t *tx, size_t len);
 /* A servo as it leaves the factory (ID, baud 1 Mbps, return delay 250, level 2, position 512). */
 void test_servo_factory(test_servo *s, uint8_t id);
+/* n factory servos with IDs 1..n on the bench, answering through fake_hal (after fake_hal_reset). */
+void test_bench_start(int n);
+/* A fresh fake HAL, n factory servos and a bus driver for them (2 retries, no return delay). */
+void test_bench_bus(ax12_bus *bus, int n);
+/* Instruction byte of the k-th packet the driver wrote to the bus (0 if there are fewer), and its
+ * first parameter (the address of a READ or WRITE) into *addr_out when not NULL. */
+uint8_t test_bench_written_inst(size_t k, uint8_t *addr_out);
 
 #endif
