@@ -55,7 +55,7 @@ int main(int argc, char **argv) {
     hal_led(true);
     controller_init(&the_controller, hal_boot_id(), opt.feedback);
     if (opt.announce_protocol >= 0) {
-        the_controller.protocol_version = (int16_t)opt.announce_protocol;
+        the_controller.host.protocol_version = (int16_t)opt.announce_protocol;
     }
     while (!hal_should_exit()) {
         controller_step(&the_controller);

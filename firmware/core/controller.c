@@ -1,52 +1,19 @@
-/* Controller: boot, the host's requests and their answers, the motion state machine. The control
- * tick itself (motion evaluation, bus schedule, safety, telemetry) is in control_tick.c. */
+/* The controller (see controller.h): the answers it sends, the host's requests (hello, joint
+ * configuration, segments, commands: one handler per command_t op), boot, and the main loop. The
+ * tick is control_tick.c's; what a request may change in the motion is motion.c's. */
 #include "controller.h"
 
-#include <math.h>
 #include <string.h>
 
 #include "ax12_setup.h"
 #include "ax12_table.h"
 #include "ax12_units.h"
 #include "brace_controller_status_t.h"
+#include "control_tick.h"
+#include "faults.h"
 #include "hal.h"
-#include "safety.h"
 
-#define MAX_MIN_DURATION_S 600.0f
-
-enum {
-    ST_BOOT = BRACE_CONTROLLER_STATUS_T_STATE_BOOT,
-    ST_IDLE = BRACE_CONTROLLER_STATUS_T_STATE_IDLE,
-    ST_RUNNING = BRACE_CONTROLLER_STATUS_T_STATE_RUNNING,
-    ST_PAUSED = BRACE_CONTROLLER_STATUS_T_STATE_PAUSED,
-    ST_STOPPING = BRACE_CONTROLLER_STATUS_T_STATE_STOPPING,
-    ST_FAULT = BRACE_CONTROLLER_STATUS_T_STATE_FAULT,
-    ST_ESTOP = BRACE_CONTROLLER_STATUS_T_STATE_ESTOP
-};
-
-/* ---- reliable output ------------------------------------------------------------------------ */
-
-static void outbox_put(controller *c, link_type type, const link_message *msg) {
-    if (c->out_count >= CONTROLLER_OUTBOX) {
-        c->outbox_overflows++;
-        return;
-    }
-    outbox_item *it = &c->outbox[(c->out_head + c->out_count) % CONTROLLER_OUTBOX];
-    it->type = type;
-    it->msg = *msg;
-    c->out_count++;
-}
-
-static void outbox_flush(controller *c) {
-    while (c->out_count > 0 && link_session_can_send(&c->link, c->outbox[c->out_head].type)) {
-        outbox_item *it = &c->outbox[c->out_head];
-        if (link_session_send(&c->link, it->type, &it->msg, hal_micros(), NULL) != BRACE_OK) {
-            break;
-        }
-        c->out_head = (uint8_t)((c->out_head + 1u) % CONTROLLER_OUTBOX);
-        c->out_count--;
-    }
-}
+/* ---- answers -------------------------------------------------------------------------------- */
 
 static void reply(controller *c, const link_event *ev, int8_t code, int32_t ref, int8_t joint, float value) {
     link_message m;
@@ -59,86 +26,16 @@ static void reply(controller *c, const link_event *ev, int8_t code, int32_t ref,
     m.link_ack.code = code;
     m.link_ack.joint = joint;
     m.link_ack.value = value;
-    m.link_ack.queue_free = (int16_t)seg_queue_free(&c->queue);
-    outbox_put(c, LINK_TYPE_LINK_ACK, &m);
-}
-
-/* ---- motion state machine ------------------------------------------------------------------- */
-
-static bool moving(const controller *c) {
-    return c->plan_active;
-}
-
-static void hold_position(controller *c) {
-    for (uint8_t i = 0; i < c->cfg.n; i++) {
-        c->goal[i] = c->position[i];
-        c->goal_v[i] = 0.0f;
-        c->goal_a[i] = 0.0f;
-    }
-}
-
-static void drop_pending_motion(controller *c) {
-    seg_queue_clear(&c->queue);
-    c->have_current = false;
-    c->any_accepted = false;
-}
-
-void controller_start_stop(controller *c, int8_t next_state) {
-    if (!moving(c)) {
-        c->state = next_state;
-        return;
-    }
-    if (traj_plan_stop(&c->cfg.limits, c->goal, c->goal_v, c->goal_a, &c->plan) != BRACE_OK) {
-        /* cannot happen with a valid config; hold where we are rather than keep moving */
-        c->plan_active = false;
-        hold_position(c);
-        c->state = next_state;
-        return;
-    }
-    c->plan_active = true;
-    c->plan_is_stop = true;
-    c->plan_t = 0.0f;
-    c->stop_next_state = next_state;
-    c->state = ST_STOPPING;
-}
-
-void controller_raise_fault(controller *c, int32_t fault, int8_t joint, uint8_t bits, int32_t detail) {
-    if ((c->faults & fault) != 0) {
-        return; /* already reported; the status keeps showing it */
-    }
-    c->faults |= fault;
-    if (c->fault_joint < 0) {
-        c->fault_joint = joint;
-        c->fault_bits = bits;
-    }
-    link_message m;
-    memset(&m, 0, sizeof(m));
-    m.fault.utime = (int64_t)hal_micros();
-    m.fault.fault = fault;
-    m.fault.joint = joint;
-    m.fault.servo_id = (joint >= 0 && (uint8_t)joint < c->cfg.n) ? c->cfg.id[joint] : 0;
-    m.fault.error_bits = bits;
-    m.fault.detail = detail;
-    outbox_put(c, LINK_TYPE_FAULT, &m);
-    drop_pending_motion(c);
-    if (c->state == ST_ESTOP) {
-        return;
-    }
-    if (moving(c) && !(c->plan_is_stop && c->stop_next_state == ST_FAULT)) {
-        controller_start_stop(c, ST_FAULT);
-    } else if (!moving(c)) {
-        c->state = ST_FAULT;
-    } else {
-        c->stop_next_state = ST_FAULT;
-    }
+    m.link_ack.queue_free = (int16_t)seg_queue_free(&c->motion.queue);
+    outbox_put(&c->host.outbox, LINK_TYPE_LINK_ACK, &m);
 }
 
 static void set_torque(controller *c, bool on) {
     if (on) {
-        hold_position(c); /* the servos must not jump to a stale goal */
+        motion_hold(&c->motion, c->feedback.position, c->cfg.n); /* the servos must not jump to a stale goal */
     }
     for (uint8_t i = 0; i < c->cfg.n; i++) {
-        if (c->servo_ok[i]) {
+        if (c->feedback.servo_ok[i]) {
             uint8_t err = 0;
             (void)ax12_bus_write_u8(&c->bus, c->cfg.id[i], AX12_ADDR_TORQUE_ENABLE, on ? 1u : 0u, &err);
         }
@@ -148,39 +45,39 @@ static void set_torque(controller *c, bool on) {
 
 /* ---- requests ------------------------------------------------------------------------------- */
 
-static void handle_hello(controller *c, const brace_hello_t *h) {
-    (void)h;
-    /* A new host session: whatever the old one queued is void and nothing resumes blindly. */
-    drop_pending_motion(c);
-    c->out_count = 0;
-    if (moving(c) && !c->plan_is_stop) {
-        controller_start_stop(c, c->faults ? ST_FAULT : ST_IDLE);
-    } else if (c->state == ST_RUNNING || c->state == ST_PAUSED) {
-        c->state = ST_IDLE;
-    }
-    c->session = true;
-    c->watchdog_tripped = false;
+static void send_hello(controller *c) {
     link_message m;
     memset(&m, 0, sizeof(m));
     brace_hello_t *r = &m.hello;
     r->utime = (int64_t)hal_micros();
     r->role = BRACE_HELLO_T_ROLE_CONTROLLER;
-    r->protocol_version = c->protocol_version;
+    r->protocol_version = c->host.protocol_version;
     r->firmware_version = (int32_t)BRACE_FW_VERSION;
-    r->boot_id = (int32_t)c->boot_id;
+    r->boot_id = (int32_t)c->host.boot_id;
     link_types_fill_fingerprints(r);
     r->num_joints = (int8_t)c->cfg.n;
     for (uint8_t i = 0; i < c->cfg.n; i++) {
         r->servo_id[i] = c->cfg.id[i];
-        r->servo_found[i] = c->servo_found[i];
+        r->servo_found[i] = c->feedback.servo_found[i];
     }
     r->control_hz = (int16_t)c->cfg.control_hz;
     r->queue_capacity = (int16_t)SEG_QUEUE_CAPACITY;
-    (void)link_session_send_hello(&c->link, r, hal_micros());
+    (void)link_session_send_hello(&c->host.link, r, hal_micros());
 }
 
+static void handle_hello(controller *c) {
+    /* A new host session: whatever the old one queued is void and nothing resumes blindly. */
+    motion_new_session(&c->motion, &c->cfg, c->feedback.position);
+    outbox_clear(&c->host.outbox);
+    c->host.session = true;
+    c->host.watchdog_tripped = false;
+    send_hello(c);
+}
+
+static void apply_config(controller *c);
+
 static void handle_config(controller *c, const link_event *ev, const brace_joint_config_t *m) {
-    if (moving(c) || c->state == ST_RUNNING || c->state == ST_PAUSED) {
+    if (!motion_can_reconfigure(&c->motion)) {
         reply(c, ev, BRACE_LINK_ACK_T_BAD_STATE, 0, -1, 0.0f);
         return;
     }
@@ -191,206 +88,149 @@ static void handle_config(controller *c, const link_event *ev, const brace_joint
         return;
     }
     c->cfg = next;
-    drop_pending_motion(c);
-    controller_apply_config(c);
+    motion_drop_pending(&c->motion);
+    apply_config(c);
     reply(c, ev, BRACE_LINK_ACK_T_OK, 0, -1, 0.0f);
 }
 
 static void handle_segment(controller *c, const link_event *ev, const brace_segment_t *s) {
-    int32_t id = s->segment_id;
-    if (c->faults != 0 || c->state == ST_ESTOP) {
-        reply(c, ev, BRACE_LINK_ACK_T_FAULTED, id, c->fault_joint, 0.0f);
-        return;
+    int8_t joint = -1;
+    float value = 0.0f;
+    int8_t code = motion_accept_segment(&c->motion, &c->cfg, s, &joint, &value);
+    reply(c, ev, code, s->segment_id, joint, value);
+}
+
+/* ---- commands: one handler per command_t op, answered with its link_ack_t code --------------- */
+
+/* LINK.md v2: the telemetry datagram, and the same status reliably (fragmented DATA, ahead of this
+ * command's link_ack_t) so that a host can read the counters over a bad line. */
+static int8_t command_status(controller *c) {
+    control_tick_send_status(c);
+    outbox_put(&c->host.outbox, LINK_TYPE_STATUS, &c->host.scratch);
+    return BRACE_LINK_ACK_T_OK;
+}
+
+static int8_t command_keepalive(controller *c) {
+    (void)c;
+    return BRACE_LINK_ACK_T_OK;
+}
+
+static int8_t command_torque_on(controller *c) {
+    if (c->motion.state == BRACE_CONTROLLER_STATUS_T_STATE_ESTOP) {
+        return BRACE_LINK_ACK_T_FAULTED;
     }
-    if (s->num_joints != (int8_t)c->cfg.n) {
-        reply(c, ev, BRACE_LINK_ACK_T_BAD_MESSAGE, id, -1, (float)s->num_joints);
-        return;
+    set_torque(c, true);
+    return BRACE_LINK_ACK_T_OK;
+}
+
+static int8_t command_torque_off(controller *c) {
+    int8_t code = motion_torque_off(&c->motion);
+    if (code == BRACE_LINK_ACK_T_OK) {
+        set_torque(c, false);
     }
-    if (c->any_accepted) {
-        int32_t delta = (int32_t)((uint32_t)id - (uint32_t)c->last_accepted_segment);
-        if (delta <= 0) {
-            reply(c, ev, BRACE_LINK_ACK_T_DUPLICATE, id, -1, 0.0f);
-            return;
-        }
-        if (delta != 1) {
-            reply(c, ev, BRACE_LINK_ACK_T_BAD_MESSAGE, id, -1, (float)delta);
-            return;
-        }
+    return code;
+}
+
+static int8_t command_start(controller *c) {
+    return motion_start(&c->motion, c->torque_on);
+}
+
+static int8_t command_resume(controller *c) {
+    return motion_resume(&c->motion);
+}
+
+static int8_t command_pause(controller *c) {
+    return motion_pause(&c->motion, &c->cfg, c->feedback.position);
+}
+
+static int8_t command_stop(controller *c) {
+    motion_stop(&c->motion, &c->cfg, c->feedback.position);
+    return BRACE_LINK_ACK_T_OK;
+}
+
+static int8_t command_estop(controller *c) {
+    motion_estop(&c->motion);
+    if (c->cfg.estop_mode == BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF) {
+        set_torque(c, false);
+    } else {
+        motion_hold(&c->motion, c->feedback.position, c->cfg.n);
     }
-    float bad_value = 0.0f;
-    int8_t bad = safety_check_targets(&c->cfg, s->position, c->cfg.n, &bad_value);
-    if (bad >= 0) {
-        reply(c, ev, BRACE_LINK_ACK_T_JOINT_LIMIT, id, bad, bad_value);
-        return;
+    faults_raise(c, BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP, -1, 0, 0);
+    return BRACE_LINK_ACK_T_OK;
+}
+
+/* Joint i's servo is given another chance: its failure runs forgotten, PINGed if it was lost. */
+static void revive_servo(controller *c, uint8_t i) {
+    ax12_servo_stats *st = ax12_bus_servo(&c->bus, c->cfg.id[i]);
+    if (st != NULL) {
+        st->consecutive_timeouts = 0;
+        st->consecutive_failures = 0;
     }
-    traj_limits lim;
-    if (safety_segment_limits(&c->cfg, s, &lim, &bad) != BRACE_OK || !isfinite(s->min_duration) ||
-        s->min_duration < 0.0f || s->min_duration > MAX_MIN_DURATION_S) {
-        reply(c, ev, BRACE_LINK_ACK_T_BAD_LIMITS, id, bad, s->min_duration);
-        return;
+    uint8_t err = 0;
+    if (!c->feedback.servo_ok[i] && ax12_bus_ping(&c->bus, c->cfg.id[i], &err) == BRACE_OK) {
+        c->feedback.servo_ok[i] = 1;
     }
-    /* Requested limits may be tiny (a denormal acceleration passes the checks above): refuse a
-     * segment that could not cross its joint's whole range within MAX_MIN_DURATION_S, so every plan
-     * it gets is short and finite (found by fuzz/fuzz_controller.c). */
+    /* Alarm Shutdown dropped the torque limit to 0: only this command restores it. */
+    if (c->feedback.servo_ok[i]) {
+        (void)ax12_bus_write_u16(&c->bus, c->cfg.id[i], AX12_ADDR_TORQUE_LIMIT, AX12_POSITION_MAX, &err);
+    }
+    c->feedback.error_bits[i] = 0;
+}
+
+static int8_t command_clear_faults(controller *c) {
+    if (motion_moving(&c->motion)) {
+        return BRACE_LINK_ACK_T_BAD_STATE; /* let the stop finish first */
+    }
     for (uint8_t i = 0; i < c->cfg.n; i++) {
-        float t =
-            traj_min_time_1d(c->cfg.max_position[i] - c->cfg.min_position[i], lim.vmax[i], lim.amax[i], lim.jmax[i]);
-        if (!isfinite(t) || t > MAX_MIN_DURATION_S) {
-            reply(c, ev, BRACE_LINK_ACK_T_BAD_LIMITS, id, (int8_t)i, t);
-            return;
-        }
+        revive_servo(c, i);
     }
-    if (seg_queue_push(&c->queue, s) != BRACE_OK) {
-        reply(c, ev, BRACE_LINK_ACK_T_QUEUE_FULL, id, -1, 0.0f);
-        return;
-    }
-    c->any_accepted = true;
-    c->last_accepted_segment = id;
-    reply(c, ev, BRACE_LINK_ACK_T_OK, id, -1, 0.0f);
+    c->host.watchdog_tripped = false;
+    motion_clear_faults(&c->motion, c->feedback.position, c->cfg.n);
+    return BRACE_LINK_ACK_T_OK;
 }
 
-static void begin_segment(controller *c) {
-    brace_segment_t *s = &c->current;
-    int8_t bad = -1;
-    if (safety_segment_limits(&c->cfg, s, &c->current_limits, &bad) != BRACE_OK ||
-        traj_plan_rest_to_rest(&c->current_limits, c->goal, s->position, s->min_duration, &c->plan) != BRACE_OK) {
-        controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_LIMIT, bad, 0, s->segment_id);
-        return;
-    }
-    c->plan_active = true;
-    c->plan_is_stop = false;
-    c->plan_t = 0.0f;
+static int8_t command_flush_queue(controller *c) {
+    motion_flush_queue(&c->motion);
+    return BRACE_LINK_ACK_T_OK;
 }
 
-void controller_next_segment(controller *c) {
-    if (c->have_current) {
-        begin_segment(c); /* resumed after a pause: re-plan from where we stopped */
-        return;
+static int8_t (*const command_handlers[])(controller *c) = {
+    [BRACE_COMMAND_T_STATUS] = command_status,
+    [BRACE_COMMAND_T_TORQUE_ON] = command_torque_on,
+    [BRACE_COMMAND_T_TORQUE_OFF] = command_torque_off,
+    [BRACE_COMMAND_T_START] = command_start,
+    [BRACE_COMMAND_T_PAUSE] = command_pause,
+    [BRACE_COMMAND_T_RESUME] = command_resume,
+    [BRACE_COMMAND_T_STOP] = command_stop,
+    [BRACE_COMMAND_T_ESTOP] = command_estop,
+    [BRACE_COMMAND_T_CLEAR_FAULTS] = command_clear_faults,
+    [BRACE_COMMAND_T_FLUSH_QUEUE] = command_flush_queue,
+    [BRACE_COMMAND_T_KEEPALIVE] = command_keepalive,
+};
+#define COMMAND_COUNT (sizeof command_handlers / sizeof command_handlers[0])
+
+static void handle_command(controller *c, const link_event *ev, const brace_command_t *cmd) {
+    int8_t code = BRACE_LINK_ACK_T_BAD_MESSAGE; /* an op this firmware does not know */
+    if (cmd->op >= 0 && (size_t)cmd->op < COMMAND_COUNT && command_handlers[cmd->op] != NULL) {
+        code = command_handlers[cmd->op](c);
     }
-    if (seg_queue_pop(&c->queue, &c->current) == BRACE_OK) {
-        c->have_current = true;
-        begin_segment(c);
-    }
+    reply(c, ev, code, cmd->op, -1, 0.0f);
 }
 
-static int8_t handle_command_op(controller *c, int8_t op) {
-    switch (op) {
-        case BRACE_COMMAND_T_STATUS:
-            /* LINK.md v2: the telemetry datagram, and the same status reliably (fragmented DATA, ahead
-         * of this command's link_ack_t) so that a host can read the counters over a bad line. */
-            controller_send_status(c);
-            outbox_put(c, LINK_TYPE_STATUS, &c->scratch);
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_KEEPALIVE:
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_TORQUE_ON:
-            if (c->state == ST_ESTOP) {
-                return BRACE_LINK_ACK_T_FAULTED;
-            }
-            set_torque(c, true);
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_TORQUE_OFF:
-            if (moving(c) && !c->plan_is_stop) {
-                return BRACE_LINK_ACK_T_BAD_STATE;
-            }
-            set_torque(c, false);
-            c->plan_active = false;
-            if (c->state == ST_RUNNING || c->state == ST_PAUSED || c->state == ST_STOPPING) {
-                c->state = c->faults ? ST_FAULT : ST_IDLE;
-            }
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_START:
-            if (c->faults != 0 || c->state == ST_ESTOP) {
-                return BRACE_LINK_ACK_T_FAULTED;
-            }
-            if (!c->torque_on || c->state == ST_STOPPING) {
-                return BRACE_LINK_ACK_T_BAD_STATE;
-            }
-            c->state = ST_RUNNING; /* from IDLE, or PAUSED (same as RESUME) */
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_RESUME:
-            if (c->state != ST_PAUSED) {
-                return BRACE_LINK_ACK_T_BAD_STATE;
-            }
-            c->state = ST_RUNNING;
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_PAUSE:
-            if (c->state != ST_RUNNING) {
-                return BRACE_LINK_ACK_T_BAD_STATE;
-            }
-            controller_start_stop(c, ST_PAUSED);
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_STOP:
-            drop_pending_motion(c);
-            if (c->state == ST_FAULT || c->state == ST_ESTOP) {
-                return BRACE_LINK_ACK_T_OK;
-            }
-            if (moving(c) && !c->plan_is_stop) {
-                controller_start_stop(c, ST_IDLE);
-            } else if (moving(c)) {
-                c->stop_next_state = c->faults ? ST_FAULT : ST_IDLE;
-            } else {
-                c->state = ST_IDLE;
-            }
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_ESTOP:
-            drop_pending_motion(c);
-            c->plan_active = false;
-            if (c->cfg.estop_mode == BRACE_JOINT_CONFIG_T_ESTOP_TORQUE_OFF) {
-                set_torque(c, false);
-            } else {
-                hold_position(c);
-            }
-            controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP, -1, 0, 0);
-            c->state = ST_ESTOP;
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_CLEAR_FAULTS:
-            if (moving(c)) {
-                return BRACE_LINK_ACK_T_BAD_STATE; /* let the stop finish first */
-            }
-            for (uint8_t i = 0; i < c->cfg.n; i++) {
-                ax12_servo_stats *st = ax12_bus_servo(&c->bus, c->cfg.id[i]);
-                if (st != NULL) {
-                    st->consecutive_timeouts = 0;
-                    st->consecutive_failures = 0;
-                }
-                uint8_t err = 0;
-                if (!c->servo_ok[i] && ax12_bus_ping(&c->bus, c->cfg.id[i], &err) == BRACE_OK) {
-                    c->servo_ok[i] = 1;
-                }
-                /* Alarm Shutdown dropped the torque limit to 0: only this command restores it. */
-                if (c->servo_ok[i]) {
-                    (void)ax12_bus_write_u16(&c->bus, c->cfg.id[i], AX12_ADDR_TORQUE_LIMIT, AX12_POSITION_MAX, &err);
-                }
-                c->error_bits[i] = 0;
-            }
-            c->faults = 0;
-            c->fault_joint = -1;
-            c->fault_bits = 0;
-            c->watchdog_tripped = false;
-            hold_position(c);
-            c->state = ST_IDLE;
-            return BRACE_LINK_ACK_T_OK;
-        case BRACE_COMMAND_T_FLUSH_QUEUE:
-            seg_queue_clear(&c->queue);
-            c->any_accepted = false;
-            return BRACE_LINK_ACK_T_OK;
-        default:
-            return BRACE_LINK_ACK_T_BAD_MESSAGE;
+/* LINK.md: an in-order DATA frame whose payload does not decode was consumed by the transport and
+ * is answered UNKNOWN_TYPE or BAD_MESSAGE, so the host need not time out. Datagrams get no answer. */
+static void handle_bad_message(controller *c, const link_event *ev) {
+    if ((ev->flags & LINK_FLAG_DATA) != 0u) {
+        const int8_t code =
+            ev->error == BRACE_ERR_UNKNOWN_TYPE ? BRACE_LINK_ACK_T_UNKNOWN_TYPE : BRACE_LINK_ACK_T_BAD_MESSAGE;
+        reply(c, ev, code, 0, -1, 0.0f);
     }
 }
 
 static void on_link_event(void *ctx, const link_event *ev) {
     controller *c = (controller *)ctx;
     if (ev->kind == LINK_EVENT_BAD_MESSAGE) {
-        /* LINK.md: an in-order DATA frame whose payload does not decode was consumed by the transport
-         * and is answered UNKNOWN_TYPE or BAD_MESSAGE (it was silently dropped before, leaving the
-         * host to time out; found by tests/test_reliability_bad_input.py). Datagrams get no answer. */
-        if ((ev->flags & LINK_FLAG_DATA) != 0u) {
-            const int8_t code =
-                ev->error == BRACE_ERR_UNKNOWN_TYPE ? BRACE_LINK_ACK_T_UNKNOWN_TYPE : BRACE_LINK_ACK_T_BAD_MESSAGE;
-            reply(c, ev, code, 0, -1, 0.0f);
-        }
+        handle_bad_message(c, ev);
         return;
     }
     if (ev->kind != LINK_EVENT_MESSAGE) {
@@ -399,7 +239,7 @@ static void on_link_event(void *ctx, const link_event *ev) {
     switch (ev->type) {
         case LINK_TYPE_HELLO:
             if (ev->msg->hello.role == BRACE_HELLO_T_ROLE_HOST) {
-                handle_hello(c, &ev->msg->hello);
+                handle_hello(c);
             }
             break;
         case LINK_TYPE_JOINT_CONFIG:
@@ -408,11 +248,9 @@ static void on_link_event(void *ctx, const link_event *ev) {
         case LINK_TYPE_SEGMENT:
             handle_segment(c, ev, &ev->msg->segment);
             break;
-        case LINK_TYPE_COMMAND: {
-            int8_t code = handle_command_op(c, ev->msg->command.op);
-            reply(c, ev, code, ev->msg->command.op, -1, 0.0f);
+        case LINK_TYPE_COMMAND:
+            handle_command(c, ev, &ev->msg->command);
             break;
-        }
         default:
             reply(c, ev, BRACE_LINK_ACK_T_UNKNOWN_TYPE, 0, -1, 0.0f);
             break;
@@ -421,15 +259,14 @@ static void on_link_event(void *ctx, const link_event *ev) {
 
 /* ---- boot and main loop --------------------------------------------------------------------- */
 
-void controller_apply_config(controller *c) {
-    joint_config *cfg = &c->cfg;
-    ax12_bus_init(&c->bus, hal_bus_baud(), AX12_BUS_MAX_RETURN_DELAY_US, CONTROLLER_BUS_RETRIES, cfg->id, cfg->n);
-    c->bus.margin_us += hal_bus_latency_us();
+/* PING every configured servo; set up the EEPROM of those that answer where it differs. A servo
+ * that does not answer may be set up already with a short return delay and status level 0..1. */
+static void scan_and_set_up(controller *c) {
+    const joint_config *cfg = &c->cfg;
     for (uint8_t i = 0; i < cfg->n; i++) {
         uint8_t err = 0;
-        c->servo_found[i] = ax12_bus_ping(&c->bus, cfg->id[i], &err) == BRACE_OK ? 1u : 0u;
-        if (!c->servo_found[i]) {
-            /* perhaps already configured with a short return delay and status level 0..1 */
+        c->feedback.servo_found[i] = ax12_bus_ping(&c->bus, cfg->id[i], &err) == BRACE_OK ? 1u : 0u;
+        if (!c->feedback.servo_found[i]) {
             continue;
         }
         uint16_t a = ax12_position_from_rad(cfg->min_position[i], cfg->center[i], cfg->direction[i]);
@@ -439,40 +276,39 @@ void controller_apply_config(controller *c) {
             (void)ax12_setup_servo(&c->bus, cfg->id[i], cfg->return_delay, cfg->status_return_level, cw, ccw);
         }
     }
+}
+
+/* The joint configuration in force: bus, servos, positions, tick rate. */
+static void apply_config(controller *c) {
+    joint_config *cfg = &c->cfg;
+    ax12_bus_init(&c->bus, hal_bus_baud(), AX12_BUS_MAX_RETURN_DELAY_US, CONTROLLER_BUS_RETRIES, cfg->id, cfg->n);
+    c->bus.margin_us += hal_bus_latency_us();
+    scan_and_set_up(c);
     c->bus.return_delay_us = (uint32_t)cfg->return_delay * AX12_RETURN_DELAY_US_PER_UNIT;
     c->bus.status_return_level = cfg->status_return_level;
-    for (uint8_t i = 0; i < cfg->n; i++) {
-        uint8_t d[2], err = 0;
-        c->servo_ok[i] = c->servo_found[i];
-        if (c->servo_ok[i] && ax12_bus_read(&c->bus, cfg->id[i], AX12_ADDR_PRESENT_POSITION, 2, d, &err) == BRACE_OK) {
-            c->position[i] = ax12_position_to_rad((uint16_t)(d[0] | (d[1] << 8)), cfg->center[i], cfg->direction[i]);
-        }
-    }
-    hold_position(c);
-    c->tick_period_us = 1000000u / cfg->control_hz;
-    c->telemetry_every = cfg->control_hz / (cfg->telemetry_hz ? cfg->telemetry_hz : 1u);
-    if (c->telemetry_every == 0) {
-        c->telemetry_every = 1;
+    feedback_read_positions(&c->feedback, &c->bus, cfg);
+    motion_hold(&c->motion, c->feedback.position, cfg->n);
+    c->tick.period_us = 1000000u / cfg->control_hz;
+    c->tick.telemetry_every = cfg->control_hz / (cfg->telemetry_hz ? cfg->telemetry_hz : 1u);
+    if (c->tick.telemetry_every == 0) {
+        c->tick.telemetry_every = 1;
     }
     (void)hal_tick_start(cfg->control_hz);
 }
 
-void controller_init(controller *c, uint32_t boot_id, feedback_mode feedback) {
+void controller_init(controller *c, uint32_t boot_id, feedback_mode mode) {
     memset(c, 0, sizeof(*c));
-    c->boot_id = boot_id;
-    c->feedback = feedback;
-    c->protocol_version = BRACE_HELLO_T_PROTOCOL_VERSION;
-    c->fault_joint = -1;
-    c->last_done_segment = -1;
-    c->state = ST_BOOT;
+    c->host.boot_id = boot_id;
+    c->host.protocol_version = BRACE_HELLO_T_PROTOCOL_VERSION;
+    c->feedback.mode = mode;
+    motion_init(&c->motion);
     joint_config_default(&c->cfg);
-    link_session_init(&c->link, false, CONTROLLER_RTO_US);
-    seg_queue_init(&c->queue);
-    controller_apply_config(c);
-    c->state = ST_IDLE;
+    link_session_init(&c->host.link, false, CONTROLLER_RTO_US);
+    apply_config(c);
+    c->motion.state = BRACE_CONTROLLER_STATUS_T_STATE_IDLE; /* booted */
     for (uint8_t i = 0; i < c->cfg.n; i++) {
-        if (!c->servo_found[i]) {
-            controller_raise_fault(c, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING, (int8_t)i, 0, 0);
+        if (!c->feedback.servo_found[i]) {
+            faults_raise(c, BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING, (int8_t)i, 0, 0);
             break;
         }
     }
@@ -481,12 +317,12 @@ void controller_init(controller *c, uint32_t boot_id, feedback_mode feedback) {
 static void drain_tx(controller *c) {
     for (int i = 0; i < 4; i++) {
         const uint8_t *p = NULL;
-        size_t len = link_session_tx_peek(&c->link, &p);
+        size_t len = link_session_tx_peek(&c->host.link, &p);
         if (len == 0) {
             return;
         }
         size_t w = hal_link_write(p, len);
-        link_session_tx_consume(&c->link, w);
+        link_session_tx_consume(&c->host.link, w);
         if (w < len) {
             return;
         }
@@ -494,22 +330,24 @@ static void drain_tx(controller *c) {
 }
 
 void controller_step(controller *c) {
+    link_session *link = &c->host.link;
     uint8_t buf[256];
     for (int i = 0; i < 8; i++) {
         size_t n = hal_link_read(buf, sizeof(buf));
         if (n == 0) {
             break;
         }
-        link_session_receive(&c->link, buf, n, hal_micros(), on_link_event, c);
+        link_session_receive(link, buf, n, hal_micros(), on_link_event, c);
     }
-    link_session_poll(&c->link, hal_micros(), on_link_event, c);
-    controller_bus_service(c); /* feedback READs in flight: never waits */
+    link_session_poll(link, hal_micros(), on_link_event, c);
+    control_tick_service_bus(c); /* feedback READs in flight: never waits */
     uint32_t missed = 0;
     if (hal_tick_take(&missed)) {
-        controller_tick(c, missed);
+        control_tick_run(c, missed);
     }
-    outbox_flush(c);
+    outbox_flush(&c->host.outbox, link);
     drain_tx(c);
     const uint8_t *p = NULL;
-    hal_wait(controller_bus_wait_us(c, link_session_tx_peek(&c->link, &p) > 0 || c->out_count > 0 ? 100u : 1000u));
+    bool busy = link_session_tx_peek(link, &p) > 0 || c->host.outbox.count > 0;
+    hal_wait(feedback_wait_us(&c->bus, busy ? 100u : 1000u));
 }

@@ -42,18 +42,19 @@ static void step(void) {
 }
 
 static void check_invariants(int32_t *done_before) {
-    if (ctl.state < BRACE_CONTROLLER_STATUS_T_STATE_BOOT || ctl.state > BRACE_CONTROLLER_STATUS_T_STATE_ESTOP ||
-        seg_queue_count(&ctl.queue) > SEG_QUEUE_CAPACITY || ctl.out_count > CONTROLLER_OUTBOX ||
-        ctl.link.win_count > LINK_WINDOW || ctl.link.tx_len > LINK_TX_BUFFER || ctl.segments_done < *done_before ||
-        ctl.cfg.n > JOINTS_MAX) {
+    if (ctl.motion.state < BRACE_CONTROLLER_STATUS_T_STATE_BOOT ||
+        ctl.motion.state > BRACE_CONTROLLER_STATUS_T_STATE_ESTOP ||
+        seg_queue_count(&ctl.motion.queue) > SEG_QUEUE_CAPACITY || ctl.host.outbox.count > OUTBOX_CAPACITY ||
+        ctl.host.link.win_count > LINK_WINDOW || ctl.host.link.tx_len > LINK_TX_BUFFER ||
+        ctl.motion.segments_done < *done_before || ctl.cfg.n > JOINTS_MAX) {
         abort();
     }
     for (uint8_t i = 0; i < ctl.cfg.n; i++) {
-        if (!isfinite(ctl.goal[i]) || !isfinite(ctl.goal_v[i])) {
+        if (!isfinite(ctl.motion.goal[i]) || !isfinite(ctl.motion.goal_v[i])) {
             abort();
         }
     }
-    *done_before = ctl.segments_done;
+    *done_before = ctl.motion.segments_done;
 }
 
 static void inject_data(uint8_t op, uint8_t type, const uint8_t *body, size_t len) {

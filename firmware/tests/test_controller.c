@@ -91,7 +91,7 @@ static void test_boot_scan_configures_every_servo_and_hello_lists_them(void **st
         assert_int_equal(mem16(&bench.servo[i], AX12_ADDR_CW_ANGLE_LIMIT), 0);
         assert_int_equal(mem16(&bench.servo[i], AX12_ADDR_CCW_ANGLE_LIMIT), 1023);
     }
-    assert_int_equal(ctl.state, BRACE_CONTROLLER_STATUS_T_STATE_IDLE);
+    assert_int_equal(ctl.motion.state, BRACE_CONTROLLER_STATUS_T_STATE_IDLE);
 }
 
 static void test_segments_are_checked_and_acknowledged_with_reasons(void **state) {
@@ -121,12 +121,12 @@ static void test_start_needs_torque_then_runs_segment_to_its_target(void **state
     assert_int_equal(bench.servo[0].mem[AX12_ADDR_TORQUE_ENABLE], 1);
     assert_int_equal(command(BRACE_COMMAND_T_START), BRACE_LINK_ACK_T_OK);
     ticks(2);
-    assert_true(ctl.plan_active);
-    float duration = ctl.plan.duration;
+    assert_true(ctl.motion.plan_active);
+    float duration = ctl.motion.plan.duration;
     assert_true(duration > 0.1f && duration < 2.0f);
     ticks((int)(duration * 200.0f) + 3);
-    assert_int_equal(ctl.segments_done, 1);
-    assert_int_equal(ctl.last_done_segment, 1);
+    assert_int_equal(ctl.motion.segments_done, 1);
+    assert_int_equal(ctl.motion.last_done_segment, 1);
     for (int i = 0; i < 5; i++) {
         uint16_t want = ax12_position_from_rad(q[i], 512, 1);
         assert_int_equal(mem16(&bench.servo[i], AX12_ADDR_GOAL_POSITION), want);
@@ -141,15 +141,15 @@ static void test_watchdog_raises_fault_when_host_is_silent(void **state) {
     fake_hal_advance_us(250000); /* longer than the 200 ms watchdog, no frame from the host */
     fake_hal_tick_fire(1);
     controller_step(&ctl);
-    assert_true(ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG);
-    assert_int_equal(ctl.state, BRACE_CONTROLLER_STATUS_T_STATE_FAULT);
+    assert_true(ctl.motion.faults & BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG);
+    assert_int_equal(ctl.motion.state, BRACE_CONTROLLER_STATUS_T_STATE_FAULT);
     steps(3);
     assert_int_equal(heard.faults, 1);
     assert_int_equal(heard.last_fault.fault, BRACE_CONTROLLER_STATUS_T_FAULT_WATCHDOG);
     float q[5] = {0};
     assert_int_equal(segment(1, q), BRACE_LINK_ACK_T_FAULTED);
     assert_int_equal(command(BRACE_COMMAND_T_CLEAR_FAULTS), BRACE_LINK_ACK_T_OK);
-    assert_int_equal(ctl.faults, 0);
+    assert_int_equal(ctl.motion.faults, 0);
     assert_int_equal(segment(1, q), BRACE_LINK_ACK_T_OK);
 }
 
@@ -160,42 +160,42 @@ static void test_servo_overload_faults_names_joint_and_clear_restores_torque_lim
     bench.servo[2].mem[AX12_ADDR_TORQUE_LIMIT] = 0; /* alarm shutdown */
     bench.servo[2].mem[AX12_ADDR_TORQUE_LIMIT + 1] = 0;
     ticks(2);
-    assert_true(ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM);
-    assert_int_equal(ctl.fault_joint, 2);
-    assert_int_equal(ctl.fault_bits, AX12_ERR_OVERLOAD);
+    assert_true(ctl.motion.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM);
+    assert_int_equal(ctl.motion.fault_joint, 2);
+    assert_int_equal(ctl.motion.fault_bits, AX12_ERR_OVERLOAD);
     steps(3);
     assert_int_equal(heard.last_fault.servo_id, 3);
     assert_int_equal(heard.last_fault.error_bits, AX12_ERR_OVERLOAD);
     bench.servo[2].error = 0;
     assert_int_equal(command(BRACE_COMMAND_T_CLEAR_FAULTS), BRACE_LINK_ACK_T_OK);
     assert_int_equal(mem16(&bench.servo[2], AX12_ADDR_TORQUE_LIMIT), 1023);
-    assert_int_equal(ctl.state, BRACE_CONTROLLER_STATUS_T_STATE_IDLE);
+    assert_int_equal(ctl.motion.state, BRACE_CONTROLLER_STATUS_T_STATE_IDLE);
 }
 
 static void test_silent_servo_is_reported_missing(void **state) {
     (void)state;
     bench.servo[4].present = false;
     ticks(6);
-    assert_true(ctl.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING);
-    assert_int_equal(ctl.fault_joint, 4);
-    assert_int_equal(ctl.servo_ok[4], 0);
+    assert_true(ctl.motion.faults & BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING);
+    assert_int_equal(ctl.motion.fault_joint, 4);
+    assert_int_equal(ctl.feedback.servo_ok[4], 0);
 }
 
 static void test_estop_holds_and_refuses_motion_until_cleared(void **state) {
     (void)state;
     assert_int_equal(command(BRACE_COMMAND_T_TORQUE_ON), BRACE_LINK_ACK_T_OK);
     assert_int_equal(command(BRACE_COMMAND_T_ESTOP), BRACE_LINK_ACK_T_OK);
-    assert_int_equal(ctl.state, BRACE_CONTROLLER_STATUS_T_STATE_ESTOP);
+    assert_int_equal(ctl.motion.state, BRACE_CONTROLLER_STATUS_T_STATE_ESTOP);
     assert_int_equal(command(BRACE_COMMAND_T_START), BRACE_LINK_ACK_T_FAULTED);
     assert_int_equal(command(BRACE_COMMAND_T_CLEAR_FAULTS), BRACE_LINK_ACK_T_OK);
-    assert_int_equal(ctl.state, BRACE_CONTROLLER_STATUS_T_STATE_IDLE);
+    assert_int_equal(ctl.motion.state, BRACE_CONTROLLER_STATUS_T_STATE_IDLE);
 }
 
 static void test_new_hello_drops_queued_segments(void **state) {
     (void)state;
     float q[5] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f};
     assert_int_equal(segment(1, q), BRACE_LINK_ACK_T_OK);
-    assert_int_equal(seg_queue_count(&ctl.queue), 1);
+    assert_int_equal(seg_queue_count(&ctl.motion.queue), 1);
     brace_hello_t h;
     memset(&h, 0, sizeof h);
     h.role = BRACE_HELLO_T_ROLE_HOST;
@@ -203,7 +203,7 @@ static void test_new_hello_drops_queued_segments(void **state) {
     link_session_send_hello(&host, &h, hal_micros());
     steps(4);
     assert_int_equal(heard.hellos, 2);
-    assert_int_equal(seg_queue_count(&ctl.queue), 0);
+    assert_int_equal(seg_queue_count(&ctl.motion.queue), 0);
     assert_int_equal(segment(7, q), BRACE_LINK_ACK_T_OK); /* any id starts a new sequence */
 }
 
