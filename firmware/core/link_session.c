@@ -178,8 +178,8 @@ brace_err link_session_send_datagram(link_session *s, link_type type, const link
         return BRACE_ERR_SIZE;
     }
     /* A datagram carries the ack too, but it does not replace a pending pure ack: telemetry (291
-     * bytes in one frame) is the frame least likely to cross a bad line (found by the line
-     * simulation: acks rode on datagrams that never arrived, and senders resent for seconds). */
+     * bytes in one frame) is the frame least likely to cross a bad line, and an ack that rides
+     * only on a lost datagram leaves the sender resending for seconds. */
     const bool pending = s->ack_pending;
     const bool ok = link_emit(s, 0u, LINK_FLAG_DATAGRAM, s->enc, n);
     s->ack_pending = pending;
@@ -317,8 +317,8 @@ static void link_complete_hello(link_session *s, brace_err err, link_type type, 
     }
     s->in_session = true;
     /* Frames held before the hello started that were not its fragments belong to no session (a
-     * previous one's resends): never delivered (found by the Python tests: a rebooted controller
-     * held the host's stale command and ran it after the next handshake). */
+     * previous one's resends): never delivered, or a rebooted controller would run the host's
+     * stale command after the next handshake. */
     for (uint32_t i = 0; i < LINK_WINDOW; i++) {
         if (s->rx_slots[i].pre_session) {
             s->rx_slots[i].full = false;
@@ -426,8 +426,7 @@ static bool link_hello_start(link_session *s, const link_frame *f, uint64_t now_
     const bool same = s->hello_start_len == f->payload_len && memcmp(s->hello_start, f->payload, keep) == 0;
     if (same || (s->is_host && s->in_session)) {
         /* The peer resent it (our acknowledgement was late or lost). On the host in session, any
-         * controller hello is one: restarting would deliver its later frames twice (found by
-         * tests/test_reliability_link.py). */
+         * controller hello is one: restarting would deliver its later frames twice. */
         s->counters.rx_duplicates++;
         link_schedule_ack(s, now_us);
         return false;
@@ -523,12 +522,8 @@ void link_session_receive(link_session *s, const uint8_t *bytes, size_t n, uint6
 
 /* ---- timers -------------------------------------------------------------------------------- */
 
-uint32_t link_session_current_rto_us(const link_session *s) {
-    return s->rto_us;
-}
-
 void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void *ctx) {
-    if (s->win_count > 0u && now_us - s->oldest_sent_us >= link_session_current_rto_us(s)) {
+    if (s->win_count > 0u && now_us - s->oldest_sent_us >= s->rto_us) {
         s->timeouts++;
         if (now_us - s->progress_us >= LINK_DOWN_US) {
             link_window_clear(s);

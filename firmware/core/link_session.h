@@ -27,8 +27,8 @@
  * the controller's 32 KB RAM budget allows (LINK_WINDOW x LINK_MAX_PAYLOAD would not). */
 #define LINK_HOLD_MAX  48u
 #define LINK_TX_BUFFER 2048u
-/* v2: the RTO does not back off (v1 doubled it up to 8 x): at 2% bad bytes about half of the frames
- * are lost, and doubling after each lost resend tripled the time to repair a frame (LINK.md "Timing").
+/* The RTO does not back off: at 2% bad bytes about half of the frames are lost, and doubling it
+ * after each lost resend would triple the time to repair a frame (LINK.md "Timing budget").
  * The link is down when the oldest unacknowledged frame saw no progress for LINK_DOWN_US, however
  * many resends that took (a controller busy configuring servos is not declared gone). */
 #define LINK_DOWN_US           5000000u
@@ -121,7 +121,7 @@ typedef struct {
     uint8_t tx_msgs[LINK_TX_MESSAGES][LINK_MAX_PAYLOAD]; /* encoded messages in flight, a ring */
     uint8_t msg_head, msg_count;
     uint64_t oldest_sent_us;
-    uint32_t rto_us;
+    uint32_t rto_us;      /* retransmit timeout: the same for every resend */
     uint32_t timeouts;    /* consecutive, reset by progress */
     uint64_t progress_us; /* last ack that released a frame (or the first send into an empty window) */
     uint64_t last_rx_us;  /* time of the last valid frame (watchdog) */
@@ -163,9 +163,6 @@ brace_err link_session_send_datagram(link_session *s, link_type type, const link
 /* Host: reset the session and send hello as DATA|RESET seq 0. Controller: answer a host hello
  * (resets the tx side and sends hello as DATA|RESET seq 0). */
 brace_err link_session_send_hello(link_session *s, const brace_hello_t *hello, uint64_t now_us);
-
-/* The retransmit timeout in force: rto_us (v2 has no backoff). */
-uint32_t link_session_current_rto_us(const link_session *s);
 
 /* Timers: retransmission, delayed acks. Call often (every loop iteration). */
 void link_session_poll(link_session *s, uint64_t now_us, link_event_fn fn, void *ctx);

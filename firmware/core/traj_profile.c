@@ -173,8 +173,8 @@ brace_err traj_profile_rest(traj_profile *p, float q0, float q1, float vmax, flo
     const float jerk = d / (s.tj * (s.tj + s.tc) * (2.0f * s.tj + s.tc + s.tv));
     if (!(s.tj > 0.0f) || !isfinite(jerk)) {
         /* d so small (a denormal, ~1e-44 rad) that d / jmax underflows and the shape degenerates to
-         * tj = 0 (jerk = d / 0, a NaN plan; found by fuzz/fuzz_controller.c): nothing to move, so
-         * hold and end exactly at the target. */
+         * tj = 0 (jerk = d / 0, a NaN plan): nothing to move, so hold and end exactly at the
+         * target. */
         traj_profile_hold(p, q0);
         p->p1 = q1;
         return BRACE_OK;

@@ -589,7 +589,7 @@ static void test_retransmit_timeout_does_not_back_off(void **state) {
         }
     }
     assert_int_equal(seen, 5u);
-    assert_int_equal(link_session_current_rto_us(&h), 1000u);
+    assert_int_equal(h.rto_us, 1000u);
 }
 
 static void test_link_down_after_link_down_us_without_progress(void **state) {

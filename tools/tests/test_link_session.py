@@ -508,4 +508,4 @@ def test_retransmit_timeout_does_not_back_off() -> None:
         if h.counters["retransmits"] != before:
             resent.append(t)
     assert resent == [1000, 2000, 3000, 4000, 5000]
-    assert h.current_rto_us == 1000
+    assert h.rto_us == 1000

@@ -131,7 +131,7 @@ class Session:
     """One end of the link. is_host selects the role; rto_us and fragment default to the role's values."""
 
     is_host: bool = True
-    rto_us: int | None = None
+    rto_us: int | None = None  # retransmit timeout, the same for every resend (set from the role if None)
     fragment: int | None = None
     in_session: bool = False
     rx_open: bool = False  # DATA frames are taken in (in session, handshaking, receiving a hello)
@@ -500,7 +500,7 @@ class Session:
     def poll(self, now_us: int) -> list[Event]:
         """Retransmission timeout (the oldest frame only) and delayed acks. Call often."""
         events = []
-        if self._window and now_us - self._oldest_sent_us >= self.current_rto_us:
+        if self._window and now_us - self._oldest_sent_us >= self.rto_us:
             self._timeouts += 1
             if now_us - self._progress_us >= LINK_DOWN_US:
                 self._window.clear()
@@ -514,17 +514,11 @@ class Session:
             self._emit(0, 0)
         return events
 
-    @property
-    def current_rto_us(self) -> int:
-        """The retransmit timeout in force: rto_us (v2 has no backoff; LINK.md "Timing budget")."""
-        assert self.rto_us is not None
-        return self.rto_us
-
     def next_deadline_us(self) -> int | None:
         """The earliest time poll() has something to do (for sleeping), or None."""
         times = []
         if self._window:
-            times.append(self._oldest_sent_us + self.current_rto_us)
+            times.append(self._oldest_sent_us + self.rto_us)
         if self._ack_pending:
             times.append(self._ack_due_us)
         return min(times) if times else None

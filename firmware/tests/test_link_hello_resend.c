@@ -1,5 +1,5 @@
-/* Regression tests from the reliability work (issue 9) for the C link session: a controller hello
- * resent because the host's acknowledgement was late or lost is a duplicate, not a new session. */
+/* The C link session's handshake under loss: a controller hello resent because the host's
+ * acknowledgement was late or lost is a duplicate, not a new session. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
