@@ -202,20 +202,34 @@ brace_err ax12_parser_feed(ax12_parser *p, uint8_t byte, ax12_status *out) {
     return parse_checksum(p, byte, out); /* a corrupted state ends like a bad checksum */
 }
 
-/* Highest bit first, so 0x24 reads "overload,overheating" as the e-Manual explains it. */
-static const struct {
-    uint8_t bit;
-    const char *name;
-} error_bit_names[] = {
-    {AX12_ERR_BIT7, "bit7"},
-    {AX12_ERR_INSTRUCTION, "instruction"},
-    {AX12_ERR_OVERLOAD, "overload"},
-    {AX12_ERR_CHECKSUM, "checksum"},
-    {AX12_ERR_RANGE, "range"},
-    {AX12_ERR_OVERHEATING, "overheating"},
-    {AX12_ERR_ANGLE_LIMIT, "angle_limit"},
-    {AX12_ERR_INPUT_VOLTAGE, "input_voltage"},
-};
+/* The name of one error bit (bit 7, never set by an AX-12, has none: NULL). */
+static const char *error_bit_name(uint8_t bit) {
+    switch (bit) {
+#define AX12_ERR_CASE_(id, value, name)                                                                                \
+    case value:                                                                                                        \
+        return name;
+        AX12_ERROR_BITS(AX12_ERR_CASE_)
+#undef AX12_ERR_CASE_
+        default:
+            return NULL;
+    }
+}
+
+/* Appends ",name" (or "name" first) when it fits whole; false when it does not. */
+static bool append_name(char *buf, size_t size, size_t *pos, const char *name) {
+    size_t len = strlen(name);
+    size_t need = len + (*pos > 0 ? 1u : 0u);
+    if (*pos + need >= size) {
+        return false; /* truncate at a whole name, never mid-word */
+    }
+    if (*pos > 0) {
+        buf[(*pos)++] = ',';
+    }
+    memcpy(buf + *pos, name, len);
+    *pos += len;
+    buf[*pos] = '\0';
+    return true;
+}
 
 size_t ax12_error_names(uint8_t error, char *buf, size_t size) {
     if (buf == NULL || size == 0) {
@@ -223,21 +237,18 @@ size_t ax12_error_names(uint8_t error, char *buf, size_t size) {
     }
     size_t pos = 0;
     buf[0] = '\0';
-    for (size_t i = 0; i < sizeof error_bit_names / sizeof error_bit_names[0]; i++) {
-        if ((error & error_bit_names[i].bit) == 0u) {
+    /* Highest bit first, so 0x24 reads "overload,overheating" as the e-Manual explains it. */
+    for (int b = 7; b >= 0; b--) {
+        const uint8_t bit = (uint8_t)(1u << b);
+        if ((error & bit) == 0u) {
             continue;
         }
-        const char *name = error_bit_names[i].name;
-        size_t need = strlen(name) + (pos > 0 ? 1u : 0u);
-        if (pos + need >= size) {
-            break; /* truncate at a whole name, never mid-word */
+        const char *name = error_bit_name(bit);
+        char unknown[] = "bit 0";
+        unknown[4] = (char)('0' + b);
+        if (!append_name(buf, size, &pos, name != NULL ? name : unknown)) {
+            break;
         }
-        if (pos > 0) {
-            buf[pos++] = ',';
-        }
-        memcpy(buf + pos, name, strlen(name));
-        pos += strlen(name);
-        buf[pos] = '\0';
     }
     return pos;
 }

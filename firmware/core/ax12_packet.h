@@ -48,7 +48,9 @@ void ax12_parser_reset(ax12_parser *p);
  * rejected (parser reset, ready for the next). */
 brace_err ax12_parser_feed(ax12_parser *p, uint8_t byte, ax12_status *out);
 
-/* Human-readable names of the error bits set in error, e.g. "overload,overheating", into buf. */
+/* Names of the error bits set in error (AX12_ERROR_BITS), highest first, comma-separated, e.g.
+ * "overload,overheating", into buf (truncated at a whole name); bit 7 reads "bit 7". Returns the
+ * length written. */
 size_t ax12_error_names(uint8_t error, char *buf, size_t size);
 
 #endif

@@ -1,7 +1,7 @@
 /* AX-12 / AX-12A control table, instructions and error bits (Dynamixel protocol 1.0), from the
- * ROBOTIS e-Manual. The one place these numbers live: the firmware includes this header and the
- * Python bus simulator (tools/brace_tools/ax12sim) parses the AX12_CONTROL_TABLE rows below, so keep
- * each X(...) row on one line. */
+ * ROBOTIS e-Manual. The one place these numbers live: the firmware and the host include this header
+ * and the Python tools (tools/brace_tools/ax12sim) parse its X(...) rows, so keep each row on one
+ * line. */
 #ifndef AX12_TABLE_H
 #define AX12_TABLE_H
 
@@ -67,14 +67,23 @@ enum { AX12_CONTROL_TABLE(AX12_SIZE_ENUM_) AX12_SIZE_DUMMY_ = 0 };
 #define AX12_MAX_ID       0xFD
 #define AX12_HEADER_BYTE  0xFF
 
-/* Status packet error byte */
-#define AX12_ERR_INPUT_VOLTAGE 0x01
-#define AX12_ERR_ANGLE_LIMIT   0x02
-#define AX12_ERR_OVERHEATING   0x04
-#define AX12_ERR_RANGE         0x08
-#define AX12_ERR_CHECKSUM      0x10
-#define AX12_ERR_OVERLOAD      0x20
-#define AX12_ERR_INSTRUCTION   0x40
+/* Status packet error byte: X(identifier, bit, name), lowest bit first. The one list of the 7 error
+ * bits: AX12_ERR_<identifier> and every name printed for a bit (firmware, host fault texts, Python
+ * tools, which parse these rows too) come from it. Bit 7 is always 0 on an AX-12. */
+/* clang-format off: one row per bit */
+#define AX12_ERROR_BITS(X)                                                                                             \
+    X(INPUT_VOLTAGE, 0x01, "input voltage")                                                                            \
+    X(ANGLE_LIMIT, 0x02, "angle limit")                                                                                \
+    X(OVERHEATING, 0x04, "overheating")                                                                                \
+    X(RANGE, 0x08, "range")                                                                                            \
+    X(CHECKSUM, 0x10, "checksum")                                                                                      \
+    X(OVERLOAD, 0x20, "overload")                                                                                      \
+    X(INSTRUCTION, 0x40, "instruction")
+/* clang-format on */
+#define AX12_ERR_ENUM_(id, bit, name)  AX12_ERR_##id = bit,
+#define AX12_ERR_COUNT_(id, bit, name) +1
+enum { AX12_ERROR_BITS(AX12_ERR_ENUM_) AX12_ERR_DUMMY_ = 0 };
+enum { AX12_ERROR_BIT_COUNT = 0 AX12_ERROR_BITS(AX12_ERR_COUNT_) };
 
 /* Units */
 #define AX12_POSITION_MAX             1023 /* 0..1023 covers 0..300 degrees */

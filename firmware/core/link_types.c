@@ -1,5 +1,6 @@
-/* The link type table (LINK.md order) over the lcm-gen C code. Every link type has fixed-size
- * arrays only, so the generated decoders never allocate. */
+/* The link types (LINK_TYPES in link_types.h, LINK.md order) over the lcm-gen C code: every
+ * per-type switch is generated from that list. Every link type has fixed-size arrays only, so the
+ * generated decoders never allocate. */
 #include "link_types.h"
 
 #include <string.h>
@@ -7,25 +8,18 @@
 #include "link_frame.h"
 
 static const char *const link_type_names[LINK_TYPE_COUNT] = {
-    "hello_t", "joint_config_t", "segment_t", "command_t", "link_ack_t", "controller_status_t", "controller_fault_t",
+#define LINK_TYPE_NAME_(id, member, type) #type,
+    LINK_TYPES(LINK_TYPE_NAME_)
+#undef LINK_TYPE_NAME_
 };
 
 int64_t link_type_fingerprint(link_type type) {
     switch (type) {
-        case LINK_TYPE_HELLO:
-            return __brace_hello_t_get_hash();
-        case LINK_TYPE_JOINT_CONFIG:
-            return __brace_joint_config_t_get_hash();
-        case LINK_TYPE_SEGMENT:
-            return __brace_segment_t_get_hash();
-        case LINK_TYPE_COMMAND:
-            return __brace_command_t_get_hash();
-        case LINK_TYPE_LINK_ACK:
-            return __brace_link_ack_t_get_hash();
-        case LINK_TYPE_STATUS:
-            return __brace_controller_status_t_get_hash();
-        case LINK_TYPE_FAULT:
-            return __brace_controller_fault_t_get_hash();
+#define LINK_TYPE_HASH_(id, member, type)                                                                              \
+    case LINK_TYPE_##id:                                                                                               \
+        return __brace_##type##_get_hash();
+        LINK_TYPES(LINK_TYPE_HASH_)
+#undef LINK_TYPE_HASH_
         case LINK_TYPE_COUNT:
             break;
     }
@@ -36,27 +30,12 @@ size_t link_type_size(link_type type) {
     static const link_message zero;
     int n = -1;
     switch (type) {
-        case LINK_TYPE_HELLO:
-            n = brace_hello_t_encoded_size(&zero.hello);
-            break;
-        case LINK_TYPE_JOINT_CONFIG:
-            n = brace_joint_config_t_encoded_size(&zero.joint_config);
-            break;
-        case LINK_TYPE_SEGMENT:
-            n = brace_segment_t_encoded_size(&zero.segment);
-            break;
-        case LINK_TYPE_COMMAND:
-            n = brace_command_t_encoded_size(&zero.command);
-            break;
-        case LINK_TYPE_LINK_ACK:
-            n = brace_link_ack_t_encoded_size(&zero.link_ack);
-            break;
-        case LINK_TYPE_STATUS:
-            n = brace_controller_status_t_encoded_size(&zero.status);
-            break;
-        case LINK_TYPE_FAULT:
-            n = brace_controller_fault_t_encoded_size(&zero.fault);
-            break;
+#define LINK_TYPE_SIZE_(id, member, type)                                                                              \
+    case LINK_TYPE_##id:                                                                                               \
+        n = brace_##type##_encoded_size(&zero.member);                                                                 \
+        break;
+        LINK_TYPES(LINK_TYPE_SIZE_)
+#undef LINK_TYPE_SIZE_
         case LINK_TYPE_COUNT:
             break;
     }
@@ -74,27 +53,12 @@ size_t link_message_encode(link_type type, const link_message *msg, uint8_t *out
     const int max = out_size > (size_t)LINK_MAX_PAYLOAD ? (int)LINK_MAX_PAYLOAD : (int)out_size;
     int n = -1;
     switch (type) {
-        case LINK_TYPE_HELLO:
-            n = brace_hello_t_encode(out, 0, max, &msg->hello);
-            break;
-        case LINK_TYPE_JOINT_CONFIG:
-            n = brace_joint_config_t_encode(out, 0, max, &msg->joint_config);
-            break;
-        case LINK_TYPE_SEGMENT:
-            n = brace_segment_t_encode(out, 0, max, &msg->segment);
-            break;
-        case LINK_TYPE_COMMAND:
-            n = brace_command_t_encode(out, 0, max, &msg->command);
-            break;
-        case LINK_TYPE_LINK_ACK:
-            n = brace_link_ack_t_encode(out, 0, max, &msg->link_ack);
-            break;
-        case LINK_TYPE_STATUS:
-            n = brace_controller_status_t_encode(out, 0, max, &msg->status);
-            break;
-        case LINK_TYPE_FAULT:
-            n = brace_controller_fault_t_encode(out, 0, max, &msg->fault);
-            break;
+#define LINK_TYPE_ENCODE_(id, member, type)                                                                            \
+    case LINK_TYPE_##id:                                                                                               \
+        n = brace_##type##_encode(out, 0, max, &msg->member);                                                          \
+        break;
+        LINK_TYPES(LINK_TYPE_ENCODE_)
+#undef LINK_TYPE_ENCODE_
         case LINK_TYPE_COUNT:
             break;
     }
@@ -103,20 +67,11 @@ size_t link_message_encode(link_type type, const link_message *msg, uint8_t *out
 
 static int link_decode_body(link_type type, const uint8_t *p, int len, link_message *msg) {
     switch (type) {
-        case LINK_TYPE_HELLO:
-            return brace_hello_t_decode(p, 0, len, &msg->hello);
-        case LINK_TYPE_JOINT_CONFIG:
-            return brace_joint_config_t_decode(p, 0, len, &msg->joint_config);
-        case LINK_TYPE_SEGMENT:
-            return brace_segment_t_decode(p, 0, len, &msg->segment);
-        case LINK_TYPE_COMMAND:
-            return brace_command_t_decode(p, 0, len, &msg->command);
-        case LINK_TYPE_LINK_ACK:
-            return brace_link_ack_t_decode(p, 0, len, &msg->link_ack);
-        case LINK_TYPE_STATUS:
-            return brace_controller_status_t_decode(p, 0, len, &msg->status);
-        case LINK_TYPE_FAULT:
-            return brace_controller_fault_t_decode(p, 0, len, &msg->fault);
+#define LINK_TYPE_DECODE_(id, member, type)                                                                            \
+    case LINK_TYPE_##id:                                                                                               \
+        return brace_##type##_decode(p, 0, len, &msg->member);
+        LINK_TYPES(LINK_TYPE_DECODE_)
+#undef LINK_TYPE_DECODE_
         case LINK_TYPE_COUNT:
             break;
     }

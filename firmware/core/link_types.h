@@ -13,25 +13,24 @@
 #include "brace_controller_status_t.h"
 #include "brace_controller_fault_t.h"
 
-typedef enum {
-    LINK_TYPE_HELLO = 0,
-    LINK_TYPE_JOINT_CONFIG,
-    LINK_TYPE_SEGMENT,
-    LINK_TYPE_COMMAND,
-    LINK_TYPE_LINK_ACK,
-    LINK_TYPE_STATUS,
-    LINK_TYPE_FAULT,
-    LINK_TYPE_COUNT
-} link_type;
+/* The link types in protocol/LINK.md order: X(identifier, link_message member, lcm-gen type). The
+ * enum, the union, the names and every per-type dispatch of link_types.c are generated from it. */
+/* clang-format off: one row per type */
+#define LINK_TYPES(X)                                                                                                  \
+    X(HELLO, hello, hello_t)                                                                                           \
+    X(JOINT_CONFIG, joint_config, joint_config_t)                                                                      \
+    X(SEGMENT, segment, segment_t)                                                                                     \
+    X(COMMAND, command, command_t)                                                                                     \
+    X(LINK_ACK, link_ack, link_ack_t)                                                                                  \
+    X(STATUS, status, controller_status_t)                                                                             \
+    X(FAULT, fault, controller_fault_t)
+/* clang-format on */
 
+#define LINK_TYPE_ENUM_(id, member, type)   LINK_TYPE_##id,
+#define LINK_TYPE_MEMBER_(id, member, type) brace_##type member;
+typedef enum { LINK_TYPES(LINK_TYPE_ENUM_) LINK_TYPE_COUNT } link_type;
 typedef union {
-    brace_hello_t hello;
-    brace_joint_config_t joint_config;
-    brace_segment_t segment;
-    brace_command_t command;
-    brace_link_ack_t link_ack;
-    brace_controller_status_t status;
-    brace_controller_fault_t fault;
+    LINK_TYPES(LINK_TYPE_MEMBER_)
 } link_message;
 
 /* LCM fingerprint of a link type (what the encoding starts with). */

@@ -204,19 +204,30 @@ static void test_all_seven_error_bits_are_named(void **state) {
     (void)state;
     char names[128];
     ax12_error_names(0x7F, names, sizeof names);
-    assert_string_equal(names, "instruction,overload,checksum,range,overheating,angle_limit,input_voltage");
-    ax12_error_names(AX12_ERR_INPUT_VOLTAGE, names, sizeof names);
-    assert_string_equal(names, "input_voltage");
-    ax12_error_names(AX12_ERR_ANGLE_LIMIT, names, sizeof names);
-    assert_string_equal(names, "angle_limit");
-    ax12_error_names(AX12_ERR_RANGE, names, sizeof names);
-    assert_string_equal(names, "range");
-    ax12_error_names(AX12_ERR_CHECKSUM, names, sizeof names);
-    assert_string_equal(names, "checksum");
-    ax12_error_names(AX12_ERR_INSTRUCTION, names, sizeof names);
-    assert_string_equal(names, "instruction");
+    assert_string_equal(names, "instruction,overload,checksum,range,overheating,angle limit,input voltage");
     assert_int_equal(ax12_error_names(0, names, sizeof names), 0);
     assert_string_equal(names, "");
+}
+
+static void test_every_error_bit_of_the_table_prints_its_own_name(void **state) {
+    (void)state;
+    char names[64];
+    uint8_t all = 0;
+#define CHECK_NAME_(id, bit, name)                                                                                     \
+    assert_int_equal(ax12_error_names(AX12_ERR_##id, names, sizeof names), strlen(name));                              \
+    assert_string_equal(names, name);                                                                                  \
+    all |= (uint8_t)(bit);
+    AX12_ERROR_BITS(CHECK_NAME_)
+#undef CHECK_NAME_
+    assert_int_equal(AX12_ERROR_BIT_COUNT, 7);
+    assert_int_equal(all, 0x7F); /* seven distinct bits, 0..6 */
+}
+
+static void test_bit_7_is_printed_by_its_number(void **state) {
+    (void)state;
+    char names[64];
+    ax12_error_names(0x80 | AX12_ERR_RANGE, names, sizeof names);
+    assert_string_equal(names, "bit 7,range");
 }
 
 static void test_error_names_truncate_at_whole_names(void **state) {
@@ -264,6 +275,8 @@ int main(void) {
         cmocka_unit_test(test_corrupt_checksum_is_rejected_then_next_packet_parses),
         cmocka_unit_test(test_bad_length_and_broadcast_id_are_bad_packets),
         cmocka_unit_test(test_all_seven_error_bits_are_named),
+        cmocka_unit_test(test_every_error_bit_of_the_table_prints_its_own_name),
+        cmocka_unit_test(test_bit_7_is_printed_by_its_number),
         cmocka_unit_test(test_error_names_truncate_at_whole_names),
         cmocka_unit_test(test_builders_reject_bad_arguments),
     };

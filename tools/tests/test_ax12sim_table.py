@@ -81,6 +81,14 @@ def test_table_instructions_and_error_bits_come_from_the_header():
     assert t.iconst("BROADCAST_ID") == 0xFE
 
 
+def test_every_error_bit_has_its_name_from_the_header():
+    t = load_table()
+    assert sorted(t.error_names) == sorted(t.errors.values())
+    assert t.error_names[t.errors["OVERLOAD"]] == "overload"
+    assert t.error_names[t.errors["INPUT_VOLTAGE"]] == "input voltage"
+    assert all(name for name in t.error_names.values())
+
+
 def test_parse_header_rejects_overlapping_rows():
     text = (
         "#define AX12_CONTROL_TABLE(X) \\\n"

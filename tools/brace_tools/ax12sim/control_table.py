@@ -1,8 +1,9 @@
 """The AX-12 control table, instruction codes and error bits, parsed from firmware/core/ax12_table.h.
 
 The header is the one source of truth: its AX12_CONTROL_TABLE X-macro rows give each field's
-address, size, access, area, default and write range; its #defines give instructions, error bits
-and unit constants. Nothing here repeats those numbers.
+address, size, access, area, default and write range; its AX12_ERROR_BITS rows give each error
+bit and its name; its #defines give instructions and unit constants. Nothing here repeats those
+numbers or names.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ class ControlTable:
     end: int  # AX12_TABLE_END: first address past the table
     instructions: dict[str, int]  # PING -> 0x01, ...
     errors: dict[str, int]  # INPUT_VOLTAGE -> 0x01, ...
+    error_names: dict[int, str]  # 0x01 -> "input voltage", ...
     constants: dict[str, float]  # every other numeric AX12_* define (units, IDs, ...)
 
     def __post_init__(self) -> None:
@@ -76,15 +78,16 @@ _ROW = re.compile(
     r"X\(\s*(\w+)\s*,\s*(-?\d+)\s*,\s*(\d+)\s*,\s*(RW|R)\s*,\s*(EEPROM|RAM)\s*,"
     r"\s*(-?\d+)\s*,\s*(-?\d+)\s*,\s*(-?\d+)\s*\)"
 )
+_ERROR_ROW = re.compile(r'X\(\s*(\w+)\s*,\s*(0[xX][0-9a-fA-F]+|\d+)\s*,\s*"([^"]*)"\s*\)')
 _DEFINE = re.compile(r"^\s*#define\s+AX12_(\w+)\s+(0[xX][0-9a-fA-F]+|-?\d+(?:\.\d+)?)\b", re.M)
 _TABLE_END = re.compile(r"AX12_TABLE_END\s*=\s*(\d+)")
 
 
-def _macro_body(text: str) -> str:
-    """The continuation lines of `#define AX12_CONTROL_TABLE(X) \\ ...`."""
-    start = text.find("#define AX12_CONTROL_TABLE(X)")
+def _macro_body(text: str, macro: str) -> str:
+    """The continuation lines of `#define <macro>(X) \\ ...`."""
+    start = text.find(f"#define {macro}(X)")
     if start < 0:
-        raise TableError("no '#define AX12_CONTROL_TABLE(X)' macro")
+        raise TableError(f"no '#define {macro}(X)' macro")
     lines = []
     for line in text[start:].splitlines():
         lines.append(line)
@@ -96,7 +99,7 @@ def _macro_body(text: str) -> str:
 def parse_header(text: str) -> ControlTable:
     """Parse the header text; raises TableError if rows are missing, overlap or are inconsistent."""
     fields = []
-    for m in _ROW.finditer(_macro_body(text)):
+    for m in _ROW.finditer(_macro_body(text, "AX12_CONTROL_TABLE")):
         name, addr, size, access, area, default, lo, hi = m.groups()
         d = int(default)
         fields.append(
@@ -130,7 +133,9 @@ def parse_header(text: str) -> ControlTable:
         raw = m.group(2)
         constants[m.group(1)] = float(raw) if "." in raw else float(int(raw, 0))
     instructions = {k[5:]: int(v) for k, v in constants.items() if k.startswith("INST_")}
-    errors = {k[4:]: int(v) for k, v in constants.items() if k.startswith("ERR_")}
+    rows = _ERROR_ROW.findall(_macro_body(text, "AX12_ERROR_BITS"))
+    errors = {ident: int(bit, 0) for ident, bit, _ in rows}
+    error_names = {int(bit, 0): name for _, bit, name in rows}
     for need in ("PING", "READ", "WRITE", "REG_WRITE", "ACTION", "RESET", "SYNC_WRITE"):
         if need not in instructions:
             raise TableError(f"no AX12_INST_{need}")
@@ -144,8 +149,8 @@ def parse_header(text: str) -> ControlTable:
         "INSTRUCTION",
     ):
         if need not in errors:
-            raise TableError(f"no AX12_ERR_{need}")
-    return ControlTable(tuple(fields), end, instructions, errors, constants)
+            raise TableError(f"no AX12_ERROR_BITS row for {need}")
+    return ControlTable(tuple(fields), end, instructions, errors, error_names, constants)
 
 
 @functools.lru_cache(maxsize=4)

@@ -21,6 +21,7 @@ from brace import (
     link_ack_t,
     segment_t,
 )
+from brace_tools.ax12sim.control_table import load_table
 
 from .frame import FLAG_DATA
 from .session import LINK_DOWN_US, Event, EventKind, HandshakeError, LinkError, PortLink, Session
@@ -45,15 +46,7 @@ STATE_NAMES = {
 FAULT_NAMES = {
     v: k[len("FAULT_") :].lower() for k, v in vars(controller_status_t).items() if k.startswith("FAULT_")
 }
-AX12_ERROR_NAMES = [
-    "input voltage",
-    "angle limit",
-    "overheating",
-    "range",
-    "checksum",
-    "overload",
-    "instruction",
-]
+AX12_ERROR_NAMES = load_table().error_names  # bit -> name, from firmware/core/ax12_table.h
 
 
 def blank(cls: type) -> Any:
@@ -76,7 +69,9 @@ def fault_names(bits: int) -> str:
 
 
 def servo_error_names(bits: int) -> str:
-    return ",".join(n for i, n in enumerate(AX12_ERROR_NAMES) if bits & (1 << i)) or "none"
+    """The AX-12 error bits set in `bits`, lowest first ("bit 7" for one the table does not name)."""
+    set_bits = [1 << i for i in range(8) if bits & (1 << i)]
+    return ",".join(AX12_ERROR_NAMES.get(b, f"bit {b.bit_length() - 1}") for b in set_bits) or "none"
 
 
 class RequestRefused(LinkError):
