@@ -15,7 +15,8 @@ APT_PACKAGES := build-essential cmake ninja-build pkg-config python3 python3-ven
                 qemu-system-arm clang llvm libclang-rt-14-dev iproute2 \
                 nlohmann-json3-dev libyaml-cpp-dev clang-format
 
-# Generated protocol code (never committed): C, C++ and Python from protocol/lcm/*.lcm.
+# Generated protocol code (never committed): C, C++ and Python from protocol/lcm/*.lcm, and the
+# names of its constants (protocol/gen_names.py).
 LCM_SOURCES := $(wildcard protocol/lcm/*.lcm)
 GEN         := $(ROOT)/protocol/build
 GEN_STAMP   := $(GEN)/.stamp
@@ -50,11 +51,12 @@ $(STAMPS)/venv.stamp: $(STAMPS)/apt.stamp tools/requirements.txt tools/pyproject
 	@mkdir -p $(STAMPS) && touch $@
 
 protocol: $(GEN_STAMP)  ## generate C, C++ and Python code from protocol/lcm
-$(GEN_STAMP): $(LCM_SOURCES) $(STAMPS)/venv.stamp
+$(GEN_STAMP): $(LCM_SOURCES) protocol/gen_names.py $(STAMPS)/venv.stamp
 	rm -rf $(GEN) && mkdir -p $(GEN)/c $(GEN)/cpp $(GEN)/python
 	$(LCM_GEN) -c --c-no-pubsub --c-cpath $(GEN)/c --c-hpath $(GEN)/c $(LCM_SOURCES)
 	$(LCM_GEN) -x --cpp-std c++11 --cpp-hpath $(GEN)/cpp $(LCM_SOURCES)
 	$(LCM_GEN) -p --ppath $(GEN)/python $(LCM_SOURCES)
+	$(PY) protocol/gen_names.py $(GEN)/c/brace_names.h $(LCM_SOURCES)  # the constants' names (C and C++)
 	@touch $@
 
 firmware: $(GEN_STAMP)  ## build both firmware targets (stm32f405 ELF and the native emulator)

@@ -12,6 +12,11 @@ set(PROTOCOL_GEN "${CMAKE_SOURCE_DIR}/../protocol/build" CACHE PATH "lcm-gen out
 set(LCM_INCLUDE "" CACHE PATH "LCM headers (from the lcm wheel in .venv)")
 set(BRACE_SANITIZE "" CACHE STRING "e.g. address,undefined")
 set(FIRMWARE_CORE "${CMAKE_SOURCE_DIR}/../firmware/core")
+# The constants' names (protocol/gen_names.py) come with the rest of the generated code.
+if(NOT EXISTS "${PROTOCOL_GEN}/c/brace_names.h")
+  message(FATAL_ERROR "${PROTOCOL_GEN}/c/brace_names.h is missing (generated protocol code older than "
+                      "protocol/gen_names.py); run make protocol")
+endif()
 
 # The hot modules (vision, grasp search, planner, learning) are optimised whatever the build type.
 # Under the sanitizers -O1 (what ASan's documentation advises): -O3 with ASan+UBSan took 110 s to

@@ -158,9 +158,14 @@ private:
 
 // ---- texts --------------------------------------------------------------------------------------
 
-// "QUEUE_FULL" for a link_ack_t code.
+// The names of constants, from their definitions; a value a definition does not have prints its
+// number. "QUEUE_FULL" for a link_ack_t code ("code 42" if unknown).
 std::string ack_code_name(int code);
-// "overload,overheating" for AX-12 error bits ("none" when 0).
+// "CLEAR_FAULTS" for a command_t op ("op 42").
+std::string command_op_name(int op);
+// "idle" for a controller_status_t state ("state 42").
+std::string controller_state_name(int state);
+// "overheating,overload" for AX-12 error bits, lowest first ("none" when 0, "bit 7" for bit 7).
 std::string servo_error_names(int bits);
 // The operator's one line for a controller fault: what, which servo, and the fix.
 std::string describe_fault(int32_t fault, int joint, int servo_id, int error_bits, int32_t detail,

@@ -26,12 +26,6 @@ int64_t wall_us() {
     return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
 }
 
-const char *op_name(int op) {
-    static const char *const names[] = {"STATUS", "TORQUE_ON", "TORQUE_OFF",   "START",       "PAUSE",    "RESUME",
-                                        "STOP",   "ESTOP",     "CLEAR_FAULTS", "FLUSH_QUEUE", "KEEPALIVE"};
-    return op >= 0 && op <= 10 ? names[op] : "?";
-}
-
 // What a request we sent was for, to route its link_ack_t.
 enum class Purpose { segment, plan_torque, plan_start, operator_command, stop_after_plan };
 
@@ -240,7 +234,7 @@ private:
                 }
                 if (a.code != BRACE_LINK_ACK_T_OK) {
                     publish_fault("daemon", 0, -1, 0, 0,
-                                  std::string("controller refused BRACE_COMMAND ") + op_name(op) + ": " +
+                                  std::string("controller refused BRACE_COMMAND ") + command_op_name(op) + ": " +
                                       ack_code_name(a.code) + " in its current state");
                 }
                 break;
@@ -380,9 +374,7 @@ private:
             return describe_status_faults(st, names_, servo_ids_);
         }
         if (st.state != BRACE_CONTROLLER_STATUS_T_STATE_IDLE && st.state != BRACE_CONTROLLER_STATUS_T_STATE_RUNNING) {
-            static const char *const states[] = {"boot", "idle", "running", "paused", "stopping", "fault", "estop"};
-            const int s = st.state;
-            return std::string("controller is ") + (s >= 0 && s <= 6 ? states[s] : "in an unknown state") +
+            return "controller is " + controller_state_name(st.state) +
                    "; wait for it to be idle (or send BRACE_COMMAND STOP)";
         }
         return std::nullopt;
@@ -451,18 +443,18 @@ private:
                                       command_t::ESTOP,       command_t::TORQUE_ON, command_t::TORQUE_OFF,
                                       command_t::CLEAR_FAULTS};
         if (std::find(std::begin(allowed), std::end(allowed), c.op) == std::end(allowed)) {
-            reject_junk(std::string("command ") + op_name(c.op) +
+            reject_junk(std::string("command ") + command_op_name(c.op) +
                             " is not accepted on BRACE_COMMAND (plans start "
                             "themselves)",
                         channel, rbuf->data_size);
             return;
         }
         if ((c.op == command_t::STOP || c.op == command_t::ESTOP) && run_) {
-            finish_failed(std::string("stopped by BRACE_COMMAND ") + op_name(c.op), false);
+            finish_failed(std::string("stopped by BRACE_COMMAND ") + command_op_name(c.op), false);
         }
         if (!send_command(c.op, Purpose::operator_command)) {
             publish_fault("daemon", 0, -1, 0, 0,
-                          std::string("BRACE_COMMAND ") + op_name(c.op) +
+                          std::string("BRACE_COMMAND ") + command_op_name(c.op) +
                               " not sent: the controller is not connected; it is reconnected automatically");
         }
     }

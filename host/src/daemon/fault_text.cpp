@@ -1,14 +1,26 @@
-// Operator texts: controller faults (what, which servo, the fix), refused requests, ack codes.
+// Operator texts: controller faults (what, which servo, the fix), refused requests, and the names of
+// ack codes, command ops, controller states and AX-12 error bits, all from their one definition
+// (protocol/build/c/brace_names.h, generated from the .lcm files; firmware/core/ax12_table.h).
+#include <cctype>
 #include <cstdio>
+#include <iterator>
 
+#include "ax12_table.h"
 #include "brace/daemon.hpp"
+#include "brace_names.h"
 
 namespace brace::daemon {
 namespace {
 
-// AX-12 error byte, bits 0..6 (e-Manual, status packet).
-const char *const kServoErrors[] = {"input voltage", "angle limit", "overheating", "range",
-                                    "checksum",      "overload",    "instruction"};
+struct ServoError {
+    int bit;
+    const char *name;
+};
+#define BRACE_SERVO_ERROR_(id, bit, name) {bit, name},
+constexpr ServoError kServoErrors[] = {AX12_ERROR_BITS(BRACE_SERVO_ERROR_)};
+#undef BRACE_SERVO_ERROR_
+
+// What to do about each AX-12 error bit, in AX12_ERROR_BITS order.
 const char *const kServoFixes[] = {
     "check the servo supply voltage (9-12 V)",
     "the goal is outside the servo's angle limits: check the arm file's min/max_position",
@@ -18,6 +30,12 @@ const char *const kServoFixes[] = {
     "remove the obstruction or reduce the load",
     "the controller sent an invalid instruction: report it with the firmware version",
 };
+static_assert(std::size(kServoFixes) == std::size(kServoErrors), "one fix per AX12_ERROR_BITS row");
+
+// The generated name of value, or "<what> <value>" for one its definition does not have.
+std::string name_or_number(const char *name, const char *what, int value) {
+    return name != nullptr ? std::string(name) : std::string(what) + " " + std::to_string(value);
+}
 
 std::string joint_text(int joint, int servo_id, const std::vector<std::string> &names) {
     if (joint < 0) {
@@ -27,28 +45,49 @@ std::string joint_text(int joint, int servo_id, const std::vector<std::string> &
     return " on servo " + std::to_string(servo_id) + " (joint " + std::to_string(joint) + " '" + name + "')";
 }
 
-int first_bit(int bits) {
-    for (int i = 0; i < 7; i++) {
-        if (bits & (1 << i)) {
-            return i;
+// Index in kServoErrors of the lowest error bit set, -1 if none.
+int first_error(int bits) {
+    for (size_t i = 0; i < std::size(kServoErrors); i++) {
+        if (bits & kServoErrors[i].bit) {
+            return static_cast<int>(i);
         }
     }
     return -1;
 }
 
+const char *servo_error_name(int bit) {
+    for (const ServoError &e : kServoErrors) {
+        if (e.bit == bit) {
+            return e.name;
+        }
+    }
+    return nullptr;
+}
+
 } // namespace
 
 std::string ack_code_name(int code) {
-    static const char *const names[] = {"OK",           "QUEUE_FULL",     "JOINT_LIMIT", "FAULTED",    "BAD_MESSAGE",
-                                        "UNKNOWN_TYPE", "NOT_CONFIGURED", "BAD_STATE",   "BAD_LIMITS", "DUPLICATE"};
-    return code >= 0 && code < 10 ? names[code] : "code " + std::to_string(code);
+    return name_or_number(brace_link_ack_t_name(code), "code", code);
+}
+
+std::string command_op_name(int op) {
+    return name_or_number(brace_command_t_name(op), "op", op);
+}
+
+std::string controller_state_name(int state) {
+    std::string lower = name_or_number(brace_controller_status_t_state_name(state), "state", state);
+    for (char &ch : lower) {
+        ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    }
+    return lower;
 }
 
 std::string servo_error_names(int bits) {
     std::string out;
-    for (int i = 0; i < 7; i++) {
+    for (int i = 0; i < 8; i++) {
         if (bits & (1 << i)) {
-            out += (out.empty() ? "" : ",") + std::string(kServoErrors[i]);
+            const char *name = servo_error_name(1 << i);
+            out += (out.empty() ? "" : ",") + name_or_number(name, "bit", i);
         }
     }
     return out.empty() ? "none" : out;
@@ -67,9 +106,9 @@ std::string describe_fault(int32_t fault, int joint, int servo_id, int error_bit
                    "host that stalls needs braced --watchdog-ms)" +
                    clear;
         case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_ALARM: {
-            const int b = first_bit(error_bits);
+            const int e = first_error(error_bits);
             return "servo alarm" + where + ": " + servo_error_names(error_bits) + "; " +
-                   (b >= 0 ? kServoFixes[b] : "check the servo") + clear;
+                   (e >= 0 ? kServoFixes[e] : "check the servo") + clear;
         }
         case BRACE_CONTROLLER_STATUS_T_FAULT_SERVO_MISSING:
             return "servo missing" + where + ": it does not answer on the bus; check its cable, power and ID" + clear;
@@ -92,8 +131,8 @@ std::string describe_fault(int32_t fault, int joint, int servo_id, int error_bit
 
 std::string describe_status_faults(const brace_controller_status_t &st, const std::vector<std::string> &joint_names,
                                    const std::vector<int> &servo_ids) {
-    for (int bit = 0; bit < 7; bit++) {
-        const int32_t f = 1 << bit;
+    for (const brace_const_name &fault : brace_controller_status_t_fault_names) {
+        const auto f = static_cast<int32_t>(fault.value);
         if (st.faults & f) {
             const int j = st.fault_joint;
             const int id = j >= 0 && j < static_cast<int>(servo_ids.size()) ? servo_ids[j] : 0;
