@@ -4,6 +4,7 @@
 // end with a progress bar. Writes plan.json, components.json, pipeline.png, sequence.png and
 // run.json (stage timings, outcome) into --out.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +24,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "brace_names.h"
 #include "brace/atomic_file.hpp"
 #include "brace/bg_model.hpp"
 #include "brace/calib.hpp"
@@ -240,23 +242,17 @@ struct StatusFollower {
     }
 };
 
-const char *state_name(int8_t s) {
-    switch (s) {
-        case brace::plan_status_t::ACCEPTED:
-            return "accepted";
-        case brace::plan_status_t::EXECUTING:
-            return "executing";
-        case brace::plan_status_t::DONE:
-            return "done";
-        case brace::plan_status_t::FAILED:
-            return "failed";
-        case brace::plan_status_t::DUPLICATE:
-            return "duplicate";
-        case brace::plan_status_t::REJECTED:
-            return "rejected";
-        default:
-            return "unknown";
+// A plan state as brace run prints it: its plan_status_t name (generated from the .lcm) in lower case.
+std::string state_name(int8_t s) {
+    const char *name = brace_plan_status_t_name(s);
+    if (name == nullptr) {
+        return "state " + std::to_string(s);
     }
+    std::string lower(name);
+    for (char &ch : lower) {
+        ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    }
+    return lower;
 }
 
 // Redrawn in place on a terminal; into a log (not a tty) one line per change, so that the log stays
@@ -274,7 +270,7 @@ void progress_bar(const brace::plan_status_t &s) {
     std::fprintf(stderr, "%s[%s%s] %3d%% %d/%d segments, %s%s", tty ? "\r" : "",
                  std::string(static_cast<std::size_t>(filled), '#').c_str(),
                  std::string(static_cast<std::size_t>(width - filled), '.').c_str(), static_cast<int>(s.progress * 100),
-                 s.segments_done, s.num_segments, state_name(s.state), tty ? "   " : "\n");
+                 s.segments_done, s.num_segments, state_name(s.state).c_str(), tty ? "   " : "\n");
 }
 
 // The command line, every usage error found before anything is read.
