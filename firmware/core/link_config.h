@@ -1,4 +1,4 @@
-/* Link protocol v2 tunables (protocol/LINK.md "Fragments", "Timing budget"). The fragment size is
+/* Link protocol v2 tunables (protocol/LINK.md "Messages and fragments", "Timing budget"). The fragment size is
  * each sender's choice (receivers accept any frame up to LINK_MAX_PAYLOAD); these are the defaults,
  * chosen by measurement at 1% byte corruption + 1% byte drops (LINK.md gives the numbers). */
 #ifndef LINK_CONFIG_H

@@ -1,4 +1,5 @@
-/* Reliable link session, protocol v2 (protocol/LINK.md "Fragments", "Reliable delivery", "Handshake"). */
+/* Reliable link session, protocol v2 (protocol/LINK.md "Messages and fragments", "Reliable delivery",
+ * "Handshake"). */
 #include "link_session.h"
 
 #include <string.h>

@@ -49,7 +49,7 @@ brace_err link_message_decode(const uint8_t *payload, size_t len, link_type *typ
 
 /* v2 message check: CRC-32 (IEEE 802.3: poly 0x04C11DB7 reflected, init and final xor 0xFFFFFFFF;
  * check value of ASCII "123456789" = 0xCBF43926). A DATA message is its LCM encoding followed by this
- * CRC of it, big-endian (LINK.md "Fragments"). */
+ * CRC of it, big-endian (LINK.md "Messages and fragments"). */
 #define LINK_MSG_CHECK_SIZE 4u
 uint32_t link_crc32(const uint8_t *data, size_t len);
 

@@ -42,7 +42,7 @@ uint32_t hal_bus_baud(void);
 uint32_t hal_bus_latency_us(void);
 /* The watchdog the controller boots with, until a host's joint configuration sets its own, ms:
  * 200 on the board; 1000 when emulated (a native process, or the ELF under QEMU), where the host
- * OS can deschedule a process for a few hundred ms (README, "Timing in emulation"). */
+ * OS can deschedule a process for a few hundred ms (docs/emulation.md, "Timing in emulation"). */
 uint16_t hal_watchdog_default_ms(void);
 
 /* Control tick: a timer at hz that sets a flag. hal_tick_take returns true once per elapsed tick

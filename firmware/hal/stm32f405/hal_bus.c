@@ -26,8 +26,8 @@
 #define BUS_ECHO_LONG_US     1000u
 #define BUS_ECHO_LONG_EMU_US 20000u
 /* Under QEMU the bus peer is a simulator process behind a socket, scheduled by the host OS; on a
- * shared virtual machine a process can be descheduled for 100-250 ms (measured: docs in README,
- * "Timing in emulation"), so a reply may be that late and still count. */
+ * shared virtual machine a process can be descheduled for 100-250 ms (measured: docs/benchmarks.md,
+ * "Timing on the build machine"), so a reply may be that late and still count. */
 #define BUS_EMU_LATENCY_US    150000u
 #define BOARD_WATCHDOG_MS     200u
 #define BUS_EMU_WATCHDOG_MS   1000u /* for the same reason: see hal_watchdog_default_ms in hal.h */
