@@ -96,73 +96,11 @@ public:
                 log(ind + "  backtrack: try moving the other object");
                 continue;
             }
-            if (depth <= 0)
-                continue;
-            // Bring the fixed object against the obstacle first (recursive), then insert.
-            for (const Pose2 &Xf : braced_placements(st, fixed, dir)) {
-                State st2 = st;
-                st2[fixed->id] = Xf;
-                const auto [X1b, dirb, Lb] = target(st2, mover, fixed);
-                if (assembly::penetration(poly(mover->id, X1b), obstacle_->polygon) > o_.collision_tol) {
-                    log(ind + "  placement of " + fixed->name + " at " + pose_text(Xf) +
-                        ": the assembled pair would hit the obstacle");
-                    continue;
-                }
-                log(ind + "  bring " + fixed->name + " against the obstacle at " + pose_text(Xf) +
-                    " (recursive, depth " + std::to_string(depth - 1) + ")");
-                std::vector<Move> sub;
-                std::string bwhy;
-                if (!bring(st, fixed->id, Xf, dir, depth - 1, sub, ind + "    ", &bwhy)) {
-                    reasons.push_back("bracing " + fixed->name + ": " + bwhy);
-                    continue;
-                }
-                Outcome r2 = slide(st2, mover->id, X1b, dirb, Lb, fixed->id, Mode::Push, "insert");
-                if (r2.move) {
-                    moves.insert(moves.end(), sub.begin(), sub.end());
-                    moves.push_back(*r2.move);
-                    log(ind + "  ok: " + r2.why);
-                    return true;
-                }
-                log(ind + "  then " + mover->name + ": " + r2.why);
-                reasons.push_back(mover->name + " after bracing " + fixed->name + ": " + r2.why);
-            }
+            if (depth > 0 && insert_after_bracing(st, mover, fixed, dir, depth, moves, ind, reasons))
+                return true;
         }
-        if (depth > 0) {
-            log(ind + "both objects failed" + std::string(any_collision ? " (collisions)" : "") +
-                ": move both away from the obstacle first");
-            State st2 = st;
-            std::vector<Move> away;
-            bool moved = false;
-            for (const Object *ob : {ins_, rec_}) {
-                const auto P = poly(ob->id, st2[ob->id]);
-                double dist = 1e9;
-                for (const auto &p : P)
-                    dist = std::min(dist, assembly::distance_to_polygon(obstacle_->polygon, p));
-                if (dist >= o_.away_distance)
-                    continue;
-                const Vector2d c = st2[ob->id].apply(ob->contour.centroid);
-                const Vector2d u = (c - obstacle_->contour.centroid).normalized();
-                const Pose2 X = Pose2::translation(u * o_.away_distance) * st2[ob->id];
-                Outcome r = slide(st2, ob->id, X, u, 0.0, obstacle_->id, Mode::Free, "away");
-                if (!r.move) {
-                    log(ind + "  cannot move " + ob->name + " away: " + r.why);
-                    reasons.push_back(ob->name + " away from the obstacle: " + r.why);
-                    continue;
-                }
-                away.push_back(*r.move);
-                st2[ob->id] = X;
-                moved = true;
-                log(ind + "  moved " + ob->name + " away by " + mm(o_.away_distance));
-            }
-            if (moved) {
-                std::vector<Move> rest;
-                if (assemble(st2, depth - 1, rest, ind + "  ")) {
-                    moves.insert(moves.end(), away.begin(), away.end());
-                    moves.insert(moves.end(), rest.begin(), rest.end());
-                    return true;
-                }
-            }
-        }
+        if (depth > 0 && assemble_from_away(st, depth, any_collision, moves, ind, reasons))
+            return true;
         last_reasons_ = reasons;
         return false;
     }
@@ -175,6 +113,82 @@ private:
         Vector2d dir;
         double L;
     };
+
+    // Bring the fixed object against the obstacle first (recursive), then insert: each braced
+    // placement in turn until one works, whose moves are appended; the others add their reasons.
+    bool insert_after_bracing(const State &st, const Object *mover, const Object *fixed, const Vector2d &dir, int depth,
+                              std::vector<Move> &moves, const std::string &ind, std::vector<std::string> &reasons) {
+        for (const Pose2 &Xf : braced_placements(st, fixed, dir)) {
+            State st2 = st;
+            st2[fixed->id] = Xf;
+            const auto [X1b, dirb, Lb] = target(st2, mover, fixed);
+            if (assembly::penetration(poly(mover->id, X1b), obstacle_->polygon) > o_.collision_tol) {
+                log(ind + "  placement of " + fixed->name + " at " + pose_text(Xf) +
+                    ": the assembled pair would hit the obstacle");
+                continue;
+            }
+            log(ind + "  bring " + fixed->name + " against the obstacle at " + pose_text(Xf) + " (recursive, depth " +
+                std::to_string(depth - 1) + ")");
+            std::vector<Move> sub;
+            std::string bwhy;
+            if (!bring(st, fixed->id, Xf, dir, depth - 1, sub, ind + "    ", &bwhy)) {
+                reasons.push_back("bracing " + fixed->name + ": " + bwhy);
+                continue;
+            }
+            Outcome r2 = slide(st2, mover->id, X1b, dirb, Lb, fixed->id, Mode::Push, "insert");
+            if (r2.move) {
+                moves.insert(moves.end(), sub.begin(), sub.end());
+                moves.push_back(*r2.move);
+                log(ind + "  ok: " + r2.why);
+                return true;
+            }
+            log(ind + "  then " + mover->name + ": " + r2.why);
+            reasons.push_back(mover->name + " after bracing " + fixed->name + ": " + r2.why);
+        }
+        return false;
+    }
+
+    // When neither object goes in: slide each one nearer the obstacle than away_distance straight away
+    // from it, then plan again one level shallower from there.
+    bool assemble_from_away(const State &st, int depth, bool any_collision, std::vector<Move> &moves,
+                            const std::string &ind, std::vector<std::string> &reasons) {
+        log(ind + "both objects failed" + std::string(any_collision ? " (collisions)" : "") +
+            ": move both away from the obstacle first");
+        State st2 = st;
+        std::vector<Move> away;
+        bool moved = false;
+        for (const Object *ob : {ins_, rec_}) {
+            if (distance_to_obstacle(poly(ob->id, st2[ob->id])) >= o_.away_distance)
+                continue;
+            const Vector2d c = st2[ob->id].apply(ob->contour.centroid);
+            const Vector2d u = (c - obstacle_->contour.centroid).normalized();
+            const Pose2 X = Pose2::translation(u * o_.away_distance) * st2[ob->id];
+            Outcome r = slide(st2, ob->id, X, u, 0.0, obstacle_->id, Mode::Free, "away");
+            if (!r.move) {
+                log(ind + "  cannot move " + ob->name + " away: " + r.why);
+                reasons.push_back(ob->name + " away from the obstacle: " + r.why);
+                continue;
+            }
+            away.push_back(*r.move);
+            st2[ob->id] = X;
+            moved = true;
+            log(ind + "  moved " + ob->name + " away by " + mm(o_.away_distance));
+        }
+        std::vector<Move> rest;
+        if (!moved || !assemble(st2, depth - 1, rest, ind + "  "))
+            return false;
+        moves.insert(moves.end(), away.begin(), away.end());
+        moves.insert(moves.end(), rest.begin(), rest.end());
+        return true;
+    }
+
+    // The nearest distance from the obstacle to a point of P.
+    double distance_to_obstacle(const std::vector<Vector2d> &P) const {
+        double dist = 1e9;
+        for (const auto &p : P)
+            dist = std::min(dist, assembly::distance_to_polygon(obstacle_->polygon, p));
+        return dist;
+    }
 
     // The mover's final pose with `fixed` where it is, its insertion direction and pre-insertion leg.
     Target target(const State &st, const Object *mover, const Object *fixed) const {
@@ -338,11 +352,36 @@ private:
         return ok;
     }
 
+    // One slide: object `id` from X0 to X1 along dir after a pre-insertion leg L, the third contact
+    // on `other` (the obstacle or the other object).
+    struct Slide {
+        int id, other;
+        Pose2 X0, X1;
+        Pose2 back; // end pose -> start pose
+        Vector2d dir;
+        double L;
+        Mode mode;
+        const char *purpose;
+    };
+
+    // What a slide's grasps are searched on: the mover at its end pose (A), the other object where it
+    // is (B). The problem points at both, so it stays where it is built.
+    struct SlideGrasps {
+        grasp::Contour A, B;
+        grasp::SearchProblem sp;
+        SlideGrasps(grasp::Contour a, grasp::Contour b) : A(std::move(a)), B(std::move(b)) {
+            sp.a = &A;
+            sp.b = &B;
+        }
+        SlideGrasps(const SlideGrasps &) = delete;
+        SlideGrasps &operator=(const SlideGrasps &) = delete;
+    };
+
     Outcome slide(const State &st, int id, const Pose2 &X1, const Vector2d &dir, double L, int other, Mode mode,
                   const char *purpose) {
         Outcome out;
-        const Object *mob = sc_.object(id), *oob = sc_.object(other);
         const Pose2 X0 = st.at(id);
+        const Slide s{id, other, X0, X1, X0 * X1.inverse(), dir, L, mode, purpose};
         const auto P1 = poly(id, X1);
         const double pen = assembly::penetration(P1, obstacle_->polygon);
         if (pen > o_.collision_tol) {
@@ -350,165 +389,208 @@ private:
             out.why = "its final pose penetrates the obstacle by " + mm(pen);
             return out;
         }
-        const grasp::Contour A = assembly::transformed(mob->contour, X1);
         const Pose2 Xo = other == obstacle_->id ? Pose2{} : st.at(other);
-        const grasp::Contour B = assembly::transformed(oob->contour, Xo);
-        grasp::SearchProblem sp;
-        sp.a = &A;
-        sp.b = &B;
-        sp.limits = o_.fingers;
-        sp.yaw = hand_yaw(); // at the end pose; the start is checked per grasp below
-        // Finger pads clear of the obstacle and the other object, at the end and at the start.
-        std::vector<std::vector<Vector2d>> blockers{obstacle_->polygon};
-        if (other != obstacle_->id)
-            blockers.push_back(poly(other, Xo));
-        const Pose2 back = X0 * X1.inverse(); // end pose -> start pose
-        sp.finger_ok = pads_clear(A, blockers, back);
-        // ... and where the hand reaches them: at the start and the end from above (the approach and
-        // the retreat) and at the table, and at the nearest pre-insertion pose.
-        const Pose2 pre_near = Pose2::translation(-std::max(0.0, L) * dir);
-        for (std::size_t i = 0; i < A.size(); ++i) {
-            std::string unused;
-            const Vector2d end = A.points[i], start = back.apply(end);
-            for (const auto &[p, z] : {std::pair{end, o_.motion.grasp_height},
-                                       {end, o_.motion.approach_height},
-                                       {start, o_.motion.grasp_height},
-                                       {start, o_.motion.approach_height},
-                                       {pre_near.apply(end), o_.motion.grasp_height}}) {
-                if (sp.finger_ok[i] && !reach(p, z, &unused))
-                    sp.finger_ok[i] = 0;
-            }
-        }
+        SlideGrasps g(assembly::transformed(sc_.object(id)->contour, X1),
+                      assembly::transformed(sc_.object(other)->contour, Xo));
+        g.sp.limits = o_.fingers;
+        g.sp.yaw = hand_yaw(); // at the end pose; the start is checked per grasp in held_slide
+        g.sp.finger_ok = usable_fingers(s, g.A, Xo);
         std::vector<grasp::Grasp> grasps;
         if (mode == Mode::Free) {
-            grasps = pair_grasps(sp);
+            grasps = pair_grasps(g.sp);
         } else {
-            sp.third_ok.assign(B.size(), 0);
-            int n_ok = 0;
-            for (std::size_t k = 0; k < B.size() && mode == Mode::Brace; ++k) {
-                // On the obstacle: touching the mover's final outline, facing against the push.
-                sp.third_ok[k] = B.normals[k].dot(dir) <= -o_.brace_cos &&
-                                 assembly::distance_to_polygon(P1, B.points[k]) <= o_.contact_tol;
-                n_ok += sp.third_ok[k];
-            }
-            if (mode == Mode::Push) {
-                sp.third_ok = braced_contacts(B, obstacle_->polygon, dir, o_);
-                n_ok = static_cast<int>(std::count(sp.third_ok.begin(), sp.third_ok.end(), 1));
-            }
-            if (!n_ok) {
+            g.sp.third_ok = third_contacts(s, g.B, P1);
+            if (std::count(g.sp.third_ok.begin(), g.sp.third_ok.end(), 1) == 0) {
                 out.unbraced = true;
                 out.why = mode == Mode::Brace
                               ? "no contact with the obstacle face opposing the push"
-                              : oob->name +
+                              : sc_.object(other)->name +
                                     " does not touch the obstacle where the push presses it (no viable third contact)";
                 return out;
             }
-            grasp::SearchStats ss;
-            grasps = grasp::search(sp, pb_.scorer, o_.search, &ss);
-            res_.stats.search.enumerated += ss.enumerated;
-            res_.stats.search.scored += ss.scored;
-            res_.stats.search.bounds += ss.bounds;
-            res_.stats.search.seconds += ss.seconds;
-            ++res_.stats.searches;
-            if (!grasps.empty()) {
-                double key = static_cast<double>(std::count(sp.third_ok.begin(), sp.third_ok.end(), 1));
-                for (const auto &p : A.points)
-                    key += p.x() + 3 * p.y();
-                for (const auto &p : B.points)
-                    key += 5 * p.x() + 7 * p.y();
-                res_.stats.best_per_search.push_back(grasps.front());
-                res_.stats.search_keys.push_back(key);
-            }
+            grasps = ranked_grasps(g);
         }
         if (grasps.empty()) {
             out.why = "no feasible grasp (finger opening <= " + mm(o_.fingers.max_opening) +
                       ", pads clear of the obstacle" + (mode == Mode::Free ? "" : ", viable third contact") + ")";
             return out;
         }
+        return first_workable(s, g, grasps);
+    }
+
+    // Points of A (the mover at its end pose) for a finger: the pad clear of the obstacle and the
+    // other object at the end and at the start, and where the hand reaches it: at the start and the
+    // end from above (the approach and the retreat) and at the table, and at the nearest
+    // pre-insertion pose.
+    std::vector<char> usable_fingers(const Slide &s, const grasp::Contour &A, const Pose2 &Xo) const {
+        std::vector<std::vector<Vector2d>> blockers{obstacle_->polygon};
+        if (s.other != obstacle_->id)
+            blockers.push_back(poly(s.other, Xo));
+        std::vector<char> ok = pads_clear(A, blockers, s.back);
+        const Pose2 pre_near = Pose2::translation(-std::max(0.0, s.L) * s.dir);
+        for (std::size_t i = 0; i < A.size(); ++i) {
+            std::string unused;
+            const Vector2d end = A.points[i], start = s.back.apply(end);
+            for (const auto &[p, z] : {std::pair{end, o_.motion.grasp_height},
+                                       {end, o_.motion.approach_height},
+                                       {start, o_.motion.grasp_height},
+                                       {start, o_.motion.approach_height},
+                                       {pre_near.apply(end), o_.motion.grasp_height}}) {
+                if (ok[i] && !reach(p, z, &unused))
+                    ok[i] = 0;
+            }
+        }
+        return ok;
+    }
+
+    // The third contacts allowed on B: bracing, on the obstacle, touching the mover's final outline
+    // P1 and facing against the push; pushing, where the obstacle holds the other object.
+    std::vector<char> third_contacts(const Slide &s, const grasp::Contour &B, const std::vector<Vector2d> &P1) const {
+        if (s.mode == Mode::Push)
+            return braced_contacts(B, obstacle_->polygon, s.dir, o_);
+        std::vector<char> ok(B.size(), 0);
+        for (std::size_t k = 0; k < B.size(); ++k) {
+            ok[k] = B.normals[k].dot(s.dir) <= -o_.brace_cos &&
+                    assembly::distance_to_polygon(P1, B.points[k]) <= o_.contact_tol;
+        }
+        return ok;
+    }
+
+    // The SVM-ranked 3-contact grasps, counted in the plan's statistics with the best of them.
+    std::vector<grasp::Grasp> ranked_grasps(const SlideGrasps &g) {
+        grasp::SearchStats ss;
+        std::vector<grasp::Grasp> grasps = grasp::search(g.sp, pb_.scorer, o_.search, &ss);
+        res_.stats.search.enumerated += ss.enumerated;
+        res_.stats.search.scored += ss.scored;
+        res_.stats.search.bounds += ss.bounds;
+        res_.stats.search.seconds += ss.seconds;
+        ++res_.stats.searches;
+        if (!grasps.empty()) {
+            // A fingerprint of the search's inputs, so that two runs can be compared search by search.
+            double key = static_cast<double>(std::count(g.sp.third_ok.begin(), g.sp.third_ok.end(), 1));
+            for (const auto &p : g.A.points)
+                key += p.x() + 3 * p.y();
+            for (const auto &p : g.B.points)
+                key += 5 * p.x() + 7 * p.y();
+            res_.stats.best_per_search.push_back(grasps.front());
+            res_.stats.search_keys.push_back(key);
+        }
+        return grasps;
+    }
+
+    // The slide with the best-ranked grasp that the hand can hold through it, or why none works.
+    Outcome first_workable(const Slide &s, const SlideGrasps &g, const std::vector<grasp::Grasp> &grasps) const {
+        Outcome out;
         std::vector<std::string> fails;
         int rank = 0;
-        for (const auto &g : grasps) {
+        for (const auto &gr : grasps) {
             ++rank;
-            const Vector2d f1 = back.apply(A.points[static_cast<std::size_t>(g.i)]);
-            const Vector2d f2 = back.apply(A.points[static_cast<std::size_t>(g.j)]);
-            const Vector2d mid0 = 0.5 * (f1 + f2);
-            const Vector2d q = X0.inverse().apply(mid0); // the fingertip centre on the object
             std::string why;
-            std::vector<Pose2> path;
-            bool ok = false;
-            if (const double e = grasp::hand_yaw_error(sp.yaw, f1, f2); e > o_.yaw_tol) {
-                why =
-                    "the hand cannot turn to it: its finger line is " + deg(e) + " off the fingers' closing axis there";
-            } else {
-                // The slide: start -> pre-insertion pose -> final pose along dir; the waist turning with
-                // the object, clear of the obstacle and reachable. The pre-insertion pose is tried L,
-                // L + 40 mm and L + 80 mm before the end.
-                const int n = std::max(2, o_.path_samples);
-                for (double extra : {0.0, 0.04, 0.08}) {
-                    if (L <= 0 && extra > 0)
-                        break;
-                    const Pose2 pre = Pose2::translation(-(L + extra) * dir) * X1;
-                    const bool two_legs = L > 0 && (pre.t - X0.t).norm() > 1e-4;
-                    path.clear();
-                    ok = true;
-                    for (int leg = two_legs ? 0 : 1; leg < 2 && ok; ++leg) {
-                        const Pose2 a = leg == 0 ? X0 : (two_legs ? pre : X0), b = leg == 0 ? pre : X1;
-                        why = turn_mismatch(a, b, q);
-                        ok = why.empty();
-                        const auto poses = ok ? waist_slide(base_m(), a, b, q, n) : std::vector<Pose2>{};
-                        for (std::size_t s = 0; s < poses.size() && ok; ++s) {
-                            // The final pose may touch (its penetration was checked above).
-                            const double p = assembly::penetration(poly(id, poses[s]), obstacle_->polygon);
-                            if (p > o_.collision_tol && !(leg == 1 && s + 1 == poses.size())) {
-                                why = "the slide passes through the obstacle (" + mm(p) + " deep)";
-                                ok = false;
-                            }
-                            if (ok && !reach(poses[s].apply(q), o_.motion.grasp_height, &why))
-                                ok = false;
-                        }
-                        path.push_back(b);
-                    }
-                    if (ok)
-                        break;
-                }
-            }
-            if (ok && !reach(mid0, o_.motion.approach_height, &why))
-                ok = false;
-            if (ok && !reach(X1.apply(q), o_.motion.approach_height, &why))
-                ok = false;
-            if (!ok) {
+            std::optional<Move> m = held_slide(s, g, gr, &why);
+            if (!m) {
                 char b[48];
-                std::snprintf(b, sizeof b, "grasp #%d (score %.2f): ", rank, g.score);
+                std::snprintf(b, sizeof b, "grasp #%d (score %.2f): ", rank, gr.score);
                 fails.push_back(b + why);
                 continue;
             }
-            Move m;
-            m.object = id;
-            m.purpose = purpose;
-            m.from = X0;
-            m.to = X1;
-            m.path = path;
-            m.finger1 = f1;
-            m.finger2 = f2;
-            m.width = g.width;
-            m.score = g.score;
-            if (mode != Mode::Free) {
-                m.third_object = other;
-                m.third = B.points[static_cast<std::size_t>(g.k)];
-            }
             char b[160];
-            std::snprintf(b, sizeof b, "%s %s with grasp #%d (score %.2f, fingers %.1f mm apart)", purpose,
-                          mob->name.c_str(), rank, g.score, g.width * 1000);
+            std::snprintf(b, sizeof b, "%s %s with grasp #%d (score %.2f, fingers %.1f mm apart)", s.purpose,
+                          sc_.object(s.id)->name.c_str(), rank, gr.score, gr.width * 1000);
             out.why = b;
             if (!fails.empty())
-                out.why += "; before it " + fails.front() +
-                           (fails.size() > 1 ? " (and " + std::to_string(fails.size() - 1) + " more)" : "");
+                out.why += "; before it " + first_of(fails);
             out.move = m;
             return out;
         }
-        out.why = "no grasp of " + std::to_string(grasps.size()) + " works: " + fails.front() +
-                  (fails.size() > 1 ? " (and " + std::to_string(fails.size() - 1) + " more)" : "");
+        out.why = "no grasp of " + std::to_string(grasps.size()) + " works: " + first_of(fails);
         return out;
+    }
+
+    // The first reason, and how many more there are.
+    static std::string first_of(const std::vector<std::string> &fails) {
+        return fails.front() + (fails.size() > 1 ? " (and " + std::to_string(fails.size() - 1) + " more)" : "");
+    }
+
+    // The move with grasp gr when the hand can turn to it, slide it along a workable path and reach it
+    // from above at the start and the end; else nullopt and why not.
+    std::optional<Move> held_slide(const Slide &s, const SlideGrasps &g, const grasp::Grasp &gr,
+                                   std::string *why) const {
+        const Vector2d f1 = s.back.apply(g.A.points[static_cast<std::size_t>(gr.i)]);
+        const Vector2d f2 = s.back.apply(g.A.points[static_cast<std::size_t>(gr.j)]);
+        const Vector2d mid0 = 0.5 * (f1 + f2);
+        const Vector2d q = s.X0.inverse().apply(mid0); // the fingertip centre on the object
+        std::vector<Pose2> path;
+        bool ok = false;
+        if (const double e = grasp::hand_yaw_error(g.sp.yaw, f1, f2); e > o_.yaw_tol)
+            *why = "the hand cannot turn to it: its finger line is " + deg(e) + " off the fingers' closing axis there";
+        else
+            ok = slide_path(s, q, &path, why);
+        if (ok && !reach(mid0, o_.motion.approach_height, why))
+            ok = false;
+        if (ok && !reach(s.X1.apply(q), o_.motion.approach_height, why))
+            ok = false;
+        if (!ok)
+            return std::nullopt;
+        Move m;
+        m.object = s.id;
+        m.purpose = s.purpose;
+        m.from = s.X0;
+        m.to = s.X1;
+        m.path = path;
+        m.finger1 = f1;
+        m.finger2 = f2;
+        m.width = gr.width;
+        m.score = gr.score;
+        if (s.mode != Mode::Free) {
+            m.third_object = s.other;
+            m.third = g.B.points[static_cast<std::size_t>(gr.k)];
+        }
+        return m;
+    }
+
+    // The slide of the object held at q: start -> pre-insertion pose -> final pose along dir, the
+    // pre-insertion pose tried L, L + 40 mm and L + 80 mm before the end. Its poses after the start
+    // into *path, or false and why no pre-insertion pose works.
+    bool slide_path(const Slide &s, const Vector2d &q, std::vector<Pose2> *path, std::string *why) const {
+        const int n = std::max(2, o_.path_samples);
+        bool ok = false;
+        for (double extra : {0.0, 0.04, 0.08}) {
+            if (s.L <= 0 && extra > 0)
+                break;
+            const Pose2 pre = Pose2::translation(-(s.L + extra) * s.dir) * s.X1;
+            const bool two_legs = s.L > 0 && (pre.t - s.X0.t).norm() > 1e-4;
+            path->clear();
+            ok = true;
+            for (int leg = two_legs ? 0 : 1; leg < 2 && ok; ++leg) {
+                const Pose2 a = leg == 0 ? s.X0 : (two_legs ? pre : s.X0), b = leg == 0 ? pre : s.X1;
+                ok = leg_clear(s.id, a, b, q, n, leg == 1, why);
+                path->push_back(b);
+            }
+            if (ok)
+                break;
+        }
+        return ok;
+    }
+
+    // Whether the object held at q slides from a to b with the waist turning as it turns, clear of the
+    // obstacle and reachable at each of n samples, else why not. The end of the final leg may touch
+    // the obstacle (its penetration is checked before any grasp).
+    bool leg_clear(int id, const Pose2 &a, const Pose2 &b, const Vector2d &q, int n, bool final_leg,
+                   std::string *why) const {
+        *why = turn_mismatch(a, b, q);
+        if (!why->empty())
+            return false;
+        const auto poses = waist_slide(base_m(), a, b, q, n);
+        for (std::size_t s = 0; s < poses.size(); ++s) {
+            const double p = assembly::penetration(poly(id, poses[s]), obstacle_->polygon);
+            if (p > o_.collision_tol && !(final_leg && s + 1 == poses.size())) {
+                *why = "the slide passes through the obstacle (" + mm(p) + " deep)";
+                return false;
+            }
+            if (!reach(poses[s].apply(q), o_.motion.grasp_height, why))
+                return false;
+        }
+        return true;
     }
 
     // Two-finger grasps for moves without a third contact: most antipodal pairs first, near the centroid.
