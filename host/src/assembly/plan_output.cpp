@@ -98,6 +98,59 @@ nlohmann::json pose_json(const Pose2 &p) {
 nlohmann::json mm_json(const Vector2d &p) {
     return {p.x() * 1000, p.y() * 1000};
 }
+
+nlohmann::json segments_json(const arm::Plan &ap) {
+    nlohmann::json segs = nlohmann::json::array();
+    for (std::size_t i = 0; i < ap.segments.size(); ++i) {
+        const auto &s = ap.segments[i];
+        segs.push_back({{"segment_id", i},
+                        {"position", s.position},
+                        {"max_velocity", s.max_velocity},
+                        {"max_acceleration", s.max_acceleration},
+                        {"max_jerk", s.max_jerk},
+                        {"min_duration", s.min_duration}});
+    }
+    return segs;
+}
+
+nlohmann::json steps_json(const arm::Plan &ap) {
+    nlohmann::json steps = nlohmann::json::array();
+    for (const auto &s : ap.steps)
+        steps.push_back({{"name", s.name}, {"first_segment", s.first_segment}});
+    return steps;
+}
+
+nlohmann::json moves_json(const assembly::Scene &sc, const Result &r) {
+    nlohmann::json moves = nlohmann::json::array();
+    for (const auto &m : r.moves) {
+        nlohmann::json mj = {{"object", m.object},         {"name", sc.object(m.object)->name},
+                             {"purpose", m.purpose},       {"from", pose_json(m.from)},
+                             {"to", pose_json(m.to)},      {"fingers_mm", {mm_json(m.finger1), mm_json(m.finger2)}},
+                             {"width_mm", m.width * 1000}, {"score", m.score}};
+        if (m.third_object) {
+            mj["third_object"] = m.third_object;
+            mj["third_mm"] = mm_json(m.third);
+        }
+        moves.push_back(mj);
+    }
+    return moves;
+}
+
+nlohmann::json simulation_json(const Simulation &sim) {
+    nlohmann::json after = nlohmann::json::array();
+    for (const auto &snap : sim.after_move) {
+        nlohmann::json s = nlohmann::json::object();
+        for (const auto &[id, p] : snap)
+            s[std::to_string(id)] = pose_json(p);
+        after.push_back(s);
+    }
+    return {{"poses_after_move", after},
+            {"pose", "of each object relative to its initial outline (table mm, rad)"},
+            {"final_error_mm", sim.final_error_m * 1000},
+            {"final_error_rad", sim.final_error_rad},
+            {"pair_error_mm", sim.pair_error_m * 1000},
+            {"within_tolerance", sim.within_tolerance}};
+}
 } // namespace
 
 std::string plan_json(const Problem &pb, const Result &r, const Simulation &sim, const arm::Plan &ap) {
@@ -111,54 +164,17 @@ std::string plan_json(const Problem &pb, const Result &r, const Simulation &sim,
     d["joint_names"] = ap.joint_names;
     d["units"] = {{"position", "rad"},     {"max_velocity", "rad/s"}, {"max_acceleration", "rad/s^2"},
                   {"max_jerk", "rad/s^3"}, {"min_duration", "s"},     {"table", "mm (scene table frame)"}};
-    nlohmann::json segs = nlohmann::json::array();
-    for (std::size_t i = 0; i < ap.segments.size(); ++i) {
-        const auto &s = ap.segments[i];
-        segs.push_back({{"segment_id", i},
-                        {"position", s.position},
-                        {"max_velocity", s.max_velocity},
-                        {"max_acceleration", s.max_acceleration},
-                        {"max_jerk", s.max_jerk},
-                        {"min_duration", s.min_duration}});
-    }
     d["num_segments"] = ap.segments.size();
-    d["segments"] = segs;
-    nlohmann::json steps = nlohmann::json::array();
-    for (const auto &s : ap.steps)
-        steps.push_back({{"name", s.name}, {"first_segment", s.first_segment}});
+    d["segments"] = segments_json(ap);
     d["num_steps"] = ap.steps.size();
-    d["steps"] = steps;
+    d["steps"] = steps_json(ap);
     d["arm"] = {{"model", pb.arm->name},
                 {"base", {{"x_mm", pb.placement.x_mm}, {"y_mm", pb.placement.y_mm}, {"theta", pb.placement.theta}}}};
     const auto &sc = *pb.scene;
     d["scene"] = sc.id;
     d["spec"] = {{"inserted", sc.spec.inserted}, {"receiving", sc.spec.receiving}, {"obstacle", sc.obstacle}};
-    nlohmann::json moves = nlohmann::json::array();
-    for (const auto &m : r.moves) {
-        nlohmann::json mj = {{"object", m.object},         {"name", sc.object(m.object)->name},
-                             {"purpose", m.purpose},       {"from", pose_json(m.from)},
-                             {"to", pose_json(m.to)},      {"fingers_mm", {mm_json(m.finger1), mm_json(m.finger2)}},
-                             {"width_mm", m.width * 1000}, {"score", m.score}};
-        if (m.third_object) {
-            mj["third_object"] = m.third_object;
-            mj["third_mm"] = mm_json(m.third);
-        }
-        moves.push_back(mj);
-    }
-    d["moves"] = moves;
-    nlohmann::json after = nlohmann::json::array();
-    for (const auto &snap : sim.after_move) {
-        nlohmann::json s = nlohmann::json::object();
-        for (const auto &[id, p] : snap)
-            s[std::to_string(id)] = pose_json(p);
-        after.push_back(s);
-    }
-    d["simulation"] = {{"poses_after_move", after},
-                       {"pose", "of each object relative to its initial outline (table mm, rad)"},
-                       {"final_error_mm", sim.final_error_m * 1000},
-                       {"final_error_rad", sim.final_error_rad},
-                       {"pair_error_mm", sim.pair_error_m * 1000},
-                       {"within_tolerance", sim.within_tolerance}};
+    d["moves"] = moves_json(sc, r);
+    d["simulation"] = simulation_json(sim);
     d["failure"] = r.failure;
     d["trace"] = r.trace;
     d["stats"] = {{"seconds", r.stats.seconds},
