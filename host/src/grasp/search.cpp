@@ -5,9 +5,11 @@
 #include <chrono>
 #include <cstring>
 #include <cmath>
+#include <optional>
 #include <queue>
 #include <tuple>
 #include <unordered_map>
+#include <utility>
 
 #include "brace/grasp.hpp"
 
@@ -337,176 +339,226 @@ bool few_feasible(const SearchProblem &pb, std::uint64_t n_third, std::uint64_t 
     return true;
 }
 
+// The third contacts the problem allows, in increasing order.
+std::vector<int> allowed_thirds(const SearchProblem &pb) {
+    std::vector<int> ks;
+    for (int k = 0; k < static_cast<int>(pb.b->size()); ++k) {
+        if (pb.third_ok.empty() || pb.third_ok[static_cast<std::size_t>(k)])
+            ks.push_back(k);
+    }
+    return ks;
+}
+
+// Contour index i taken around a closed contour of n points.
+int wrap(int i, int n) {
+    return (i % n + n) % n;
+}
+
+// What the passes of one search share: the problem, the allowed third contacts, the scorer, the
+// coarse strides and the counts.
+struct Pass {
+    Pass(const SearchProblem &p, const Scorer &sc, const SearchOptions &o, std::vector<int> thirds)
+        : pb(p), opt(o), a(*p.a), b(*p.b), na(static_cast<int>(a.size())), nb(static_cast<int>(b.size())),
+          ks(std::move(thirds)), fs(sc, p.limits.max_opening, torque_scale(a)), sa(stride_for(a, o.coarse_spacing)),
+          sb(stride_for(b, o.coarse_spacing)), anti(-std::cos(o.antipodal_deg * M_PI / 180.0)) {}
+
+    // A feasible finger pair that passes the pruned search's antipodal pre-filter.
+    bool pair_ok(int i, int j) const {
+        return pair_feasible(pb, i, j) &&
+               a.normals[static_cast<std::size_t>(i)].dot(a.normals[static_cast<std::size_t>(j)]) <= anti;
+    }
+
+    // Fingers (i, j) scored with each third contact of `thirds` into heap.
+    void score_pair(int i, int j, const std::vector<int> &thirds, TopHeap &heap) {
+        fs.set_pair(a, i, j, b);
+        for (int k : thirds) {
+            ++st.scored;
+            heap.push({fs.score_k(a, i, j, b, k), i, j, k});
+        }
+    }
+
+    const SearchProblem &pb;
+    const SearchOptions &opt;
+    const Contour &a, &b;
+    const int na, nb;
+    const std::vector<int> ks; // the allowed third contacts
+    FastScorer fs;
+    const int sa, sb; // coarse strides of a and b (contour points)
+    const double anti;
+    SearchStats st;
+};
+
+// Every feasible triple scored: the best distinct ones.
+std::vector<Cand> exhaustive(Pass &p) {
+    TopHeap heap(4096);
+    for (int i = 0; i < p.na; ++i) {
+        for (int j = 0; j < p.na; ++j) {
+            p.st.enumerated += static_cast<std::uint64_t>(p.nb);
+            if (pair_feasible(p.pb, i, j))
+                p.score_pair(i, j, p.ks, heap);
+        }
+    }
+    return distinct(heap.sorted(), p.sa, p.sb, p.na, p.nb, p.opt.top);
+}
+
+// Coarse pass: finger points every coarse_spacing of arc or coarse_turn_deg of normal turn, the
+// allowed third contacts every coarse_third_spacing or that turn (f15, the contact epsilon, changes
+// fast where the normals do, so a uniform stride would skip the best basin at corners). Returns
+// starting points in distinct basins: finger pairs more than seed_radius strides apart (the third
+// contact does not count, the refinement optimises it over every allowed k).
+std::vector<Cand> coarse_seeds(Pass &p) {
+    TopHeap heap(4096);
+    const double turn = p.opt.coarse_turn_deg * M_PI / 180.0;
+    std::vector<int> all_a(static_cast<std::size_t>(p.na));
+    for (int i = 0; i < p.na; ++i)
+        all_a[static_cast<std::size_t>(i)] = i;
+    const auto cpts = coarse_points(p.a, all_a, p.opt.coarse_spacing, turn);
+    const auto cks = coarse_points(p.b, p.ks, p.opt.coarse_third_spacing, turn);
+    for (int i : cpts) {
+        for (int j : cpts) {
+            p.st.enumerated += static_cast<std::uint64_t>(cks.size());
+            if (p.pair_ok(i, j))
+                p.score_pair(i, j, cks, heap);
+        }
+    }
+    return distinct(heap.sorted(), p.opt.seed_radius * p.sa, p.nb, p.na, p.nb, p.opt.coarse_keep);
+}
+
+// Refinement at full resolution, block coordinate ascent from a coarse candidate: the best third
+// contact over every allowed k for the current fingers, then the best finger pair over the whole
+// (2 sa + 1)^2 window around them with that third contact (a window, not a step search, because
+// the best pairs sit on the jagged edge of the feasible set: minimum separation, opening, squeeze),
+// then the best joint move; re-centred until none moves. A triple is scored once.
+class Ascent {
+public:
+    explicit Ascent(Pass &p) : p_(p) { seen_.reserve(8192); }
+
+    Cand climb(Cand c) {
+        for (int round = 0; round < 16; ++round) {
+            const Cand centre = c;
+            c = best_third(c);
+            c = best_pair(c);
+            c = best_joint(c);
+            if (c.i == centre.i && c.j == centre.j && c.k == centre.k)
+                break;
+        }
+        return c;
+    }
+
+private:
+    Cand score(int i, int j, int k) {
+        const std::uint64_t key =
+            (static_cast<std::uint64_t>(i) * static_cast<std::uint64_t>(p_.na) + static_cast<std::uint64_t>(j)) *
+                static_cast<std::uint64_t>(p_.nb) +
+            static_cast<std::uint64_t>(k);
+        ++p_.st.enumerated;
+        if (auto it = seen_.find(key); it != seen_.end())
+            return Cand{it->second, i, j, k};
+        p_.fs.set_pair(p_.a, i, j, p_.b);
+        ++p_.st.scored;
+        const Cand t{p_.fs.score_k(p_.a, i, j, p_.b, k), i, j, k};
+        seen_.emplace(key, t.s);
+        return t;
+    }
+
+    Cand best_third(Cand c) {
+        for (int k : p_.ks) {
+            const Cand t = score(c.i, c.j, k);
+            if (better(t, c))
+                c = t;
+        }
+        return c;
+    }
+
+    Cand best_pair(Cand c) {
+        const Cand mid = c;
+        for (int di = -p_.sa; di <= p_.sa; ++di) {
+            const int i = wrap(mid.i + di, p_.na);
+            for (int dj = -p_.sa; dj <= p_.sa; ++dj) {
+                const int j = wrap(mid.j + dj, p_.na);
+                if (!p_.pair_ok(i, j))
+                    continue;
+                const Cand t = score(i, j, mid.k);
+                if (better(t, c))
+                    c = t;
+            }
+        }
+        return c;
+    }
+
+    // Fingers and third contact moved together (f15, the contact epsilon, couples them, so a step in
+    // one alone can lose what a step in all three gains).
+    Cand best_joint(Cand c) {
+        const Cand mid = c;
+        const int r = p_.opt.joint_radius;
+        for (int di = -r; di <= r; ++di) {
+            const int i = wrap(mid.i + di, p_.na);
+            for (int dj = -r; dj <= r; ++dj) {
+                const int j = wrap(mid.j + dj, p_.na);
+                if (!p_.pair_ok(i, j))
+                    continue;
+                for (int dk = -r; dk <= r; ++dk) {
+                    const int k = wrap(mid.k + dk, p_.nb);
+                    if (!p_.pb.third_ok.empty() && !p_.pb.third_ok[static_cast<std::size_t>(k)])
+                        continue;
+                    const Cand t = score(i, j, k);
+                    if (better(t, c))
+                        c = t;
+                }
+            }
+        }
+        return c;
+    }
+
+    Pass &p_;
+    std::unordered_map<std::uint64_t, double> seen_;
+};
+
+// The pruned search's best distinct candidates, or nullopt when nothing survives its pre-filters
+// (the caller then scores every feasible triple, so the pruned search never misses a grasp the
+// exhaustive one would return).
+std::optional<std::vector<Cand>> pruned(Pass &p) {
+    const auto coarse = coarse_seeds(p);
+    if (coarse.empty())
+        return std::nullopt;
+    Ascent ascent(p);
+    std::vector<Cand> local;
+    for (const Cand &c : coarse)
+        local.push_back(ascent.climb(c));
+    std::sort(local.begin(), local.end(), better);
+    local.erase(std::unique(local.begin(), local.end(),
+                            [](const Cand &x, const Cand &y) { return x.i == y.i && x.j == y.j && x.k == y.k; }),
+                local.end());
+    return distinct(local, p.sa, p.sb, p.na, p.nb, p.opt.top);
+}
+
 } // namespace
 
 std::vector<Grasp> search(const SearchProblem &pb, const Scorer &sc, const SearchOptions &opt, SearchStats *stats) {
     const auto t0 = std::chrono::steady_clock::now();
-    SearchStats st;
     std::vector<Grasp> out;
-    const Contour &a = *pb.a, &b = *pb.b;
-    const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
-    std::vector<int> ks;
-    for (int k = 0; k < nb; ++k) {
-        if (pb.third_ok.empty() || pb.third_ok[static_cast<std::size_t>(k)])
-            ks.push_back(k);
-    }
-    if (na < 2 || ks.empty() || !sc.model) {
+    std::vector<int> ks = allowed_thirds(pb);
+    if (pb.a->size() < 2 || ks.empty() || !sc.model) {
         if (stats)
-            *stats = st;
+            *stats = SearchStats{};
         return out;
     }
-    // The exhaustive search in place of the pruned one, its counts added to what was done so far.
-    auto as_exhaustive = [&] {
-        SearchOptions ex = opt;
-        ex.exhaustive = true;
-        SearchStats es;
-        auto r = search(pb, sc, ex, &es);
-        es.enumerated += st.enumerated;
-        es.scored += st.scored;
-        es.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (stats)
-            *stats = es;
-        return r;
-    };
-    FastScorer fs(sc, pb.limits.max_opening, torque_scale(a));
-    const int sa = stride_for(a, opt.coarse_spacing), sb = stride_for(b, opt.coarse_spacing);
-    std::vector<Cand> best;
-    if (opt.exhaustive) {
-        TopHeap heap(4096);
-        for (int i = 0; i < na; ++i) {
-            for (int j = 0; j < na; ++j) {
-                st.enumerated += static_cast<std::uint64_t>(nb);
-                if (!pair_feasible(pb, i, j))
-                    continue;
-                fs.set_pair(a, i, j, b);
-                for (int k : ks) {
-                    ++st.scored;
-                    heap.push({fs.score_k(a, i, j, b, k), i, j, k});
-                }
-            }
-        }
-        best = distinct(heap.sorted(), sa, sb, na, nb, opt.top);
-    } else if (few_feasible(pb, static_cast<std::uint64_t>(ks.size()), opt.few_triples)) {
-        // The constraints (hand yaw, reach, pads) leave few finger pairs: score them all, which is
-        // the exhaustive result and cheaper than sampling a mostly infeasible contour.
-        return as_exhaustive();
-    } else {
-        const double anti = -std::cos(opt.antipodal_deg * M_PI / 180.0);
-        auto ok = [&](int i, int j) {
-            return pair_feasible(pb, i, j) &&
-                   a.normals[static_cast<std::size_t>(i)].dot(a.normals[static_cast<std::size_t>(j)]) <= anti;
-        };
-        // Coarse pass: finger points every coarse_spacing of arc or coarse_turn_deg of normal turn, the
-        // allowed third contacts every coarse_third_spacing or that turn (f15, the contact epsilon,
-        // changes fast where the normals do: a uniform stride skipped the best basin at corners).
-        TopHeap heap(4096);
-        const double turn = opt.coarse_turn_deg * M_PI / 180.0;
-        std::vector<int> all_a(static_cast<std::size_t>(na));
-        for (int i = 0; i < na; ++i)
-            all_a[static_cast<std::size_t>(i)] = i;
-        const auto cpts = coarse_points(a, all_a, opt.coarse_spacing, turn);
-        const auto cks = coarse_points(b, ks, opt.coarse_third_spacing, turn);
-        for (int i : cpts) {
-            for (int j : cpts) {
-                st.enumerated += static_cast<std::uint64_t>(cks.size());
-                if (!ok(i, j))
-                    continue;
-                fs.set_pair(a, i, j, b);
-                for (int k : cks) {
-                    ++st.scored;
-                    heap.push({fs.score_k(a, i, j, b, k), i, j, k});
-                }
-            }
-        }
-        // Starting points in distinct basins: finger pairs more than seed_radius strides apart (the
-        // third contact does not count, the refinement optimises it over every allowed k).
-        const auto coarse = distinct(heap.sorted(), opt.seed_radius * sa, nb, na, nb, opt.coarse_keep);
-        if (coarse.empty()) {
-            // Nothing survived the pre-filters: fall back to scoring every feasible triple, so the
-            // pruned search never misses a grasp the exhaustive one would return.
-            return as_exhaustive();
-        }
-        // Refinement at full resolution, block coordinate ascent from each coarse candidate: the
-        // best third contact over every allowed k for the current fingers, then the best finger
-        // pair over the whole (2 sa + 1)^2 window around them with that third contact (a window, not
-        // a step search, because the best pairs sit on the jagged edge of the feasible set: minimum
-        // separation, opening, squeeze); re-centred until neither moves. A triple is scored once.
-        std::unordered_map<std::uint64_t, double> seen;
-        seen.reserve(8192);
-        auto score = [&](int i, int j, int k) {
-            const std::uint64_t key =
-                (static_cast<std::uint64_t>(i) * static_cast<std::uint64_t>(na) + static_cast<std::uint64_t>(j)) *
-                    static_cast<std::uint64_t>(nb) +
-                static_cast<std::uint64_t>(k);
-            ++st.enumerated;
-            if (auto it = seen.find(key); it != seen.end())
-                return Cand{it->second, i, j, k};
-            fs.set_pair(a, i, j, b);
-            ++st.scored;
-            const Cand t{fs.score_k(a, i, j, b, k), i, j, k};
-            seen.emplace(key, t.s);
-            return t;
-        };
-        std::vector<Cand> local;
-        for (Cand c : coarse) {
-            for (int round = 0; round < 16; ++round) {
-                const Cand centre = c;
-                for (int k : ks) {
-                    const Cand t = score(c.i, c.j, k);
-                    if (better(t, c))
-                        c = t;
-                }
-                const Cand mid = c;
-                for (int di = -sa; di <= sa; ++di) {
-                    const int i = ((mid.i + di) % na + na) % na;
-                    for (int dj = -sa; dj <= sa; ++dj) {
-                        const int j = ((mid.j + dj) % na + na) % na;
-                        if (!ok(i, j))
-                            continue;
-                        const Cand t = score(i, j, mid.k);
-                        if (better(t, c))
-                            c = t;
-                    }
-                }
-                // Joint moves: fingers and third contact together (f15, the contact epsilon, couples
-                // them, so a step in one alone can lose what a step in all three gains).
-                const Cand mid2 = c;
-                const int r = opt.joint_radius;
-                for (int di = -r; di <= r; ++di) {
-                    const int i = ((mid2.i + di) % na + na) % na;
-                    for (int dj = -r; dj <= r; ++dj) {
-                        const int j = ((mid2.j + dj) % na + na) % na;
-                        if (!ok(i, j))
-                            continue;
-                        for (int dk = -r; dk <= r; ++dk) {
-                            const int k = ((mid2.k + dk) % nb + nb) % nb;
-                            if (!pb.third_ok.empty() && !pb.third_ok[static_cast<std::size_t>(k)])
-                                continue;
-                            const Cand t = score(i, j, k);
-                            if (better(t, c))
-                                c = t;
-                        }
-                    }
-                }
-                if (c.i == centre.i && c.j == centre.j && c.k == centre.k)
-                    break;
-            }
-            local.push_back(c);
-        }
-        std::sort(local.begin(), local.end(), better);
-        local.erase(std::unique(local.begin(), local.end(),
-                                [](const Cand &x, const Cand &y) { return x.i == y.i && x.j == y.j && x.k == y.k; }),
-                    local.end());
-        best = distinct(local, sa, sb, na, nb, opt.top);
-    }
-    for (const auto &c : best) {
+    Pass p(pb, sc, opt, std::move(ks));
+    std::optional<std::vector<Cand>> best;
+    // The constraints (hand yaw, reach, pads) may leave few finger pairs: scoring them all is then
+    // the exhaustive result and cheaper than sampling a mostly infeasible contour.
+    if (!opt.exhaustive && !few_feasible(pb, static_cast<std::uint64_t>(p.ks.size()), opt.few_triples))
+        best = pruned(p);
+    if (!best)
+        best = exhaustive(p);
+    for (const auto &c : *best) {
         out.push_back(
             Grasp{c.i, c.j, c.k, c.s,
-                  (a.points[static_cast<std::size_t>(c.i)] - a.points[static_cast<std::size_t>(c.j)]).norm()});
+                  (p.a.points[static_cast<std::size_t>(c.i)] - p.a.points[static_cast<std::size_t>(c.j)]).norm()});
     }
-    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    p.st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (stats)
-        *stats = st;
+        *stats = p.st;
     return out;
 }
 
