@@ -57,18 +57,67 @@ bool whole_long(const std::string &tok, long lo, long hi, long *v) {
     return !tok.empty() && *end == '\0' && errno == 0 && *v >= lo && *v <= hi;
 }
 
-// Why libsvm's reader must not be given this model text, or "". svm_load_model (libsvm 3.24) trusts
-// its input: a repeated `nr_class` after `label` sizes arrays for one class count and reads another
-// (a NULL dereference in strtod), a repeated `label` or `rho` leaks the first array, and fewer SV
-// lines than total_sv read past the end (found by host/fuzz fuzz_svm_model). So the text must be
-// exactly what Model::save writes for a two-class RBF C-SVC: each header key once, nr_class (2)
-// before the per-class keys, total_sv = the sum of nr_sv, then "SV" and total_sv lines of one
-// coefficient and index:value pairs with increasing indices.
-std::string model_text_problem(const std::string &text) {
-    std::istringstream in(text);
-    std::string line;
+// What the header lines of a model text have said so far.
+struct ModelHeader {
     std::set<std::string> seen;
     long total_sv = -1, nr_class = 0, nr_sv_sum = -1;
+};
+
+// Why a per-class header line (rho, label, nr_sv, probA, probB) is not what Model::save writes, or "".
+std::string per_class_problem(const std::string &key, const std::vector<std::string> &vals, ModelHeader &h) {
+    if (h.nr_class != 2)
+        return key + " before nr_class 2";
+    const bool counts = key == "label" || key == "nr_sv";
+    const std::size_t want = counts ? 2 : 1;
+    if (vals.size() != want)
+        return key + " does not hold " + std::to_string(want) + " value(s)";
+    long sum = 0;
+    for (const auto &v : vals) {
+        double d;
+        long n;
+        if (counts) {
+            if (!whole_long(v, key == "nr_sv" ? 0 : -1000000, key == "nr_sv" ? kMaxSupportVectors : 1000000, &n))
+                return key + " holds '" + v + "', not an integer in range";
+            sum += n;
+        } else if (!whole_double(v, &d)) {
+            return key + " is not a finite number";
+        }
+    }
+    if (key == "nr_sv")
+        h.nr_sv_sum = sum;
+    return "";
+}
+
+// Why one header line (its key and values) is not what Model::save writes, or "".
+std::string header_line_problem(const std::string &line, const std::string &key, const std::vector<std::string> &vals,
+                                ModelHeader &h) {
+    if (!h.seen.insert(key).second)
+        return "header key '" + key + "' appears twice";
+    double d;
+    if (key == "svm_type" || key == "kernel_type") {
+        const char *want = key == "svm_type" ? "c_svc" : "rbf";
+        if (vals.size() != 1 || vals[0] != want)
+            return key + " is not " + want;
+    } else if (key == "gamma" || key == "coef0" || key == "degree") {
+        if (vals.size() != 1 || !whole_double(vals[0], &d))
+            return key + " is not one finite number";
+    } else if (key == "nr_class") {
+        if (vals.size() != 1 || !whole_long(vals[0], 2, 2, &h.nr_class))
+            return "nr_class is not 2";
+    } else if (key == "total_sv") {
+        if (vals.size() != 1 || !whole_long(vals[0], 1, kMaxSupportVectors, &h.total_sv))
+            return "total_sv is not a count of 1.." + std::to_string(kMaxSupportVectors);
+    } else if (key == "rho" || key == "label" || key == "nr_sv" || key == "probA" || key == "probB") {
+        return per_class_problem(key, vals, h);
+    } else {
+        return "unknown header line '" + line.substr(0, 40) + "'";
+    }
+    return "";
+}
+
+// Reads the header up to its "SV" line; why it is not what Model::save writes, or "".
+std::string header_problem(std::istream &in, ModelHeader &h) {
+    std::string line;
     bool sv = false;
     while (std::getline(in, line)) {
         std::istringstream ls(line);
@@ -81,82 +130,73 @@ std::string model_text_problem(const std::string &text) {
             sv = true;
             break;
         }
-        if (!seen.insert(key).second)
-            return "header key '" + key + "' appears twice";
-        double d;
-        long n;
-        if (key == "svm_type" || key == "kernel_type") {
-            const char *want = key == "svm_type" ? "c_svc" : "rbf";
-            if (vals.size() != 1 || vals[0] != want)
-                return key + " is not " + want;
-        } else if (key == "gamma" || key == "coef0" || key == "degree") {
-            if (vals.size() != 1 || !whole_double(vals[0], &d))
-                return key + " is not one finite number";
-        } else if (key == "nr_class") {
-            if (vals.size() != 1 || !whole_long(vals[0], 2, 2, &nr_class))
-                return "nr_class is not 2";
-        } else if (key == "total_sv") {
-            if (vals.size() != 1 || !whole_long(vals[0], 1, kMaxSupportVectors, &total_sv)) {
-                return "total_sv is not a count of 1.." + std::to_string(kMaxSupportVectors);
-            }
-        } else if (key == "rho" || key == "label" || key == "nr_sv" || key == "probA" || key == "probB") {
-            if (nr_class != 2)
-                return key + " before nr_class 2";
-            const std::size_t want = key == "label" || key == "nr_sv" ? 2 : 1;
-            if (vals.size() != want)
-                return key + " does not hold " + std::to_string(want) + " value(s)";
-            long sum = 0;
-            for (const auto &v : vals) {
-                if (key == "label" || key == "nr_sv") {
-                    if (!whole_long(v, key == "nr_sv" ? 0 : -1000000, key == "nr_sv" ? kMaxSupportVectors : 1000000,
-                                    &n)) {
-                        return key + " holds '" + v + "', not an integer in range";
-                    }
-                    sum += n;
-                } else if (!whole_double(v, &d)) {
-                    return key + " is not a finite number";
-                }
-            }
-            if (key == "nr_sv")
-                nr_sv_sum = sum;
-        } else {
-            return "unknown header line '" + line.substr(0, 40) + "'";
-        }
+        if (const std::string why = header_line_problem(line, key, vals, h); !why.empty())
+            return why;
     }
     if (!sv)
         return "no 'SV' line (truncated?)";
     for (const char *k : {"svm_type", "kernel_type", "gamma", "nr_class", "total_sv", "rho", "label", "nr_sv"}) {
-        if (!seen.count(k))
+        if (!h.seen.count(k))
             return std::string("no ") + k + " line";
     }
-    if (nr_sv_sum != total_sv)
+    if (h.nr_sv_sum != h.total_sv)
         return "nr_sv does not add up to total_sv";
+    return "";
+}
+
+// Why support vector line `at` (its tokens after the coefficient in ls) is not one coefficient and
+// index:value pairs with increasing indices, or "".
+std::string sv_line_problem(const std::string &coef, std::istringstream &ls, const std::string &at) {
+    double d;
+    if (!whole_double(coef, &d))
+        return at + ": coefficient '" + coef.substr(0, 40) + "' is not a finite number";
+    long last = 0;
+    std::string tok;
+    while (ls >> tok) {
+        const auto colon = tok.find(':');
+        long idx;
+        if (colon == std::string::npos || !whole_long(tok.substr(0, colon), last + 1, kMaxFeatureIndex, &idx) ||
+            !whole_double(tok.substr(colon + 1), &d)) {
+            return at + ": '" + tok.substr(0, 40) + "' is not index:value with increasing indices";
+        }
+        last = idx;
+    }
+    return "";
+}
+
+// Reads the support vector lines after "SV"; why they are not total_sv well-formed ones, or "".
+std::string support_vectors_problem(std::istream &in, long total_sv) {
+    std::string line;
     long rows = 0;
     while (std::getline(in, line)) {
         std::istringstream ls(line);
-        std::string tok;
-        if (!(ls >> tok))
+        std::string coef;
+        if (!(ls >> coef))
             continue; // blank
         const std::string at = "support vector " + std::to_string(rows + 1);
         if (++rows > total_sv)
             return "more support vectors than total_sv";
-        double d;
-        if (!whole_double(tok, &d))
-            return at + ": coefficient '" + tok.substr(0, 40) + "' is not a finite number";
-        long last = 0;
-        while (ls >> tok) {
-            const auto colon = tok.find(':');
-            long idx;
-            if (colon == std::string::npos || !whole_long(tok.substr(0, colon), last + 1, kMaxFeatureIndex, &idx) ||
-                !whole_double(tok.substr(colon + 1), &d)) {
-                return at + ": '" + tok.substr(0, 40) + "' is not index:value with increasing indices";
-            }
-            last = idx;
-        }
+        if (const std::string why = sv_line_problem(coef, ls, at); !why.empty())
+            return why;
     }
     if (rows != total_sv)
         return "fewer support vectors than total_sv (truncated?)";
     return "";
+}
+
+// Why libsvm's reader must not be given this model text, or "". svm_load_model (libsvm 3.24) trusts
+// its input: a repeated `nr_class` after `label` sizes arrays for one class count and reads another
+// (a NULL dereference in strtod), a repeated `label` or `rho` leaks the first array, and fewer SV
+// lines than total_sv read past the end. So the text must be exactly what Model::save writes for a
+// two-class RBF C-SVC: each header key once, nr_class (2) before the per-class keys, total_sv = the
+// sum of nr_sv, then "SV" and total_sv lines of one coefficient and index:value pairs with
+// increasing indices.
+std::string model_text_problem(const std::string &text) {
+    std::istringstream in(text);
+    ModelHeader h;
+    if (const std::string why = header_problem(in, h); !why.empty())
+        return why;
+    return support_vectors_problem(in, h.total_sv);
 }
 
 // The model's feature count from MODEL.json "dim": an integer 1..kMaxFeatureIndex, else nullopt.
