@@ -136,34 +136,31 @@ void find_groups(const cv::Mat &mask, int pad, Workspace &ws) {
     }
 }
 
-// grown / shrunk = the maximum / minimum of src (0 / 0xFF bytes, w x h) over the (2r+1)^2 square
-// around each pixel, the square clipped to the buffer (so outside counts as neither: a position
-// outside is replaced by the centre, which OR and AND leave unchanged). tmp: 2 w h bytes. R > 0: the
-// radius fixed at compile time (the loops then vectorise), else r.
+// a[x] / b[x] = the maximum / minimum of s over the 2r+1 bytes of its row around x, clipped to the
+// row's w bytes.
+static inline void clipped_row_minmax(const std::uint8_t *s, std::uint8_t *a, std::uint8_t *b, int x, int w, int r) {
+    std::uint8_t mx = s[x], mn = s[x];
+    for (int k = std::max(0, x - r); k <= std::min(w - 1, x + r); ++k) {
+        mx = static_cast<std::uint8_t>(mx | s[k]);
+        mn = static_cast<std::uint8_t>(mn & s[k]);
+    }
+    a[x] = mx;
+    b[x] = mn;
+}
+
+// The horizontal pass of morph: hmax / hmin = the maximum / minimum of src over the 2r+1 bytes of
+// its row around each byte (clipped); R > 0: r fixed at compile time.
 template <int R>
-void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std::uint8_t *__restrict grown,
-           std::uint8_t *__restrict shrunk, int w, int h, int r) {
-    if (R > 0)
-        r = R;
-    const std::size_t uw = static_cast<std::size_t>(w), n = uw * static_cast<std::size_t>(h);
-    std::uint8_t *__restrict hmax = tmp, *__restrict hmin = tmp + n;
-    const auto edge = [&](const std::uint8_t *s, std::uint8_t *a, std::uint8_t *b, int x) {
-        std::uint8_t mx = s[x], mn = s[x];
-        for (int k = std::max(0, x - r); k <= std::min(w - 1, x + r); ++k) {
-            mx = static_cast<std::uint8_t>(mx | s[k]);
-            mn = static_cast<std::uint8_t>(mn & s[k]);
-        }
-        a[x] = mx;
-        b[x] = mn;
-    };
+static inline void morph_rows(const std::uint8_t *__restrict src, std::uint8_t *__restrict hmax,
+                              std::uint8_t *__restrict hmin, int w, int h, int r) {
+    const std::size_t uw = static_cast<std::size_t>(w);
     for (int y = 0; y < h; ++y) {
         const std::uint8_t *__restrict s = src + static_cast<std::size_t>(y) * uw;
-        std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(y) * uw, *__restrict b =
-                                                                                  hmin +
-                                                                                  static_cast<std::size_t>(y) * uw;
+        std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(y) * uw;
+        std::uint8_t *__restrict b = hmin + static_cast<std::size_t>(y) * uw;
         const int lo = std::min(r, w), hi = std::max(lo, w - r);
         for (int x = 0; x < lo; ++x)
-            edge(s, a, b, x);
+            clipped_row_minmax(s, a, b, x, w, r);
         if (R > 0) {
             for (int x = lo; x < hi; ++x) {
                 std::uint8_t mx = s[x], mn = s[x];
@@ -176,44 +173,81 @@ void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std
             }
         } else {
             for (int x = lo; x < hi; ++x)
-                edge(s, a, b, x);
+                clipped_row_minmax(s, a, b, x, w, r);
         }
         for (int x = hi; x < w; ++x)
-            edge(s, a, b, x);
+            clipped_row_minmax(s, a, b, x, w, r);
     }
-    constexpr int kRows = 2 * (R > 0 ? R : 1) + 1;
+}
+
+// The vertical pass of morph with the radius R fixed at compile time: grown / shrunk = the maximum /
+// minimum of hmax / hmin over the 2R+1 rows around each row (a row outside is the centre row).
+template <int R>
+static inline void morph_cols_fixed(const std::uint8_t *__restrict hmax, const std::uint8_t *__restrict hmin,
+                                    std::uint8_t *__restrict grown, std::uint8_t *__restrict shrunk, int w, int h) {
+    const std::size_t uw = static_cast<std::size_t>(w);
+    constexpr int kRows = 2 * R + 1;
     for (int y = 0; y < h; ++y) {
         const std::size_t o = static_cast<std::size_t>(y) * uw;
         std::uint8_t *__restrict g = grown + o, *__restrict s = shrunk + o;
-        if (R > 0) {
-            const std::uint8_t *ra[kRows], *rb[kRows];
-            for (int k = -R; k <= R; ++k) {
-                const std::size_t v = static_cast<std::size_t>(y + k < 0 || y + k >= h ? y : y + k) * uw;
-                ra[k + R] = hmax + v;
-                rb[k + R] = hmin + v;
+        const std::uint8_t *ra[kRows], *rb[kRows];
+        for (int k = -R; k <= R; ++k) {
+            const std::size_t v = static_cast<std::size_t>(y + k < 0 || y + k >= h ? y : y + k) * uw;
+            ra[k + R] = hmax + v;
+            rb[k + R] = hmin + v;
+        }
+        for (int x = 0; x < w; ++x) {
+            std::uint8_t mx = ra[0][x], mn = rb[0][x];
+            for (int k = 1; k < kRows; ++k) {
+                mx = static_cast<std::uint8_t>(mx | ra[k][x]);
+                mn = static_cast<std::uint8_t>(mn & rb[k][x]);
             }
+            g[x] = mx;
+            s[x] = mn;
+        }
+    }
+}
+
+// The vertical pass of morph for any radius r: over the rows clipped to the buffer.
+static inline void morph_cols_any(const std::uint8_t *__restrict hmax, const std::uint8_t *__restrict hmin,
+                                  std::uint8_t *__restrict grown, std::uint8_t *__restrict shrunk, int w, int h,
+                                  int r) {
+    const std::size_t uw = static_cast<std::size_t>(w);
+    for (int y = 0; y < h; ++y) {
+        const std::size_t o = static_cast<std::size_t>(y) * uw;
+        std::uint8_t *__restrict g = grown + o, *__restrict s = shrunk + o;
+        std::memcpy(g, hmax + o, uw);
+        std::memcpy(s, hmin + o, uw);
+        for (int v = std::max(0, y - r); v <= std::min(h - 1, y + r); ++v) {
+            const std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(v) * uw, *__restrict b =
+                                                                                            hmin +
+                                                                                            static_cast<std::size_t>(
+                                                                                                v) *
+                                                                                                uw;
             for (int x = 0; x < w; ++x) {
-                std::uint8_t mx = ra[0][x], mn = rb[0][x];
-                for (int k = 1; k < kRows; ++k) {
-                    mx = static_cast<std::uint8_t>(mx | ra[k][x]);
-                    mn = static_cast<std::uint8_t>(mn & rb[k][x]);
-                }
-                g[x] = mx;
-                s[x] = mn;
-            }
-        } else {
-            std::memcpy(g, hmax + o, uw);
-            std::memcpy(s, hmin + o, uw);
-            for (int v = std::max(0, y - r); v <= std::min(h - 1, y + r); ++v) {
-                const std::uint8_t *__restrict a = hmax + static_cast<std::size_t>(v) * uw,
-                                               *__restrict b = hmin + static_cast<std::size_t>(v) * uw;
-                for (int x = 0; x < w; ++x) {
-                    g[x] = static_cast<std::uint8_t>(g[x] | a[x]);
-                    s[x] = static_cast<std::uint8_t>(s[x] & b[x]);
-                }
+                g[x] = static_cast<std::uint8_t>(g[x] | a[x]);
+                s[x] = static_cast<std::uint8_t>(s[x] & b[x]);
             }
         }
     }
+}
+
+// grown / shrunk = the maximum / minimum of src (0 / 0xFF bytes, w x h) over the (2r+1)^2 square
+// around each pixel, the square clipped to the buffer (so outside counts as neither: a position
+// outside is replaced by the centre, which OR and AND leave unchanged). tmp: 2 w h bytes. R > 0: the
+// radius fixed at compile time (the loops then vectorise), else r.
+template <int R>
+void morph(const std::uint8_t *__restrict src, std::uint8_t *__restrict tmp, std::uint8_t *__restrict grown,
+           std::uint8_t *__restrict shrunk, int w, int h, int r) {
+    if (R > 0)
+        r = R;
+    const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    std::uint8_t *__restrict hmax = tmp, *__restrict hmin = tmp + n;
+    morph_rows<R>(src, hmax, hmin, w, h, r);
+    if constexpr (R > 0)
+        morph_cols_fixed<R>(hmax, hmin, grown, shrunk, w, h);
+    else
+        morph_cols_any(hmax, hmin, grown, shrunk, w, h, r);
 }
 
 void morph_any(const std::uint8_t *src, std::uint8_t *tmp, std::uint8_t *grown, std::uint8_t *shrunk, int w, int h,
@@ -375,14 +409,23 @@ int next_set(const std::uint8_t *b, int x, int n, std::uint8_t skip) {
     return x;
 }
 
-// Re-decides the band pixels of rectangle r (ws.band, ws.cls built); returns the number changed.
-// Per row: each run of band pixels takes the sums of the window's columns (a column's sum slides
-// down a row when the column was used on the row above, else is summed afresh), their prefix sums
-// along the run, and each pixel's window sum as a difference of two prefixes; then the row's
-// decisions at once. All sums are integers: the same in any order.
+// The lanes a pixel's {1, B, G, R} goes to, per class: object 0..3, background 4..7, none for
+// a pixel of neither.
 template <class V>
-int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, Workspace &ws, Sums<V> &sums) {
-    const int w = r.x1 - r.x0 + 1, h = r.y1 - r.y0 + 1, win = p.win;
+static inline void class_lanes(V (&by_class)[4]) {
+    using Lane = std::remove_reference_t<decltype(V{}[0])>;
+    for (V &v : by_class)
+        v = V{};
+    for (int i = 0; i < 4; ++i) {
+        by_class[kObject][i] = static_cast<Lane>(~Lane{0});
+        by_class[kBackground][i + 4] = static_cast<Lane>(~Lane{0});
+    }
+}
+
+// Sizes the buffers of scan_rect for rectangle r and points ws.rows at its image rows.
+template <class V>
+static inline void prepare_scan(const cv::Mat &bgr, const Box &r, Workspace &ws, Sums<V> &sums) {
+    const int w = r.x1 - r.x0 + 1, h = r.y1 - r.y0 + 1;
     const std::size_t uw = static_cast<std::size_t>(w);
     sums.col.resize(uw);
     sums.prefix.resize(uw + 1);
@@ -392,13 +435,54 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
         ws.rows[static_cast<std::size_t>(y)] = bgr.ptr<std::uint8_t>(r.y0 + y) + 3 * r.x0;
     ws.px.resize(uw + 1);
     sums.win.resize(uw + 1);
-    using Lane = std::remove_reference_t<decltype(V{}[0])>;
-    V by_class[4] = {}; // lanes kept per class: object 0..3, background 4..7
-    for (int i = 0; i < 4; ++i) {
-        by_class[kObject][i] = static_cast<Lane>(~Lane{0});
-        by_class[kBackground][i + 4] = static_cast<Lane>(~Lane{0});
+}
+
+// The window sums of the run x..end of band pixels on row y (w x h rectangle) into sums.win and
+// their columns into ws.px from index n; returns the next index. The run's window columns are
+// summed (a column's sum slides down a row when the column was used on the row above, else is
+// summed afresh), then prefix-summed along the run; each window sum is a difference of two prefixes.
+// add(a, v, u, plus): scan_rect's a += or -= pixel (v, u)'s term.
+template <class V, class Add>
+static inline int run_sums(const Add &add, int y, int x, int end, int w, int h, int win, Workspace &ws, Sums<V> &sums,
+                           int n) {
+    const int y0 = std::max(0, y - win), y1 = std::min(h - 1, y + win);
+    const int u0 = std::max(0, x - win), u1 = std::min(w - 1, end + win);
+    V *pre = sums.prefix.data() - u0; // pre[u + 1]: columns u0..u
+    pre[u0] = V{};
+    for (int u = u0; u <= u1; ++u) {
+        V &a = sums.col[static_cast<std::size_t>(u)];
+        int &at = ws.col_row[static_cast<std::size_t>(u)];
+        if (at == y - 1) {
+            if (y - 1 - win >= 0)
+                add(a, y - 1 - win, u, false);
+            if (y + win <= h - 1)
+                add(a, y + win, u, true);
+        } else if (at != y) {
+            a = V{};
+            for (int v = y0; v <= y1; ++v)
+                add(a, v, u, true);
+        }
+        at = y;
+        pre[u + 1] = pre[u] + a;
     }
-    // a += or -= pixel (v, u)'s contribution (by reference: no vector return values).
+    for (int q = x; q <= end; ++q, ++n) {
+        sums.win[static_cast<std::size_t>(n)] = pre[std::min(w - 1, q + win) + 1] - pre[std::max(0, q - win)];
+        ws.px[static_cast<std::size_t>(n)] = q;
+    }
+    return n;
+}
+
+// Re-decides the band pixels of rectangle r (ws.band, ws.cls built); returns the number changed.
+// Per row: the window sums of each run of band pixels (run_sums), then the row's decisions at once.
+// All sums are integers: the same in any order.
+template <class V>
+int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, Workspace &ws, Sums<V> &sums) {
+    const int w = r.x1 - r.x0 + 1, h = r.y1 - r.y0 + 1;
+    const std::size_t uw = static_cast<std::size_t>(w);
+    prepare_scan(bgr, r, ws, sums);
+    V by_class[4];
+    class_lanes(by_class);
+    // a += or -= pixel (v, u)'s term (by reference: no vector return values).
     const auto add = [&](V &a, int v, int u, bool plus) {
         const std::uint8_t *q = ws.rows[static_cast<std::size_t>(v)] + 3 * u;
         const V &keep = by_class[ws.cls[static_cast<std::size_t>(v) * uw + static_cast<std::size_t>(u)] & 3];
@@ -424,36 +508,13 @@ int scan_rect(const cv::Mat &bgr, cv::Mat &mask, const Box &r, const Params &p, 
     int changed = 0;
     for (int y = 0; y < h; ++y) {
         const std::uint8_t *b = ws.band.data() + static_cast<std::size_t>(y) * uw;
-        const int y0 = std::max(0, y - win), y1 = std::min(h - 1, y + win);
         int n = 0;
         for (int x = 0; x < w; ++x) {
             x = next_set(b, x, w, 0);
             if (x == w)
                 break;
             const int end = next_set(b, x, w, 0xFF) - 1;
-            const int u0 = std::max(0, x - win), u1 = std::min(w - 1, end + win);
-            V *pre = sums.prefix.data() - u0; // pre[u + 1]: columns u0..u
-            pre[u0] = V{};
-            for (int u = u0; u <= u1; ++u) {
-                V &a = sums.col[static_cast<std::size_t>(u)];
-                int &at = ws.col_row[static_cast<std::size_t>(u)];
-                if (at == y - 1) {
-                    if (y - 1 - win >= 0)
-                        add(a, y - 1 - win, u, false);
-                    if (y + win <= h - 1)
-                        add(a, y + win, u, true);
-                } else if (at != y) {
-                    a = V{};
-                    for (int v = y0; v <= y1; ++v)
-                        add(a, v, u, true);
-                }
-                at = y;
-                pre[u + 1] = pre[u] + a;
-            }
-            for (int q = x; q <= end; ++q, ++n) {
-                sums.win[static_cast<std::size_t>(n)] = pre[std::min(w - 1, q + win) + 1] - pre[std::max(0, q - win)];
-                ws.px[static_cast<std::size_t>(n)] = q;
-            }
+            n = run_sums(add, y, x, end, w, h, p.win, ws, sums, n);
             x = end;
         }
         if (n == 0)
