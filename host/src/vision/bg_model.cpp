@@ -63,24 +63,25 @@ std::string bg_params_problem(int bins, std::optional<double> threshold) {
     return "";
 }
 
-Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
-    using R = Expected<BgModel>;
-    if (hist.total() == 0)
-        return R::fail("the background model has no training pixels (every mask was empty)");
-    BgModel m;
-    m.bins = hist.bins();
-    m.pixels = hist.total();
+namespace {
+
+// The count of bin (ib, ig, ir) of an n^3 histogram.
+std::uint64_t bin_count(const std::vector<std::uint64_t> &counts, int n, int ib, int ig, int ir) {
+    return counts[(static_cast<std::size_t>(ib) * n + ig) * n + ir];
+}
+
+// The histogram's per-channel marginals into m, its mean and covariance (pixels at bin centres).
+void fit_moments(const BgHistogram &hist, BgModel &m) {
     const int n = m.bins;
     const double w = 256.0 / n;
     for (auto &mg : m.marginals)
         mg.assign(static_cast<std::size_t>(n), 0.0);
     Eigen::Vector3d s1 = Eigen::Vector3d::Zero();
     Eigen::Matrix3d s2 = Eigen::Matrix3d::Zero();
-    const auto &counts = hist.counts();
     for (int ib = 0; ib < n; ++ib) {
         for (int ig = 0; ig < n; ++ig) {
             for (int ir = 0; ir < n; ++ir) {
-                const double c = static_cast<double>(counts[(static_cast<std::size_t>(ib) * n + ig) * n + ir]);
+                const double c = static_cast<double>(bin_count(hist.counts(), n, ib, ig, ir));
                 if (c == 0)
                     continue;
                 const Eigen::Vector3d x((ib + 0.5) * w, (ig + 0.5) * w, (ir + 0.5) * w);
@@ -97,24 +98,24 @@ Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
     // Sheppard's correction: counts at bin centres lose the spread within a bin, w^2 / 12 per channel.
     // It also keeps the covariance invertible for a background of one flat colour.
     m.cov = s2 / total - m.mean * m.mean.transpose() + Eigen::Matrix3d::Identity() * (w * w / 12.0);
-    if (threshold > 0) {
-        m.threshold = threshold;
-        m.threshold_auto = false;
-        return R::ok(m);
-    }
-    // Automatic: the value below which kAutoThresholdQuantile of the training pixels lie, as a
-    // Mahalanobis radius, times kAutoDistanceFactor.
+}
+
+// The automatic threshold: the value below which kAutoThresholdQuantile of the training pixels lie,
+// as a Mahalanobis radius, times kAutoDistanceFactor.
+double auto_threshold(const BgHistogram &hist, const BgModel &m) {
+    const int n = m.bins;
     std::vector<std::pair<double, double>> vc; // (value, count) of occupied bins
     for (int ib = 0; ib < n; ++ib) {
         for (int ig = 0; ig < n; ++ig) {
             for (int ir = 0; ir < n; ++ir) {
-                const auto c = counts[(static_cast<std::size_t>(ib) * n + ig) * n + ir];
+                const auto c = bin_count(hist.counts(), n, ib, ig, ir);
                 if (c != 0)
                     vc.emplace_back(m.value(ib, ig, ir), static_cast<double>(c));
             }
         }
     }
     std::sort(vc.begin(), vc.end());
+    const double total = static_cast<double>(m.pixels);
     double acc = 0, q = vc.front().first;
     for (const auto &[v, c] : vc) {
         acc += c;
@@ -123,8 +124,26 @@ Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
             break;
     }
     const double d = kAutoDistanceFactor * BgModel::distance_of(std::min(q, 1.0 - 1e-12));
-    m.threshold = std::clamp(std::exp(-0.5 * d * d), 1e-300, 0.5);
-    m.threshold_auto = true;
+    return std::clamp(std::exp(-0.5 * d * d), 1e-300, 0.5);
+}
+
+} // namespace
+
+Expected<BgModel> fit_bg_model(const BgHistogram &hist, double threshold) {
+    using R = Expected<BgModel>;
+    if (hist.total() == 0)
+        return R::fail("the background model has no training pixels (every mask was empty)");
+    BgModel m;
+    m.bins = hist.bins();
+    m.pixels = hist.total();
+    fit_moments(hist, m);
+    if (threshold > 0) {
+        m.threshold = threshold;
+        m.threshold_auto = false;
+    } else {
+        m.threshold = auto_threshold(hist, m);
+        m.threshold_auto = true;
+    }
     return R::ok(m);
 }
 

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -88,6 +89,63 @@ nlohmann::json xy_list(const std::vector<Eigen::Vector2d> &v, double quantum) {
     return a;
 }
 
+// The component's area in mm^2 and centroid on the table (opt.calibration set); why not, or "".
+std::string place_on_table(const ComponentOptions &opt, Component &c) {
+    auto scale = opt.calibration->mm2_per_px(c.centroid);
+    auto ct = opt.calibration->to_table(c.centroid);
+    if (!scale || !ct)
+        return "cannot map component at pixel centroid to the table (" + (scale ? ct.error : scale.error) + ")";
+    c.area_mm2 = c.area_px * *scale;
+    c.centroid_table_mm = ct->point;
+    return "";
+}
+
+// Whether the component's area in mm^2 (place_on_table) is within the options' limits.
+bool area_mm2_kept(const ComponentOptions &opt, const Component &c) {
+    return !((opt.min_area_mm2 && *c.area_mm2 < *opt.min_area_mm2) ||
+             (opt.max_area_mm2 && *c.area_mm2 > *opt.max_area_mm2));
+}
+
+// The component's contour on the table (opt.calibration set); why not, or "".
+std::string contour_on_table(const ComponentOptions &opt, Component &c) {
+    for (const auto &p : c.contour) {
+        auto t = opt.calibration->to_table(p);
+        if (!t)
+            return "cannot map a contour point to the table (" + t.error + ")";
+        c.contour_table_mm.push_back(t->point);
+    }
+    return "";
+}
+
+// Marks the obstacle among the kept components `out` (label_of: the label of each in `labels`), by
+// its id or by its table position; why it cannot, or "".
+std::string mark_obstacle(const ComponentOptions &opt, const cv::Mat &labels, const std::vector<int> &label_of,
+                          std::vector<Component> &out) {
+    if (opt.obstacle_id) {
+        if (*opt.obstacle_id < 1 || *opt.obstacle_id > static_cast<int>(out.size())) {
+            return "obstacle component " + std::to_string(*opt.obstacle_id) + " does not exist (" +
+                   std::to_string(out.size()) + " components kept)";
+        }
+        out[*opt.obstacle_id - 1].obstacle = true;
+    } else if (opt.obstacle_table_mm) {
+        auto px = opt.calibration->to_image(*opt.obstacle_table_mm);
+        if (!px)
+            return "cannot map the obstacle position to the image (" + px.error + ")";
+        const cv::Point p(static_cast<int>(std::lround(px->point.x())), static_cast<int>(std::lround(px->point.y())));
+        const int l = cv::Rect(0, 0, labels.cols, labels.rows).contains(p) ? labels.at<int>(p) : 0;
+        const auto it = std::find(label_of.begin(), label_of.end(), l);
+        if (l == 0 || it == label_of.end()) {
+            char buf[160];
+            std::snprintf(buf, sizeof buf,
+                          "no kept component at the obstacle position (%.1f, %.1f) mm = pixel (%d, %d)",
+                          opt.obstacle_table_mm->x(), opt.obstacle_table_mm->y(), p.x, p.y);
+            return buf;
+        }
+        out[static_cast<std::size_t>(it - label_of.begin())].obstacle = true;
+    }
+    return "";
+}
+
 } // namespace
 
 std::vector<Eigen::Vector2d> smooth_along_contour(const std::vector<Eigen::Vector2d> &normals, double sigma) {
@@ -127,17 +185,10 @@ Expected<std::vector<Component>> find_components(const cv::Mat &mask, const Comp
             continue;
         c.centroid = {centroids.at<double>(l, 0), centroids.at<double>(l, 1)};
         if (opt.calibration != nullptr) {
-            auto scale = opt.calibration->mm2_per_px(c.centroid);
-            auto ct = opt.calibration->to_table(c.centroid);
-            if (!scale || !ct)
-                return R::fail("cannot map component at pixel centroid to the table (" +
-                               (scale ? ct.error : scale.error) + ")");
-            c.area_mm2 = c.area_px * *scale;
-            c.centroid_table_mm = ct->point;
-            if ((opt.min_area_mm2 && *c.area_mm2 < *opt.min_area_mm2) ||
-                (opt.max_area_mm2 && *c.area_mm2 > *opt.max_area_mm2)) {
+            if (const auto why = place_on_table(opt, c); !why.empty())
+                return R::fail(why);
+            if (!area_mm2_kept(opt, c))
                 continue;
-            }
         }
         c.bbox = cv::Rect(stats.at<int>(l, cv::CC_STAT_LEFT), stats.at<int>(l, cv::CC_STAT_TOP),
                           stats.at<int>(l, cv::CC_STAT_WIDTH), stats.at<int>(l, cv::CC_STAT_HEIGHT));
@@ -146,39 +197,15 @@ Expected<std::vector<Component>> find_components(const cv::Mat &mask, const Comp
         trace(labels, l, roi, opt.gradient_sigma_px, c);
         c.smoothed_normals = smooth_along_contour(c.normals, opt.smoothing_scale_px);
         if (opt.calibration != nullptr) {
-            for (const auto &p : c.contour) {
-                auto t = opt.calibration->to_table(p);
-                if (!t)
-                    return R::fail("cannot map a contour point to the table (" + t.error + ")");
-                c.contour_table_mm.push_back(t->point);
-            }
+            if (const auto why = contour_on_table(opt, c); !why.empty())
+                return R::fail(why);
         }
         c.id = static_cast<int>(out.size()) + 1;
         out.push_back(std::move(c));
         label_of.push_back(l);
     }
-    if (opt.obstacle_id) {
-        if (*opt.obstacle_id < 1 || *opt.obstacle_id > static_cast<int>(out.size())) {
-            return R::fail("obstacle component " + std::to_string(*opt.obstacle_id) + " does not exist (" +
-                           std::to_string(out.size()) + " components kept)");
-        }
-        out[*opt.obstacle_id - 1].obstacle = true;
-    } else if (opt.obstacle_table_mm) {
-        auto px = opt.calibration->to_image(*opt.obstacle_table_mm);
-        if (!px)
-            return R::fail("cannot map the obstacle position to the image (" + px.error + ")");
-        const cv::Point p(static_cast<int>(std::lround(px->point.x())), static_cast<int>(std::lround(px->point.y())));
-        const int l = image.contains(p) ? labels.at<int>(p) : 0;
-        const auto it = std::find(label_of.begin(), label_of.end(), l);
-        if (l == 0 || it == label_of.end()) {
-            char buf[160];
-            std::snprintf(buf, sizeof buf,
-                          "no kept component at the obstacle position (%.1f, %.1f) mm = pixel (%d, %d)",
-                          opt.obstacle_table_mm->x(), opt.obstacle_table_mm->y(), p.x, p.y);
-            return R::fail(buf);
-        }
-        out[static_cast<std::size_t>(it - label_of.begin())].obstacle = true;
-    }
+    if (const auto why = mark_obstacle(opt, labels, label_of, out); !why.empty())
+        return R::fail(why);
     return R::ok(std::move(out));
 }
 
