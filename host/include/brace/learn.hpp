@@ -58,7 +58,7 @@ struct SvmParams {
 };
 
 // A dense RBF decision function f(x) = sum_i coef_i exp(-gamma |x - sv_i|^2) - rho on scaled
-// features, oriented so f > 0 means label +1. Used by the grasp search (and its score bounds).
+// features, oriented so f > 0 means label +1. The grasp search scores with its support vectors.
 struct RbfDecision {
     double gamma = 0, rho = 0;
     std::vector<std::vector<double>> sv; // scaled support vectors, dense, `dim` wide

@@ -41,7 +41,7 @@ struct BadField : std::runtime_error {
 };
 
 // An id from JSON: an integer that fits an int. nlohmann's get<int>() casts a float such as 1e300 to
-// int, which is undefined behaviour (found with host/fuzz, fuzz_scene and fuzz_components).
+// int, which is undefined behaviour.
 int json_int(const nlohmann::json &v, const char *what) {
     if (!v.is_number_integer() || (v.is_number_unsigned() && v.get<std::uint64_t>() > INT_MAX) ||
         (!v.is_number_unsigned() && (v.get<std::int64_t>() < INT_MIN || v.get<std::int64_t>() > INT_MAX))) {
@@ -51,8 +51,8 @@ int json_int(const nlohmann::json &v, const char *what) {
 }
 
 // An outline in table mm, as metres. Points must lie within +-kMaxTableMm and the closed outline be at
-// most kMaxPerimeterMm long: a 43 km coordinate made contour_from_polygon place 43 million points at
-// 1 mm spacing (minutes; 1e300 overflowed its int count), found with host/fuzz.
+// most kMaxPerimeterMm long: contour_from_polygon places a point every spacing along it, so a 43 km
+// coordinate would take 43 million points at 1 mm (minutes) and 1e300 would overflow its int count.
 constexpr double kMaxTableMm = 10000.0, kMaxPerimeterMm = 20000.0;
 std::vector<Eigen::Vector2d> outline_m(const nlohmann::json &pts, const std::string &what) {
     std::vector<Eigen::Vector2d> out;
