@@ -22,24 +22,18 @@ def test_length_counts_from_the_name_to_the_closing_brace(tmp_path: Path) -> Non
     assert found == {"short_one": 13, "long_one": 73}
 
 
-def test_functions_over_the_limit_fail_unless_the_baseline_holds_them_no_longer(tmp_path: Path) -> None:
-    write_function(tmp_path, "host/src/m/b.cpp", "grown", 70)
-    write_function(tmp_path, "host/src/m/b.cpp", "kept", 70)
+def test_functions_over_the_limit_fail_and_the_rest_pass(tmp_path: Path) -> None:
+    write_function(tmp_path, "host/src/m/b.cpp", "long_one", 70)
+    write_function(tmp_path, "host/src/m/b.cpp", "at_the_limit", 57)
     write_function(tmp_path, "host/src/m/b.cpp", "fine", 40)
-    allowed = {("host/src/m/b.cpp", "grown"): 60, ("host/src/m/b.cpp", "kept"): 80}
-    over = [f.name for f in fl.too_long(root=tmp_path, allowed=allowed)]
-    assert over == ["grown"]
+    assert [f.name for f in fl.too_long(root=tmp_path)] == ["long_one"]
 
 
 def test_files_outside_the_checked_folders_are_not_counted(tmp_path: Path) -> None:
     write_function(tmp_path, "host/tests/t.cpp", "long_test", 90)
     write_function(tmp_path, "firmware/core/c.h", "in_header", 65)
-    assert [f.name for f in fl.too_long(root=tmp_path, allowed={})] == ["in_header"]
+    assert [f.name for f in fl.too_long(root=tmp_path)] == ["in_header"]
 
 
-def test_the_baseline_names_only_functions_that_exist_and_are_still_long() -> None:
-    present = {(f.path, f.name): f.length for f in fl.functions()}
-    for key, length in fl.baseline().items():
-        assert key in present, f"{key} is in long_functions.txt but no longer exists: remove its line"
-        assert present[key] > fl.LIMIT, f"{key} is {present[key]} lines now: remove its line"
-        assert length > fl.LIMIT
+def test_no_function_of_the_tree_is_over_the_limit() -> None:
+    assert [(f.path, f.name, f.length) for f in fl.too_long()] == []

@@ -17,9 +17,6 @@ import lizard
 from brace_tools.paths import ROOT
 
 LIMIT = 60  # lines; STYLE.md: "no function over ~60 lines"
-# Functions that were already longer when the check arrived, with their length then: they may
-# shrink but not grow, and each leaves the list when it is split. The list only ever gets shorter.
-BASELINE = Path(__file__).with_name("long_functions.txt")
 CHECKED = ("firmware/core", "host/src")
 SUFFIXES = (".c", ".h", ".cpp", ".hpp")
 
@@ -47,23 +44,9 @@ def functions(folders: tuple[str, ...] = CHECKED, root: Path = ROOT) -> list[Fun
     return sorted(found, key=lambda f: (-f.length, f.path, f.line))
 
 
-def baseline(path: Path = BASELINE) -> dict[tuple[str, str], int]:
-    """(path, name) -> the length it may not exceed; lines are `length path name`, # comments."""
-    allowed = {}
-    if path.exists():
-        for line in path.read_text().splitlines():
-            if line.strip() and not line.startswith("#"):
-                length, file, name = line.split(maxsplit=2)
-                allowed[(file, name)] = int(length)
-    return allowed
-
-
-def too_long(
-    limit: int = LIMIT, root: Path = ROOT, allowed: dict[tuple[str, str], int] | None = None
-) -> list[Function]:
-    """Functions over `limit` lines, except baseline ones no longer than their baseline length."""
-    allowed = baseline() if allowed is None else allowed
-    return [f for f in functions(root=root) if f.length > max(limit, allowed.get((f.path, f.name), 0))]
+def too_long(limit: int = LIMIT, root: Path = ROOT) -> list[Function]:
+    """Functions over `limit` lines, longest first."""
+    return [f for f in functions(root=root) if f.length > limit]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,8 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     found = functions()
     for f in found[: args.top]:
         print(f"{f.length:4d}  {f.path}:{f.line}  {f.name}")
-    allowed = baseline()
-    over = [f for f in found if f.length > max(args.limit, allowed.get((f.path, f.name), 0))]
+    over = [f for f in found if f.length > args.limit]
     if over:
         print(
             f"brace: error: {len(over)} function(s) over {args.limit} lines ({', '.join(f.name for f in over)}); "
