@@ -2,6 +2,7 @@
 
 brace-scenes bundle --out data                     # the committed set (data/scenes, data/grasps)
 brace-scenes generate --count 200 --out out/scenes-train --seed 1000
+brace-scenes generate --preset hard --count 24 --backgrounds 8 --no-grasps --out out/scenes-hard
 brace-scenes grasps --scenes data/scenes --out out/grasps.svm
 brace-scenes sheet --scenes data/scenes --out out/sheet.png
 brace-scenes check --scenes data/scenes
@@ -13,10 +14,12 @@ import argparse
 import logging
 import sys
 import zlib
+from dataclasses import replace
 from pathlib import Path
 
 from tqdm import tqdm
 
+from .conditions import BUNDLED, COLOUR_KINDS, HARD, PRESETS, SHADOW_KINDS, Conditions
 from .dataset import GraspRecord, write_dataset, write_extended
 from .generate import (
     STREAM_LABELS,
@@ -59,22 +62,31 @@ def _jpeg(q: int | None) -> int | None:
 
 
 def generate_scenes(
-    out: Path, seed: int, count: int, prefix: str, jpeg: int | None, first: int = 0, make=make_scene
+    out: Path,
+    seed: int,
+    count: int,
+    prefix: str,
+    jpeg: int | None,
+    first: int = 0,
+    make=make_scene,
+    cond: Conditions = BUNDLED,
 ) -> None:
     """Scenes first..first+count-1 of the set `seed` (make_scene: random layouts; make_cell: laid out
-    for an arm that cannot turn its hand) into out/<prefix><index>."""
+    for an arm that cannot turn its hand) into out/<prefix><index>, lit and coloured by `cond`."""
     cam = set_camera(seed)
     for i in tqdm(range(first, first + count), desc="scenes", unit="scene"):
-        rendered, doc = make(seed, i, f"{prefix}{i:03d}", cam, jpeg)
+        rendered, doc = make(seed, i, f"{prefix}{i:03d}", cam, jpeg, cond)
         write_scene_folder(out / doc["id"], rendered, doc)
 
 
-def generate_backgrounds(out: Path, seed: int, count: int, jpeg: int | None) -> None:
+def generate_backgrounds(
+    out: Path, seed: int, count: int, jpeg: int | None, cond: Conditions = BUNDLED
+) -> None:
     cam = set_camera(seed)
     frames = []
     fov = None
     for i in tqdm(range(count), desc="background", unit="frame"):
-        rendered, meta = make_background(seed, i, cam, jpeg)
+        rendered, meta = make_background(seed, i, cam, jpeg, cond)
         write_png_atomic(out / f"{i:03d}.png", rendered.image)
         frames.append({"file": f"{i:03d}.png", **meta})
         fov = rendered.fov
@@ -93,8 +105,8 @@ def generate_backgrounds(out: Path, seed: int, count: int, jpeg: int | None) -> 
     )
 
 
-def generate_demo(out: Path, seed: int, jpeg: int | None) -> None:
-    rendered, doc = make_demo(seed, set_camera(seed), jpeg)
+def generate_demo(out: Path, seed: int, jpeg: int | None, cond: Conditions = BUNDLED) -> None:
+    rendered, doc = make_demo(seed, set_camera(seed), jpeg, cond)
     write_scene_folder(out, rendered, doc)
 
 
@@ -148,24 +160,27 @@ def cmd_bundle(a: argparse.Namespace) -> None:
 
 def cmd_generate(a: argparse.Namespace) -> None:
     out = Path(a.out)
-    generate_scenes(out, a.seed, a.count, a.prefix, _jpeg(a.jpeg_quality), a.first)
+    cond = _conditions(a)
+    generate_scenes(out, a.seed, a.count, a.prefix, _jpeg(a.jpeg_quality), a.first, cond=cond)
     if a.backgrounds:
-        generate_backgrounds(out / "background", a.seed, a.backgrounds, _jpeg(a.jpeg_quality))
+        generate_backgrounds(out / "background", a.seed, a.backgrounds, _jpeg(a.jpeg_quality), cond)
     if not a.no_grasps:
         n = write_grasps(out / "grasps.svm", out, a.seed, a.per_object, _params(a))
         log.info("generate: %d grasp labels in %s", n, out / "grasps.svm")
 
 
 def cmd_cells(a: argparse.Namespace) -> None:
-    generate_scenes(Path(a.out), a.seed, a.count, a.prefix, _jpeg(a.jpeg_quality), a.first, make_cell)
+    generate_scenes(
+        Path(a.out), a.seed, a.count, a.prefix, _jpeg(a.jpeg_quality), a.first, make_cell, _conditions(a)
+    )
 
 
 def cmd_background(a: argparse.Namespace) -> None:
-    generate_backgrounds(Path(a.out), a.seed, a.count, _jpeg(a.jpeg_quality))
+    generate_backgrounds(Path(a.out), a.seed, a.count, _jpeg(a.jpeg_quality), _conditions(a))
 
 
 def cmd_demo(a: argparse.Namespace) -> None:
-    generate_demo(Path(a.out), a.seed, _jpeg(a.jpeg_quality))
+    generate_demo(Path(a.out), a.seed, _jpeg(a.jpeg_quality), _conditions(a))
 
 
 def cmd_grasps(a: argparse.Namespace) -> None:
@@ -202,6 +217,37 @@ def cmd_check(a: argparse.Namespace) -> None:
     print(f"{len(folders)} scenes OK")
 
 
+def _conditions(a: argparse.Namespace) -> Conditions:
+    """The preset, with each lighting or colour option given on the command line in place of its own."""
+    given = {
+        k: getattr(a, k)
+        for k in ("gradient", "vignetting", "cast", "shadows", "shadow_strength", "colours")
+        if getattr(a, k) is not None
+    }
+    return replace(PRESETS[a.preset], **given)
+
+
+def _fraction_range(text: str) -> tuple[float, float]:
+    """'LOW,HIGH' with 0 <= LOW <= HIGH < 1 (argparse type)."""
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not two numbers LOW,HIGH") from None
+    if not 0.0 <= lo <= hi < 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not within 0 <= LOW <= HIGH < 1")
+    return (lo, hi)
+
+
+def _cast(text: str) -> float:
+    try:
+        c = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= c < 0.5:
+        raise argparse.ArgumentTypeError(f"{text!r} is not within 0..0.5")
+    return c
+
+
 def _params(a: argparse.Namespace) -> OracleParams:
     return OracleParams(
         mu=a.mu, eps_good=a.eps_good, keep_good_min=a.keep_good_min, keep_bad_max=a.keep_bad_max
@@ -222,6 +268,58 @@ def parser() -> argparse.ArgumentParser:
             type=int,
             default=None,
             help="webcam JPEG stage: quality 1..100, 0 = off (lossless), default: random 65..80",
+        )
+
+    def lighting(sp: argparse.ArgumentParser) -> None:
+        """Options of the lighting and the objects' colours (conditions.py): a preset, then overrides."""
+        d, h = BUNDLED, HARD
+        g = sp.add_argument_group(
+            "lighting and colours",
+            "each frame draws its effects uniformly from these ranges; the bundled preset is what "
+            "data/scenes was made with (its files regenerate byte for byte), the hard preset is the "
+            f"stress set of black, white, grey and desaturated objects under uneven light (gradient "
+            f"{h.gradient[0]:g},{h.gradient[1]:g}, vignetting {h.vignetting[0]:g},{h.vignetting[1]:g}, "
+            f"cast {h.cast:g}, {h.shadows} shadows of strength {h.shadow_strength[0]:g},"
+            f"{h.shadow_strength[1]:g}, {h.colours} colours). An option given replaces the preset's value.",
+        )
+        g.add_argument("--preset", choices=sorted(PRESETS), default="bundled", help="(default bundled)")
+        g.add_argument(
+            "--gradient",
+            type=_fraction_range,
+            metavar="LOW,HIGH",
+            help="lighting gradient g: brightness 1 - g .. 1 + g from one end of the image diagonal to "
+            f"the other, in a random direction (bundled {d.gradient[0]:g},{d.gradient[1]:g})",
+        )
+        g.add_argument(
+            "--vignetting",
+            type=_fraction_range,
+            metavar="LOW,HIGH",
+            help="relative darkening at the image corners, growing with the squared distance from the "
+            f"centre (bundled {d.vignetting[0]:g},{d.vignetting[1]:g})",
+        )
+        g.add_argument(
+            "--cast",
+            type=_cast,
+            metavar="C",
+            help=f"colour cast: each channel's gain drawn from 1-C..1+C (bundled {d.cast:g})",
+        )
+        g.add_argument(
+            "--shadows",
+            choices=SHADOW_KINDS,
+            help="soft (penumbra sigma 3..6 px), hard (0.3..1 px: a direct light) or mixed (each frame "
+            f"one of the two) (bundled {d.shadows}); shadows are background in the ground truth",
+        )
+        g.add_argument(
+            "--shadow-strength",
+            type=_fraction_range,
+            metavar="LOW,HIGH",
+            help=f"darkening under a full shadow (bundled {d.shadow_strength[0]:g},{d.shadow_strength[1]:g})",
+        )
+        g.add_argument(
+            "--colours",
+            choices=COLOUR_KINDS,
+            help="natural (each object's own), hard (body and bands black, white, grey or desaturated) "
+            f"or mixed (each object one or the other) (bundled {d.colours})",
         )
 
     def oracle(sp: argparse.ArgumentParser) -> None:
@@ -265,6 +363,7 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--backgrounds", type=int, default=0, help="also write N background frames")
     g.add_argument("--no-grasps", action="store_true", help="do not write OUT/grasps.svm")
     common(g, 1000)
+    lighting(g)
     oracle(g)
     g.set_defaults(func=cmd_generate)
 
@@ -274,17 +373,20 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--prefix", default="c", help="scene id prefix (default c)")
     c.add_argument("--first", type=int, default=0, help="index of the first scene (default 0)")
     common(c, 2000)
+    lighting(c)
     c.set_defaults(func=cmd_cells)
 
     bg = sub.add_parser("background", help="write COUNT object-free frames, fov.png, background.json")
     bg.add_argument("--count", type=int, default=BUNDLE_BACKGROUNDS)
     bg.add_argument("--out", required=True)
     common(bg, BUNDLE_SEED)
+    lighting(bg)
     bg.set_defaults(func=cmd_background)
 
     dm = sub.add_parser("demo", help="write the demo scene (pen, cap braced by the obstacle)")
     dm.add_argument("--out", required=True)
     common(dm, BUNDLE_SEED)
+    lighting(dm)
     dm.set_defaults(func=cmd_demo)
 
     gr = sub.add_parser("grasps", help="label grasps of every scene folder under SCENES (libsvm)")

@@ -4,6 +4,7 @@ Every random draw comes from a numpy Generator made by `generator(set_seed, stre
 (PCG64 over SeedSequence(set_seed, spawn_key=(stream, index))): the camera of a set is stream 0,
 scene i is stream 1 index i, background frame i is stream 2, the grasp labels of scene i stream 3,
 the demo scene stream 4, cell scene i stream 5 index i. The same seed therefore gives byte-identical files.
+Harder lighting and colours (conditions.py) draw from their own streams and leave these unchanged.
 """
 
 from __future__ import annotations
@@ -15,8 +16,9 @@ import numpy as np
 
 from .assembly import PAIRS, assembly_pair
 from .camera import Camera, random_camera
+from .conditions import BUNDLED, Conditions, appearance_rng, object_colours, recolour
 from .layout import LayoutError, Placed, clearance, inside_sheet, layout, place
-from .render import Rendered, random_params, render
+from .render import Rendered, RenderParams, random_params, render
 from .scene_io import IMAGE_NAMES, SCENE_VERSION, write_bytes_atomic, write_json_atomic, write_png_atomic
 from .shapes import OBSTACLE_NAMES, shape, transform
 
@@ -149,8 +151,42 @@ def _placed_with_ids(items: list[Placed]) -> list[tuple[int, Placed]]:
     return [(k + 1, place(p.shape, _round_pose(p.pose))) for k, p in enumerate(items)]
 
 
+@dataclass
+class Appearance:
+    """The objects as rendered (recoloured by the conditions), the frame's effects, and what
+    scene.json records of the conditions (nothing under the bundled ones)."""
+
+    placed: list[tuple[int, Placed]]
+    params: RenderParams
+    record: dict
+
+
+def appearance(
+    key: tuple[int, int, int],
+    placed: list[tuple[int, Placed]],
+    rng: np.random.Generator,
+    jpeg_quality: int | None,
+    cond: Conditions,
+) -> Appearance:
+    """Colours and effects of the frame of key = (set seed, stream, index) under `cond`."""
+    if cond == BUNDLED:
+        return Appearance(placed, random_params(rng, jpeg_quality), {})
+    extra = appearance_rng(*key)
+    placed = recolour(placed, cond, extra)
+    params = random_params(rng, jpeg_quality, cond, extra)
+    record = {"conditions": cond.to_json()}
+    if placed:
+        record["object_colours"] = object_colours(placed)
+    return Appearance(placed, params, record)
+
+
 def make_scene(
-    set_seed: int, index: int, scene_id: str, cam: Camera, jpeg_quality: int | None
+    set_seed: int,
+    index: int,
+    scene_id: str,
+    cam: Camera,
+    jpeg_quality: int | None,
+    cond: Conditions = BUNDLED,
 ) -> tuple[Rendered, dict]:
     """Render scene `index` of the set `set_seed`; returns the images and scene.json."""
     rng = generator(set_seed, STREAM_SCENE, index)
@@ -166,8 +202,8 @@ def make_scene(
             spec = SceneSpec(spec.obstacle, spec.pairs[:1], [])
             names = list(spec.pairs[0])
     placed = _placed_with_ids(items)  # obstacle is id 1; poses rounded as scene.json stores them
-    params = random_params(rng, jpeg_quality)
-    rendered = render(cam, placed, params, rng)
+    look = appearance((set_seed, STREAM_SCENE, index), placed, rng, jpeg_quality, cond)
+    rendered = render(cam, look.placed, look.params, rng)
     doc = scene_json(
         scene_id,
         cam,
@@ -179,7 +215,8 @@ def make_scene(
             "set_seed": set_seed,
             "stream": STREAM_SCENE,
             "index": index,
-            "render": params.to_json(),
+            "render": look.params.to_json(),
+            **look.record,
         },
         frame_name(rendered),
     )
@@ -187,11 +224,11 @@ def make_scene(
 
 
 def make_background(
-    set_seed: int, index: int, cam: Camera, jpeg_quality: int | None
+    set_seed: int, index: int, cam: Camera, jpeg_quality: int | None, cond: Conditions = BUNDLED
 ) -> tuple[Rendered, dict]:
     rng = generator(set_seed, STREAM_BACKGROUND, index)
-    params = random_params(rng, jpeg_quality)
-    return render(cam, [], params, rng), {"index": index, "render": params.to_json()}
+    look = appearance((set_seed, STREAM_BACKGROUND, index), [], rng, jpeg_quality, cond)
+    return render(cam, [], look.params, rng), {"index": index, "render": look.params.to_json(), **look.record}
 
 
 @dataclass(frozen=True)
@@ -281,7 +318,12 @@ def demo_layout() -> tuple[list[Placed], list[tuple[str, str]]]:
 
 
 def make_cell(
-    set_seed: int, index: int, scene_id: str, cam: Camera, jpeg_quality: int | None
+    set_seed: int,
+    index: int,
+    scene_id: str,
+    cam: Camera,
+    jpeg_quality: int | None,
+    cond: Conditions = BUNDLED,
 ) -> tuple[Rendered, dict]:
     """Cell scene `index` of the set: a random Cell (pairs cycling through all four, base beside the
     sheet's near edge, bearings, radii and turn drawn at random) and one loose object of another pair,
@@ -315,8 +357,8 @@ def make_cell(
         raise LayoutError(f"{scene_id}: no cell layout on the sheet in 1000 draws")
     block, rec, ins = items[:3]
     placed = _placed_with_ids([block, ins, rec, items[3]])
-    params = random_params(rng, jpeg_quality)
-    rendered = render(cam, placed, params, rng)
+    look = appearance((set_seed, STREAM_CELL, index), placed, rng, jpeg_quality, cond)
+    rendered = render(cam, look.placed, look.params, rng)
     doc = scene_json(
         scene_id,
         cam,
@@ -328,7 +370,7 @@ def make_cell(
             "set_seed": set_seed,
             "stream": STREAM_CELL,
             "index": index,
-            "render": params.to_json(),
+            "render": look.params.to_json(),
             "cell": {
                 "arm_base_mm": list(cell.base),
                 "bearing": cell.bearing,
@@ -337,19 +379,22 @@ def make_cell(
                 "turn": cell.turn,
                 "out_mm": cell.out,
             },
+            **look.record,
         },
         frame_name(rendered),
     )
     return rendered, doc
 
 
-def make_demo(set_seed: int, cam: Camera, jpeg_quality: int | None) -> tuple[Rendered, dict]:
+def make_demo(
+    set_seed: int, cam: Camera, jpeg_quality: int | None, cond: Conditions = BUNDLED
+) -> tuple[Rendered, dict]:
     items, pairs = demo_layout()
     _check_layout(items, "demo")
     placed = _placed_with_ids(items)
     rng = generator(set_seed, STREAM_DEMO)
-    params = random_params(rng, jpeg_quality)
-    rendered = render(cam, placed, params, rng)
+    look = appearance((set_seed, STREAM_DEMO, 0), placed, rng, jpeg_quality, cond)
+    rendered = render(cam, look.placed, look.params, rng)
     doc = scene_json(
         "demo",
         cam,
@@ -361,10 +406,11 @@ def make_demo(set_seed: int, cam: Camera, jpeg_quality: int | None) -> tuple[Ren
             "set_seed": set_seed,
             "stream": STREAM_DEMO,
             "index": 0,
-            "render": params.to_json(),
+            "render": look.params.to_json(),
             "demo": "push the pen (id 2) along its axis into the cap (id 3); the cap is braced "
             "by the obstacle (id 1), 4 mm behind its closed end; the arm's base at "
             f"{DEMO_ARM_BASE_MM} mm",
+            **look.record,
         },
         frame_name(rendered),
     )

@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from .camera import SHEET_H_MM, SHEET_W_MM, Camera
+from .conditions import BUNDLED, SOFT_SHADOW_BLUR_PX, Conditions, shadow_blur_range
 from .layout import Placed
 from .shapes import inverse_transform
 
@@ -68,21 +69,29 @@ class RenderParams:
         }
 
 
-def random_params(rng: np.random.Generator, jpeg_quality: int | None) -> RenderParams:
-    """Effects of one frame. jpeg_quality None draws from JPEG_QUALITY_RANGE, 0 disables the JPEG stage."""
+def random_params(
+    rng: np.random.Generator,
+    jpeg_quality: int | None,
+    cond: Conditions = BUNDLED,
+    extra: np.random.Generator | None = None,
+) -> RenderParams:
+    """Effects of one frame. jpeg_quality None draws from JPEG_QUALITY_RANGE, 0 disables the JPEG stage.
+    The ranges come from `cond`; `rng` is drawn the same number of times whatever they are, and the
+    draws only harder conditions need (hard or soft shadow of a mixed set) come from `extra`."""
     sheet = tuple(float(c + rng.uniform(-6, 6)) for c in SHEET_RGB)
     lo, hi = JPEG_QUALITY_RANGE
     q = int(rng.integers(lo, hi + 1)) if jpeg_quality is None else int(jpeg_quality)
+    blur = SOFT_SHADOW_BLUR_PX if extra is None else shadow_blur_range(cond, extra)
     return RenderParams(
         sheet_rgb=sheet,  # type: ignore[arg-type]
         light_dir=float(rng.uniform(-np.pi, np.pi)),
         shadow_scale=float(rng.uniform(0.08, 0.25)),
-        shadow_strength=float(rng.uniform(0.25, 0.45)),
-        shadow_blur_px=float(rng.uniform(3.0, 6.0)),
-        gradient=float(rng.uniform(0.05, 0.2)),
+        shadow_strength=float(rng.uniform(*cond.shadow_strength)),
+        shadow_blur_px=float(rng.uniform(*blur)),
+        gradient=float(rng.uniform(*cond.gradient)),
         gradient_dir=float(rng.uniform(-np.pi, np.pi)),
-        vignetting=float(rng.uniform(0.1, 0.3)),
-        cast=tuple(float(rng.uniform(0.95, 1.05)) for _ in range(3)),  # type: ignore[arg-type]
+        vignetting=float(rng.uniform(*cond.vignetting)),
+        cast=tuple(float(rng.uniform(1 - cond.cast, 1 + cond.cast)) for _ in range(3)),  # type: ignore[arg-type]
         blur_px=float(rng.uniform(0.5, 0.9)),
         isp_blur_px=float(rng.uniform(0.6, 0.9)),
         read_noise=float(rng.uniform(0.8, 1.6)),
