@@ -1,7 +1,8 @@
-// brace-bench-vision: brace's background model against OpenCV MOG2 and KNN on the bundled scenes
-// (mask F1 against the ground truth, time per frame on one core, all in one run), components +
-// contours time, the memory bandwidth context, and the calibration error of both methods against
-// the scenes' true camera mapping. Prints one Markdown table.
+// brace-bench-vision: brace's background models (shading, the default, and the original Gaussian)
+// against OpenCV MOG2 and KNN on a scene set (mask F1 against the ground truth, time per frame on one
+// core and where it goes, all in one run), components + contours time, the memory bandwidth context,
+// and the calibration error of both methods against the scenes' true camera mapping. Prints one
+// Markdown table.
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "brace/bg_method.hpp"
 #include "brace/calib.hpp"
 #include "brace/scene_files.hpp"
 #include "brace/vision.hpp"
@@ -30,12 +32,15 @@ const char *kHelp = R"(usage: brace-bench-vision [--scenes DIR] [--repeat N]
 
 Benchmarks brace's vision on the scenes in DIR (default data/scenes: background/[0-9]*.png with
 background/fov.png for training, s*/ with image.png or image.jpg, fov.png, mask.png and scene.json):
-  * mask F1 (inside each scene's field of view; mean and worst) for brace (with its boundary
-    refinement, the default, and without it: the per-pixel lookup alone), OpenCV MOG2 and KNN, all
-    trained on the same background frames, MOG2/KNN then applied with learning rate 0
-    (shadow pixels, 127, count as background);
-  * time per frame on one core (cv::setNumThreads(1)) for each, in the same run; brace's lookup is
-    the median of N repeats per scene (default 20), its refinement is timed on its own;
+  * mask F1 (inside each scene's field of view; mean and worst) for brace's shading model (the
+    default) and its original Gaussian (--method original), each with its boundary refinement (the
+    default) and without it (the per-pixel lookup alone), OpenCV MOG2 and KNN, all trained on the same
+    background frames, MOG2/KNN then applied with learning rate 0 (shadow pixels, 127, count as
+    background);
+  * time per frame on one core (cv::setNumThreads(1)) for each, in the same run, and where brace's
+    goes: the shading model's light estimate, per-cell tests (with the field of view's row spans) and
+    lookup, the original's lookup, each the median of N repeats per scene (default 20); the
+    refinement of each mask timed on its own;
   * components + contours + normals per frame;
   * bytes touched per frame by brace's lookup (fov and mask everywhere, colour inside each row's
     field-of-view span) / its time, beside a memcpy of the same bytes;
@@ -106,6 +111,194 @@ cv::Mat fg_of(const cv::Mat &subtractor_out, const cv::Mat &fov) {
     return fg;
 }
 
+// One brace method's figures: F1 of the lookup alone and refined, the times of its stages.
+struct MethodStats {
+    Stats raw, refined;
+    std::vector<double> light, tests, lookup, refine; // ms, every repeat
+};
+
+// Times f() `n` times into `into` (and returns nothing: f keeps its own result).
+template <class F>
+void timed(int n, std::vector<double> &into, F &&f) {
+    for (int r = 0; r < n; ++r) {
+        const auto t0 = Clock::now();
+        f();
+        into.push_back(ms_since(t0));
+    }
+}
+
+// The refinement of `raw` timed, its F1 and the refined mask.
+cv::Mat refine_timed(const Scene &s, const cv::Mat &raw, const vision::RefineOptions &opt, int n, MethodStats &m) {
+    cv::Mat refined;
+    for (int r = 0; r < std::max(1, n / 4); ++r) {
+        refined = raw.clone();
+        const auto t0 = Clock::now();
+        vision::refine_mask(s.image, s.fov, refined, opt);
+        m.refine.push_back(ms_since(t0));
+    }
+    m.refined.f1.push_back(vision::score_mask(refined, s.truth, s.fov).f1());
+    return refined;
+}
+
+void bench_original(const vision::Segmenter &seg, const Scene &s, int n, MethodStats &m) {
+    cv::Mat out(s.image.size(), CV_8UC1);
+    timed(n, m.lookup, [&] { seg.segment_into(s.image, s.fov, out); });
+    m.raw.f1.push_back(vision::score_mask(out, s.truth, s.fov).f1());
+    refine_timed(s, out, seg.refine(), n, m);
+}
+
+// The shading model's stages as ShadingSegmenter::segment runs them; returns the refined mask.
+cv::Mat bench_shading(const vision::ShadingSegmenter &seg, const Scene &s, int n, MethodStats &m) {
+    vision::FrameLight light;
+    std::vector<vision::CellTest> tests;
+    vision::ViewSpans spans;
+    cv::Mat out(s.image.size(), CV_8UC1);
+    timed(n, m.light, [&] { light = vision::estimate_light(seg.model(), s.image, s.fov); });
+    timed(n, m.tests, [&] {
+        spans = vision::view_spans(s.fov, s.image.size());
+        seg.cell_tests(light, spans, tests);
+    });
+    timed(n, m.lookup, [&] { seg.lookup(s.image, s.fov, spans, tests, out); });
+    m.raw.f1.push_back(vision::score_mask(out, s.truth, s.fov).f1());
+    return refine_timed(s, out, seg.refine(), n, m);
+}
+
+struct Peers {
+    Stats mog2, knn;
+};
+
+void bench_peers(cv::BackgroundSubtractor &mog2, cv::BackgroundSubtractor &knn, const Scene &s, Peers &p) {
+    cv::Mat m;
+    auto t0 = Clock::now();
+    mog2.apply(s.image, m, 0);
+    p.mog2.ms.push_back(ms_since(t0));
+    p.mog2.f1.push_back(vision::score_mask(fg_of(m, s.fov), s.truth, s.fov).f1());
+    t0 = Clock::now();
+    knn.apply(s.image, m, 0);
+    p.knn.ms.push_back(ms_since(t0));
+    p.knn.f1.push_back(vision::score_mask(fg_of(m, s.fov), s.truth, s.fov).f1());
+}
+
+std::vector<Scene> load_scenes(const fs::path &root) {
+    std::vector<fs::path> dirs;
+    for (const auto &e : fs::directory_iterator(root)) {
+        if (e.is_directory() && e.path().filename().string().rfind("s", 0) == 0 && fs::exists(e.path() / "mask.png")) {
+            dirs.push_back(e.path());
+        }
+    }
+    std::sort(dirs.begin(), dirs.end());
+    if (dirs.empty()) {
+        std::fprintf(stderr, "brace-bench-vision: error: no scenes in %s; run the scene generator\n", root.c_str());
+        std::exit(1);
+    }
+    std::vector<Scene> scenes;
+    for (const auto &d : dirs)
+        scenes.push_back(load_scene(d));
+    return scenes;
+}
+
+// Memory bandwidth context: brace reads 1 B of fov and writes 1 B per pixel, and reads 3 B of colour
+// per pixel between each row's first and last field-of-view pixel (the mean over the scenes); a
+// memcpy of as many bytes (read + write) for comparison. Returns {bytes, memcpy ms}.
+std::pair<double, double> bandwidth(const std::vector<Scene> &scenes) {
+    const cv::Size sz = scenes.front().image.size();
+    double span_px = 0;
+    for (const auto &s : scenes) {
+        for (int y = 0; y < s.fov.rows; ++y) {
+            const auto [a, b] = vision::nonzero_span(s.fov.ptr<std::uint8_t>(y), s.fov.cols);
+            span_px += b - a;
+        }
+    }
+    span_px /= static_cast<double>(scenes.size());
+    const double bytes = 2.0 * static_cast<double>(sz.area()) + 3.0 * span_px;
+    std::vector<char> big_src(static_cast<std::size_t>(bytes)), big_dst(static_cast<std::size_t>(bytes));
+    std::memset(big_src.data(), 1, big_src.size());
+    std::vector<double> copy_ms;
+    timed(50, copy_ms, [&] { std::memcpy(big_dst.data(), big_src.data(), big_src.size() / 2); });
+    return {bytes, median(copy_ms)};
+}
+
+struct CalErr {
+    double rms = 0, max = 0;
+    int n = 0;
+};
+
+// Calibration against each scene's true mapping, on a grid over the sheet: bilinear, homography.
+std::array<CalErr, 2> calibration_errors(const std::vector<Scene> &scenes) {
+    std::array<CalErr, 2> ce;
+    for (const auto &s : scenes) {
+        for (int k = 0; k < 2; ++k) {
+            const auto method = k == 0 ? calib::Method::Bilinear : calib::Method::Homography;
+            const calib::Calibration c = need(calib::Calibration::fit(s.corners, method), s.name);
+            for (double x = 0; x <= 520; x += 20) {
+                for (double y = 0; y <= 340; y += 20) {
+                    const Eigen::Vector2d img = (s.table_to_image * Eigen::Vector3d(x, y, 1)).hnormalized();
+                    const auto t = need(c.to_table(img), s.name);
+                    const double e = (t.point - Eigen::Vector2d(x, y)).norm();
+                    ce[k].rms += e * e;
+                    ce[k].max = std::max(ce[k].max, e);
+                    ++ce[k].n;
+                }
+            }
+        }
+    }
+    for (auto &c : ce)
+        c.rms = std::sqrt(c.rms / c.n);
+    return ce;
+}
+
+struct Results {
+    MethodStats shading, original;
+    Peers peers;
+    std::vector<double> comp_ms;
+    std::size_t comps_total = 0;
+};
+
+void print_table(const std::vector<Scene> &scenes, std::size_t frames, const vision::BgModel &orig,
+                 const vision::ShadingModel &shading, double train_ms, const Results &r) {
+    const cv::Size sz = scenes.front().image.size();
+    const MethodStats &sh = r.shading, &og = r.original;
+    std::printf("vision benchmark: %zu scenes (%dx%d), %zu background frames, one core; brace trained in %.0f ms: "
+                "shading %dx%d cells (floor %.1f, brightness %.2f..%.2f), original %d bins, auto threshold %.3g "
+                "(Mahalanobis %.2f)\n\n",
+                scenes.size(), sz.width, sz.height, frames, train_ms, shading.cols, shading.rows,
+                shading.tol.chroma_floor, shading.tol.alpha_lo, shading.tol.alpha_hi, orig.bins, orig.threshold,
+                vision::BgModel::distance_of(orig.threshold));
+    std::printf("| metric | brace shading (default) | brace original (--method original) | MOG2 | KNN | target |\n"
+                "|---|---|---|---|---|---|\n");
+    std::printf("| mask F1, mean | %.4f (lookup alone: %.4f) | %.4f (lookup alone: %.4f) | %.4f | %.4f | >= 0.99 |\n",
+                sh.refined.mean_f1(), sh.raw.mean_f1(), og.refined.mean_f1(), og.raw.mean_f1(), r.peers.mog2.mean_f1(),
+                r.peers.knn.mean_f1());
+    std::printf(
+        "| mask F1, worst scene | %.4f (lookup alone: %.4f) | %.4f (lookup alone: %.4f) | %.4f | %.4f | >= 0.97 "
+        "|\n",
+        sh.refined.worst_f1(), sh.raw.worst_f1(), og.refined.worst_f1(), og.raw.worst_f1(), r.peers.mog2.worst_f1(),
+        r.peers.knn.worst_f1());
+    const double sh_total = median(sh.light) + median(sh.tests) + median(sh.lookup) + median(sh.refine);
+    const double og_total = median(og.lookup) + median(og.refine);
+    const double mog2_ms = median(r.peers.mog2.ms), knn_ms = median(r.peers.knn.ms);
+    std::printf("| segmentation per frame incl. refinement (sum of the medians), ms | %.2f = light %.3f + cell tests "
+                "%.3f + lookup %.3f + refinement %.3f | %.2f = lookup %.3f + refinement %.3f | %.2f | %.2f | <= 0.6 "
+                "|\n",
+                sh_total, median(sh.light), median(sh.tests), median(sh.lookup), median(sh.refine), og_total,
+                median(og.lookup), median(og.refine), mog2_ms, knn_ms);
+    std::printf("| speed-up of brace incl. refinement vs MOG2 | %.0fx | %.0fx | 1 | | >= 10x |\n", mog2_ms / sh_total,
+                mog2_ms / og_total);
+    std::printf("| components + contours + normals per frame (median), ms | %.2f (%.1f components/scene, shading "
+                "masks) | | | | |\n",
+                median(r.comp_ms), static_cast<double>(r.comps_total) / static_cast<double>(scenes.size()));
+    const auto [bytes, copy] = bandwidth(scenes);
+    std::printf("| bytes touched per frame by the lookup / time | %.2f MB / %.3f ms = %.1f GB/s | %.2f MB / %.3f ms = "
+                "%.1f GB/s | | | memcpy of the same bytes: %.3f ms = %.1f GB/s |\n",
+                bytes / 1e6, median(sh.lookup), bytes / (median(sh.lookup) * 1e6), bytes / 1e6, median(og.lookup),
+                bytes / (median(og.lookup) * 1e6), copy, bytes / (copy * 1e6));
+    const auto ce = calibration_errors(scenes);
+    std::printf("| calibration error vs true mapping, bilinear | rms %.3f mm, max %.3f mm | | | | |\n", ce[0].rms,
+                ce[0].max);
+    std::printf("| calibration error vs true mapping, homography | rms %.2g mm, max %.2g mm | | | | |\n", ce[1].rms,
+                ce[1].max);
+}
+
 } // namespace
 
 int main(int argc, char **argv) {
@@ -128,156 +321,38 @@ int main(int argc, char **argv) {
     cv::setNumThreads(1);
     const auto frames = need(vision::expand_glob((root / "background" / "[0-9]*.png").string()), "background frames");
     const cv::Mat bg_fov = need(vision::read_mask((root / "background" / "fov.png").string()), "background fov");
-    std::vector<cv::Mat> bg;
+    std::vector<vision::TrainingFrame> bg;
     for (const auto &f : frames)
-        bg.push_back(need(vision::read_colour_image(f, bg_fov.size()), f));
-    std::vector<fs::path> dirs;
-    for (const auto &e : fs::directory_iterator(root)) {
-        if (e.is_directory() && e.path().filename().string().rfind("s", 0) == 0 && fs::exists(e.path() / "mask.png")) {
-            dirs.push_back(e.path());
-        }
-    }
-    std::sort(dirs.begin(), dirs.end());
-    if (dirs.empty()) {
-        std::fprintf(stderr, "brace-bench-vision: error: no scenes in %s; run the scene generator\n", root.c_str());
-        return 1;
-    }
-    std::vector<Scene> scenes;
-    for (const auto &d : dirs)
-        scenes.push_back(load_scene(d));
+        bg.push_back({f, need(vision::read_colour_image(f, bg_fov.size()), f), bg_fov});
+    const std::vector<Scene> scenes = load_scenes(root);
 
-    // Training, the same frames for all three.
+    // Training, the same frames for every method.
     auto t0 = Clock::now();
     vision::BgHistogram hist;
     for (const auto &f : bg)
-        need(hist.add(f, bg_fov), "training");
+        need(hist.add(f.bgr, f.fov), "training");
     const vision::BgModel model = need(vision::fit_bg_model(hist, 0), "training");
-    const double brace_train_ms = ms_since(t0);
+    const vision::ShadingSegmenter shading(need(vision::train_shading_model(bg), "training").model);
+    const double train_ms = ms_since(t0);
     const vision::Segmenter seg(model);
     auto mog2 = cv::createBackgroundSubtractorMOG2(static_cast<int>(bg.size()), 16, true);
     auto knn = cv::createBackgroundSubtractorKNN(static_cast<int>(bg.size()), 400, true);
     cv::Mat scratch;
     for (const auto &f : bg) {
-        mog2->apply(f, scratch, -1);
-        knn->apply(f, scratch, -1);
+        mog2->apply(f.bgr, scratch, -1);
+        knn->apply(f.bgr, scratch, -1);
     }
 
-    Stats sb, sr, sm, sk;
-    std::vector<double> comp_ms, brace_all, refine_all;
-    std::size_t comps_total = 0;
+    Results r;
     for (const auto &s : scenes) {
-        cv::Mat out(s.image.size(), CV_8UC1);
-        std::vector<double> times;
-        for (int r = 0; r < repeat; ++r) {
-            t0 = Clock::now();
-            seg.segment_into(s.image, s.fov, out);
-            times.push_back(ms_since(t0));
-        }
-        sb.ms.push_back(median(times));
-        brace_all.insert(brace_all.end(), times.begin(), times.end());
-        sb.f1.push_back(vision::score_mask(out, s.truth, s.fov).f1());
-        cv::Mat refined;
-        times.clear();
-        for (int r = 0; r < std::max(1, repeat / 4); ++r) {
-            refined = out.clone();
-            t0 = Clock::now();
-            vision::refine_mask(s.image, s.fov, refined, seg.refine());
-            times.push_back(ms_since(t0));
-        }
-        sr.ms.push_back(median(times));
-        refine_all.insert(refine_all.end(), times.begin(), times.end());
-        sr.f1.push_back(vision::score_mask(refined, s.truth, s.fov).f1());
+        bench_original(seg, s, repeat, r.original);
+        const cv::Mat refined = bench_shading(shading, s, repeat, r.shading);
         t0 = Clock::now();
         auto comps = vision::find_components(refined, vision::ComponentOptions{});
-        comp_ms.push_back(ms_since(t0));
-        comps_total += comps ? comps->size() : 0;
-
-        cv::Mat m;
-        t0 = Clock::now();
-        mog2->apply(s.image, m, 0);
-        sm.ms.push_back(ms_since(t0));
-        sm.f1.push_back(vision::score_mask(fg_of(m, s.fov), s.truth, s.fov).f1());
-        t0 = Clock::now();
-        knn->apply(s.image, m, 0);
-        sk.ms.push_back(ms_since(t0));
-        sk.f1.push_back(vision::score_mask(fg_of(m, s.fov), s.truth, s.fov).f1());
+        r.comp_ms.push_back(ms_since(t0));
+        r.comps_total += comps ? comps->size() : 0;
+        bench_peers(*mog2, *knn, s, r.peers);
     }
-
-    // Memory bandwidth context: brace reads 1 B of fov and writes 1 B per pixel, and reads 3 B of colour
-    // per pixel between each row's first and last field-of-view pixel (the mean over the scenes).
-    const cv::Size sz = scenes.front().image.size();
-    const double px = static_cast<double>(sz.area());
-    double span_px = 0;
-    for (const auto &s : scenes) {
-        for (int y = 0; y < s.fov.rows; ++y) {
-            const auto [a, b] = vision::nonzero_span(s.fov.ptr<std::uint8_t>(y), s.fov.cols);
-            span_px += b - a;
-        }
-    }
-    span_px /= static_cast<double>(scenes.size());
-    const double bytes = 2.0 * px + 3.0 * span_px;
-    std::vector<char> big_src(static_cast<std::size_t>(bytes)), big_dst(static_cast<std::size_t>(bytes));
-    std::memset(big_src.data(), 1, big_src.size());
-    std::vector<double> copy_ms;
-    for (int r = 0; r < 50; ++r) {
-        t0 = Clock::now();
-        std::memcpy(big_dst.data(), big_src.data(), big_src.size() / 2); // read + write = bytes touched
-        copy_ms.push_back(ms_since(t0));
-    }
-    const double brace_ms = median(brace_all);
-    const double copy = median(copy_ms);
-
-    // Calibration against each scene's true mapping, on a grid over the sheet.
-    struct CalErr {
-        double rms = 0, max = 0;
-        int n = 0;
-    };
-    CalErr ce[2];
-    for (const auto &s : scenes) {
-        for (int k = 0; k < 2; ++k) {
-            const auto method = k == 0 ? calib::Method::Bilinear : calib::Method::Homography;
-            const calib::Calibration c = need(calib::Calibration::fit(s.corners, method), s.name);
-            for (double x = 0; x <= 520; x += 20) {
-                for (double y = 0; y <= 340; y += 20) {
-                    const Eigen::Vector2d img = (s.table_to_image * Eigen::Vector3d(x, y, 1)).hnormalized();
-                    const auto t = need(c.to_table(img), s.name);
-                    const double e = (t.point - Eigen::Vector2d(x, y)).norm();
-                    ce[k].rms += e * e;
-                    ce[k].max = std::max(ce[k].max, e);
-                    ++ce[k].n;
-                }
-            }
-        }
-    }
-    for (auto &c : ce)
-        c.rms = std::sqrt(c.rms / c.n);
-
-    const double mog2_ms = median(sm.ms), knn_ms = median(sk.ms);
-    std::printf(
-        "vision benchmark: %zu scenes (%dx%d), %zu background frames, one core; brace %d bins, auto threshold %.3g "
-        "(Mahalanobis %.2f), trained in %.0f ms\n\n",
-        scenes.size(), sz.width, sz.height, bg.size(), model.bins, model.threshold,
-        vision::BgModel::distance_of(model.threshold), brace_train_ms);
-    std::printf("| metric | brace | MOG2 | KNN | target |\n|---|---|---|---|---|\n");
-    std::printf("| mask F1, mean | %.4f (lookup alone, --no-refine: %.4f) | %.4f | %.4f | brace >= 0.99 |\n",
-                sr.mean_f1(), sb.mean_f1(), sm.mean_f1(), sk.mean_f1());
-    std::printf("| mask F1, worst scene | %.4f (lookup alone: %.4f) | %.4f | %.4f | |\n", sr.worst_f1(), sb.worst_f1(),
-                sm.worst_f1(), sk.worst_f1());
-    const double brace_total = brace_ms + median(refine_all);
-    std::printf("| time per frame (median), ms | lookup %.3f + refinement %.2f = %.2f (sum of the medians) | %.2f | "
-                "%.2f | brace <= 1 ms |\n",
-                brace_ms, median(refine_all), brace_total, mog2_ms, knn_ms);
-    std::printf(
-        "| speed-up of brace (lookup; lookup + refinement) | 1 | %.0fx; %.0fx | %.0fx; %.0fx | >= 10x vs MOG2 |\n",
-        mog2_ms / brace_ms, mog2_ms / brace_total, knn_ms / brace_ms, knn_ms / brace_total);
-    std::printf("| components + contours + normals per frame (median), ms | %.2f (%.1f components/scene) | | | |\n",
-                median(comp_ms), static_cast<double>(comps_total) / static_cast<double>(scenes.size()));
-    std::printf("| bytes touched per frame / time | %.2f MB / %.3f ms = %.1f GB/s | | | memcpy of the same bytes: %.3f "
-                "ms = %.1f GB/s |\n",
-                bytes / 1e6, brace_ms, bytes / (brace_ms * 1e6), copy, bytes / (copy * 1e6));
-    std::printf("| calibration error vs true mapping, bilinear | rms %.3f mm, max %.3f mm | | | |\n", ce[0].rms,
-                ce[0].max);
-    std::printf("| calibration error vs true mapping, homography | rms %.2g mm, max %.2g mm | | | |\n", ce[1].rms,
-                ce[1].max);
+    print_table(scenes, bg.size(), model, shading.model(), train_ms, r);
     return 0;
 }

@@ -90,7 +90,8 @@ TEST_F(Cli, bg_train_segment_and_components_produce_the_documented_files) {
     CmdResult r = run("bg train --images '" + at("bg*.png").string() + "' --masks " + at("fov.png").string() + " -o " +
                       at("model.yml").string());
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(slurp(at("model.yml")).find("version: 1"), std::string::npos);
+    EXPECT_NE(slurp(at("model.yml")).find("version: 2"), std::string::npos);
+    EXPECT_NE(slurp(at("model.yml")).find("methods: [shading, original]"), std::string::npos);
     r = run("bg show " + at("model.yml").string() + " -o " + at("model.png").string());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_FALSE(cv::imread(at("model.png").string()).empty());
@@ -155,10 +156,10 @@ TEST_F(Cli, bad_images_masks_and_models_fail_clearly_without_output) {
     expect_clean_failure(segment(out, "scene.png", "--fov " + at("empty.png").string()), 1, "empty", mask);
     std::ofstream(at("trunc.yml")) << model.substr(0, model.size() / 2);
     expect_clean_failure(segment(at("trunc.yml").string(), "scene.png", ""), 1, "trunc.yml", mask);
-    std::string v2 = model;
-    v2.replace(v2.find("version: 1"), 10, "version: 2");
-    std::ofstream(at("v2.yml")) << v2;
-    expect_clean_failure(segment(at("v2.yml").string(), "scene.png", ""), 1, "version 2", mask);
+    std::string v9 = model;
+    v9.replace(v9.find("version: 2"), 10, "version: 9");
+    std::ofstream(at("v9.yml")) << v9;
+    expect_clean_failure(segment(at("v9.yml").string(), "scene.png", ""), 1, "version 9", mask);
     std::string corrupt = model;
     const auto px = corrupt.find("pixels: ") + 8;
     corrupt[px] = corrupt[px] == '1' ? '2' : '1';
@@ -242,4 +243,59 @@ TEST_F(Cli, viewer_publishes_given_clicks_to_brace_clicks_on_lcm) {
     EXPECT_NE(r.err.find("outside"), std::string::npos) << r.err;
     r = run("viewer --click 1,1");
     EXPECT_EQ(r.code, 2);
+}
+
+TEST_F(Cli, method_original_writes_a_version_1_file_that_segments_as_before_and_refuses_shading) {
+    write_images();
+    const std::string v1 = at("v1.yml").string(), v2 = at("v2.yml").string(), mask = at("mask.png").string();
+    ASSERT_EQ(run("bg train --method original --images '" + at("bg*.png").string() + "' -o " + v1).code, 0);
+    ASSERT_EQ(run("bg train --images '" + at("bg*.png").string() + "' -o " + v2).code, 0);
+    EXPECT_NE(slurp(v1).find("version: 1"), std::string::npos);
+    const std::string scene = " " + at("scene.png").string() + " -o ";
+    // a version-1 file segments with the original method, saying so
+    CmdResult r = run("segment --model " + v1 + scene + mask);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("brace: note: " + v1 + " is a version-1 background model"), std::string::npos) << r.err;
+    const cv::Mat from_v1 = cv::imread(mask, cv::IMREAD_UNCHANGED);
+    // ... and the same original model in a version-2 file gives the same mask
+    ASSERT_EQ(run("segment --method original --model " + v2 + scene + at("m2.png").string()).code, 0);
+    EXPECT_EQ(cv::countNonZero(from_v1 != cv::imread(at("m2.png").string(), cv::IMREAD_UNCHANGED)), 0);
+    fs::remove(mask);
+    expect_clean_failure(run("segment --method shading --model " + v1 + scene + mask), 1,
+                         "retrain it with brace bg train", mask);
+    expect_clean_failure(run("segment --model " + v2 + scene + mask + " --threshold 0.5"), 2, "--method original",
+                         mask);
+    expect_clean_failure(run("segment --method gaussian --model " + v2 + scene + mask), 2, "shading or original", mask);
+    EXPECT_NE(run("bg train --help").out.find("--method M"), std::string::npos);
+}
+
+TEST_F(Cli, bad_background_frames_and_scenes_are_named_with_what_differs) {
+    write_images();
+    const std::string out = at("model.yml").string(), mask = at("mask.png").string();
+    // the camera moved before one frame: the table shows along its left edge
+    cv::Mat moved = cv::imread(at("bg1.png").string());
+    moved(cv::Rect(0, 0, 30, moved.rows)).setTo(cv::Scalar(150, 168, 178));
+    cv::imwrite(at("bg1.png").string(), moved);
+    expect_clean_failure(run("bg train --images '" + at("bg*.png").string() + "' -o " + out), 1,
+                         "bg1.png disagrees with the others", out);
+    cv::imwrite(at("bg1.png").string(), cv::imread(at("bg0.png").string()));
+    cv::Mat big;
+    cv::resize(cv::imread(at("bg2.png").string()), big, {320, 240});
+    cv::imwrite(at("bg2.png").string(), big);
+    expect_clean_failure(run("bg train --images '" + at("bg*.png").string() + "' -o " + out), 1,
+                         "bg2.png is 320x240 but", out);
+    cv::imwrite(at("bg2.png").string(), cv::imread(at("bg0.png").string()));
+    ASSERT_EQ(run("bg train --images '" + at("bg*.png").string() + "' -o " + out).code, 0);
+
+    cv::imwrite(at("big.png").string(), big);
+    expect_clean_failure(run("segment --model " + out + " " + at("big.png").string() + " -o " + mask), 1,
+                         "big.png is 320x240 (the background model was trained on 160x120 frames)", mask);
+    cv::Mat dim = cv::imread(at("scene.png").string());
+    dim.convertTo(dim, CV_8UC3, 0.7);
+    cv::imwrite(at("dim.png").string(), dim);
+    CmdResult r = run("segment --model " + out + " " + at("dim.png").string() + " -o " + mask);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("brace: warning: " + at("dim.png").string() + " is 1."), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("darker than the darkest background frame"), std::string::npos) << r.err;
+    EXPECT_EQ(cv::imread(mask, cv::IMREAD_UNCHANGED).at<std::uint8_t>(60, 50), 255); // still found
 }

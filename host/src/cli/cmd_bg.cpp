@@ -1,9 +1,10 @@
-// brace bg train | show: the background model's configuration utility (see brace/bg_model.hpp).
+// brace bg train | show: the background model's configuration utility (see brace/bg_method.hpp).
 #include <cstdio>
 #include <cstdlib>
 #include <opencv2/highgui.hpp>
 #include <stdexcept>
 
+#include "brace/bg_method.hpp"
 #include "brace/vision.hpp"
 #include "command.hpp"
 #include "options.hpp"
@@ -14,26 +15,36 @@ namespace {
 using namespace brace::vision;
 
 const char *kTrainHelp =
-    R"(usage: brace bg train --images GLOB [--masks GLOB] -o model.yml [--bins N] [--threshold T] [--no-window]
+    R"(usage: brace bg train --images GLOB [--masks GLOB] -o model.yml [--method M] [--bins N] [--threshold T]
+                      [--no-window]
 
-Trains the background colour model from background images (nothing but the empty table in view).
+Trains the background model from background images (nothing but the empty table in view).
 
   --images GLOB    background images (8-bit colour), e.g. 'data/scenes/background/[0-9]*.png'
   --masks GLOB     field-of-view masks (255 = use the pixel): one mask for every image, or one per
                    image (matched in sorted order); default: every pixel
   -o, --output F   model file to write (YAML, versioned, checksummed; written atomically)
-  --bins N         histogram bins per colour channel, 1..256 (default 32)
-  --threshold T    foreground when the model's value exp(-d^2/2) is below T, 0 < T < 1 (d: Mahalanobis
-                   distance of the colour). Default: automatic (2.5 x the Mahalanobis radius that
-                   holds all but 1e-4 of the training pixels). With a display and no --threshold, a window
-                   shows the mask of the first image live with a slider; Enter accepts, Esc cancels.
+  --method M       shading (default): the sheet's expected colour per 16 x 16 px cell and a test that
+                   separates colour from illumination (black, white and grey objects, shadows, uneven
+                   light); the file (version 2) also holds the original model, for brace segment
+                   --method original. original: the original work's colour Gaussian alone (version 1)
+  --bins N         the original model's histogram bins per colour channel, 1..256 (default 32)
+  --threshold T    the original model's threshold: foreground when exp(-d^2/2) is below T, 0 < T < 1
+                   (d: Mahalanobis distance of the colour). Default: automatic (2 x the Mahalanobis
+                   radius that holds all but 1e-4 of the training pixels). With --method original, a
+                   display and no --threshold, a window shows the mask of the first image live with a
+                   slider; Enter accepts, Esc cancels.
   --preview IMAGE  the image the live window segments (default: the first training image)
   --no-window      never open a window
+Frames that disagree with each other (the camera moved, something lay on the sheet) or differ in
+size are refused, naming the frame; a frame lit much brighter or darker than the others, or by
+light of another colour, is a warning.
 )";
 
 const char *kShowHelp = R"(usage: brace bg show model.yml [-o picture.png]
 
-Prints the model (bins, pixels, mean, covariance, threshold) and draws a picture of it: per channel
+Prints the model: for the shading model its cells, tolerances and the training frames' brightness;
+for the original model bins, pixels, mean, covariance, threshold, and a picture of it: per channel
 the histogram marginal (bars), the Gaussian's marginal (curve) and the threshold's Mahalanobis radius
 around the mean (lines). -o writes the picture as PNG; without -o it is shown when a display exists.
 )";
@@ -61,20 +72,8 @@ std::optional<double> pick_threshold(const BgModel &model, const cv::Mat &previe
     }
 }
 
-int train(const std::vector<std::string> &args) {
-    Options o(args, {"--images", "--masks", "--output", "--bins", "--threshold", "--preview"}, {"--no-window"},
-              {{"-o", "--output"}});
-    if (o.help()) {
-        std::fputs(kTrainHelp, stdout);
-        return 0;
-    }
-    if (!o.positional().empty())
-        throw UsageError("unexpected argument '" + o.positional().front() + "'");
-    const std::string out = o.required("--output");
-    const int bins = static_cast<int>(o.integer("--bins").value_or(kDefaultBins));
-    const auto threshold = o.number("--threshold");
-    if (const auto why = bg_params_problem(bins, threshold); !why.empty())
-        throw UsageError(why);
+// The background images with their field-of-view masks, read and checked.
+std::vector<TrainingFrame> read_frames(const Options &o) {
     const auto images = must(expand_glob(o.required("--images")));
     std::vector<std::string> masks;
     if (auto mg = o.get("--masks")) {
@@ -84,35 +83,88 @@ int train(const std::vector<std::string> &args) {
                                      std::to_string(images.size()) + " images (give one mask, or one per image)");
         }
     }
-    BgHistogram hist(bins);
-    cv::Mat first;
+    std::vector<TrainingFrame> frames;
     for (std::size_t i = 0; i < images.size(); ++i) {
         const cv::Mat img = must(read_colour_image(images[i]));
         cv::Mat mask;
         if (!masks.empty())
             mask = must(read_mask(masks.size() == 1 ? masks[0] : masks[i], img.size()));
-        auto added = hist.add(img, mask);
+        frames.push_back({images[i], img, mask});
+    }
+    return frames;
+}
+
+// The original colour Gaussian of the frames; with a display and no threshold given, the threshold
+// chosen in the live window (only when the file holds this model alone: `pick`).
+BgModel train_original(const Options &o, const std::vector<TrainingFrame> &frames, bool pick) {
+    const int bins = static_cast<int>(o.integer("--bins").value_or(kDefaultBins));
+    const auto threshold = o.number("--threshold");
+    BgHistogram hist(bins);
+    for (const auto &f : frames) {
+        auto added = hist.add(f.bgr, f.fov);
         if (!added)
-            throw std::runtime_error(images[i] + ": " + added.error);
-        if (first.empty())
-            first = img;
+            throw std::runtime_error(f.name + ": " + added.error);
     }
     BgModel model = must(fit_bg_model(hist, threshold.value_or(0)));
-    if (!threshold && display_available() && !o.flag("--no-window")) {
-        const cv::Mat preview = o.get("--preview") ? must(read_colour_image(*o.get("--preview"))) : first;
+    if (pick && !threshold && display_available() && !o.flag("--no-window")) {
+        const cv::Mat preview = o.get("--preview") ? must(read_colour_image(*o.get("--preview"))) : frames[0].bgr;
         auto t = pick_threshold(model, preview);
         if (!t)
             throw std::runtime_error("threshold not chosen (cancelled in the window); nothing written");
         model.threshold = *t;
         model.threshold_auto = false;
     }
-    save_bg_model(out, model);
-    std::printf("trained %s from %zu images, %llu pixels, %d bins/channel\n", out.c_str(), images.size(),
-                static_cast<unsigned long long>(model.pixels), model.bins);
-    std::printf("mean BGR %.2f %.2f %.2f; sd %.2f %.2f %.2f\n", model.mean(0), model.mean(1), model.mean(2),
-                std::sqrt(model.cov(0, 0)), std::sqrt(model.cov(1, 1)), std::sqrt(model.cov(2, 2)));
-    std::printf("threshold %.6g (%s): foreground beyond Mahalanobis distance %.3f\n", model.threshold,
-                model.threshold_auto ? "auto" : "user", BgModel::distance_of(model.threshold));
+    return model;
+}
+
+void print_original(const BgModel &m) {
+    std::printf("original: mean BGR %.2f %.2f %.2f; sd %.2f %.2f %.2f\n", m.mean(0), m.mean(1), m.mean(2),
+                std::sqrt(m.cov(0, 0)), std::sqrt(m.cov(1, 1)), std::sqrt(m.cov(2, 2)));
+    std::printf("threshold %.6g (%s): foreground beyond Mahalanobis distance %.3f\n", m.threshold,
+                m.threshold_auto ? "auto" : "user", BgModel::distance_of(m.threshold));
+}
+
+void print_shading(const ShadingModel &m) {
+    std::printf("shading: %dx%d frames, %dx%d cells of %d px, from %d frames (brightness %.2f..%.2f of the cells' "
+                "colours)\n",
+                m.image_size.width, m.image_size.height, m.cols, m.rows, m.cell_px, m.frames, m.gain_min, m.gain_max);
+    std::printf("background: brightness %.3f..%.3f of the local sheet, colour distortion <= sqrt(%.2f^2 + (%.3f "
+                "brightness)^2)\n",
+                m.tol.alpha_lo, m.tol.alpha_hi, m.tol.chroma_floor, m.tol.chroma_slope);
+}
+
+int train(const std::vector<std::string> &args) {
+    Options o(args, {"--images", "--masks", "--output", "--method", "--bins", "--threshold", "--preview"},
+              {"--no-window"}, {{"-o", "--output"}});
+    if (o.help()) {
+        std::fputs(kTrainHelp, stdout);
+        return 0;
+    }
+    if (!o.positional().empty())
+        throw UsageError("unexpected argument '" + o.positional().front() + "'");
+    const std::string out = o.required("--output");
+    const auto method = parse_bg_method(o.get("--method").value_or("shading"));
+    if (!method)
+        throw UsageError("--method is shading or original");
+    const int bins = static_cast<int>(o.integer("--bins").value_or(kDefaultBins));
+    if (const auto why = bg_params_problem(bins, o.number("--threshold")); !why.empty())
+        throw UsageError(why);
+    const auto frames = read_frames(o);
+    BgModelFile file;
+    file.original = train_original(o, frames, *method == BgMethod::Original);
+    if (*method == BgMethod::Shading) {
+        auto trained = must(train_shading_model(frames));
+        for (const auto &w : trained.warnings)
+            std::fprintf(stderr, "brace: warning: %s\n", w.c_str());
+        file.shading = std::move(trained.model);
+    }
+    save_bg_model_file(out, file);
+    std::printf("trained %s (%s, version %d) from %zu images, %llu pixels, %d bins/channel\n", out.c_str(),
+                bg_method_name(*method), file.version(), frames.size(),
+                static_cast<unsigned long long>(file.original.pixels), file.original.bins);
+    if (file.shading)
+        print_shading(*file.shading);
+    print_original(file.original);
     return 0;
 }
 
@@ -124,12 +176,16 @@ int show(const std::vector<std::string> &args) {
     }
     if (o.positional().size() != 1)
         throw UsageError("expected one model file");
-    const BgModel m = must(load_bg_model(o.positional()[0]));
+    const BgModelFile f = must(load_bg_model_file(o.positional()[0]));
+    const BgModel &m = f.original;
     const cv::Mat pic = plot_bg_model(m);
     if (auto out = o.get("--output"))
         write_png_atomic(*out, pic);
-    std::printf("model %s: version %d, %d bins/channel, %llu training pixels\n", o.positional()[0].c_str(),
-                kBgModelVersion, m.bins, static_cast<unsigned long long>(m.pixels));
+    std::printf("model %s: version %d (%s), %d bins/channel, %llu training pixels\n", o.positional()[0].c_str(),
+                f.version(), f.shading ? "shading and original" : "original", m.bins,
+                static_cast<unsigned long long>(m.pixels));
+    if (f.shading)
+        print_shading(*f.shading);
     std::printf("mean BGR: %.3f %.3f %.3f\ncovariance:\n", m.mean(0), m.mean(1), m.mean(2));
     for (int r = 0; r < 3; ++r)
         std::printf("  %10.3f %10.3f %10.3f\n", m.cov(r, 0), m.cov(r, 1), m.cov(r, 2));
@@ -160,7 +216,7 @@ int bg(const std::vector<std::string> &args) {
     throw UsageError("unknown subcommand '" + args[1] + "' (expected train or show)");
 }
 
-BRACE_COMMAND("bg", "background colour model: train from background images, show", bg);
+BRACE_COMMAND("bg", "background model: train from background images, show", bg);
 
 } // namespace
 } // namespace brace::cli

@@ -26,7 +26,7 @@
 
 #include "brace_names.h"
 #include "brace/atomic_file.hpp"
-#include "brace/bg_model.hpp"
+#include "brace/bg_method.hpp"
 #include "brace/calib.hpp"
 #include "brace/components.hpp"
 #include "brace/plan_status_t.hpp"
@@ -47,7 +47,7 @@ const char *kHelp =
     "usage: brace run (--scene DIR | --camera N) --bg model.yml --calib calib.yml [--spec spec.json]\n"
     "                 [--fov fov.png] [--execute]\n"
     "                 [--out DIR] [--lcm-url URL] [--arm FILE] [--model MODEL] [--plan-id N]\n"
-    "                 [--timeout S] [--depth N] [--arm-base X,Y,TH] [--no-refine]\n\n"
+    "                 [--timeout S] [--depth N] [--arm-base X,Y,TH] [--method M] [--no-refine]\n\n"
     "The whole pipeline on one camera image: DIR/image.png or DIR/image.jpg (and DIR/fov.png, the field of view, if\n"
     "present) -> background model -> components with contours in table mm (calibration) -> the\n"
     "assembly spec resolved onto the components -> plan -> BRACE_PLAN on LCM. --camera N takes one\n"
@@ -68,6 +68,8 @@ const char *kHelp =
     "  --timeout S      seconds to wait for the execution (default 300)\n"
     "  --depth N        planner recursion depth (default 2)\n"
     "  --arm-base X,Y,TH  the arm's base on the table, mm and rad (default automatic, as brace plan)\n"
+    "  --method M       background method, shading or original (default: shading when the --bg file\n"
+    "                   holds it; see brace segment --help)\n"
     "  --no-refine      segment by the background model's per-pixel test alone (default: then the\n"
     "                   boundary refinement of brace segment)\n"
     "Exit 0: planned (and with --execute, done on the arm); 1: runtime error or failed plan; 2: usage.\n";
@@ -280,6 +282,7 @@ struct RunArgs {
     fs::path scene_dir, out;
     std::string bg_path, calib_path, spec_path, lcm_url, arm_path, model_path;
     std::optional<std::string> fov;
+    std::optional<vision::BgMethod> method;
     bool execute = false, refine = true;
     double timeout_s = 300.0;
     PlanOptions plan;
@@ -289,7 +292,7 @@ struct RunArgs {
 RunArgs parse_run_args(const std::vector<std::string> &args) {
     Options o(std::vector<std::string>(args.begin() + 1, args.end()),
               {"--scene", "--camera", "--fov", "--bg", "--calib", "--spec", "--out", "--lcm-url", "--arm", "--model",
-               "--plan-id", "--timeout", "--depth", "--arm-base"},
+               "--plan-id", "--timeout", "--depth", "--arm-base", "--method"},
               {"--execute", "--no-refine"});
     RunArgs a;
     a.help = o.help();
@@ -321,6 +324,8 @@ RunArgs parse_run_args(const std::vector<std::string> &args) {
                                   .count());
     a.fov = o.get("--fov");
     a.refine = !o.flag("--no-refine");
+    if (auto m = o.get("--method"); m && !(a.method = vision::parse_bg_method(*m)))
+        throw UsageError("--method is shading or original");
     a.lcm_url = o.get("--lcm-url").value_or("");
     a.arm_path = o.get("--arm").value_or("");
     a.model_path = o.get("--model").value_or("");
@@ -329,7 +334,7 @@ RunArgs parse_run_args(const std::vector<std::string> &args) {
 
 struct RunInputs {
     cv::Mat image, fov;
-    vision::BgModel model;
+    vision::BgModelFile model;
     calib::Calibration cal;
     RunSpec spec;
     Planning planning;
@@ -346,7 +351,7 @@ RunInputs load_inputs(const RunArgs &a) {
     // a braced list is evaluated left to right: the files are read (and fail) in this order
     return RunInputs{image,
                      fov,
-                     must(vision::load_bg_model(a.bg_path)),
+                     must(vision::load_bg_model_file(a.bg_path)),
                      must(calib::load_calibration(a.calib_path)),
                      load_run_spec(a.spec_path),
                      load_planning(a.arm_path, a.model_path)};
@@ -359,12 +364,25 @@ struct Perception {
     std::vector<vision::Component> comps;
 };
 
+// The foreground mask by the chosen background method; notes and warnings go to stderr.
+cv::Mat segment_scene(const RunArgs &a, const RunInputs &in) {
+    std::string note;
+    const auto method = must(vision::choose_bg_method(in.model, a.method, a.bg_path, &note));
+    if (!note.empty())
+        std::fprintf(stderr, "brace: note: %s\n", note.c_str());
+    vision::RefineOptions refine;
+    refine.enabled = a.refine;
+    auto seg = must(vision::segment_frame(in.model, method, in.image, in.fov, refine, std::nullopt,
+                                          a.camera ? a.scene_dir.string() : scene_image_path(a.scene_dir)));
+    for (const auto &w : seg.warnings)
+        std::fprintf(stderr, "brace: warning: %s\n", w.c_str());
+    return seg.mask;
+}
+
 Perception perceive(const RunArgs &a, const RunInputs &in, nlohmann::json &timings) {
     Perception p;
     auto t = Clock::now();
-    vision::RefineOptions refine;
-    refine.enabled = a.refine;
-    p.mask = must(vision::Segmenter(in.model, in.model.threshold, refine).segment(in.image, in.fov));
+    p.mask = segment_scene(a, in);
     timings["background subtraction"] = ms_since(t);
 
     t = Clock::now();

@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "brace/atomic_file.hpp"
+#include "brace/bg_method.hpp"
 #include "brace/vision.hpp"
 #include "command.hpp"
 #include "options.hpp"
@@ -23,8 +24,11 @@ background colour to the local object colour (their object fraction >= 0.5).
   --model F              background model (brace bg train)
   -o, --output F         mask PNG to write
   --fov F                field-of-view mask (255 = look here), the image's size; default: everywhere
-  --threshold T          override the model's threshold, 0 < T < 1
-  --no-refine            the per-pixel test alone (the original method), no boundary refinement
+  --method M             shading (default when the model file holds it: colour apart from
+                         illumination, the frame's light estimated from the frame) or original (the
+                         original work's colour Gaussian; a version-1 model file holds only this)
+  --threshold T          override the original model's threshold, 0 < T < 1 (--method original)
+  --no-refine            the per-pixel test alone, no boundary refinement
   --components F         write components JSON: id, area, bbox, centroid, contour, normals,
                          smoothed normals (+ table mm with --calib); "version": 1
   --overlay F            write a PNG of the image with mask, contours, normals and ids
@@ -77,11 +81,33 @@ void write_outputs(const Options &o, const std::string &out, const std::string &
         calib::write_file_atomic(path, bytes);
 }
 
+// The mask of the image by the model file's chosen method; notes and warnings go to stderr.
+cv::Mat segment_image(const Options &o, const std::string &image_path, const cv::Mat &image, const cv::Mat &fov) {
+    const std::string model_path = o.required("--model");
+    std::optional<BgMethod> requested;
+    if (auto m = o.get("--method"); m && !(requested = parse_bg_method(*m)))
+        throw UsageError("--method is shading or original");
+    const auto threshold = o.number("--threshold");
+    const BgModelFile model = must(load_bg_model_file(model_path));
+    std::string note;
+    const BgMethod method = must(choose_bg_method(model, requested, model_path, &note));
+    if (!note.empty())
+        std::fprintf(stderr, "brace: note: %s\n", note.c_str());
+    if (threshold && method != BgMethod::Original)
+        throw UsageError("--threshold sets the original model's threshold; add --method original");
+    RefineOptions refine;
+    refine.enabled = !o.flag("--no-refine");
+    auto seg = must(segment_frame(model, method, image, fov, refine, threshold, image_path));
+    for (const auto &w : seg.warnings)
+        std::fprintf(stderr, "brace: warning: %s\n", w.c_str());
+    return seg.mask;
+}
+
 int segment(const std::vector<std::string> &args) {
     Options o(std::vector<std::string>(args.begin() + 1, args.end()),
-              {"--model", "--output", "--fov", "--threshold", "--components", "--overlay", "--min-area", "--max-area",
-               "--calib", "--min-area-mm2", "--max-area-mm2", "--obstacle-id", "--obstacle-table", "--gradient-sigma",
-               "--smoothing-scale"},
+              {"--model", "--output", "--fov", "--method", "--threshold", "--components", "--overlay", "--min-area",
+               "--max-area", "--calib", "--min-area-mm2", "--max-area-mm2", "--obstacle-id", "--obstacle-table",
+               "--gradient-sigma", "--smoothing-scale"},
               {"--no-refine"}, {{"-o", "--output"}});
     if (o.help()) {
         std::fputs(kHelp, stdout);
@@ -91,14 +117,13 @@ int segment(const std::vector<std::string> &args) {
         throw UsageError("expected one IMAGE");
     const std::string image_path = o.positional()[0];
     const std::string out = o.required("--output");
-    const std::string model_path = o.required("--model");
+    o.required("--model");
     const auto threshold = o.number("--threshold");
     if (threshold && !(*threshold > 0 && *threshold < 1))
         throw UsageError("--threshold must be in (0, 1)");
     ComponentOptions copt = component_options(o);
     const bool want_components = o.get("--components") || o.get("--overlay");
 
-    const BgModel model = must(load_bg_model(model_path));
     const cv::Mat image = must(read_colour_image(image_path));
     cv::Mat fov;
     if (auto f = o.get("--fov"))
@@ -109,9 +134,7 @@ int segment(const std::vector<std::string> &args) {
     if (cal)
         copt.calibration = &*cal;
 
-    RefineOptions refine;
-    refine.enabled = !o.flag("--no-refine");
-    const cv::Mat mask = must(Segmenter(model, threshold.value_or(model.threshold), refine).segment(image, fov));
+    const cv::Mat mask = segment_image(o, image_path, image, fov);
     std::vector<Component> comps;
     if (want_components)
         comps = must(find_components(mask, copt));

@@ -1,7 +1,8 @@
-# brace_vision: background model, segmentation, components and contours with normals; the vision
+# brace_vision: background models (shading, the default, and the original Gaussian), segmentation, components and contours with normals; the vision
 # benchmark brace-bench-vision (brace vs OpenCV MOG2 and KNN on the bundled scenes).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs highgui videoio video)
-add_library(brace_vision STATIC bg_model.cpp bg_model_file.cpp bg_plot.cpp components.cpp image_io.cpp clicks.cpp refine.cpp)
+add_library(brace_vision STATIC bg_model.cpp bg_model_file.cpp bg_plot.cpp components.cpp image_io.cpp clicks.cpp refine.cpp
+            bg_method.cpp shading_light.cpp shading_lookup.cpp shading_model_file.cpp shading_segment.cpp shading_train.cpp)
 target_include_directories(brace_vision PUBLIC "${CMAKE_SOURCE_DIR}/include" "${PROTOCOL_GEN}/cpp" ${LCM_INCLUDE} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(brace_vision PUBLIC brace_calib lcm ${OpenCV_LIBS})
 target_compile_options(brace_vision PRIVATE ${BRACE_HOT_OPT})

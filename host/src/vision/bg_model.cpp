@@ -7,9 +7,8 @@
 #include <cstring>
 #include <numeric>
 #include <tuple>
-#if defined(__x86_64__) || defined(__i386__)
-#include <immintrin.h>
-#endif
+
+#include "bgr_planes.hpp"
 
 namespace brace::vision {
 
@@ -223,25 +222,9 @@ void row_lut(const std::uint8_t *p, const std::uint8_t *fov, std::uint8_t *out, 
 // channels split out of the interleaved BGR bytes by byte shuffles, shifted and combined into 16-bit
 // table indices in vector registers; then 16 table reads; then the field of view applied 16 bytes at
 // a time over each block (kept in L1). The table read is the only scalar step left.
-struct Shuffles {
-    __m128i m[3][3]; // [channel][source vector]
-    Shuffles() {
-        for (int c = 0; c < 3; ++c) {
-            for (int v = 0; v < 3; ++v) {
-                alignas(16) std::int8_t lanes[16];
-                for (int j = 0; j < 16; ++j) {
-                    const int byte = 3 * j + c;
-                    lanes[j] = byte / 16 == v ? static_cast<std::int8_t>(byte % 16) : static_cast<std::int8_t>(-128);
-                }
-                m[c][v] = _mm_load_si128(reinterpret_cast<const __m128i *>(lanes));
-            }
-        }
-    }
-};
-
 __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, const std::uint8_t *fov, std::uint8_t *out,
                                                      int cols, const std::uint8_t *table, int shift, int k) {
-    static const Shuffles sh;
+    static const BgrShuffles sh;
     const __m128i zero = _mm_setzero_si128();
     const __m128i cnt = _mm_cvtsi32_si128(shift), k1 = _mm_cvtsi32_si128(k), k2 = _mm_cvtsi32_si128(2 * k);
     constexpr int kBlock = 1024;
@@ -250,15 +233,8 @@ __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, cons
     for (int block = 0; block + 16 <= cols; block += kBlock) {
         const int end = std::min(cols, block + kBlock) & ~15;
         for (x = block; x < end; x += 16) {
-            const std::uint8_t *q = p + 3 * x;
-            const __m128i a0 = _mm_loadu_si128(reinterpret_cast<const __m128i *>(q));
-            const __m128i a1 = _mm_loadu_si128(reinterpret_cast<const __m128i *>(q + 16));
-            const __m128i a2 = _mm_loadu_si128(reinterpret_cast<const __m128i *>(q + 32));
             __m128i ch[3];
-            for (int c = 0; c < 3; ++c) {
-                ch[c] = _mm_or_si128(_mm_or_si128(_mm_shuffle_epi8(a0, sh.m[c][0]), _mm_shuffle_epi8(a1, sh.m[c][1])),
-                                     _mm_shuffle_epi8(a2, sh.m[c][2]));
-            }
+            split_bgr16(sh, p + 3 * x, ch);
             for (int half = 0; half < 2; ++half) {
                 __m128i w[3];
                 for (int c = 0; c < 3; ++c) {
@@ -283,9 +259,23 @@ __attribute__((target("ssse3"))) int row_shift_ssse3(const std::uint8_t *p, cons
 }
 #endif
 
+// Whether the 32 bytes at f are all zero.
+bool zero32(const std::uint8_t *f) {
+#if defined(__SSE2__)
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i *>(f));
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i *>(f + 16));
+    return _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_or_si128(a, b), _mm_setzero_si128())) == 0xFFFF;
+#else
+    std::uint64_t w[4];
+    std::memcpy(w, f, sizeof w);
+    return (w[0] | w[1] | w[2] | w[3]) == 0;
+#endif
+}
+
 } // namespace
 
-// Eight bytes at a time: most of a row's outside part is zero.
+// 32, then 8 bytes at a time: most of a row's outside part is zero (the spans of a frame's 800 rows
+// are found once per frame by each lookup).
 std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
     auto word = [&](int x) {
         std::uint64_t w;
@@ -293,6 +283,8 @@ std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
         return w;
     };
     int first = 0;
+    while (first + 32 <= cols && zero32(f + first))
+        first += 32;
     while (first + 8 <= cols && word(first) == 0)
         first += 8;
     while (first < cols && f[first] == 0)
@@ -300,6 +292,8 @@ std::pair<int, int> nonzero_span(const std::uint8_t *f, int cols) {
     if (first == cols)
         return {cols, cols};
     int end = cols;
+    while (end - 32 >= first && zero32(f + end - 32))
+        end -= 32;
     while (end - 8 >= first && word(end - 8) == 0)
         end -= 8;
     while (f[end - 1] == 0)
