@@ -202,7 +202,7 @@ TEST(ShadingFile, round_trips_exactly_and_holds_the_original_model_beside_it) {
     EXPECT_EQ(bg_model_file_to_yaml(*back), text);
 
     std::string corrupt = text;
-    const auto at = corrupt.find("colours: [") + 10;
+    const auto at = corrupt.find_first_of("123456789", corrupt.find("colours: |"));
     corrupt[at] = corrupt[at] == '1' ? '2' : '1';
     auto e = bg_model_file_from_yaml(corrupt);
     ASSERT_FALSE(e);

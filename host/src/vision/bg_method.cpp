@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "brace/atomic_file.hpp"
+#include "shading_model_yaml.hpp"
 
 namespace brace::vision {
 namespace {
@@ -29,9 +30,7 @@ Expected<BgModelFile> from_version2(const YAML::Node &doc) {
     using R = Expected<BgModelFile>;
     if (!doc["shading"] || !doc["original"])
         return R::fail("background model version 2 lacks its shading or original part (truncated?); " + kRetrain);
-    YAML::Emitter shading;
-    shading << doc["shading"];
-    auto s = shading_model_from_yaml(shading.c_str());
+    auto s = shading_model_from_node(doc["shading"]);
     if (!s)
         return R::fail(s.error + "; " + kRetrain);
     auto o = bg_model_from_yaml(doc["original"].as<std::string>());

@@ -3,9 +3,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "brace/atomic_file.hpp"
 #include "brace/shading_model.hpp"
+#include "shading_model_yaml.hpp"
 
 namespace brace::vision {
 namespace {
@@ -26,19 +28,15 @@ std::vector<std::string> tolerance_texts(const ShadingModel &m) {
 
 constexpr const char *kTolNames[4] = {"alpha_lo", "alpha_hi", "chroma_floor", "chroma_slope"};
 
-// Every stored number in a fixed order: what the checksum covers.
-std::string canonical(const ShadingModel &m) {
+// Every stored number in a fixed order, the colours as their stored text: what the checksum covers.
+std::string canonical(const ShadingModel &m, const std::string &colours) {
     std::string s = "shading/" + std::to_string(m.image_size.width) + "x" + std::to_string(m.image_size.height) + "/" +
                     std::to_string(m.cell_px) + "/" + std::to_string(m.cols) + "x" + std::to_string(m.rows) + "/" +
                     std::to_string(m.frames) + "/" + std::to_string(m.pixels) + "/" + exact_number(m.gain_min) + "/" +
                     exact_number(m.gain_max);
     for (const auto &t : tolerance_texts(m))
         s += "/" + t;
-    for (const auto &c : m.colour) {
-        for (int k = 0; k < 3; ++k)
-            s += "/" + float_text(c(k));
-    }
-    return s;
+    return s + "/" + colours;
 }
 
 std::pair<int, int> int_pair(const YAML::Node &n, const std::string &what) {
@@ -55,6 +53,35 @@ std::string geometry_problem(const ShadingModel &m) {
         m.rows != (m.image_size.height + m.cell_px - 1) / m.cell_px)
         return "background model grid does not fit its image size";
     return "";
+}
+
+// The cells' colours as text: B G R of each cell, one line per row of cells (a YAML sequence of
+// 12,000 numbers took yaml-cpp 200 ms to read; this block is parsed with strtof).
+std::string colours_text(const ShadingModel &m) {
+    std::string out;
+    for (std::size_t i = 0; i < m.colour.size(); ++i) {
+        for (int k = 0; k < 3; ++k)
+            out += float_text(m.colour[i](k)) + (k < 2 || (i + 1) % static_cast<std::size_t>(m.cols) != 0 ? " " : "\n");
+    }
+    return out;
+}
+
+// Reads colours_text back into m.colour (m.cols x m.rows cells); false unless it holds exactly that.
+bool parse_colours(const std::string &text, ShadingModel &m) {
+    m.colour.assign(static_cast<std::size_t>(m.cols) * static_cast<std::size_t>(m.rows), Eigen::Vector3f::Zero());
+    const char *p = text.c_str();
+    for (auto &c : m.colour) {
+        for (int k = 0; k < 3; ++k) {
+            char *end = nullptr;
+            c(k) = std::strtof(p, &end);
+            if (end == p)
+                return false;
+            p = end;
+        }
+    }
+    while (*p == ' ' || *p == '\n')
+        ++p;
+    return *p == '\0';
 }
 
 } // namespace
@@ -75,19 +102,24 @@ std::string shading_model_to_yaml(const ShadingModel &m) {
     for (int i = 0; i < 4; ++i)
         out << YAML::Key << kTolNames[i] << YAML::Value << tol[static_cast<std::size_t>(i)];
     out << YAML::EndMap;
-    out << YAML::Key << "colours" << YAML::Value << YAML::Flow << YAML::BeginSeq; // B, G, R per cell, row by row
-    for (const auto &c : m.colour)
-        out << float_text(c(0)) << float_text(c(1)) << float_text(c(2));
-    out << YAML::EndSeq;
-    out << YAML::Key << "checksum" << YAML::Value << "fnv1a64:" + calib::fnv1a64_hex(canonical(m));
+    const std::string colours = colours_text(m);
+    out << YAML::Key << "colours" << YAML::Value << YAML::Literal << colours;
+    out << YAML::Key << "checksum" << YAML::Value << "fnv1a64:" + calib::fnv1a64_hex(canonical(m, colours));
     out << YAML::EndMap;
     return std::string(out.c_str()) + "\n";
 }
 
 Expected<ShadingModel> shading_model_from_yaml(const std::string &text) {
+    try {
+        return shading_model_from_node(YAML::Load(text));
+    } catch (const std::exception &e) {
+        return Expected<ShadingModel>::fail(std::string("background model is not YAML (") + e.what() + ")");
+    }
+}
+
+Expected<ShadingModel> shading_model_from_node(const YAML::Node &doc) {
     using R = Expected<ShadingModel>;
     try {
-        const YAML::Node doc = YAML::Load(text);
         ShadingModel m;
         const auto [w, h] = int_pair(doc["image_size"], "image_size");
         m.image_size = {w, h};
@@ -102,15 +134,13 @@ Expected<ShadingModel> shading_model_from_yaml(const std::string &text) {
         const YAML::Node tol = doc["tolerances"];
         m.tol = {tol[kTolNames[0]].as<double>(), tol[kTolNames[1]].as<double>(), tol[kTolNames[2]].as<double>(),
                  tol[kTolNames[3]].as<double>()};
-        const YAML::Node colours = doc["colours"];
-        const std::size_t cells = static_cast<std::size_t>(m.cols) * static_cast<std::size_t>(m.rows);
-        if (!colours || !colours.IsSequence() || colours.size() != 3 * cells)
-            return R::fail("background model colours do not hold 3 x " + std::to_string(cells) +
+        const std::string colours = doc["colours"] ? doc["colours"].as<std::string>() : "";
+        if (!parse_colours(colours, m)) {
+            return R::fail("background model colours do not hold 3 x " + std::to_string(m.cols * m.rows) +
                            " numbers (truncated?)");
-        m.colour.resize(cells);
-        for (std::size_t i = 0; i < 3 * cells; ++i)
-            m.colour[i / 3](static_cast<int>(i % 3)) = colours[i].as<float>();
-        if (!doc["checksum"] || doc["checksum"].as<std::string>() != "fnv1a64:" + calib::fnv1a64_hex(canonical(m)))
+        }
+        if (!doc["checksum"] ||
+            doc["checksum"].as<std::string>() != "fnv1a64:" + calib::fnv1a64_hex(canonical(m, colours)))
             return R::fail("background model checksum does not match its contents (corrupt or edited)");
         if (!(m.tol.alpha_lo > 0 && m.tol.alpha_lo < m.tol.alpha_hi && m.tol.chroma_floor >= 0))
             return R::fail("background model tolerances are not ordered 0 < alpha_lo < alpha_hi");

@@ -140,6 +140,13 @@ void fill_unseen(ShadingModel &m, std::vector<bool> seen) {
     }
 }
 
+// Colours in quarters of a level: far below the sensor's noise, and model.yml writes each in at most
+// six characters (its reader, yaml-cpp, takes most of the load time by the character).
+void quantise_colours(ShadingModel &m) {
+    for (auto &c : m.colour)
+        c = (c * 4.0f).array().round().matrix() / 4.0f;
+}
+
 // Per sampled field-of-view pixel of a frame, under the frame's own light: its brightness ratio to
 // the local sheet, its chromaticity distortion d, and d^2 beyond the slope's share of the cone.
 struct PixelStats {
@@ -290,6 +297,7 @@ Expected<TrainedShading> train_shading_model(const std::vector<TrainingFrame> &f
     if (std::none_of(seen.begin(), seen.end(), [](bool s) { return s; }))
         return R::fail("no cell of the field of view has enough training pixels (the masks are nearly empty)");
     fill_unseen(m, seen);
+    quantise_colours(m);
     return fit_tolerances(std::move(m), frames);
 }
 

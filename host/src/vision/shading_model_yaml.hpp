@@ -1,0 +1,14 @@
+// The shading model read from a node of an already parsed model.yml: bg_method.cpp reads the file
+// once, and the node holds 12,000 numbers that a second YAML parse would scan again.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include "brace/expected.hpp"
+#include "brace/shading_model.hpp"
+
+namespace brace::vision {
+
+Expected<ShadingModel> shading_model_from_node(const YAML::Node &doc);
+
+} // namespace brace::vision
