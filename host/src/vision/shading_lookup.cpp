@@ -51,10 +51,14 @@ void set_box(CellTest &t, float floor_over_sqrt3, float brightness) {
     const float h = std::min(floor_over_sqrt3, std::min(brightness - t.lo, t.hi - brightness) / sum_u) - 0.5f;
     for (int k = 0; k < 3; ++k) {
         const float e = t.u[k] * brightness;
-        const bool empty = h < 1 || e - h < 0 || e + h > 255;
-        const int low = static_cast<int>(e - h), high = static_cast<int>(e + h);
-        t.box[k] = empty ? 255 : static_cast<std::uint8_t>(low + (static_cast<float>(low) < e - h));
-        t.box[3 + k] = empty ? 0 : static_cast<std::uint8_t>(high);
+        if (!(h >= 1 && e - h >= 0 && e + h <= 255)) { // too small (or no colour): no pixel skips the test
+            t.box[k] = 255;
+            t.box[3 + k] = 0;
+            continue;
+        }
+        const int low = static_cast<int>(e - h);
+        t.box[k] = static_cast<std::uint8_t>(low + (static_cast<float>(low) < e - h));
+        t.box[3 + k] = static_cast<std::uint8_t>(static_cast<int>(e + h));
     }
 }
 
