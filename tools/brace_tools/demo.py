@@ -26,12 +26,12 @@ from pathlib import Path
 from typing import Any
 
 from . import lcm_env, paths
-from .emu import EMULATED_WATCHDOG_MS, Emulator, EmulatorError
+from .emu import Emulator, EmulatorError
+from .emu.braced import BRACED, braced_command
 
 log = logging.getLogger("brace-demo")
 
 BRACE = paths.HOST_BUILD / "brace"
-BRACED = paths.HOST_BUILD / "braced"
 SCENE = paths.DATA / "scenes" / "demo"
 BACKGROUND = paths.DATA / "scenes" / "background"
 ARM = paths.DATA / "arm" / "pincher.yaml"
@@ -83,21 +83,6 @@ def calibration_pairs(scene: dict[str, Any], out: Path) -> Path:
     path = out / "pairs.json"
     path.write_text(json.dumps({"version": 1, "pairs": pairs}, indent=1))
     return path
-
-
-def braced_command(port: str, url: str, arm: Path = ARM) -> list[str]:
-    """braced on an emulated controller: the arm file, with the emulated controller's watchdog."""
-    return [
-        str(BRACED),
-        "--port",
-        port,
-        "--lcm-url",
-        url,
-        "--arm",
-        str(arm),
-        "--watchdog-ms",
-        str(EMULATED_WATCHDOG_MS),
-    ]
 
 
 def check_prerequisites() -> None:
@@ -235,7 +220,7 @@ def demo(out: Path, mode: str) -> int:
             lcmlog.unlink()
         logger = shutil.which("lcm-logger", path=str(Path(sys.executable).parent)) or "lcm-logger"
         start(stack, [logger, f"--lcm-url={url}", "--quiet", str(lcmlog)], "lcm-logger", out)
-        braced = start(stack, braced_command(emu.link_path, url), "braced", out)
+        braced = start(stack, braced_command(emu.link_path, url, ARM), "braced", out)
         timer.run("braced handshake", wait_for_log, out, "braced", "ready", braced, 30.0)
         timer.run(
             "brace run (pipeline + execution)",

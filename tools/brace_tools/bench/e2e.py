@@ -19,6 +19,7 @@ from brace import arm_state_t, link_stats_t, plan_status_t, plan_t, segment_t
 
 from .. import demo, lcm_env, paths
 from ..emu import Emulator, qemu_available
+from ..emu.braced import braced_command
 
 HEADER = ("end to end", "native controller", "QEMU controller", "target")
 
@@ -138,7 +139,7 @@ def controller_metrics(mode: str, out: Path, trials: int) -> dict[str, float]:
         emu = stack.enter_context(Emulator(mode))
         rec = Recorder(url)
         stack.callback(rec.close)
-        braced = demo.start(stack, demo.braced_command(emu.link_path, url), f"braced-{mode}", out)
+        braced = demo.start(stack, braced_command(emu.link_path, url, demo.ARM), f"braced-{mode}", out)
         demo.wait_for_log(out, f"braced-{mode}", "ready", braced, 30.0)
         pub = lcm.LCM(url)
         latencies = []

@@ -46,9 +46,10 @@ from brace import (
     segment_t,
 )
 
-from .. import demo, paths
+from .. import paths
 from ..ax12sim.control_client import SimControl
 from ..emu import EMULATED_WATCHDOG_MS, Emulator
+from ..emu.braced import BRACED, braced_command
 from ..link.client import ControllerClient, LinkError, blank, fault_names
 from ..linkproxy import LinkFaults, LinkProxy
 from . import format_table
@@ -290,7 +291,7 @@ def run_plan_through_braced(
 
     ensure_multicast_route()
     url = unique_test_url()
-    braced = demo.BRACED
+    braced = BRACED
     run = BracedRun(segments)
     if not braced.exists():
         run.outcome = f"not run: {braced} is missing (make host)"
@@ -335,7 +336,7 @@ def run_plan_through_braced(
         log = Path(tmp) / "braced.log"
         with log.open("w") as fh:
             proc = subprocess.Popen(
-                demo.braced_command(proxy.path, url, _arm_file(Path(tmp)))
+                braced_command(proxy.path, url, _arm_file(Path(tmp)))
                 + ["--connect-timeout", "60", "--ledger", "none"],
                 stdout=fh,
                 stderr=subprocess.STDOUT,
