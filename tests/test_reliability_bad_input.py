@@ -19,8 +19,8 @@ import pytest
 
 from brace import command_t, controller_status_t, link_ack_t, segment_t
 from brace_tools import paths
-from brace_tools.bench.reliability import stock_config
 from brace_tools.emu import Emulator
+from brace_tools.harness.controller_setup import stock_config
 from brace_tools.link.client import ACK_NAMES, ControllerClient, RequestRefused, blank
 from brace_tools.link.frame import FLAG_DATA, FLAG_MORE, Frame, decode_frame, encode_frame
 from brace_tools.link.session import with_check

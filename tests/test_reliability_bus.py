@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 from conftest import start_emulator
 
-from brace_tools.bench.reliability import BUS_FAULTS, BusFault, measure_bus_fault
+from brace_tools.harness.bus_faults import BUS_FAULTS, BusFault, measure_bus_fault
 from brace_tools.link.client import fault_names
 
 

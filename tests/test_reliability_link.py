@@ -12,8 +12,8 @@ from collections.abc import Iterator
 import pytest
 
 from brace import command_t, controller_status_t, hello_t, link_ack_t
-from brace_tools.bench.reliability import LinkRun, run_segments_through_proxy
 from brace_tools.emu import Emulator
+from brace_tools.harness.link_run import LinkRun, run_segments_through_proxy
 from brace_tools.link.client import ControllerClient, blank
 from brace_tools.link.session import Session
 from brace_tools.link.types import fill_fingerprints

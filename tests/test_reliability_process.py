@@ -7,8 +7,8 @@ from __future__ import annotations
 import pytest
 
 from brace import controller_status_t as S
-from brace_tools.bench.reliability import measure_controller_restart, measure_host_killed
 from brace_tools.emu import Emulator
+from brace_tools.harness.process_faults import measure_controller_restart, measure_host_killed
 
 # stop plan from full speed with the stock limits (~0.2 s) + the keepalive period + telemetry jitter
 STOP_BUDGET_S = 0.6
