@@ -1,5 +1,5 @@
 """braced end to end: the real daemon, the emulated controller (native firmware + AX-12 simulator)
-and LCM on loopback, each test on its own LCM port (issue 8, braced part)."""
+and LCM on loopback, each test on its own LCM port."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The emulated controller (native and the real ELF under QEMU) against the AX-12 simulator:
-handshake, bus scan, trajectories, stop/estop, watchdog, servo faults and recovery (issue 4)."""
+handshake, bus scan, trajectories, stop/estop, watchdog, servo faults and recovery."""
 
 from __future__ import annotations
 
@@ -136,7 +136,7 @@ def test_estop_holds_position_and_refuses_motion(client: ControllerClient) -> No
 def test_watchdog_stops_motion_when_host_goes_silent(client: ControllerClient) -> None:
     target = long_move(client)
     # no frames at all for twice the boot watchdog: under QEMU on a loaded host the guest's clock
-    # (counted SysTick periods) was measured running ~20% slower than the wall clock
+    # (counted SysTick periods) runs up to ~20% slower than the wall clock
     time.sleep(2 * EMULATED_WATCHDOG_MS / 1000)
     st = client.wait_status(2.0, lambda s: (s.faults & S.FAULT_WATCHDOG) != 0 and s.state == S.STATE_FAULT)
     keep_alive(client, 0.3)  # let it settle; the host stays alive (watchdog)

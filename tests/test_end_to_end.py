@@ -1,4 +1,4 @@
-"""The `make demo` path end to end (issue 8): background model, calibration, emulated controller,
+"""The `make demo` path end to end: background model, calibration, emulated controller,
 braced, lcm-logger, brace run --execute on the bundled demo scene; the arm carries out the whole
 plan and every output is written."""
 

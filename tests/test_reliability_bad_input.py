@@ -178,7 +178,7 @@ SEGMENTS = [  # (name, fields, code, joint)
     ("min_duration over 600 s", {"min_duration": 601.0}, A.BAD_LIMITS, -1),
     ("negative velocity limit", {"max_velocity": (2, -1.0)}, A.BAD_LIMITS, 2),
     ("infinite jerk limit", {"max_jerk": (0, math.inf)}, A.BAD_LIMITS, 0),
-    ("denormal acceleration limit (fuzz regression)", {"max_acceleration": (0, 1e-38)}, A.BAD_LIMITS, 0),
+    ("denormal acceleration limit", {"max_acceleration": (0, 1e-38)}, A.BAD_LIMITS, 0),
 ]
 
 

@@ -1,7 +1,8 @@
 """Link reliability: the native emulated controller behind brace-linkproxy (1% byte corruption and 1%
 byte drops, from the first byte: handshake included), a run of segments, every one executed exactly
 once and in order according to the firmware's own counters (read over the same faulty line); and the
-client bugs such runs found (regression tests)."""
+client and session behaviours such runs rely on (answers matched to their own request, requests that
+wait as long as the link repairs, a resent hello taken as a duplicate)."""
 
 from __future__ import annotations
 
@@ -32,10 +33,9 @@ def native() -> Iterator[Emulator]:
 
 
 def test_keepalive_acks_never_answer_a_later_request_after_seq_wraps(native: Emulator) -> None:
-    """Regression: the client left the link_ack_t of every keepalive it sent in its event list; once
-    the sequence number wrapped (256 frames later) a request reusing that seq took the stale
-    keepalive ack as its answer (found by the 2,000-segment run: 'segment 56' answered with ref 10,
-    so the client believed a refused segment was queued and the next one was BAD_MESSAGE)."""
+    """No keepalive's link_ack_t stays in the client's event list: once the sequence number wraps
+    (256 frames later) a request reusing that seq would take the stale ack as its own answer, so a
+    refused segment would pass for queued and the next one would be BAD_MESSAGE."""
     with ControllerClient.open(native.link_path) as c:
         c.hello()
         time.sleep(0.08)
@@ -50,10 +50,9 @@ def test_keepalive_acks_never_answer_a_later_request_after_seq_wraps(native: Emu
 
 
 def test_request_outlives_a_3_s_blackout_shorter_than_the_links_give_up_time(native: Emulator) -> None:
-    """Regression: requests waited 2 s for their answer, but the link keeps resending for longer
-    before it gives up (v2: 5 s without progress); at 0.4% byte loss about one segment in 500 needed
-    longer than 2 s, and the client reported 'no answer' for a request the link then delivered (seen
-    in the 2,000-segment runs: 'no answer to segment 1980 within 2 s')."""
+    """A request waits for its answer as long as the link keeps resending (v2: 5 s without progress
+    before it gives up): at 0.4% byte loss about one segment in 500 needs longer than 2 s, and a
+    shorter wait would report 'no answer' for a request the link then delivers."""
     with LinkProxy(native.link_path) as proxy, ControllerClient.open(proxy.path) as c:
         c.hello()
         proxy.set_faults(LinkFaults(drop=1.0))  # nothing gets through, either way
@@ -65,11 +64,10 @@ def test_request_outlives_a_3_s_blackout_shorter_than_the_links_give_up_time(nat
 
 
 def test_resent_controller_hello_is_a_duplicate_not_a_new_session() -> None:
-    """Regression: when the host's acknowledgement of the controller's hello was late (a loaded
-    machine) or lost, the controller resent its hello (v1: go-back-N from seq 0; v2: its first
-    fragment) and the host restarted its session on it: rx_expected went back and the controller's
-    next frames were delivered a second time; the stale hello also answered the next handshake with
-    the old boot_id."""
+    """When the host's acknowledgement of the controller's hello is late (a loaded machine) or lost,
+    the controller resends its hello (its first fragment). The host takes it as a duplicate: a new
+    session on it would move rx_expected back and deliver the controller's next frames a second
+    time, and the stale hello would answer the next handshake with the old boot_id."""
     host, ctl = Session(is_host=True), Session(is_host=False)
     hello = fill_fingerprints(blank(hello_t))
     hello.role = hello_t.ROLE_HOST
@@ -121,10 +119,10 @@ def test_150_segments_through_1pct_frame_corruption_and_drops_run_exactly_once_i
 def test_150_segments_through_1pct_byte_corruption_and_1pct_byte_drops_run_exactly_once_in_order(
     native: Emulator,
 ) -> None:
-    """Issue 9's rates read per byte, both directions, from the first byte: 2% of the bytes are bad,
-    so about half of the 24-byte fragments and nearly every telemetry datagram are lost. Link v2
-    (fragments, selective repeat, a reliable STATUS) still runs every segment once, in order, and the
-    firmware's own counters say so over the same line."""
+    """1% corruption and 1% drops read per byte, both directions, from the first byte: 2% of the
+    bytes are bad, so about half of the 24-byte fragments and nearly every telemetry datagram are
+    lost. Link v2 (fragments, selective repeat, a reliable STATUS) still runs every segment once, in
+    order, and the firmware's own counters say so over the same line."""
     run = run_segments_through_proxy(
         native, segments=150, faults=LinkFaults(corrupt=0.01, drop=0.01), seed=13
     )

@@ -1,4 +1,4 @@
-"""End to end (issue 8): image -> plan published by `brace run` on the bundled demo scene (1280x800),
+"""End to end: image -> plan published by `brace run` on the bundled demo scene (1280x800),
 plan published -> first motion on the emulated arm, BRACE_ARM_STATE publish rate and the link's
 request -> link_ack round trip as braced measures it (BRACE_LINK_STATS), on the native emulated
 controller and on the real ELF under QEMU, in the same run."""

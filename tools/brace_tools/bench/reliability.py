@@ -41,7 +41,7 @@ HOST_FUZZ_SUMMARY = paths.ROOT / "host" / "build-fuzz" / "summary.json"
 
 # ---- link ------------------------------------------------------------------------------------------
 
-LINK_CASES = (  # (what, faults): the rates read per frame and per byte
+LINK_CASES = (  # (what, faults): 1% corruption + 1% drops, read per frame and per byte
     ("1% of frames corrupted + 1% dropped", LinkFaults(corrupt=0.01, drop=0.01, unit="frame")),
     ("1% of bytes corrupted + 1% dropped", LinkFaults(corrupt=0.01, drop=0.01)),
 )

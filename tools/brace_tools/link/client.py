@@ -34,7 +34,7 @@ STATUS_POLL_S = 0.25  # wait_done asks for a status (STATUS, answered reliably) 
 
 # A request is unanswered only after both its frames and its answer's frames could have been resent
 # until their senders gave up (LINK_DOWN_US each): a shorter wait reports a request lost while the
-# link is still repairing it (v1's 2 s did, for 1 segment in ~500 at 0.4% byte loss).
+# link is still repairing it.
 REQUEST_TIMEOUT_S = 2 * LINK_DOWN_US / 1e6 + 0.5
 POSITION_UNIT_RAD = math.radians(300.0 / 1024.0)  # one AX-12 position unit
 DEFAULT_TOLERANCE_RAD = 2 * POSITION_UNIT_RAD

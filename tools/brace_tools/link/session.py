@@ -608,7 +608,7 @@ class PortLink:
     def handshake(self, hello: hello_t, timeout_s: float = 2.0) -> hello_t:
         """Send our hello, wait for the controller's, check it (HandshakeError on mismatch/timeout)."""
         # a controller hello still queued belongs to an earlier handshake (a resent answer):
-        # taken now it would report the old boot_id (found by tests/test_reliability_process.py)
+        # taken now it would report the old boot_id
         self.events = [e for e in self.events if not e.is_hello_reset]
         self.session.send_hello(hello, self.clock())
         self._flush()

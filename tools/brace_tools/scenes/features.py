@@ -1,12 +1,14 @@
 """Grasp features from what the camera sees: contours extracted from the rendered (or real) image.
 
-Segmentation (a stand-in until the C++ vision pipeline exists): inside the field of view, a pixel is
-sheet when its green excess G - max(R, B) is at least GREEN_EXCESS (the sheet is the only green thing
-on the table); everything else is object. A 3x3 opening removes speckle; external contours of the
-connected components with at least MIN_AREA_PX pixels are kept, each assigned to the ground-truth
-object id that covers most of its pixels (the labeller knows which object is which). Contour points
-are mapped to table mm with the inverse homography; outward normals come from the contour tangent
-over +-NORMAL_HALF_WINDOW contour points.
+Segmentation, for labelling: the grasp dataset generator (labelling.py), brace-label and the test
+that checks the host's C++ grasp features against these (tools/tests/test_grasp_features_agree.py)
+take their contours from it, so a dataset needs no trained background model. Inside the field of
+view, a pixel is sheet when its green excess G - max(R, B) is at least GREEN_EXCESS (the sheet is the
+only green thing on the table); everything else is object. A 3x3 opening removes speckle; external
+contours of the connected components with at least MIN_AREA_PX pixels are kept, each assigned to the
+ground-truth object id that covers most of its pixels (the labeller knows which object is which).
+Contour points are mapped to table mm with the inverse homography; outward normals come from the
+contour tangent over +-NORMAL_HALF_WINDOW contour points.
 
 The 9 features of contacts (p1, n1), (p2, n2) (fingers on object A), (p3, n3) (on object B), with n_i
 the outward normal of the contour p_i lies on and c the centroid of A's contour (1-based indices):
