@@ -67,7 +67,8 @@ def refused(fn: Callable[[], Any]) -> link_ack_t:
 
 def counters(c: ControllerClient) -> dict[str, int]:
     st = c.wait_status(2.0)
-    return {name: getattr(st, name) for name in set(COUNTER.values()) | {"rx_duplicates", "rx_out_of_order"}}
+    seen = {name: getattr(st, name) for name in set(COUNTER.values()) | {"rx_duplicates", "rx_out_of_order"}}
+    return seen | {"host_retransmits": c.link.session.counters["retransmits"]}
 
 
 # ---- link frames -------------------------------------------------------------------------------
@@ -85,8 +86,16 @@ def test_rejected_frame_is_counted_by_its_reason_and_not_acted_upon(c: Controlle
     after = counters(c)
     name = COUNTER[vec["reason"]]
     assert after[name] == before[name] + 1, f"{vec['name']}: {name} {before[name]} -> {after[name]}"
-    for other in set(after) - {name}:
-        assert after[other] == before[other], other
+    resent = after["host_retransmits"] - before["host_retransmits"]
+    for other in set(after) - {name, "host_retransmits"}:
+        # a frame the host resent in the meantime (its ack was late) is a counted duplicate
+        allowed = resent if other == "rx_duplicates" else 0
+        assert before[other] <= after[other] <= before[other] + allowed, (
+            other,
+            before[other],
+            after[other],
+            resent,
+        )
     assert c.command(command_t.STATUS).code == A.OK  # the session is unharmed
 
 

@@ -37,12 +37,33 @@ def _sim_positions(sim: SimControl) -> list[float]:
     return [float(sv["position"]) for sv in sim(cmd="state")["servos"]]
 
 
+def _moved(a: list[float], b: list[float]) -> bool:
+    return max(abs(x - y) for x, y in zip(a, b)) >= 0.5  # half a position unit
+
+
 def _sim_moving(sim: SimControl, dt_s: float = 0.02) -> bool:
     """Whether any simulated servo moves more than half a position unit in dt_s."""
     a = _sim_positions(sim)
     time.sleep(dt_s)
-    b = _sim_positions(sim)
-    return max(abs(x - y) for x, y in zip(a, b)) > 0.5
+    return _moved(a, _sim_positions(sim))
+
+
+def _time_until_still(sim: SimControl, t0: float, watchdog_s: float, timeout_s: float) -> float | None:
+    """Seconds from t0 until the simulated servos came to rest, or None if they never did.
+
+    At rest: no servo moves half a unit over at least 100 ms. A simulator that is not scheduled
+    for a while looks just as still, so the rest must also last until the watchdog must have fired
+    (t0 + watchdog + 0.25 s); a servo that moves again before then was not at rest."""
+    window: list[tuple[float, list[float]]] = []
+    while time.monotonic() - t0 < timeout_s:
+        window.append((time.monotonic(), _sim_positions(sim)))  # every sample since the last move
+        start, first = window[0]
+        if any(_moved(pos, first) for _, pos in window[1:]):
+            window = window[-1:]
+        elif window[-1][0] - start >= 0.1 and window[-1][0] >= t0 + watchdog_s + 0.25:
+            return start - t0
+        time.sleep(0.02)
+    return None
 
 
 def measure_host_killed(emu: Emulator, watchdog_ms: int = 200, timeout_s: float = 5.0) -> WatchdogResult:
@@ -66,22 +87,11 @@ def measure_host_killed(emu: Emulator, watchdog_ms: int = 200, timeout_s: float 
         t0 = time.monotonic()
         host.kill()
         host.wait()
-        # at rest: no servo moves half a unit over 100 ms (five 20 ms samples, so a simulator that
-        # was not scheduled for a moment is not taken for a stopped arm); the time is the window's start
-        window: list[tuple[float, list[float]]] = []
-        while time.monotonic() - t0 < timeout_s:
-            window = (window + [(time.monotonic(), _sim_positions(sim))])[-6:]
-            if (
-                len(window) == 6
-                and window[-1][0] - window[0][0] >= 0.1
-                and all(max(abs(a - b) for a, b in zip(pos, window[0][1])) < 0.5 for _, pos in window[1:])
-            ):
-                res.still_s = window[0][0] - t0
-                break
-            time.sleep(0.02)
-        else:
+        still_s = _time_until_still(sim, t0, watchdog_ms / 1000, timeout_s)
+        if still_s is None:
             res.reason = f"the servos were still moving {timeout_s:g} s after the host was killed"
             return res
+        res.still_s = still_s
         with ControllerClient.open(emu.link_path) as c:
             c.hello()
             st = c.wait_status(2.0)
