@@ -481,6 +481,23 @@ TEST(PlanRun, JointsThatNeverSettleFailThePlanAfterTheSettleTimeout) {
     EXPECT_NE(run.reason().find("joint 0 is 0.1"), std::string::npos) << run.reason();
 }
 
+TEST(PlanRun, StallsOnlyAfterTenSecondsWithoutAChangeAndNeverWhilePaused) {
+    constexpr uint64_t s = 1000000;
+    PlanRun run(make_plan(1, 2), 1, 4, 0);
+    ASSERT_TRUE(run.take_changed(0)); // acceptance is the first change
+    EXPECT_FALSE(run.take_changed(1 * s));
+    EXPECT_FALSE(run.stalled(PlanRun::kPlanStallUs, false));
+    EXPECT_TRUE(run.stalled(PlanRun::kPlanStallUs + 1, false));
+    run.next_segment();
+    run.on_segment_ack(ack(1, BRACE_LINK_ACK_T_OK, 3)); // progress: the count starts again
+    ASSERT_TRUE(run.take_changed(11 * s));
+    EXPECT_FALSE(run.stalled(20 * s, false));
+    EXPECT_TRUE(run.stalled(22 * s, false));
+    EXPECT_FALSE(run.stalled(30 * s, true)); // paused for as long as the operator likes
+    EXPECT_FALSE(run.stalled(39 * s, false));
+    EXPECT_TRUE(run.stalled(41 * s, false));
+}
+
 TEST(PlanRun, SegmentRunTwiceIsDetectedFromSegmentsDone) {
     PlanRun run(make_plan(1, 2), 1, 4, 0);
     run.next_segment();

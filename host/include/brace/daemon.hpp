@@ -132,8 +132,12 @@ public:
     // Segments the controller has queued (acknowledged OK or DUPLICATE).
     int segments_acked() const { return accepted_; }
     float progress() const { return progress_; }
-    // True once per change of what a plan_status_t would report.
-    bool take_changed();
+    // True once per change of what a plan_status_t would report; now_us dates the change.
+    bool take_changed(uint64_t now_us);
+    // No change for kPlanStallUs while not paused: the plan is stuck whatever the link says (a pause
+    // restarts the count, since a paused plan changes nothing by design).
+    bool stalled(uint64_t now_us, bool paused);
+    static constexpr uint64_t kPlanStallUs = 10000000;
 
 private:
     int index_of(int32_t segment_id) const;
@@ -159,6 +163,7 @@ private:
     float progress_ = 0.0f;
     uint64_t last_done_at_us_ = 0;
     bool changed_ = true;
+    uint64_t last_change_us_ = 0;
 };
 
 // ---- texts --------------------------------------------------------------------------------------

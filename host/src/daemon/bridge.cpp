@@ -338,17 +338,15 @@ private:
     // changes nothing for kPlanStallUs fails naming the line's state, and the arm is stopped.
     void watch_progress() {
         const uint64_t now = link::monotonic_us();
-        if (run_->take_changed()) {
-            plan_progress_us_ = now;
+        if (run_->take_changed(now)) {
             publish_status(run_->started() ? plan_status_t::EXECUTING : plan_status_t::ACCEPTED, "");
             return;
         }
         const bool paused = conn_.status() && conn_.status()->state == BRACE_CONTROLLER_STATUS_T_STATE_PAUSED;
-        if (paused || now - plan_progress_us_ <= kPlanStallUs) {
-            plan_progress_us_ = paused ? now : plan_progress_us_;
+        if (!run_->stalled(now, paused)) {
             return;
         }
-        finish_failed("no progress for " + std::to_string(kPlanStallUs / 1000000) + " s (" +
+        finish_failed("no progress for " + std::to_string(PlanRun::kPlanStallUs / 1000000) + " s (" +
                           std::to_string(run_->segments_acked()) + " of " + std::to_string(run_->num_segments()) +
                           " segments acknowledged, " + std::to_string(run_->segments_done()) + " done; " +
                           conn_.line_report() + "); the arm was stopped, publish the plan again under a new plan_id",
@@ -462,8 +460,7 @@ private:
             return;
         }
         run_ = std::make_unique<PlanRun>(p, next_segment_id_, st.queue_capacity - st.queue_depth, st.segments_done);
-        (void)run_->take_changed(); // the ACCEPTED below reports it
-        plan_progress_us_ = link::monotonic_us();
+        (void)run_->take_changed(link::monotonic_us()); // the ACCEPTED below reports it
         torque_ready_ = false;
         torque_requested_ = false;
         answer_plan(p, plan_status_t::ACCEPTED, "");
@@ -602,9 +599,7 @@ private:
     PlanLedger ledger_;
     std::unique_ptr<PlanRun> run_;
     bool torque_ready_ = false, torque_requested_ = false;
-    uint64_t plan_progress_us_ = 0; // the running plan's last reported change
-    bool stop_due_ = false;         // a plan ended: STOP goes before anything else of the next
-    static constexpr uint64_t kPlanStallUs = 10000000;
+    bool stop_due_ = false; // a plan ended: STOP goes before anything else of the next
     std::map<uint8_t, std::pair<Purpose, int>> pending_;
     std::vector<std::string> names_;
     std::vector<int> servo_ids_;

@@ -194,10 +194,20 @@ void PlanRun::fail(const std::string &reason) {
     }
 }
 
-bool PlanRun::take_changed() {
+bool PlanRun::take_changed(uint64_t now_us) {
     const bool c = changed_;
     changed_ = false;
+    if (c) {
+        last_change_us_ = now_us;
+    }
     return c;
+}
+
+bool PlanRun::stalled(uint64_t now_us, bool paused) {
+    if (paused) {
+        last_change_us_ = now_us;
+    }
+    return now_us - last_change_us_ > kPlanStallUs;
 }
 
 } // namespace brace::daemon
