@@ -26,6 +26,9 @@ if(BRACE_SANITIZE)
   add_compile_options(-fsanitize=${BRACE_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${BRACE_SANITIZE})
   set(BRACE_HOT_OPT -O1)
+  # Line tables are all a sanitizer report needs; full debug info of the Eigen-heavy modules made
+  # each compile about a third slower (scene_io.cpp: 52 s CPU with -g, 33 s with -g1).
+  add_compile_options(-g1)
 endif()
 add_compile_options(-Wall -Wextra)
 

@@ -45,6 +45,7 @@ def suites() -> list[Suite]:
                 "ctest",
                 "--test-dir",
                 "host/build",
+                "-j2",
                 "--output-on-failure",
                 "--output-junit",
                 str(RESULTS / "ctest.xml"),
@@ -89,7 +90,7 @@ def sanitized_and_fuzz_suites() -> list[Suite]:
         # The viewer test's LCM subscription callback (lcm-cpp's header dispatch into the wheel's
         # liblcm, built without sanitizers) fails UBSan's vptr check and then reads garbage under
         # ASan; it passes in the normal host suite. Excluded here until that is understood.
-        f"ctest --test-dir {host_asan} -E viewer_publishes_given_clicks --output-on-failure "
+        f"ctest --test-dir {host_asan} -j2 -E viewer_publishes_given_clicks --output-on-failure "
         f"--output-junit {RESULTS / 'ctest-asan.xml'}"
     )
     return [

@@ -13,7 +13,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 
 set(FUZZ_SAN -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-add_compile_options(-O1 -g -fsanitize=fuzzer-no-link ${FUZZ_SAN})
+add_compile_options(-O1 -g1 -fsanitize=fuzzer-no-link ${FUZZ_SAN}) # line tables suffice for crash reports
 set(SRC "${CMAKE_SOURCE_DIR}/src")
 set(BRACE_ROOT_DIR "${CMAKE_SOURCE_DIR}/..")
 

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "brace/pairing.hpp"
 #include "brace/planner.hpp"
@@ -129,7 +130,7 @@ TEST(Assembly, test_assembly_transform_agrees_with_the_scene_generator) {
 }
 
 TEST(Assembly, test_spec_file_yaml_with_scene_and_point_pairs) {
-    const std::string path = "/tmp/brace_test_spec.yaml";
+    const std::string path = "/tmp/brace_test_spec_" + std::to_string(::getpid()) + ".yaml";
     std::ofstream(path)
         << "version: 1\nscene: " << root() << "/data/scenes/demo\ninserted: 2\nreceiving: 3\n"
         << "point_pairs:\n  - {inserted: [1, 2], receiving: [3, 4]}\n  - {inserted: [5, 6], receiving: [7, 8]}\n"
