@@ -29,6 +29,7 @@ def pump_between_socket_and_pty(lossy: bool) -> Iterator[tuple[Pump, socket.sock
         yield pump, guest, master, slave
     finally:
         pump.stop()
+        assert not pump.is_alive()  # else it could write into the next test's reused fd numbers
         for s in (guest, pump_end):
             s.close()
         os.close(master)

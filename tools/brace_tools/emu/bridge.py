@@ -20,6 +20,9 @@ log = logging.getLogger(__name__)
 # A lossy destination still gets 2 ms to take what it was sent: a loaded machine's pty is full for a
 # moment while the kernel passes earlier bytes on, and that must not lose bytes the host will read.
 LOSSY_ATTEMPTS = 5
+# One pass of the loop is bounded (a write retries at most 1000 x 0.5 ms); this is for a machine
+# loaded far beyond that, where a 2 s limit was seen to pass with the thread still copying.
+STOP_TIMEOUT_S = 30.0
 
 
 class Pump(threading.Thread):
@@ -37,11 +40,15 @@ class Pump(threading.Thread):
         self.dropped = {}  # dst -> bytes lost because dst was full
 
     def stop(self) -> None:
+        """Return only once the thread is gone: the caller then closes the pumped fds, and a pump
+        still running would copy stale bytes into whatever reuses those fd numbers."""
         try:
             os.write(self._stop_w, b"x")
         except OSError:
             pass
-        self.join(timeout=2)
+        self.join(timeout=STOP_TIMEOUT_S)
+        if self.is_alive():
+            raise RuntimeError(f"{self.name} did not stop within {STOP_TIMEOUT_S:g} s; its fds stay open")
         for fd in (self._stop_r, self._stop_w):
             try:
                 os.close(fd)
