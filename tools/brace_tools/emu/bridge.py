@@ -29,12 +29,18 @@ class Pump(threading.Thread):
     """Copy bytes both ways between pairs of fds until stopped."""
 
     def __init__(
-        self, pairs: list[tuple[int, int]], name: str = "pump", lossy: frozenset[int] = frozenset()
+        self,
+        pairs: list[tuple[int, int]],
+        name: str = "pump",
+        lossy: frozenset[int] = frozenset(),
+        nice: int | None = None,
     ) -> None:
-        """lossy: destination fds that get what fits and lose the rest (a host side's pty)."""
+        """lossy: destination fds that get what fits and lose the rest (a host side's pty).
+        nice: the thread's own priority, when allowed (root): a pump standing in for a wire."""
         super().__init__(name=name, daemon=True)
         self._pairs = pairs
         self._lossy = lossy
+        self._nice = nice
         self._stop_r, self._stop_w = os.pipe()
         self.bytes = {}  # (src, dst) -> count
         self.dropped = {}  # dst -> bytes lost because dst was full
@@ -56,6 +62,8 @@ class Pump(threading.Thread):
                 pass
 
     def run(self) -> None:
+        if self._nice is not None and os.geteuid() == 0:
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), self._nice)  # this thread only
         sel = selectors.DefaultSelector()
         routes: dict[int, list[int]] = {}
         for a, b in self._pairs:

@@ -22,11 +22,11 @@ from .. import paths
 from .bridge import Pump
 
 log = logging.getLogger(__name__)
-# The simulated servos and the native controller stand in for hardware that a busy host computer
+# The simulated servos and the controller (native, or the ELF in QEMU, whose guest sleeps in WFI
+# between ticks and so takes only what it computes) stand in for hardware that a busy host computer
 # never deschedules: at a higher priority (when allowed: root) a loaded machine does not stall them
-# for 100+ ms, which a real bus never sees and which reads as servos gone missing. QEMU is left out:
-# its emulated CPU may keep a core busy.
-HARDWARE_STAND_INS = frozenset({"ax12sim", "firmware"})
+# for 100+ ms, which a real bus never sees and which reads as servos gone missing.
+HARDWARE_STAND_INS = frozenset({"ax12sim", "firmware", "qemu"})
 HARDWARE_NICE = -10
 
 QEMU = "qemu-system-arm"
@@ -248,7 +248,9 @@ class Emulator:
         tty.setraw(slave)
         self._fds += [master, slave]  # keep the slave open: a host closing it must not hang up the pty
         self.link_path = os.ttyname(slave)
-        pump = Pump([(link.fileno(), master)], name="qemu-link-pump", lossy=frozenset({master}))
+        pump = Pump(
+            [(link.fileno(), master)], name="qemu-link-pump", lossy=frozenset({master}), nice=HARDWARE_NICE
+        )
         pump.start()
         self._pumps.append(pump)
 
