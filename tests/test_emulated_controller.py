@@ -143,15 +143,16 @@ def test_estop_holds_position_and_refuses_motion(client: ControllerClient) -> No
 
 def test_watchdog_stops_motion_when_host_goes_silent(client: ControllerClient) -> None:
     target = long_move(client)
-    # no frames at all for twice the boot watchdog: under QEMU on a loaded host the guest's clock
-    # (counted SysTick periods) runs up to ~20% slower than the wall clock
-    time.sleep(2 * EMULATED_WATCHDOG_MS / 1000)
+    # Nothing sent until the fault report arrives: under QEMU on a loaded host the guest's clock
+    # (counted SysTick periods) was seen to run at a third of the wall clock, and a keepalive sent
+    # before the guest's watchdog time has passed would feed it.
+    fault = client.wait_fault(S.FAULT_WATCHDOG, timeout_s=10 * EMULATED_WATCHDOG_MS / 1000, silent=True)
+    assert fault.detail == EMULATED_WATCHDOG_MS  # the boot configuration's
     st = client.wait_status(2.0, lambda s: (s.faults & S.FAULT_WATCHDOG) != 0 and s.state == S.STATE_FAULT)
     keep_alive(client, 0.3)  # let it settle; the host stays alive (watchdog)
     st = client.wait_status(1.0)
     assert all(abs(v) < 0.05 for v in st.velocity[:5])
     assert abs(st.position[0] - target[0]) > 0.3
-    assert client.wait_fault(S.FAULT_WATCHDOG).detail == EMULATED_WATCHDOG_MS  # the boot configuration's
 
 
 def rounded(values: Sequence[float]) -> list[float]:

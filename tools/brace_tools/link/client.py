@@ -160,10 +160,13 @@ class ControllerClient:
             elif ev.kind is EventKind.MESSAGE and isinstance(ev.msg, controller_fault_t):
                 self.faults.append(ev.msg)
 
-    def pump(self, timeout_s: float = 0.01) -> list[Event]:
-        """Process link input for up to timeout_s, keeping the link alive."""
+    def pump(self, timeout_s: float = 0.01, silent: bool = False) -> list[Event]:
+        """Process link input for up to timeout_s, keeping the link alive unless silent (a host that
+        has gone quiet: it still acknowledges frames, since a real link layer would, but sends nothing
+        of its own)."""
         if (
-            self.hello_reply is not None
+            not silent
+            and self.hello_reply is not None
             and time.monotonic() - self._last_tx > KEEPALIVE_S
             and self.link.session.can_send(command_t())
         ):
@@ -340,8 +343,9 @@ class ControllerClient:
         )
         raise LinkError(f"no (matching) controller status within {timeout_s:g} s ({seen_text})")
 
-    def wait_fault(self, fault: int, timeout_s: float = 1.0) -> controller_fault_t:
-        """The controller_fault_t reporting fault (a FAULT_* bit), waiting for it if needed."""
+    def wait_fault(self, fault: int, timeout_s: float = 1.0, silent: bool = False) -> controller_fault_t:
+        """The controller_fault_t reporting fault (a FAULT_* bit), waiting for it if needed (without
+        keepalives when silent)."""
         end = time.monotonic() + timeout_s
         while True:
             for f in self.faults:
@@ -349,7 +353,7 @@ class ControllerClient:
                     return f
             if time.monotonic() >= end:
                 raise LinkError(f"no {FAULT_NAMES.get(fault, fault)} fault reported within {timeout_s:g} s")
-            self.pump(0.02)
+            self.pump(0.02, silent)
 
     def segment(
         self,
