@@ -10,6 +10,8 @@ Commands (IDs are the servos' present IDs; "id" may be "all" where a fault is ap
   {"cmd": "read", "id": 3, "addr": 36, "len": 2}            raw control table bytes, no rules
   {"cmd": "power_cycle", "id": 3}       power the servo off and on (RAM defaults, Lock released)
   {"cmd": "slip", "id": 3, "units": 40} a paired servo's horn slips on its spline (--pair)
+  {"cmd": "hand", "id": 3, "pos": 600, "speed": 200}   a hand moves the free joint (torque off)
+                                        until servo 3 reads pos, at speed units/s (default 200)
   {"cmd": "stats"}                      bus counters
   {"cmd": "quit"}                       stop the simulator (exit 0)
 """
@@ -64,6 +66,27 @@ def _slip(sim: Simulator, req: dict[str, Any]) -> dict[str, Any]:
     return {"ok": True, "servos": [s.state()]}
 
 
+def _hand(sim: Simulator, req: dict[str, Any]) -> dict[str, Any]:
+    """A hand moves a joint whose torque is off (a paired joint's both servos), as a user guiding the arm."""
+    (s,) = _servos(sim, req, False)[:1]
+    pos, speed = req.get("pos"), req.get("speed", 200)
+    if not isinstance(pos, (int, float)) or isinstance(pos, bool) or not 0 <= pos <= 1023:
+        raise CommandError("hand needs pos=N (raw position units, 0..1023)")
+    if not isinstance(speed, (int, float)) or isinstance(speed, bool) or not 0 < speed <= 10000:
+        raise CommandError("hand speed is units/s, 0 < speed <= 10000")
+    coupling = sim.bus.coupling_of(s)
+    held = [x for x in ((coupling.a, coupling.b) if coupling else (s,)) if x.command().torque_on]
+    if held:
+        raise CommandError(
+            f"servo {held[0].id} holds its position (torque on): a hand cannot move it; send TORQUE_OFF first"
+        )
+    if coupling is not None:
+        coupling.push(s, float(pos), float(speed))
+    else:
+        s.phys.hand = (float(pos), float(speed))
+    return {"ok": True, "servos": [s.state()]}
+
+
 def handle(sim: Simulator, req: Any) -> dict[str, Any]:
     """Execute one request; never raises for a bad request (the answer says what is wrong)."""
     try:
@@ -101,6 +124,8 @@ def handle(sim: Simulator, req: Any) -> dict[str, Any]:
             return {"ok": True, "data": list(s.mem[addr : addr + length])}
         if cmd == "slip":
             return _slip(sim, req)
+        if cmd == "hand":
+            return _hand(sim, req)
         if cmd == "power_cycle":
             for s in _servos(sim, req, True):
                 s.power_on()

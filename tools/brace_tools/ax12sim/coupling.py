@@ -27,6 +27,12 @@ from dataclasses import dataclass
 from brace_tools.ax12sim import motion
 from brace_tools.ax12sim.servo import Servo
 
+
+def hand_after(hand: tuple[float, float], x: float, h: float) -> tuple[float, float] | None:
+    """The hand still moving the joint after this step from x, or None once it is there."""
+    return None if abs(hand[0] - x) <= hand[1] * h + 1e-9 else hand
+
+
 BISECT_STEPS = 40  # balance point to well under 1e-9 units over the 1023-unit range
 
 
@@ -68,6 +74,7 @@ class Coupling:
     a: Servo
     b: Servo
     total: float  # raw A + raw B at every joint angle
+    hand: tuple[float, float] | None = None  # a hand moving the free joint: (A's target units, units/s)
 
     @classmethod
     def mirrored(cls, a: Servo, b: Servo) -> Coupling:
@@ -86,6 +93,11 @@ class Coupling:
             raise CouplingError(f"servo {servo.id} is not in this pair")
         self.total += units
         servo.phys.position += units
+
+    def push(self, servo: Servo, position: float, speed: float) -> None:
+        """A hand moves the free joint until `servo` reads `position` (units), at `speed` units/s."""
+        target = position if servo is self.a else self.total - position
+        self.hand = (target, speed)
 
     def advance(self, now: float) -> None:
         """Run both servos' physics up to `now` (seconds) as one joint, then their present values
@@ -108,8 +120,12 @@ class Coupling:
         ga, gb = ca.goal, self.total - cb.goal  # both goals in A's frame
         on = [c for c in (ca, cb) if c.torque_on and not c.wheel_mode]
         x = pa.position
+        if on:
+            self.hand = None  # a servo holds the joint: the hand lets go
         if not on:
-            target, speed = x, 0.0
+            target, speed = self.hand if self.hand is not None else (x, 0.0)
+            if self.hand is not None:
+                self.hand = hand_after(self.hand, x, h)
         elif len(on) == 1:
             target, speed = (ga, ca.speed) if on[0] is ca else (gb, cb.speed)
         elif abs(ga - gb) <= max(ca.margin, cb.margin):

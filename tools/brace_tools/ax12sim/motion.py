@@ -14,6 +14,8 @@ What is modelled (numbers chosen for a plausible AX-12A, not taken from a datash
   torque limit is below the friction of free motion the joint stalls as if blocked.
 - Temperature rises with the square of the output torque and relaxes to ambient (first order).
 - A stall at the torque limit lasting OVERLOAD_TRIP_S is an overload.
+- A hand (Physics.hand) moves a joint whose torque is off toward a position at its own speed, as a
+  user guiding the arm does; a servo whose torque comes on holds, and the hand lets go.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ class Physics:
     block: float | None = None  # obstacle position, or None
     block_side: int = 0  # side of the obstacle the joint is on: -1 below, +1 above, 0 frozen
     moving: bool = False
+    hand: tuple[float, float] | None = None  # a hand moving the joint: (target units, units/s)
 
     def set_block(self, position: float | None) -> None:
         """Put an obstacle at `position` (None: freeze the joint where it is)."""
@@ -100,11 +103,24 @@ def push_torque(error: float, cmd: Command) -> float:
     return min(1.0, cmd.punch + e / max(cmd.slope, 1.0) * (1.0 - cmd.punch))
 
 
+def hand_step(
+    x: float, hand: tuple[float, float], dt: float
+) -> tuple[float, float, tuple[float, float] | None]:
+    """(velocity, position, hand left) after a hand moved a free joint at x for dt seconds."""
+    target, speed = hand
+    move = max(-speed * dt, min(speed * dt, target - x))
+    return move / dt, x + move, (None if abs(target - x - move) < 1e-9 else hand)
+
+
 def _step(p: Physics, cmd: Command, dt: float) -> None:
     out = 0.0
     saturated_stall = False
+    if cmd.torque_on:
+        p.hand = None  # the servo holds: the hand lets go
     if not cmd.torque_on:
         p.velocity, p.load, p.moving = 0.0, 0.0, False
+        if p.hand is not None:
+            p.velocity, p.position, p.hand = hand_step(p.position, p.hand, dt)
     elif cmd.wheel_mode:
         drive = max(-1.0, min(1.0, cmd.speed))
         out = min(abs(drive), cmd.torque_limit)

@@ -327,6 +327,7 @@ class Servo:
             "alarm_led": self.alarm_led,
             "coupled": self.coupled,
             "blocked": p.block is not None,
+            "hand": p.hand is not None or (self.coupling is not None and self.coupling.hand is not None),
             "block_position": p.block,
             "wheel_mode": self.wheel_mode(),
             "faults": self.faults.describe(),
