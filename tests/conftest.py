@@ -1,5 +1,5 @@
 """Fixtures that start the real processes (AX-12 simulator + emulated controller, native or the
-STM32 ELF under QEMU) and always stop them."""
+STM32 ELF under QEMU), and a private X server for the window tests, and always stop them."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from xwindow import xvfb
 
 from brace_tools.ax12sim.control_client import SimControl
 from brace_tools.emu import Emulator, qemu_available
@@ -59,3 +60,9 @@ def sim(emulator: Emulator) -> Iterator[SimControl]:
         yield ctl
     finally:
         ctl.close()
+
+
+@pytest.fixture(scope="session")
+def display() -> Iterator[str]:
+    """A private X server (Xvfb) shared by the window tests; its display name."""
+    yield from xvfb()

@@ -8,15 +8,13 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
-import numpy as np
 import pytest
+from xwindow import first_frame, needs_x, shows_image, window, xdotool
 
 from brace_tools import lcm_env, paths
 from brace_tools.bench.e2e import prepared_inputs
@@ -111,86 +109,6 @@ def test_bad_clicks_are_refused_and_nothing_is_written(inputs, tmp_path: Path, c
 
 # ---- the window ----------------------------------------------------------------------------
 
-needs_x = pytest.mark.skipif(
-    not (shutil.which("Xvfb") and shutil.which("xdotool")),
-    reason="Xvfb and xdotool (make setup installs them)",
-)
-
-
-@pytest.fixture(scope="module")
-def display() -> Iterator[str]:
-    """A private X server; its display name ("-displayfd" picks a free number)."""
-    r, w = os.pipe()
-    xvfb = subprocess.Popen(
-        ["Xvfb", "-displayfd", str(w), "-screen", "0", "1600x1000x24", "-nolisten", "tcp"],
-        pass_fds=(w,),
-        stderr=subprocess.DEVNULL,
-    )
-    os.close(w)
-    try:
-        with os.fdopen(r) as f:
-            number = f.readline().strip()
-        assert number, "Xvfb did not start"
-        yield f":{number}"
-    finally:
-        xvfb.terminate()
-        xvfb.wait(10)
-
-
-def _xdotool(disp: str, *args: object) -> str:
-    r = subprocess.run(
-        ["xdotool", *map(str, args)],
-        env={**os.environ, "DISPLAY": disp},
-        capture_output=True,
-        text=True,
-        timeout=10,
-    )
-    return r.stdout
-
-
-def _window(disp: str, timeout_s: float = 30.0) -> int:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        found = _xdotool(disp, "search", "--name", "brace pair").split()
-        if found:
-            return int(found[0])
-        time.sleep(0.2)
-    raise AssertionError("the brace pair window did not appear")
-
-
-def _screenshot(disp: str, window: int) -> np.ndarray:
-    from Xlib import X
-    from Xlib import display as xdisplay
-
-    d = xdisplay.Display(disp)
-    try:
-        w = d.create_resource_object("window", window)
-        g = w.get_geometry()
-        raw = w.get_image(0, 0, g.width, g.height, X.ZPixmap, 0xFFFFFFFF)
-        return np.frombuffer(raw.data, dtype=np.uint8).reshape(g.height, g.width, 4)[:, :, :3].copy()
-    finally:
-        d.close()
-
-
-def _image_origin(shot: np.ndarray) -> tuple[int, int]:
-    """Where the image sits in the window: the top left of brace pair's black instruction bar (the
-    toolkit's own toolbar and frame are never pure black over a whole row)."""
-    black = np.all(shot == 0, axis=2)
-    rows = np.flatnonzero(black.sum(axis=1) > 1000)
-    assert rows.size, "no instruction bar in the window: the overlay is not shown"
-    y = int(rows[0])
-    return int(np.flatnonzero(black[y])[0]), y
-
-
-def _first_frame(disp: str, window: int, timeout_s: float = 20.0) -> tuple[np.ndarray, int, int]:
-    """The window's content once brace pair has drawn into it, and where the image sits."""
-    end = time.monotonic() + timeout_s
-    while True:
-        shot = _screenshot(disp, window)
-        if np.all(shot == 0, axis=2).sum(axis=1).max() > 1000 or time.monotonic() > end:
-            return (shot, *_image_origin(shot))
-        time.sleep(0.2)
-
 
 def _start(disp: str, bg: Path, calib: Path, out: Path) -> subprocess.Popen[str]:
     return subprocess.Popen(
@@ -207,18 +125,16 @@ def test_the_window_shows_the_overlay_and_clicks_write_the_spec(display, inputs,
     out = tmp_path / "spec.json"
     proc = _start(display, bg, calib, out)
     try:
-        win = _window(display)
-        shot, ox, oy = _first_frame(display, win)
+        win = window(display, "brace pair")
+        shot, ox, oy = first_frame(display, win)
         # the image: the scene's frame under the overlay (background dimmed, objects tinted)
-        frame = cv2.imread(str(DEMO / "image.jpg"), cv2.IMREAD_GRAYSCALE)
-        seen = cv2.cvtColor(shot[oy + 60 : oy + 800, ox : ox + 1280], cv2.COLOR_BGR2GRAY)
-        corr = cv2.matchTemplate(seen, frame[60:800, : seen.shape[1]], cv2.TM_CCOEFF_NORMED).max()
+        corr = shows_image(shot, ox, oy, cv2.imread(str(DEMO / "image.jpg")))
         assert corr > 0.6, f"the window does not show the scene image (correlation {corr:.2f})"
         yellow = (shot[:, :, 2] > 200) & (shot[:, :, 1] > 200) & (shot[:, :, 0] < 80)
         assert yellow.sum() > 200, "no component ids drawn"
         for c in _user_clicks(calib):
             u, v = (float(x) for x in c.split(","))
-            _xdotool(display, "mousemove", "--window", win, round(ox + u), round(oy + v), "click", "1")
+            xdotool(display, "mousemove", "--window", win, round(ox + u), round(oy + v), "click", "1")
             time.sleep(0.3)
         stdout, stderr = proc.communicate(timeout=30)
     finally:
@@ -235,9 +151,9 @@ def test_q_quits_without_writing(display, inputs, tmp_path: Path) -> None:
     out = tmp_path / "spec.json"
     proc = _start(display, bg, calib, out)
     try:
-        win = _window(display)
-        _first_frame(display, win)
-        _xdotool(display, "key", "--window", win, "q")
+        win = window(display, "brace pair")
+        first_frame(display, win)
+        xdotool(display, "key", "--window", win, "q")
         _, stderr = proc.communicate(timeout=30)
     finally:
         proc.kill()
