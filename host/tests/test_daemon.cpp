@@ -560,8 +560,10 @@ TEST(Messages, ArmStateCarriesTelemetryNamesAndGripperOpening) {
     brace_controller_status_t st = status(-1, 0, 0, 0.5f, 1.0f);
     st.velocity[1] = 0.25f;
     st.faults = BRACE_CONTROLLER_STATUS_T_FAULT_ESTOP;
+    st.torque_on = 1;
     const auto names = joint_names_for(arm.value, 2);
     const brace::arm_state_t a = make_arm_state(&st, names, arm->gripper, true, 7);
+    EXPECT_TRUE(a.torque_on); // brace calib capture refuses readings while the servos hold
     EXPECT_EQ(a.joint_names, (std::vector<std::string>{"base", "grip"}));
     EXPECT_DOUBLE_EQ(a.position[0], 0.5);
     EXPECT_DOUBLE_EQ(a.velocity[1], 0.25);
@@ -571,5 +573,6 @@ TEST(Messages, ArmStateCarriesTelemetryNamesAndGripperOpening) {
     EXPECT_EQ(joint_names_for(std::nullopt, 3), (std::vector<std::string>{"j0", "j1", "j2"}));
     const brace::arm_state_t none = make_arm_state(nullptr, {"j0"}, std::nullopt, false, 1);
     EXPECT_FALSE(none.link_up);
+    EXPECT_FALSE(none.torque_on);
     EXPECT_EQ(none.controller_state, BRACE_CONTROLLER_STATUS_T_STATE_BOOT);
 }

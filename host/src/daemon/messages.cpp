@@ -39,6 +39,7 @@ brace::arm_state_t make_arm_state(const brace_controller_status_t *st, const std
     a.gripper_opening = 0.0;
     a.controller_state = st ? st->state : BRACE_CONTROLLER_STATUS_T_STATE_BOOT;
     a.faults = st ? st->faults : 0;
+    a.torque_on = st && st->torque_on ? 1 : 0;
     a.link_up = link_up;
     if (st == nullptr) {
         return a;
