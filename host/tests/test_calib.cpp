@@ -194,3 +194,61 @@ TEST(CalibrationFile, round_trips_and_refuses_corrupt_truncated_and_wrong_versio
         EXPECT_NE(e.error.find("version 2"), std::string::npos) << e.error;
     }
 }
+
+namespace {
+// Marks scattered over the table (mm), not in any order, and their pixels through the camera.
+std::vector<PointPair> camera_marks(const std::vector<Vector2d> &table, double noise_px, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, noise_px);
+    std::vector<PointPair> marks;
+    for (const auto &t : table)
+        marks.push_back({apply(camera_h(), t) + Vector2d(n(rng), n(rng)) * (noise_px > 0 ? 1.0 : 0.0), t});
+    return marks;
+}
+const std::vector<Vector2d> kMarks{Vector2d(200, 60),  Vector2d(330, 90),  Vector2d(250, 200),
+                                   Vector2d(150, 160), Vector2d(380, 230), Vector2d(290, 130)};
+} // namespace
+
+TEST(CalibrationMarks, exact_marks_give_the_camera_and_a_zero_leave_one_out_error) {
+    const auto fit = fit_marks(camera_marks(kMarks, 0, 1));
+    ASSERT_TRUE(fit) << fit.error;
+    EXPECT_EQ(fit->held_out.count, 6);
+    EXPECT_LT(fit->held_out.max_mm, 1e-6);
+    EXPECT_LT(fit->held_out.max_px, 1e-6);
+    for (const Vector2d &t : {Vector2d(10, 10), Vector2d(500, 320), Vector2d(260, 170)}) { // beyond the marks too
+        const auto m = fit->cal.to_table(apply(camera_h(), t));
+        ASSERT_TRUE(m) << m.error;
+        EXPECT_LT((m->point - t).norm(), 1e-6);
+    }
+    // the file keeps a 4-corner calibration: it reads back as the same map
+    const auto back = calibration_from_yaml(calibration_to_yaml(fit->cal, fit->held_out, camera_marks(kMarks, 0, 1)));
+    ASSERT_TRUE(back) << back.error;
+    EXPECT_LT((back->to_table(Vector2d(640, 400))->point - fit->cal.to_table(Vector2d(640, 400))->point).norm(), 1e-9);
+}
+
+TEST(CalibrationMarks, noisy_clicks_show_in_the_held_out_error_and_four_marks_measure_none) {
+    const auto noisy = fit_marks(camera_marks(kMarks, 1.0, 7));
+    ASSERT_TRUE(noisy) << noisy.error;
+    EXPECT_GT(noisy->held_out.rms_px, 0.2);
+    EXPECT_LT(noisy->held_out.rms_px, 6.0);
+    EXPECT_GT(noisy->held_out.rms_mm, 0.1);
+    const auto four = fit_marks(camera_marks({kMarks.begin(), kMarks.begin() + 4}, 0, 1));
+    ASSERT_TRUE(four) << four.error;
+    EXPECT_EQ(four->held_out.count, 0);
+}
+
+TEST(CalibrationMarks, too_few_repeated_and_collinear_marks_are_refused_naming_the_fix) {
+    const auto three = fit_marks(camera_marks({kMarks.begin(), kMarks.begin() + 3}, 0, 1));
+    ASSERT_FALSE(three);
+    EXPECT_EQ(three.error, "3 marks (a calibration needs at least 4); touch and click more marks");
+    auto twice = camera_marks(kMarks, 0, 1);
+    twice[4] = twice[1];
+    twice[4].table_mm += Vector2d(2, 0);
+    EXPECT_NE(fit_marks(twice).error.find("marks 2 and 5 are 2.0 mm apart"), std::string::npos);
+    std::vector<Vector2d> line;
+    for (int i = 0; i < 5; ++i)
+        line.push_back(Vector2d(100 + 60 * i, 80 + 30 * i + (i % 2) * 3.0)); // 3 mm off a line at most
+    const auto inline_fit = fit_marks(camera_marks(line, 0, 1));
+    ASSERT_FALSE(inline_fit);
+    EXPECT_NE(inline_fit.error.find("the marks lie in a line on the table"), std::string::npos) << inline_fit.error;
+}

@@ -84,15 +84,35 @@ struct Reprojection {
 };
 Expected<Reprojection> reprojection(const Calibration &c, const std::vector<PointPair> &held_out);
 
+// A calibration from marks: image <-> table pairs measured anywhere on the table (brace calib capture),
+// not a quad in order. The homography is the least-squares fit through every mark; it is held as the 4
+// image marks around the largest quad with their table points through that fit, so the file and its
+// readers stay those of a 4-corner calibration. Leave-one-out: each mark predicted by the fit of the
+// others (needs >= 5 marks; with 4 the error is not measured, count 0).
+struct MarksFit {
+    Calibration cal;
+    Reprojection held_out;
+};
+inline constexpr int kMinMarks = 4;
+inline constexpr double kMarkLineMm = 10.0; // marks spread less than this across their line: in a line
+inline constexpr double kSameMarkMm = 5.0;  // two marks closer than this are one mark
+// Why these marks cannot calibrate (fewer than 4, two the same, in a line on the table or in the
+// image), or "" when they can. Marks are numbered from 1 in the message.
+std::string marks_problem(const std::vector<PointPair> &marks);
+Expected<MarksFit> fit_marks(const std::vector<PointPair> &marks);
+
 // pairs.json: {"version": 1, "pairs": [{"image_px": [u, v], "table_mm": [x, y]}, ...]}: at least 4;
 // the first 4 are the quad, the rest held out.
 Expected<std::vector<PointPair>> parse_pairs_json(const std::string &text);
 
-// calib.yml (version 1, checksummed); `held_out` is recorded for information.
-std::string calibration_to_yaml(const Calibration &c, const Reprojection &held_out);
+// calib.yml (version 1, checksummed); `held_out` and the measured `marks` (brace calib capture's)
+// are recorded for information.
+std::string calibration_to_yaml(const Calibration &c, const Reprojection &held_out,
+                                const std::vector<PointPair> &marks = {});
 Expected<Calibration> calibration_from_yaml(const std::string &text);
 Expected<Calibration> load_calibration(const std::string &path);
-void save_calibration(const std::string &path, const Calibration &c, const Reprojection &held_out); // throws on I/O
+void save_calibration(const std::string &path, const Calibration &c, const Reprojection &held_out,
+                      const std::vector<PointPair> &marks = {}); // throws on I/O
 
 inline constexpr int kCalibVersion = 1;
 

@@ -67,9 +67,9 @@ Expected<std::vector<PointPair>> parse_pairs_json(const std::string &text) {
     return R::ok(pairs);
 }
 
-std::string calibration_to_yaml(const Calibration &c, const Reprojection &held) {
+std::string calibration_to_yaml(const Calibration &c, const Reprojection &held, const std::vector<PointPair> &marks) {
     YAML::Emitter out;
-    out << YAML::Comment("brace camera <-> table calibration (brace calib fit); image in px, table in mm");
+    out << YAML::Comment("brace camera <-> table calibration (brace calib fit or capture); image in px, table in mm");
     out << YAML::BeginMap;
     out << YAML::Key << "version" << YAML::Value << kCalibVersion;
     out << YAML::Key << "kind" << YAML::Value << "brace-calibration";
@@ -96,6 +96,17 @@ std::string calibration_to_yaml(const Calibration &c, const Reprojection &held) 
     out << YAML::Key << "rms_px" << YAML::Value << exact_number(held.rms_px);
     out << YAML::Key << "max_px" << YAML::Value << exact_number(held.max_px);
     out << YAML::EndMap;
+    if (!marks.empty()) {
+        out << YAML::Key << "marks" << YAML::Value << YAML::BeginSeq;
+        for (const auto &p : marks) {
+            out << YAML::Flow << YAML::BeginMap << YAML::Key << "image_px" << YAML::Value;
+            emit_xy(out, p.image_px);
+            out << YAML::Key << "table_mm" << YAML::Value;
+            emit_xy(out, p.table_mm);
+            out << YAML::EndMap;
+        }
+        out << YAML::EndSeq;
+    }
     out << YAML::Key << "checksum" << YAML::Value << "fnv1a64:" + fnv1a64_hex(canonical(c.method(), c.corners()));
     out << YAML::EndMap;
     return std::string(out.c_str()) + "\n";
@@ -160,8 +171,9 @@ Expected<Calibration> load_calibration(const std::string &path) {
     return c;
 }
 
-void save_calibration(const std::string &path, const Calibration &c, const Reprojection &held) {
-    write_file_atomic(path, calibration_to_yaml(c, held));
+void save_calibration(const std::string &path, const Calibration &c, const Reprojection &held,
+                      const std::vector<PointPair> &marks) {
+    write_file_atomic(path, calibration_to_yaml(c, held, marks));
 }
 
 } // namespace brace::calib

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "brace/calib.hpp"
+#include "calib_capture.hpp"
 #include "command.hpp"
 #include "options.hpp"
 
@@ -104,9 +105,9 @@ int map(const std::vector<std::string> &args) {
 
 int calib(const std::vector<std::string> &args) {
     if (args.size() < 2)
-        throw UsageError("expected a subcommand, fit or map");
+        throw UsageError("expected a subcommand, fit, map or capture");
     if (args[1] == "--help" || args[1] == "-h") {
-        std::fputs("usage: brace calib fit|map [options]; brace calib fit --help, brace calib map --help\n", stdout);
+        std::fputs("usage: brace calib fit|map|capture [options]; brace calib SUBCOMMAND --help for each\n", stdout);
         return 0;
     }
     const std::vector<std::string> rest(args.begin() + 2, args.end());
@@ -114,10 +115,13 @@ int calib(const std::vector<std::string> &args) {
         return fit(rest);
     if (args[1] == "map")
         return map(rest);
-    throw UsageError("unknown subcommand '" + args[1] + "' (expected fit or map)");
+    if (args[1] == "capture")
+        return calib_capture(rest);
+    throw UsageError("unknown subcommand '" + args[1] + "' (expected fit, map or capture)");
 }
 
-BRACE_COMMAND("calib", "camera <-> table calibration: fit from point pairs, map points", calib);
+BRACE_COMMAND("calib", "camera <-> table calibration: fit from point pairs, capture by touching marks, map points",
+              calib);
 
 } // namespace
 } // namespace brace::cli

@@ -1,0 +1,95 @@
+"""`brace calib capture` on the emulated arm: a hand (the simulator's) guides the fingertip onto
+marks on the table with the torque off, braced reports the joint angles, and the clicks of the same
+marks in the camera image (where the demo scene's camera sees them) give a calibration that maps
+the camera like the scene's own; too few marks, marks in a line, torque on and a moving arm are
+refused and nothing is written. Headless, and in its window on a real X server."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from arm_session import (
+    ArmStack,
+    arm_stack,
+    capture_headless,
+    capture_in_window,
+    check_calibration,
+    pixels,
+    start_capture,
+)
+from xwindow import needs_x
+
+pytestmark = pytest.mark.timeout(180)
+
+# Marks on the demo sheet (table mm) in the Reactor's reach from the cell's base (260, -40).
+MARKS = [(180, 90), (340, 100), (300, 190), (200, 170), (260, 140), (380, 160)]
+
+
+@pytest.fixture(scope="module")
+def stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ArmStack]:
+    with arm_stack(tmp_path_factory.mktemp("arm")) as s:
+        yield s
+
+
+def test_touching_six_marks_writes_a_calibration_that_maps_like_the_camera(stack, tmp_path: Path) -> None:
+    out = tmp_path / "calib.yml"
+    rc, stdout, stderr = capture_headless(stack, out, MARKS)
+    assert rc == 0, stderr
+    assert "mark 6: pixel" in stdout and "leave-one-out over 6 marks" in stdout, stdout
+    rms = float(stdout.split("image->table rms ")[1].split(" mm")[0])
+    assert rms < 3.0, stdout
+    assert f"wrote {out}" in stdout
+    check_calibration(out, MARKS)
+
+
+@pytest.mark.parametrize(
+    ("marks", "says"),
+    [
+        (MARKS[:3], "3 marks (a calibration needs at least 4); touch and click more marks"),
+        ([(180, 100), (240, 130), (300, 160), (360, 190)], "the marks lie in a line on the table"),
+    ],
+    ids=["fewer than four", "in a line"],
+)
+def test_too_few_marks_and_marks_in_a_line_write_nothing(stack, tmp_path: Path, marks, says: str) -> None:
+    out = tmp_path / "calib.yml"
+    rc, _, stderr = capture_headless(stack, out, marks)
+    assert rc == 1 and says in stderr and "nothing written" in stderr, stderr
+    assert not out.exists()
+
+
+def test_a_reading_while_the_torque_is_on_is_refused(stack, tmp_path: Path) -> None:
+    out = tmp_path / "calib.yml"
+    stack.torque(True)
+    try:
+        proc = start_capture(stack, out, pixels(MARKS[:4]))
+        _, stderr = proc.communicate(timeout=30)
+    finally:
+        stack.torque(False)
+    assert proc.returncode == 1 and "mark 1: the arm's torque is on" in stderr and "TORQUE_OFF" in stderr, (
+        stderr
+    )
+    assert not out.exists()
+
+
+def test_a_reading_while_the_arm_moves_is_refused(stack, tmp_path: Path) -> None:
+    out = tmp_path / "calib.yml"
+    stack.sim(cmd="hand", id=1, pos=700, speed=25)  # the waist turns slowly through the whole wait
+    try:
+        proc = start_capture(stack, out, pixels(MARKS[:4]), "--wait", "2")
+        _, stderr = proc.communicate(timeout=30)
+    finally:
+        stack.hand_to(MARKS[0], speed=1000)
+    assert proc.returncode == 1 and "mark 1: the arm is moving (waist moving at" in stderr, stderr
+    assert "hold the fingertip still" in stderr and not out.exists()
+
+
+@needs_x
+def test_the_window_shows_the_image_and_marks_and_enter_writes(display, stack, tmp_path: Path) -> None:
+    out = tmp_path / "calib.yml"
+    rc, stdout, stderr = capture_in_window(display, stack, out, MARKS[:5], tmp_path)
+    assert rc == 0, stderr
+    assert "brace: refused: not written: 0 marks (a calibration needs at least 4)" in stderr
+    assert "mark 5: pixel" in stdout and "leave-one-out over 5 marks" in stdout
+    check_calibration(out, MARKS[:5])
