@@ -50,9 +50,10 @@ def xdotool(disp: str, *args: object) -> str:
 
 def window(disp: str, name: str, timeout_s: float = 30.0) -> int:
     """The X id of the window titled `name`, once it is there."""
+    pattern = "^" + "".join(f"[{c}]" if c in ".[]()*+?{}|^$" else c for c in name) + "$"  # xdotool: a regex
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
-        found = xdotool(disp, "search", "--name", f"^{name}$").split()
+        found = xdotool(disp, "search", "--name", pattern).split()
         if found:
             return int(found[0])
         time.sleep(0.2)
@@ -129,3 +130,24 @@ def wait_drawn(
         if corr > 0.8 or time.monotonic() > end:
             return shot, ox, oy, corr
         time.sleep(0.2)
+
+
+def locate_scaled(shot: np.ndarray, image: np.ndarray) -> tuple[int, int, float, float]:
+    """As locate, for a window that shows the image scaled to its size (WINDOW_NORMAL): the origin,
+    the scale and the correlation of the best of a range of scales."""
+    import cv2
+
+    seen = cv2.cvtColor(shot, cv2.COLOR_BGR2GRAY)
+    gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+    best = (0, 0, 0.0, -1.0)
+    for scale in np.linspace(0.1, 1.0, 46):
+        w, h = int(image.shape[1] * scale), int(image.shape[0] * scale)
+        if w > seen.shape[1] or h > seen.shape[0] or w < 40:
+            continue
+        scores = cv2.matchTemplate(
+            seen, cv2.resize(gray, (w, h), interpolation=cv2.INTER_AREA), cv2.TM_CCOEFF_NORMED
+        )
+        _, corr, _, (x, y) = cv2.minMaxLoc(scores)
+        if corr > best[3]:
+            best = (x, y, float(scale), float(corr))
+    return best

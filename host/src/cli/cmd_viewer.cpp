@@ -1,6 +1,7 @@
 // brace viewer: shows a camera stream or image files and publishes clicked points to BRACE_CLICKS.
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <opencv2/highgui.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -18,7 +19,8 @@ const char *kHelp = R"(usage: brace viewer (--camera N | --images GLOB) [--click
 
 Shows the camera stream or the images (when a display exists) and publishes every point the user
 clicks to LCM as brace.click_t (left 1, middle 2, right 3; the key held last, e.g. "g"). Keys: n / space
-next image, p previous, q / Esc quit; any other key is remembered for the next click.
+next image, p previous, s saves the frame shown (with --save), q / Esc quit; any other key is
+remembered for the next click.
 
   --camera N        OpenCV camera index
   --images GLOB     image files (sorted), or a video file
@@ -27,6 +29,8 @@ next image, p previous, q / Esc quit; any other key is remembered for the next c
   --key K           key field of --click points (default "")
   --button B        button field of --click points, 1..3 (default 1)
   --channel NAME    LCM channel (default BRACE_CLICKS)
+  --save DIR        key s writes the frame shown to DIR/frame-NNN.png (the next free number): the
+                    background frames for brace bg train, the image for brace calib capture
   --lcm-url URL     LCM provider (default: LCM's default or $LCM_DEFAULT_URL)
 )";
 
@@ -140,8 +144,25 @@ void publish_clicks(Source &src, ClickPublisher &pub, const ClickRequest &req) {
     }
 }
 
-// The window until q or Esc: clicks are published by on_mouse, keys page through the files.
-int show_window(Source &src, ClickPublisher &pub) {
+// The frame shown, as dir/frame-NNN.png with the next free number; its path.
+std::string save_frame(const std::string &dir, const cv::Mat &image) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    for (int i = 1; i < 100000; ++i) {
+        char name[32];
+        std::snprintf(name, sizeof name, "frame-%03d.png", i);
+        const fs::path path = fs::path(dir) / name;
+        if (!fs::exists(path)) {
+            write_png_atomic(path.string(), image);
+            return path.string();
+        }
+    }
+    throw std::runtime_error(dir + " holds 99999 frames already; give another --save folder");
+}
+
+// The window until q or Esc: clicks are published by on_mouse, keys page through the files, s saves.
+int show_window(Source &src, ClickPublisher &pub, const std::string &save_dir) {
     const std::string win = "brace viewer";
     cv::namedWindow(win, cv::WINDOW_AUTOSIZE);
     Window w;
@@ -168,7 +189,10 @@ int show_window(Source &src, ClickPublisher &pub) {
         if (key == 'q' || key == 27)
             return 0;
         const std::size_t n = src.files.size();
-        if ((key == 'n' || key == ' ') && n != 0) {
+        if (key == 's' && !save_dir.empty()) {
+            std::printf("saved %s\n", save_frame(save_dir, frame.image).c_str());
+            std::fflush(stdout);
+        } else if ((key == 'n' || key == ' ') && n != 0) {
             index = (index + 1) % n;
             frame = read_file(src.files[index]);
         } else if (key == 'p' && n != 0) {
@@ -182,7 +206,7 @@ int show_window(Source &src, ClickPublisher &pub) {
 
 int viewer(const std::vector<std::string> &args) {
     Options o(std::vector<std::string>(args.begin() + 1, args.end()),
-              {"--camera", "--images", "--click", "--key", "--button", "--channel", "--lcm-url"}, {});
+              {"--camera", "--images", "--click", "--key", "--button", "--channel", "--lcm-url", "--save"}, {});
     if (o.help()) {
         std::fputs(kHelp, stdout);
         return 0;
@@ -206,7 +230,7 @@ int viewer(const std::vector<std::string> &args) {
     open_source(o, src);
     auto pub = must(ClickPublisher::open(o.get("--lcm-url").value_or(""), o.get("--channel").value_or(kClickChannel)));
     if (req.points.empty())
-        return show_window(src, *pub);
+        return show_window(src, *pub, o.get("--save").value_or(""));
     publish_clicks(src, *pub, req);
     return 0;
 }
