@@ -238,7 +238,7 @@ def check_calibration(calib: Path, marks: list) -> None:
 
 
 def capture_in_window(
-    display: str, stack: ArmStack, out: Path, marks: list, tmp: Path
+    display: str, stack: ArmStack, out: Path, marks: list, tmp: Path, *extra: object
 ) -> tuple[int, str, str]:
     """The same in the window on a real X server: Enter with no marks (refused), then each mark
     touched and clicked, the window checked for the camera image and the drawn marks, Enter."""
@@ -246,9 +246,10 @@ def capture_in_window(
     from xwindow import first_frame, screenshot, shows_image, window, xdotool
 
     env = {**os.environ, "DISPLAY": display, "XDG_RUNTIME_DIR": str(tmp)}
-    proc = start_capture(stack, out, [], env=env)
+    proc = start_capture(stack, out, [], *extra, env=env)
     try:
         win = window(display, "brace calib capture")
+        stack.wait("torque off", lambda s: not s.torque_on)
         shot, ox, oy = first_frame(display, win)
         corr = shows_image(shot, ox, oy, cv2.imread(str(DEMO / "image.jpg")))
         assert corr > 0.6, f"the window does not show the camera image (correlation {corr:.2f})"
