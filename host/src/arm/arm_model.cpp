@@ -2,12 +2,14 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
 
 #include "arm_yaml.hpp"
 #include "brace/arm.hpp"
+#include "brace/arm_urdf.hpp"
 
 namespace brace::arm {
 namespace {
@@ -17,15 +19,42 @@ bool positive(double v) {
     return v > 0 && std::isfinite(v);
 }
 
-// The links section into m; the error when it is missing or a length is not usable.
-std::optional<std::string> parse_links(const YAML::Node &y, const std::string &what, ArmModel &m) {
+// The links from the URDF the file names (`urdf`, `hand_link`): every joint but the gripper's drives
+// a revolute joint of the chain to the hand.
+std::optional<std::string> urdf_links(const YAML::Node &y, const std::string &what, const std::string &folder,
+                                      ArmModel &m) {
+    if (!y["hand_link"])
+        return what + ": urdf needs hand_link (the URDF link at the fingertip)";
+    const std::string urdf = y["urdf"].as<std::string>();
+    const std::string path = !urdf.empty() && urdf.front() == '/' ? urdf : folder + "/" + urdf;
+    std::vector<std::string> driven;
+    for (const auto &j : m.joints) {
+        if (j.name != m.gripper.joint)
+            driven.push_back(j.name);
+    }
+    const auto chain = load_urdf_chain(path, y["hand_link"].as<std::string>(), driven);
+    if (!chain)
+        return what + ": " + chain.error;
+    return links_from_chain(*chain, what, m);
+}
+
+// The links section (or the URDF) into m; the error when it is missing or a length is not usable.
+std::optional<std::string> parse_links(const YAML::Node &y, const std::string &what, const std::string &folder,
+                                       ArmModel &m) {
     const auto l = y["links"];
-    if (!l)
-        return what + ": no links";
-    m.base_height = l["base_height"].as<double>();
-    m.upper_arm = l["upper_arm"].as<double>();
-    m.forearm = l["forearm"].as<double>();
-    m.hand = l["hand"].as<double>();
+    if (l && y["urdf"])
+        return what + ": give links or urdf, not both";
+    if (y["urdf"]) {
+        if (auto error = urdf_links(y, what, folder, m))
+            return error;
+    } else if (!l) {
+        return what + ": no links (or urdf)";
+    } else {
+        m.base_height = l["base_height"].as<double>();
+        m.upper_arm = l["upper_arm"].as<double>();
+        m.forearm = l["forearm"].as<double>();
+        m.hand = l["hand"].as<double>();
+    }
     if (!(m.base_height >= 0 && std::isfinite(m.base_height)) || !positive(m.upper_arm) || !positive(m.forearm) ||
         !positive(m.hand)) {
         return what + ": link lengths must be positive finite numbers (metres)";
@@ -81,6 +110,10 @@ std::optional<std::string> find_named_joints(const std::string &what, ArmModel &
 } // namespace
 
 Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &what) {
+    return parse_arm_model_in(text, what, ".");
+}
+
+Expected<ArmModel> parse_arm_model_in(const std::string &text, const std::string &what, const std::string &folder) {
     using E = Expected<ArmModel>;
     try {
         const YAML::Node y = YAML::Load(text);
@@ -94,9 +127,9 @@ Expected<ArmModel> parse_arm_model(const std::string &text, const std::string &w
         ArmModel m;
         m.name = file->name.empty() ? "arm" : file->name;
         m.joints = file->joints;
-        if (auto error = parse_links(y, what, m))
-            return E::fail(*error);
         if (auto error = parse_gripper(y, *file, what, m))
+            return E::fail(*error);
+        if (auto error = parse_links(y, what, folder, m))
             return E::fail(*error);
         if (auto error = find_named_joints(what, m))
             return E::fail(*error);
@@ -112,7 +145,8 @@ Expected<ArmModel> load_arm_model(const std::string &path) {
         return Expected<ArmModel>::fail("cannot read arm model " + path + " (missing or unreadable)");
     std::stringstream ss;
     ss << f.rdbuf();
-    return parse_arm_model(ss.str(), path);
+    const std::string folder = std::filesystem::path(path).parent_path().string();
+    return parse_arm_model_in(ss.str(), path, folder.empty() ? "." : folder);
 }
 
 } // namespace brace::arm
