@@ -9,12 +9,11 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import time
 from pathlib import Path
 
 import cv2
 import pytest
-from xwindow import first_frame, needs_x, shows_image, window, xdotool
+from xwindow import click_at, first_frame, needs_x, shows_image, window, xdotool
 
 from brace_tools import lcm_env, paths
 from brace_tools.bench.e2e import prepared_inputs
@@ -132,10 +131,7 @@ def test_the_window_shows_the_overlay_and_clicks_write_the_spec(display, inputs,
         assert corr > 0.6, f"the window does not show the scene image (correlation {corr:.2f})"
         yellow = (shot[:, :, 2] > 200) & (shot[:, :, 1] > 200) & (shot[:, :, 0] < 80)
         assert yellow.sum() > 200, "no component ids drawn"
-        for c in _user_clicks(calib):
-            u, v = (float(x) for x in c.split(","))
-            xdotool(display, "mousemove", "--window", win, round(ox + u), round(oy + v), "click", "1")
-            time.sleep(0.3)
+        click_at(display, win, ox, oy, [tuple(float(x) for x in c.split(",")) for c in _user_clicks(calib)])
         stdout, stderr = proc.communicate(timeout=30)
     finally:
         proc.kill()

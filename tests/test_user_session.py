@@ -24,7 +24,7 @@ from arm_session import (
     check_calibration,
     table_to_image,
 )
-from xwindow import first_frame, locate_scaled, needs_x, screenshot, shows_image, window, xdotool
+from xwindow import click_at, first_frame, locate_scaled, needs_x, screenshot, shows_image, window, xdotool
 
 from brace import controller_status_t
 from brace_tools import paths
@@ -87,9 +87,7 @@ def _pair_in_window(display: str, env: dict, args: list) -> None:
         win = window(display, "brace pair")
         shot, ox, oy = first_frame(display, win)
         assert shows_image(shot, ox, oy, cv2.imread(str(DEMO / "image.jpg"))) > 0.6
-        for u, v in _pair_clicks():
-            xdotool(display, "mousemove", "--window", win, round(ox + u), round(oy + v), "click", "1")
-            time.sleep(0.3)
+        click_at(display, win, ox, oy, _pair_clicks())
         _, stderr = proc.communicate(timeout=30)
     finally:
         proc.kill()

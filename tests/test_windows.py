@@ -19,7 +19,7 @@ import lcm
 import numpy as np
 import pytest
 import yaml
-from xwindow import locate_scaled, needs_x, screenshot, wait_drawn, window, xdotool
+from xwindow import click_at, locate_scaled, needs_x, screenshot, wait_drawn, window, xdotool
 
 from brace import click_t
 from brace_tools import lcm_env, paths
@@ -180,9 +180,7 @@ def test_the_labelling_window_shows_the_outlines_and_g_appends_a_good_grasp(disp
         assert corr > 0.6, f"the labelling window does not show the scene (correlation {corr:.2f})"
         orange = (shot[:, :, 0] < 40) & (shot[:, :, 1] > 170) & (shot[:, :, 1] < 230) & (shot[:, :, 2] > 220)
         assert orange.sum() > 300, "no object outlines drawn"
-        for u, v in _grasp_pixels():
-            xdotool(display, "mousemove", "--window", win, round(ox + u), round(oy + v), "click", "1")
-            time.sleep(0.2)
+        click_at(display, win, ox, oy, _grasp_pixels(), 0.2)
         xdotool(display, "key", "--window", win, "g")
         time.sleep(0.5)
         xdotool(display, "key", "--window", win, "q")

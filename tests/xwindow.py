@@ -48,6 +48,13 @@ def xdotool(disp: str, *args: object) -> str:
     return r.stdout
 
 
+def click_at(disp: str, win: int, ox: int, oy: int, points, pause_s: float = 0.3) -> None:  # noqa: ANN001
+    """Left clicks, as a user's mouse, at image points (u, v) of an image shown at (ox, oy) in the window."""
+    for u, v in points:
+        xdotool(disp, "mousemove", "--window", win, round(ox + u), round(oy + v), "click", "1")
+        time.sleep(pause_s)
+
+
 def window(disp: str, name: str, timeout_s: float = 30.0) -> int:
     """The X id of the window titled `name`, once it is there."""
     pattern = "^" + "".join(f"[{c}]" if c in ".[]()*+?{}|^$" else c for c in name) + "$"  # xdotool: a regex
