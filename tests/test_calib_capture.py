@@ -6,11 +6,15 @@ refused and nothing is written. Headless, and in its window on a real X server."
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import cv2
+import lcm
 import pytest
 from arm_session import (
+    DEMO,
     ArmStack,
     arm_stack,
     capture_headless,
@@ -20,6 +24,8 @@ from arm_session import (
     start_capture,
 )
 from xwindow import needs_x
+
+from brace import click_t
 
 pytestmark = pytest.mark.timeout(180)
 
@@ -92,4 +98,43 @@ def test_the_window_shows_the_image_and_marks_and_enter_writes(display, stack, t
     assert rc == 0, stderr
     assert "brace: refused: not written: 0 marks (a calibration needs at least 4)" in stderr
     assert "mark 5: pixel" in stdout and "leave-one-out over 5 marks" in stdout
+    check_calibration(out, MARKS[:5])
+
+
+def test_clicks_from_brace_clicks_are_read_on_arrival_and_a_moving_arm_is_refused(
+    stack, tmp_path: Path
+) -> None:
+    """--lcm-clicks: the clicks of a brace viewer (here published by the test) on BRACE_CLICKS."""
+    out = tmp_path / "calib.yml"
+    h, w = cv2.imread(str(DEMO / "image.jpg")).shape[:2]
+    lc = lcm.LCM(stack.url)
+
+    def click(px: str) -> None:
+        c = click_t()
+        c.utime, c.source, c.image_width, c.image_height = time.time_ns() // 1000, "camera:0", w, h
+        c.u, c.v = (float(x) for x in px.split(","))
+        c.button, c.key = 1, ""
+        lc.publish("BRACE_CLICKS", c.encode())
+
+    proc = start_capture(stack, out, [], "--lcm-clicks", "5")
+    try:
+        assert "waiting for 5 clicks on BRACE_CLICKS" in proc.stdout.readline()
+        stack.sim(cmd="hand", id=1, pos=650, speed=25)  # the waist turning slowly
+        time.sleep(0.6)
+        click(pixels(MARKS[:1])[0])
+        refused = proc.stderr.readline()
+        assert refused.startswith("brace: refused: mark not taken: the arm is moving (waist moving at"), (
+            refused
+        )
+        for i, (m, px) in enumerate(zip(MARKS[:5], pixels(MARKS[:5]), strict=True)):
+            stack.hand_to(m)
+            time.sleep(0.5)  # held still on the mark
+            click(px)
+            line = proc.stdout.readline()
+            assert line.startswith(f"mark {i + 1}: pixel"), line
+        stdout, stderr = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, stderr
+    assert "leave-one-out over 5 marks" in stdout
     check_calibration(out, MARKS[:5])

@@ -3,6 +3,7 @@
 #include "calib_capture.hpp"
 
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <optional>
 #include <opencv2/highgui.hpp>
@@ -10,6 +11,7 @@
 
 #include "arm_watch.hpp"
 #include "brace/calib.hpp"
+#include "brace/click_t.hpp"
 #include "brace/command_t.hpp"
 #include "brace/scene_files.hpp"
 #include "brace/vision.hpp"
@@ -24,7 +26,8 @@ using calib::PointPair;
 namespace fs = std::filesystem;
 
 const char *kHelp = R"(usage: brace calib capture (--scene DIR | --image F) -o calib.yml [--arm F] [--cell F]
-                          [--lcm-url URL] [--torque-off] [--click U,V ...] [--settle S] [--wait S]
+                          [--lcm-url URL] [--torque-off] [--click U,V ... | --lcm-clicks N] [--settle S]
+                          [--wait S]
 
 Calibration by touching marks: with the arm's torque off, move the fingertip onto a mark on the table
 and hold it there; click the same mark in the camera image. braced reports the joint angles
@@ -45,6 +48,9 @@ is printed.
   --click U,V     headless: the image point of the next mark; repeatable. Each is taken once the
                   fingertip has come to rest (--settle S, default 0.5) away from the last mark,
                   within --wait S (default 30); any refusal is an error and nothing is written
+  --lcm-clicks N  take N marks from clicks on BRACE_CLICKS (brace viewer, here or on the camera's
+                  computer): each reading is taken when its click arrives, as in the window; a
+                  refused click is said on stderr and not counted; --wait S without a click fails
 )";
 
 struct CaptureArgs {
@@ -53,13 +59,14 @@ struct CaptureArgs {
     std::string out, arm, lcm_url;
     PlanOptions base;
     std::vector<std::pair<double, double>> clicks;
+    int lcm_clicks = 0; // marks to take from BRACE_CLICKS
     double settle_s = 0.5, wait_s = 30.0;
 };
 
 CaptureArgs parse_args(const std::vector<std::string> &args) {
     Options o(args,
               {"--scene", "--image", "--output", "--arm", "--cell", "--arm-base", "--lcm-url", "--click", "--settle",
-               "--wait"},
+               "--wait", "--lcm-clicks"},
               {"--torque-off"}, {{"-o", "--output"}});
     CaptureArgs a;
     if ((a.help = o.help()))
@@ -75,6 +82,9 @@ CaptureArgs parse_args(const std::vector<std::string> &args) {
     a.torque_off = o.flag("--torque-off");
     for (const auto &c : o.all("--click"))
         a.clicks.push_back(Options::parse_pair("--click", c));
+    a.lcm_clicks = static_cast<int>(o.integer("--lcm-clicks").value_or(0));
+    if (o.get("--lcm-clicks") && (a.lcm_clicks < calib::kMinMarks || a.lcm_clicks > 100 || !a.clicks.empty()))
+        throw UsageError("--lcm-clicks N takes 4 to 100 marks from BRACE_CLICKS, without --click");
     a.settle_s = o.number("--settle").value_or(a.settle_s);
     a.wait_s = o.number("--wait").value_or(a.wait_s);
     if (a.settle_s < kStillWindowS || a.settle_s > 60)
@@ -85,12 +95,17 @@ CaptureArgs parse_args(const std::vector<std::string> &args) {
     return a;
 }
 
-std::string mark_text(std::size_t i, const PointPair &p, double z_mm) {
-    char b[160];
-    std::snprintf(b, sizeof b,
-                  "mark %zu: pixel (%.1f, %.1f) = table (%.1f, %.1f) mm, fingertip %.0f mm above the table", i + 1,
-                  p.image_px.x(), p.image_px.y(), p.table_mm.x(), p.table_mm.y(), z_mm);
-    return b;
+// "mark 2: pixel (u, v) = table (x, y) mm", and the fingertip's height when it is known.
+std::string mark_text(std::size_t i, const PointPair &p, std::optional<double> z_mm) {
+    char b[200];
+    std::snprintf(b, sizeof b, "mark %zu: pixel (%.1f, %.1f) = table (%.1f, %.1f) mm", i + 1, p.image_px.x(),
+                  p.image_px.y(), p.table_mm.x(), p.table_mm.y());
+    std::string s = b;
+    if (z_mm) {
+        std::snprintf(b, sizeof b, ", fingertip %.0f mm above the table", *z_mm);
+        s += b;
+    }
+    return s;
 }
 
 // The headless path: each --click once the fingertip rests at a new place; a refusal throws.
@@ -125,7 +140,76 @@ std::vector<PointPair> take_given_clicks(const CaptureArgs &a, ArmWatch &w) {
     return marks;
 }
 
+// Clicks from BRACE_CLICKS (brace viewer, perhaps on another computer), in arrival order.
+class ClickInbox {
+public:
+    explicit ClickInbox(const std::string &url) : lc_(url) {
+        if (!lc_.good())
+            throw std::runtime_error("cannot open LCM for BRACE_CLICKS; check --lcm-url");
+        lc_.subscribe("BRACE_CLICKS", &ClickInbox::on, this);
+    }
+    std::optional<brace::click_t> next() {
+        while (lc_.handleTimeout(0) > 0) {
+        }
+        if (clicks_.empty())
+            return std::nullopt;
+        brace::click_t c = clicks_.front();
+        clicks_.pop_front();
+        return c;
+    }
+
+private:
+    void on(const lcm::ReceiveBuffer *, const std::string &, const brace::click_t *c) { clicks_.push_back(*c); }
+    lcm::LCM lc_;
+    std::deque<brace::click_t> clicks_;
+};
+
+// The BRACE_CLICKS path: each click takes the reading when it arrives, as the window does; a
+// refused click says why on stderr and the next one is waited for.
+std::vector<PointPair> take_lcm_clicks(const CaptureArgs &a, ArmWatch &w, cv::Size image) {
+    ClickInbox inbox(a.lcm_url);
+    std::vector<PointPair> marks;
+    std::printf("waiting for %d clicks on BRACE_CLICKS (brace viewer): fingertip on a mark, held still, click it\n",
+                a.lcm_clicks);
+    std::fflush(stdout);
+    auto last = std::chrono::steady_clock::now();
+    while (static_cast<int>(marks.size()) < a.lcm_clicks) {
+        w.poll(20);
+        for (auto c = inbox.next(); c; c = inbox.next()) {
+            last = std::chrono::steady_clock::now();
+            std::string why = c->image_width == image.width && c->image_height == image.height
+                                  ? take_mark(marks, Eigen::Vector2d(c->u, c->v), w)
+                                  : "the click is on a " + std::to_string(c->image_width) + "x" +
+                                        std::to_string(c->image_height) + " image, not this one; click --image";
+            if (!why.empty()) {
+                std::fprintf(stderr, "brace: refused: mark not taken: %s\n", why.c_str());
+                continue;
+            }
+            std::printf("%s\n", mark_text(marks.size() - 1, marks.back(), std::nullopt).c_str());
+            std::fflush(stdout);
+        }
+        if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(a.wait_s)) {
+            throw std::runtime_error("no click on BRACE_CLICKS for " + std::to_string(static_cast<int>(a.wait_s)) +
+                                     " s (" + std::to_string(marks.size()) + " of " + std::to_string(a.lcm_clicks) +
+                                     " marks); is brace viewer running with the same --lcm-url? nothing written");
+        }
+    }
+    return marks;
+}
+
 } // namespace
+
+std::string take_mark(std::vector<PointPair> &marks, const Eigen::Vector2d &px, const ArmWatch &w) {
+    const auto r = w.reading();
+    if (!r)
+        return r.error;
+    for (std::size_t i = 0; i < marks.size(); ++i) {
+        if ((marks[i].table_mm - r->table_mm).norm() < calib::kSameMarkMm)
+            return "the fingertip is still on mark " + std::to_string(i + 1) + "; move it onto another mark";
+    }
+    marks.push_back({px, r->table_mm});
+    return "";
+}
 
 int calib_capture(const std::vector<std::string> &args) {
     const CaptureArgs a = parse_args(args);
@@ -146,7 +230,9 @@ int calib_capture(const std::vector<std::string> &args) {
         if (const std::string why = w.command(brace::command_t::TORQUE_OFF); !why.empty())
             throw std::runtime_error(why);
     }
-    const std::vector<PointPair> marks = a.clicks.empty() ? capture_window(image, w) : take_given_clicks(a, w);
+    const std::vector<PointPair> marks = !a.clicks.empty()  ? take_given_clicks(a, w)
+                                         : a.lcm_clicks > 0 ? take_lcm_clicks(a, w, image.size())
+                                                            : capture_window(image, w);
     const auto fitted = calib::fit_marks(marks);
     if (!fitted)
         throw std::runtime_error(fitted.error + "; nothing written");

@@ -28,24 +28,15 @@ void on_mouse(int event, int x, int y, int, void *user) {
     auto *w = static_cast<Window *>(user);
     if (event != cv::EVENT_LBUTTONDOWN)
         return;
-    const auto r = w->watch->reading();
-    if (!r) {
-        say(*w, "mark not taken: " + r.error, true);
+    if (const std::string why = take_mark(w->marks, Eigen::Vector2d(x, y), *w->watch); !why.empty()) {
+        say(*w, "mark not taken: " + why, true);
         return;
     }
-    for (std::size_t i = 0; i < w->marks.size(); ++i) {
-        if ((w->marks[i].table_mm - r->table_mm).norm() < calib::kSameMarkMm) {
-            say(*w,
-                "mark not taken: the fingertip is still on mark " + std::to_string(i + 1) +
-                    "; move it onto another mark",
-                true);
-            return;
-        }
-    }
-    w->marks.push_back({Eigen::Vector2d(x, y), r->table_mm});
+    const PointPair &m = w->marks.back();
+
     char b[160];
     std::snprintf(b, sizeof b, "mark %zu: pixel (%d, %d) = table (%.1f, %.1f) mm; next mark, or Enter", w->marks.size(),
-                  x, y, r->table_mm.x(), r->table_mm.y());
+                  x, y, m.table_mm.x(), m.table_mm.y());
     say(*w, b, false);
 }
 
