@@ -6,6 +6,7 @@ refused and nothing is written. Headless, and in its window on a real X server."
 
 from __future__ import annotations
 
+import subprocess
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -26,6 +27,8 @@ from arm_session import (
 from xwindow import needs_x
 
 from brace import click_t
+from brace_tools import paths
+from brace_tools.lcm_env import unique_test_url
 
 pytestmark = pytest.mark.timeout(180)
 
@@ -138,3 +141,29 @@ def test_clicks_from_brace_clicks_are_read_on_arrival_and_a_moving_arm_is_refuse
     assert proc.returncode == 0, stderr
     assert "leave-one-out over 5 marks" in stdout
     check_calibration(out, MARKS[:5])
+
+
+@pytest.mark.parametrize(
+    ("args", "rc", "says"),
+    [
+        (["--click", "2000,100"], 2, "--click 2000,100 is outside the 1280x800 image"),
+        (["--lcm-clicks", "2"], 2, "--lcm-clicks N takes 4 to 100 marks from BRACE_CLICKS"),
+        (
+            ["--click", "100,100", "--wait", "1"],
+            1,
+            "mark 1: no BRACE_ARM_STATE from braced yet; start braced",
+        ),
+    ],
+    ids=["click outside the image", "too few lcm clicks", "no braced"],
+)
+def test_bad_command_lines_and_a_missing_braced_write_nothing(
+    tmp_path: Path, args: list, rc: int, says: str
+) -> None:
+    out = tmp_path / "calib.yml"
+    r = subprocess.run(
+        [str(paths.HOST_BUILD / "brace"), "calib", "capture", "--scene", str(DEMO), "-o", str(out),
+         "--lcm-url", unique_test_url(), *args],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert r.returncode == rc and says in r.stderr and "brace: error:" in r.stderr, r.stderr
+    assert not out.exists()

@@ -219,9 +219,11 @@ int calib_capture(const std::vector<std::string> &args) {
     }
     const cv::Mat image = must(vision::read_colour_image(a.image.string()));
     for (const auto &[u, v] : a.clicks) {
-        if (u < 0 || v < 0 || u >= image.cols || v >= image.rows)
-            throw UsageError("--click " + std::to_string(u) + "," + std::to_string(v) + " is outside the " +
-                             std::to_string(image.cols) + "x" + std::to_string(image.rows) + " image");
+        if (u < 0 || v < 0 || u >= image.cols || v >= image.rows) {
+            char b[128];
+            std::snprintf(b, sizeof b, "--click %g,%g is outside the %dx%d image", u, v, image.cols, image.rows);
+            throw UsageError(b);
+        }
     }
     const std::string arm_path = a.arm.empty() ? repo_path("data/arm/reactor.yaml") : a.arm;
     const arm::ArmModel model = must(arm::load_arm_model(arm_path));
