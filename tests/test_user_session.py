@@ -118,6 +118,7 @@ def test_a_new_users_session_calibrates_trains_pairs_and_assembles(
         display = request.getfixturevalue("display")
         env = {**os.environ, "DISPLAY": display, "XDG_RUNTIME_DIR": str(tmp_path)}
         rc, stdout, stderr = capture_in_window(display, stack, calib, MARKS, tmp_path, "--torque-off")
+        stack.wait("the torque back on after --torque-off", lambda s: s.torque_on)
     else:
         env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
         stack.torque(False)  # what --torque-off does; the hand needs it before brace starts

@@ -44,7 +44,8 @@ is printed.
   --cell F        the work cell: the arm's base on the table (default data/calib/cell.yaml);
                   or --arm-base X,Y,TH (mm, mm, rad)
   --lcm-url URL   LCM provider (default: $LCM_DEFAULT_URL, else LCM's default)
-  --torque-off    send BRACE_COMMAND TORQUE_OFF first (hold the arm: it goes limp)
+  --torque-off    send BRACE_COMMAND TORQUE_OFF first (hold the arm: it goes limp), and TORQUE_ON
+                  when the capture ends, written or not (the arm holds where it is)
   --click U,V     headless: the image point of the next mark; repeatable. Each is taken once the
                   fingertip has come to rest (--settle S, default 0.5) away from the last mark,
                   within --wait S (default 30); any refusal is an error and nothing is written
@@ -197,6 +198,19 @@ std::vector<PointPair> take_lcm_clicks(const CaptureArgs &a, ArmWatch &w, cv::Si
     return marks;
 }
 
+// With --torque-off the arm goes limp for the capture and holds where it is again when the capture
+// ends, written or not, so that the user can let go of it.
+struct TorqueHold {
+    ArmWatch *w = nullptr;
+    TorqueHold() = default;
+    TorqueHold(const TorqueHold &) = delete;
+    TorqueHold &operator=(const TorqueHold &) = delete;
+    ~TorqueHold() {
+        if (w != nullptr)
+            (void)w->command(brace::command_t::TORQUE_ON);
+    }
+};
+
 } // namespace
 
 std::string take_mark(std::vector<PointPair> &marks, const Eigen::Vector2d &px, const ArmWatch &w) {
@@ -228,9 +242,11 @@ int calib_capture(const std::vector<std::string> &args) {
     const std::string arm_path = a.arm.empty() ? repo_path("data/arm/reactor.yaml") : a.arm;
     const arm::ArmModel model = must(arm::load_arm_model(arm_path));
     ArmWatch w(a.lcm_url, model, a.base.base);
+    TorqueHold hold;
     if (a.torque_off) {
         if (const std::string why = w.command(brace::command_t::TORQUE_OFF); !why.empty())
             throw std::runtime_error(why);
+        hold.w = &w;
     }
     const std::vector<PointPair> marks = !a.clicks.empty()  ? take_given_clicks(a, w)
                                          : a.lcm_clicks > 0 ? take_lcm_clicks(a, w, image.size())
