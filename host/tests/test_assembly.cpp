@@ -546,8 +546,8 @@ TEST(Assembly, test_a_turn_beyond_the_roll_range_names_the_wrist_rotate) {
 // A turning hand detours where the straight slide would cross the obstacle or leave the reach: on the
 // bundled scenes at the cell's base some slides go through a pose beside the pre-insertion pose. For
 // each, the straight start leg would have penetrated the obstacle or taken the held point out of
-// reach, and the detoured path (sampled every 1 mm here, far denser than the planner's 12 poses a
-// leg) stays clear within the sampling error of those 12.
+// reach, and the detoured path, sampled every 0.2 mm here, is nowhere deeper in the obstacle than
+// the tolerance (the planner's swept check proves it between its samples).
 TEST(Assembly, test_reactor_detours_when_the_straight_slide_is_blocked) {
     int detours = 0;
     for (const auto &e : std::filesystem::directory_iterator(root() + "/data/scenes")) {
@@ -582,14 +582,14 @@ TEST(Assembly, test_reactor_detours_when_the_straight_slide_is_blocked) {
                     out_of_reach |= !arm::ik_top_down(reactor(), p, 0.0);
                 }
                 Pose2 a = m.from;
-                for (std::size_t leg = 0; leg + 1 < m.path.size(); ++leg) { // the final leg may touch at its end
-                    const double len = (m.path[leg].t - a.t).norm();
-                    for (const auto &X : planner::pose_slide(a, m.path[leg], q, std::max(2, int(len / 0.001))))
+                for (const auto &end : m.path) {
+                    const double len = (end.t - a.t).norm();
+                    for (const auto &X : planner::pose_slide(a, end, q, std::max(2, int(len / 0.0002))))
                         detoured = std::max(detoured, pen(m, X));
-                    a = m.path[leg];
+                    a = end;
                 }
                 EXPECT_TRUE(straight > pb.options.collision_tol || out_of_reach) << s->id << " " << m.purpose;
-                EXPECT_LT(detoured, pb.options.collision_tol + 0.0015) << s->id << " " << m.purpose;
+                EXPECT_LE(detoured, pb.options.collision_tol) << s->id << " " << m.purpose;
             }
         }
     }
@@ -612,4 +612,186 @@ TEST(Assembly, test_layout_helper_places_a_wrist_rotate_arm_where_the_pincher_ha
     ASSERT_TRUE(r.ok) << r.failure;
     EXPECT_TRUE(planner::simulate(pb, r).within_tolerance);
     EXPECT_TRUE(planner::arm_plan(pb, r, "s007"));
+}
+
+// ---- swept paths, camera-like outlines, short outlines ----------------------------------------
+
+namespace {
+std::vector<Vector2d> rect(double x0, double y0, double x1, double y1) {
+    return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+}
+// The deepest of n even samples of the leg (penetration of poly moved along it into O).
+double sampled_depth(const planner::Leg &leg, const std::vector<Vector2d> &poly, const std::vector<Vector2d> &O,
+                     int n) {
+    double d = 0;
+    for (int s = 0; s <= n; ++s) {
+        std::vector<Vector2d> P;
+        const Pose2 X = leg.at(static_cast<double>(s) / n);
+        for (const auto &p : poly)
+            P.push_back(X.apply(p));
+        d = std::max(d, assembly::penetration(P, O));
+    }
+    return d;
+}
+} // namespace
+
+// A 5 mm block crossed between two of the 12 samples of a 240 mm leg: every sample is clear, the leg
+// is not. The swept check finds it; raised 0.2 mm clear of the block, or grazing it 0.3 mm deep, the
+// same leg is proved clear.
+TEST(Assembly, test_sweep_check_finds_an_obstacle_between_samples) {
+    const auto O = rect(0.0, 0.0, 0.005, 0.02);
+    const auto P = rect(-0.0025, -0.0025, 0.0025, 0.0025); // object frame, centred on the held point
+    auto leg_at = [&](double y) {
+        planner::Leg leg;
+        leg.a = Pose2::translation({-0.1075, y});
+        leg.b = Pose2::translation({0.1325, y}); // samples every 20 mm: at x = -7.5 and 12.5 mm
+        return leg;
+    };
+    const double tol = 0.0005, res = 0.0001;
+    const auto hit = planner::sweep_check(leg_at(0.0195), P, O, tol, res, 12); // 3 mm deep at the top
+    EXPECT_FALSE(hit.clear);
+    EXPECT_GT(hit.depth, tol);
+    for (int s = 0; s <= 12; ++s) {
+        std::vector<Vector2d> Q;
+        for (const auto &p : P)
+            Q.push_back(leg_at(0.0195).at(s / 12.0).apply(p));
+        EXPECT_EQ(assembly::penetration(Q, O), 0.0) << s; // the 12 poses the planner used to check
+    }
+    EXPECT_TRUE(planner::sweep_check(leg_at(0.0227), P, O, tol, res, 12).clear);
+    const auto graze = planner::sweep_check(leg_at(0.0222), P, O, tol, res, 12);
+    EXPECT_TRUE(graze.clear);
+    EXPECT_LE(graze.depth, 0.0003 + 1e-9);
+}
+
+// Over random turning legs (straight and about a waist) past a block, a proved leg is never deeper
+// than the tolerance at 20,000 samples, and a refused one is deeper than tolerance - resolution / 2.
+TEST(Assembly, test_sweep_check_bounds_the_depth_of_every_pose) {
+    const auto O = rect(0.1, 0.1, 0.13, 0.16);
+    const std::vector<Vector2d> P{{0, -0.004}, {0.06, -0.004}, {0.07, 0}, {0.06, 0.004}, {0, 0.004}};
+    const double tol = 0.0005, res = 0.0001;
+    std::srand(7);
+    auto uni = [](double lo, double hi) { return lo + (hi - lo) * std::rand() / double(RAND_MAX); };
+    int clear = 0, refused = 0;
+    for (int t = 0; t < 300; ++t) {
+        planner::Leg leg;
+        leg.a = Pose2{{uni(0.0, 0.1), uni(0.05, 0.2)}, uni(-1, 1)};
+        leg.b = Pose2{{uni(0.12, 0.25), uni(0.05, 0.2)}, uni(-1, 1)};
+        leg.q = {0.02, 0};
+        leg.turns = t % 2 == 0;
+        leg.base = {0.1, -0.1};
+        const auto sw = planner::sweep_check(leg, P, O, tol, res, 12);
+        const int n = 20000;
+        const double dense = sampled_depth(leg, P, O, n);
+        if (sw.clear) {
+            ++clear;
+            EXPECT_LE(dense, tol + 1e-12) << t;
+        } else {
+            ++refused;
+            EXPECT_GT(dense, tol - res / 2 - leg.speed(P) / n) << t;
+        }
+    }
+    EXPECT_GT(clear, 20);
+    EXPECT_GT(refused, 20);
+}
+
+namespace {
+// A camera-like outline: points every `step` m of arc along the closed polygon from arc length
+// `start` on, the polygon's own vertices not kept (as vision's boundary pixels fall).
+std::vector<Vector2d> camera_like(const std::vector<Vector2d> &poly, double start, double step) {
+    std::vector<double> cum{0};
+    for (std::size_t i = 0; i < poly.size(); ++i)
+        cum.push_back(cum.back() + (poly[(i + 1) % poly.size()] - poly[i]).norm());
+    std::vector<Vector2d> out;
+    std::size_t e = 0;
+    for (double s = start; s < start + cum.back() - 1e-9; s += step) {
+        const double w = std::fmod(s, cum.back());
+        e = w < cum[e] ? 0 : e;
+        while (cum[e + 1] <= w)
+            ++e;
+        const double t = (w - cum[e]) / (cum[e + 1] - cum[e]);
+        out.push_back(poly[e] + t * (poly[(e + 1) % poly.size()] - poly[e]));
+    }
+    return out;
+}
+// A components JSON (brace segment --components) of a scene's objects: each outline camera-like from
+// `start`, the obstacle as `obstacle` points (its polygon's corners when empty).
+std::string components_of(const assembly::Scene &s, double start, const std::vector<Vector2d> &obstacle = {}) {
+    nlohmann::json comps = nlohmann::json::array();
+    for (const auto &o : s.objects) {
+        const bool obst = o.id == s.obstacle;
+        const auto pts = obst ? (obstacle.empty() ? o.polygon : obstacle) : camera_like(o.polygon, start, 0.001);
+        nlohmann::json c = {{"id", o.id}, {"obstacle", obst}, {"contour_table_mm", nlohmann::json::array()}};
+        for (const auto &p : pts)
+            c["contour_table_mm"].push_back({p.x() * 1000, p.y() * 1000});
+        comps.push_back(c);
+    }
+    return nlohmann::json{{"version", 1}, {"components", comps}}.dump();
+}
+assembly::Scene with_objects(const assembly::Scene &s, std::vector<assembly::Object> objects) {
+    assembly::Scene r = s;
+    r.objects = std::move(objects);
+    return r;
+}
+} // namespace
+
+// An obstacle given by its 4 corners is densified along its edges with the edges' own normals, and the
+// scene plans from it; an outline of 2 points, or 3 on a line, is refused naming the component.
+TEST(Assembly, test_a_short_component_outline_is_densified_or_refused_by_name) {
+    const auto &demo = demo_scene();
+    auto objs = assembly::components_from_json(components_of(demo, 0.0), "comps.json", 0.001, 0.01);
+    ASSERT_TRUE(objs) << objs.error;
+    ASSERT_EQ(objs->size(), demo.objects.size());
+    const auto sc = with_objects(demo, *objs);
+    const auto &block = *sc.object(sc.obstacle);
+    ASSERT_EQ(block.polygon.size(), 4u);
+    EXPECT_GT(block.contour.size(), 100u); // a point every 1 mm of its perimeter
+    for (std::size_t i = 0; i < block.contour.size(); ++i) {
+        EXPECT_LT(assembly::distance_to_polygon(block.polygon, block.contour.points[i]), 1e-9);
+        const Vector2d out = block.contour.points[i] + 1e-4 * block.contour.normals[i];
+        EXPECT_FALSE(assembly::point_in_polygon(block.polygon, out)) << i; // outward
+    }
+    auto pb = reactor_problem(sc);
+    const auto r = planner::plan(pb);
+    EXPECT_TRUE(r.ok) << r.failure;
+    for (const auto &bad : {std::vector<Vector2d>{{0.1, 0.1}, {0.12, 0.1}},
+                            std::vector<Vector2d>{{0.1, 0.1}, {0.11, 0.1}, {0.12, 0.1}}}) {
+        auto e = assembly::components_from_json(components_of(demo, 0.0, bad), "comps.json", 0.001, 0.01);
+        ASSERT_FALSE(e);
+        EXPECT_NE(e.error.find("component 1 contour_table_mm has " + std::to_string(bad.size()) + " points"),
+                  std::string::npos)
+            << e.error;
+    }
+}
+
+// The Pincher (no wrist rotate) plans the demo from camera-like outlines wherever their 1 mm samples
+// start: its fingers touch where the closing line crosses the outline, not at the samples.
+TEST(Assembly, test_a_plan_does_not_depend_on_where_contour_sampling_starts) {
+    const auto &demo = demo_scene();
+    int planned = 0;
+    for (int k = 0; k < 10; ++k) {
+        auto objs = assembly::components_from_json(components_of(demo, 0.0001 * k + 0.00003), "c.json", 0.001, 0.01);
+        ASSERT_TRUE(objs) << objs.error;
+        const auto sc = with_objects(demo, *objs);
+        auto pb = problem(sc, false);
+        const auto r = planner::plan_auto_placed(pb);
+        EXPECT_TRUE(r.ok) << "start " << k * 0.1 << " mm: " << r.failure;
+        if (!r.ok)
+            continue;
+        ++planned;
+        EXPECT_TRUE(planner::simulate(pb, r).within_tolerance) << k;
+        for (const auto &m : r.moves) {
+            grasp::HandYaw y;
+            y.on = true;
+            y.base = pb.placement.waist_table_m();
+            y.axis_from_radial = pincher().gripper.finger_axis;
+            EXPECT_LE(grasp::hand_yaw_error(y, m.finger1, m.finger2), pb.options.yaw_tol) << k << " " << m.purpose;
+            std::vector<Vector2d> poly;
+            for (const auto &p : sc.object(m.object)->polygon)
+                poly.push_back(m.from.apply(p));
+            // On the observed outline: within its chords' distance from the true one at corners.
+            EXPECT_LT(assembly::distance_to_polygon(poly, m.finger1), 0.0005);
+            EXPECT_LT(assembly::distance_to_polygon(poly, m.finger2), 0.0005);
+        }
+    }
+    EXPECT_EQ(planned, 10);
 }

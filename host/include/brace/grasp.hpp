@@ -132,6 +132,12 @@ struct HandYaw {
 // pi/2 when the midpoint is on the waist axis (no bearing there).
 double hand_yaw_error(const HandYaw &yaw, const Eigen::Vector2d &p1, const Eigen::Vector2d &p2);
 
+// The contacts of that hand on the finger pair (i, j) of c: its fingertip centre at their midpoint and
+// its fingers closing along the axis there, each touching where that line crosses c's edges next to
+// i (next to j). So a pair within a sample of the axis is held wherever the contour's samples fall;
+// nullopt when the line misses either neighbourhood.
+std::optional<std::array<Eigen::Vector2d, 2>> hand_contacts(const Contour &c, int i, int j, const HandYaw &yaw);
+
 // What is feasible: fingers at a[i], a[j] (per-point mask `finger_ok`, e.g. pads clear of the
 // obstacle; the hand's yaw), the third contact at b[k] (`third_ok`: touching the obstacle). Empty mask
 // = all allowed.
@@ -149,7 +155,8 @@ struct Scorer {
     FeatureSet features = FeatureSet::Base;
 };
 
-// Hard feasibility of the finger pair (width, separation, squeeze direction, masks, hand yaw).
+// Hard feasibility of the finger pair (width, separation, squeeze direction, masks, hand yaw: the
+// line within yaw.tol of the closing axis, or hand_contacts on the pair).
 bool pair_feasible(const SearchProblem &pb, int i, int j);
 
 // The `top` best distinct feasible grasps by score (exhaustive: every feasible triple is scored;

@@ -33,7 +33,11 @@ struct Options {
     double pre_insert_margin = 0.005; // m: pre-insertion pose is this far before first contact
     double max_travel = 0.45;         // m: longest slide considered
     int placements = 6;               // braced placements of the other object tried
-    int path_samples = 12;            // collision checks per slide leg
+    int path_samples = 12;            // reach checks per slide leg (and the sweep check's first samples)
+    // The swept-path check's resolution (m of travel of the fastest point): a leg is refused only when
+    // it cannot prove every pose within collision_tol, so final poses may be at most collision_tol -
+    // sweep_resolution / 2 deep (then the legs that end there can be proved).
+    double sweep_resolution = 0.0001;
     double final_tol_m = 0.0005, final_tol_rad = 0.005;
     // An arm without wrist rotate (arm.gripper.finger_axis): a finger line may be this far (rad) off
     // the hand's closing axis, and a slide's waist turn this far off the object's turn (the fingers'
@@ -88,6 +92,34 @@ Result plan(const Problem &pb);
 // polygon (within contact_tol) with the outward normal facing the push (n . dir >= brace_cos).
 std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Eigen::Vector2d> &obstacle,
                                   const Eigen::Vector2d &dir, const Options &o);
+
+// One leg of a slide: the held object's pose at u in [0, 1] (u = 0: a, u = 1: b) with its held point
+// q (object frame: the initial contour's) on the straight line between its ends (a hand that `turns`)
+// or moving linearly in radius and bearing about the waist axis `base` (one that cannot), the object
+// turning linearly by b's turn from a.
+struct Leg {
+    Pose2 a, b;
+    Eigen::Vector2d q = Eigen::Vector2d::Zero(), base = Eigen::Vector2d::Zero();
+    bool turns = true;
+    Pose2 at(double u) const;
+    // An upper bound of how far any point of `poly` (object frame) moves per unit of u.
+    double speed(const std::vector<Eigen::Vector2d> &poly) const;
+};
+
+// The swept-path check of a leg: whether `poly` (object frame) moved along it stays at most `tol`
+// deep in `obstacle` (assembly::penetration) at every pose, not only at samples. From `samples` even
+// samples it bisects each interval until the bound (depth <= (d0 + d1 + V du) / 2, d = -signed_gap at
+// its ends, V du the fastest point's travel) proves it, or an interval of at most `resolution` travel
+// cannot: then the leg is refused with the deepest pose seen. A leg whose true deepest pose is at
+// most tol - resolution / 2 is always proved clear.
+struct SweepCheck {
+    bool clear = true;
+    double depth = 0;    // the deepest evaluated pose's depth (m; 0 when none is inside)
+    double u = 0;        // where it is
+    int evaluations = 0; // signed gaps computed
+};
+SweepCheck sweep_check(const Leg &leg, const std::vector<Eigen::Vector2d> &poly,
+                       const std::vector<Eigen::Vector2d> &obstacle, double tol, double resolution, int samples);
 
 // A held object's poses while the hand, which cannot turn, slides it from pose a to pose b: the
 // fingertip centre (object point q, in the object's initial-contour frame) moves linearly in radius and

@@ -148,6 +148,40 @@ double penetration(const std::vector<Eigen::Vector2d> &a, const std::vector<Eige
     return std::max(depth_inside(a, b, bb), depth_inside(b, a, ba));
 }
 
+namespace {
+
+// Distance between segments [a, b] and [c, d]: 0 when they cross, else the nearest endpoint-segment.
+double segment_distance(const Eigen::Vector2d &a, const Eigen::Vector2d &b, const Eigen::Vector2d &c,
+                        const Eigen::Vector2d &d) {
+    auto cross = [](const Eigen::Vector2d &u, const Eigen::Vector2d &v) { return u.x() * v.y() - u.y() * v.x(); };
+    const double d1 = cross(b - a, c - a), d2 = cross(b - a, d - a), d3 = cross(d - c, a - c), d4 = cross(d - c, b - c);
+    if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0)))
+        return 0;
+    auto point_seg = [](const Eigen::Vector2d &p, const Eigen::Vector2d &s0, const Eigen::Vector2d &s1) {
+        const Eigen::Vector2d e = s1 - s0;
+        const double l2 = e.squaredNorm();
+        const double t = l2 > 0 ? std::clamp((p - s0).dot(e) / l2, 0.0, 1.0) : 0.0;
+        return (s0 + t * e - p).norm();
+    };
+    return std::min({point_seg(a, c, d), point_seg(b, c, d), point_seg(c, a, b), point_seg(d, a, b)});
+}
+
+} // namespace
+
+double signed_gap(const std::vector<Eigen::Vector2d> &a, const std::vector<Eigen::Vector2d> &b) {
+    if (a.size() < 3 || b.size() < 3)
+        return std::numeric_limits<double>::infinity();
+    if (const double p = penetration(a, b); p > 0)
+        return -p;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < a.size() && best > 0; ++i) {
+        const auto &a0 = a[i], &a1 = a[(i + 1) % a.size()];
+        for (std::size_t j = 0; j < b.size() && best > 0; ++j)
+            best = std::min(best, segment_distance(a0, a1, b[j], b[(j + 1) % b.size()]));
+    }
+    return best;
+}
+
 std::optional<double> sweep_contact(const std::vector<Eigen::Vector2d> &a, const std::vector<Eigen::Vector2d> &b,
                                     const Eigen::Vector2d &d) {
     std::optional<double> best;

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -122,7 +123,7 @@ private:
             State st2 = st;
             st2[fixed->id] = Xf;
             const auto [X1b, dirb, Lb] = target(st2, mover, fixed);
-            if (assembly::penetration(poly(mover->id, X1b), obstacle_->polygon) > o_.collision_tol) {
+            if (assembly::penetration(poly(mover->id, X1b), obstacle_->polygon) > final_tol()) {
                 log(ind + "  placement of " + fixed->name + " at " + pose_text(Xf) +
                     ": the assembled pair would hit the obstacle");
                 continue;
@@ -227,6 +228,10 @@ private:
     }
 
     void log(const std::string &s) { res_.trace.push_back(s); }
+
+    // How deep a final pose may be in the obstacle: the swept check of the leg ending there must be
+    // able to prove every pose before it within collision_tol.
+    double final_tol() const { return o_.collision_tol - o_.sweep_resolution / 2; }
 
     Vector2d base_m() const { return pb_.placement.waist_table_m(); }
     bool turns() const { return pb_.arm->has_roll(); }
@@ -386,7 +391,7 @@ private:
         const Slide s{id, other, X0, X1, X0 * X1.inverse(), dir, L, mode, purpose};
         const auto P1 = poly(id, X1);
         const double pen = assembly::penetration(P1, obstacle_->polygon);
-        if (pen > o_.collision_tol) {
+        if (pen > final_tol()) {
             out.collides = true;
             out.why = "its final pose penetrates the obstacle by " + mm(pen);
             return out;
@@ -517,8 +522,14 @@ private:
     // from above at the start and the end; else nullopt and why not.
     std::optional<Move> held_slide(const Slide &s, const SlideGrasps &g, const grasp::Grasp &gr,
                                    std::string *why) const {
-        const Vector2d f1 = s.back.apply(g.A.points[static_cast<std::size_t>(gr.i)]);
-        const Vector2d f2 = s.back.apply(g.A.points[static_cast<std::size_t>(gr.j)]);
+        // A hand that cannot turn touches where its closing line crosses the contour, not at the samples.
+        std::array<Vector2d, 2> f{g.A.points[static_cast<std::size_t>(gr.i)],
+                                  g.A.points[static_cast<std::size_t>(gr.j)]};
+        if (g.sp.yaw.on && grasp::hand_yaw_error(g.sp.yaw, f[0], f[1]) > 1e-9) {
+            if (auto c = grasp::hand_contacts(g.A, gr.i, gr.j, g.sp.yaw))
+                f = *c;
+        }
+        const Vector2d f1 = s.back.apply(f[0]), f2 = s.back.apply(f[1]);
         const Vector2d mid0 = 0.5 * (f1 + f2);
         const Vector2d q = s.X0.inverse().apply(mid0); // the fingertip centre on the object
         std::vector<Pose2> path;
@@ -541,7 +552,7 @@ private:
         m.path = path;
         m.finger1 = f1;
         m.finger2 = f2;
-        m.width = gr.width;
+        m.width = (f2 - f1).norm();
         m.score = gr.score;
         if (s.mode != Mode::Free) {
             m.third_object = s.other;
@@ -601,30 +612,30 @@ private:
         const int n = std::max(2, o_.path_samples);
         Pose2 a = s.X0;
         for (std::size_t i = 0; i < ends.size(); ++i) {
-            if (!leg_clear(s.id, a, ends[i], q, n, i + 1 == ends.size(), why))
+            if (!leg_clear(s.id, a, ends[i], q, n, why))
                 return false;
             a = ends[i];
         }
         return true;
     }
 
-    // Whether the object held at q slides from a to b with the waist turning as it turns, clear of the
-    // obstacle and reachable at each of n samples, else why not. The end of the final leg may touch
-    // the obstacle (its penetration is checked before any grasp).
-    bool leg_clear(int id, const Pose2 &a, const Pose2 &b, const Vector2d &q, int n, bool final_leg,
-                   std::string *why) const {
+    // Whether the object held at q slides from a to b with the waist turning as it turns, reachable at
+    // each of n samples and, at every pose (sweep_check), at most collision_tol deep in the obstacle;
+    // else why not.
+    bool leg_clear(int id, const Pose2 &a, const Pose2 &b, const Vector2d &q, int n, std::string *why) const {
         *why = turns() ? "" : turn_mismatch(a, b, q);
         if (!why->empty())
             return false;
-        const auto poses = turns() ? pose_slide(a, b, q, n) : waist_slide(base_m(), a, b, q, n);
-        for (std::size_t s = 0; s < poses.size(); ++s) {
-            const double p = assembly::penetration(poly(id, poses[s]), obstacle_->polygon);
-            if (p > o_.collision_tol && !(final_leg && s + 1 == poses.size())) {
-                *why = "the slide passes through the obstacle (" + mm(p) + " deep)";
+        const Leg leg{a, b, q, base_m(), turns()};
+        for (int s = 1; s <= n; ++s) {
+            if (!reach(leg.at(static_cast<double>(s) / n).apply(q), o_.motion.grasp_height, why))
                 return false;
-            }
-            if (!reach(poses[s].apply(q), o_.motion.grasp_height, why))
-                return false;
+        }
+        const SweepCheck sw =
+            sweep_check(leg, sc_.object(id)->polygon, obstacle_->polygon, o_.collision_tol, o_.sweep_resolution, n);
+        if (!sw.clear) {
+            *why = "the slide passes through the obstacle (" + mm(sw.depth) + " deep)";
+            return false;
         }
         return true;
     }
@@ -679,35 +690,112 @@ std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Vec
     return ok;
 }
 
+Pose2 Leg::at(double u) const {
+    if (u >= 1)
+        return b;
+    const double turn = assembly::angle_diff(b.theta, a.theta);
+    const Vector2d pa = a.apply(q), pb = b.apply(q);
+    Vector2d held = pa + u * (pb - pa);
+    if (!turns) {
+        const Vector2d ra = pa - base, rb = pb - base;
+        const double r = ra.norm() + u * (rb.norm() - ra.norm());
+        const double phi = std::atan2(ra.y(), ra.x()) + u * waist_turn(base, a, b, q);
+        held = base + r * Vector2d(std::cos(phi), std::sin(phi));
+    }
+    Pose2 X;
+    X.theta = a.theta + u * turn;
+    X.t = held - Eigen::Rotation2Dd(X.theta) * q;
+    return X;
+}
+
+double Leg::speed(const std::vector<Vector2d> &poly) const {
+    const Vector2d pa = a.apply(q), pb = b.apply(q);
+    double held = (pb - pa).norm();
+    if (!turns) {
+        const Vector2d ra = pa - base, rb = pb - base;
+        held = std::abs(rb.norm() - ra.norm()) + std::abs(waist_turn(base, a, b, q)) * std::max(ra.norm(), rb.norm());
+    }
+    double arm = 0; // the farthest point of poly from the held point
+    for (const auto &p : poly)
+        arm = std::max(arm, (p - q).norm());
+    return held + std::abs(assembly::angle_diff(b.theta, a.theta)) * arm;
+}
+
+namespace {
+
+// A lower bound of the signed gap (exact when the bounding boxes meet: their distance otherwise).
+double gap_bound(const std::vector<Vector2d> &P, const std::vector<Vector2d> &O, const Eigen::AlignedBox2d &ob) {
+    Eigen::AlignedBox2d pb;
+    for (const auto &p : P)
+        pb.extend(p);
+    const double apart = pb.intersects(ob) ? 0.0 : pb.exteriorDistance(ob);
+    return apart > 0 ? apart : assembly::signed_gap(P, O);
+}
+
+} // namespace
+
+SweepCheck sweep_check(const Leg &leg, const std::vector<Vector2d> &poly, const std::vector<Vector2d> &obstacle,
+                       double tol, double resolution, int samples) {
+    SweepCheck out;
+    Eigen::AlignedBox2d ob;
+    for (const auto &p : obstacle)
+        ob.extend(p);
+    const double V = leg.speed(poly);
+    auto gap = [&](double u) {
+        std::vector<Vector2d> P;
+        P.reserve(poly.size());
+        const Pose2 X = leg.at(u);
+        for (const auto &p : poly)
+            P.push_back(X.apply(p));
+        ++out.evaluations;
+        const double g = gap_bound(P, obstacle, ob);
+        if (-g > out.depth)
+            out.depth = -g, out.u = u;
+        return g;
+    };
+    const int n = std::max(1, samples);
+    struct Piece {
+        double u0, u1, g0, g1;
+    };
+    std::vector<Piece> todo;
+    double g_prev = gap(0);
+    for (int s = 1; s <= n; ++s) {
+        const double u = static_cast<double>(s) / n, g = gap(u);
+        todo.push_back({static_cast<double>(s - 1) / n, u, g_prev, g});
+        g_prev = g;
+    }
+    while (!todo.empty()) {
+        const Piece pc = todo.back();
+        todo.pop_back();
+        const double travel = V * (pc.u1 - pc.u0);
+        if (-pc.g0 > tol || -pc.g1 > tol || ((-pc.g0 - pc.g1 + travel) / 2 > tol && travel <= resolution)) {
+            out.clear = false;
+            return out;
+        }
+        if ((-pc.g0 - pc.g1 + travel) / 2 <= tol)
+            continue;
+        const double um = 0.5 * (pc.u0 + pc.u1), gm = gap(um);
+        todo.push_back({um, pc.u1, gm, pc.g1});
+        todo.push_back({pc.u0, um, pc.g0, gm});
+    }
+    return out;
+}
+
 std::vector<Pose2> waist_slide(const Vector2d &base, const Pose2 &a, const Pose2 &b, const Vector2d &q, int n) {
     n = std::max(1, n);
-    const Vector2d ra = a.apply(q) - base, rb = b.apply(q) - base;
-    const double pa = std::atan2(ra.y(), ra.x());
-    const double turn = assembly::angle_diff(b.theta, a.theta), waist = waist_turn(base, a, b, q);
+    const Leg leg{a, b, q, base, false};
     std::vector<Pose2> out;
-    for (int s = 1; s <= n; ++s) {
-        const double u = static_cast<double>(s) / n;
-        const double r = ra.norm() + u * (rb.norm() - ra.norm()), phi = pa + u * waist;
-        Pose2 X;
-        X.theta = a.theta + u * turn;
-        X.t = base + r * Vector2d(std::cos(phi), std::sin(phi)) - Eigen::Rotation2Dd(X.theta) * q;
-        out.push_back(s == n ? b : X);
-    }
+    for (int s = 1; s <= n; ++s)
+        out.push_back(leg.at(static_cast<double>(s) / n));
     return out;
 }
 
 std::vector<Pose2> pose_slide(const Pose2 &a, const Pose2 &b, const Vector2d &q, int n) {
     n = std::max(1, n);
-    const Vector2d pa = a.apply(q), pb = b.apply(q);
-    const double turn = assembly::angle_diff(b.theta, a.theta);
+    const Leg leg{a, b, q, Vector2d::Zero(), true};
     std::vector<Pose2> out;
-    for (int s = 1; s <= n; ++s) {
-        const double u = static_cast<double>(s) / n;
-        Pose2 X;
-        X.theta = a.theta + u * turn;
-        X.t = pa + u * (pb - pa) - Eigen::Rotation2Dd(X.theta) * q;
-        out.push_back(s == n ? b : X);
-    }
+    for (int s = 1; s <= n; ++s)
+        out.push_back(leg.at(static_cast<double>(s) / n));
     return out;
 }
 

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <climits>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -110,6 +111,27 @@ grasp::Contour contour_from_samples(const std::vector<Eigen::Vector2d> &pts, dou
     return c;
 }
 
+// An outline of fewer points than this is a polygon's corners (a box given by its 4), not boundary
+// samples: its edges are densified with their own normals instead of tangents over +-2 mm.
+constexpr std::size_t kSampledOutline = 8;
+bool short_outline(const std::vector<Eigen::Vector2d> &pts) {
+    return pts.size() < kSampledOutline;
+}
+
+// "" when the outline encloses an area, else why not (named by `what`) and what to give instead.
+std::string too_few_points(const std::vector<Eigen::Vector2d> &pts, const std::string &what) {
+    double area2 = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const auto &u = pts[i], &v = pts[(i + 1) % pts.size()];
+        area2 += u.x() * v.y() - v.x() * u.y();
+    }
+    if (pts.size() >= 3 && std::abs(area2) / 2 >= 1e-6) // 1 mm^2
+        return "";
+    return what + " has " + std::to_string(pts.size()) +
+           " points enclosing no area (an outline needs at least 3 corners around 1 mm^2 or more); give its "
+           "boundary points or corners in order, or drop the component";
+}
+
 } // namespace
 
 Expected<Scene> load_scene_folder(const std::string &folder, double spacing, double finger_width, int index) {
@@ -131,7 +153,10 @@ Expected<Scene> load_scene_folder(const std::string &folder, double spacing, dou
             ob.name = o.value("name", "object");
             if (!o.contains("outline_mm"))
                 return E::fail(path + ": object " + std::to_string(ob.id) + " has no outline_mm (use --components)");
-            ob.polygon = outline_m(o.at("outline_mm"), "object " + std::to_string(ob.id) + " outline_mm");
+            const std::string what = "object " + std::to_string(ob.id) + " outline_mm";
+            ob.polygon = outline_m(o.at("outline_mm"), what);
+            if (auto bad = too_few_points(ob.polygon, what); !bad.empty())
+                return E::fail(path + ": " + bad);
             ob.contour = grasp::contour_from_polygon(ob.polygon, spacing, finger_width);
             s.objects.push_back(std::move(ob));
         }
@@ -191,11 +216,12 @@ Expected<std::vector<Object>> components_from_json(const std::string &text, cons
             if (!c.contains("contour_table_mm"))
                 return E::fail(path + ": component " + std::to_string(ob.id) +
                                " has no contour_table_mm (run brace segment with a calibration)");
-            ob.polygon =
-                outline_m(c.at("contour_table_mm"), "component " + std::to_string(ob.id) + " contour_table_mm");
-            if (ob.polygon.size() < 8)
-                continue;
-            ob.contour = contour_from_samples(ob.polygon, spacing, finger_width);
+            const std::string what = "component " + std::to_string(ob.id) + " contour_table_mm";
+            ob.polygon = outline_m(c.at("contour_table_mm"), what);
+            if (auto bad = too_few_points(ob.polygon, what); !bad.empty())
+                return E::fail(path + ": " + bad);
+            ob.contour = short_outline(ob.polygon) ? grasp::contour_from_polygon(ob.polygon, spacing, finger_width)
+                                                   : contour_from_samples(ob.polygon, spacing, finger_width);
             out.push_back(std::move(ob));
         }
         return E::ok(std::move(out));

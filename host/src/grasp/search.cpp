@@ -310,7 +310,53 @@ bool pair_feasible(const SearchProblem &pb, int i, int j) {
     const double c = pb.limits.squeeze_cos * w;
     if (!(-pb.a->normals[ui].dot(d) >= c && pb.a->normals[uj].dot(d) >= c))
         return false;
-    return !pb.yaw.on || hand_yaw_error(pb.yaw, pb.a->points[ui], pb.a->points[uj]) <= pb.yaw.tol;
+    return !pb.yaw.on || hand_yaw_error(pb.yaw, pb.a->points[ui], pb.a->points[uj]) <= pb.yaw.tol ||
+           hand_contacts(*pb.a, i, j, pb.yaw);
+}
+
+namespace {
+
+// Where the line through m along unit a crosses the contour's edges next to point i, nearest to it.
+std::optional<Eigen::Vector2d> line_crossing_near(const Contour &c, int i, const Eigen::Vector2d &m,
+                                                  const Eigen::Vector2d &a) {
+    const int n = static_cast<int>(c.size());
+    auto cross = [](const Eigen::Vector2d &u, const Eigen::Vector2d &v) { return u.x() * v.y() - u.y() * v.x(); };
+    const Eigen::Vector2d &pi = c.points[static_cast<std::size_t>(i)];
+    std::optional<Eigen::Vector2d> best;
+    for (int e : {i - 1, i}) {
+        const Eigen::Vector2d &p0 = c.points[static_cast<std::size_t>((e % n + n) % n)];
+        const Eigen::Vector2d &p1 = c.points[static_cast<std::size_t>(((e + 1) % n + n) % n)];
+        const double den = cross(a, p1 - p0);
+        if (std::abs(den) < 1e-15)
+            continue;
+        const double t = cross(a, m - p0) / den;
+        if (t < 0 || t > 1)
+            continue;
+        const Eigen::Vector2d x = p0 + t * (p1 - p0);
+        if (!best || (x - pi).norm() < (*best - pi).norm())
+            best = x;
+    }
+    return best;
+}
+
+} // namespace
+
+std::optional<std::array<Eigen::Vector2d, 2>> hand_contacts(const Contour &c, int i, int j, const HandYaw &yaw) {
+    if (c.size() < 3)
+        return std::nullopt;
+    std::array<Eigen::Vector2d, 2> f{c.points[static_cast<std::size_t>(i)], c.points[static_cast<std::size_t>(j)]};
+    // Twice: the axis depends on the midpoint, which the first crossing moves by under a sample.
+    for (int pass = 0; pass < 2; ++pass) {
+        const Eigen::Vector2d m = 0.5 * (f[0] + f[1]), r = m - yaw.base;
+        if (r.norm() < 1e-9)
+            return std::nullopt;
+        const Eigen::Vector2d axis = Eigen::Rotation2Dd(yaw.axis_from_radial) * r.normalized();
+        const auto c1 = line_crossing_near(c, i, m, axis), c2 = line_crossing_near(c, j, m, axis);
+        if (!c1 || !c2)
+            return std::nullopt;
+        f = {*c1, *c2};
+    }
+    return f;
 }
 
 double hand_yaw_error(const HandYaw &yaw, const Eigen::Vector2d &p1, const Eigen::Vector2d &p2) {
