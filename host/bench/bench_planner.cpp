@@ -58,6 +58,15 @@ std::string reason_class(const std::string &f) {
     return "other: " + f.substr(0, 60);
 }
 
+// Why a planned assembly fails its simulation.
+std::string simulation_class(const planner::Simulation &s, const planner::Options &o) {
+    if (s.obstacle_depth_m > o.collision_tol)
+        return "simulation: the obstacle penetrated";
+    if (s.contact_error_m > o.final_tol_m)
+        return "simulation: a contact off its outline";
+    return "simulation: pair error";
+}
+
 struct Loaded {
     assembly::Scene scene;
     planner::Problem pb;
@@ -285,6 +294,8 @@ int main(int argc, char **argv) {
                 }
                 ++ok;
                 within += s.within_tolerance;
+                if (!s.within_tolerance)
+                    ++reasons[simulation_class(s, S.pb.options)];
             }
         }
         std::printf("\n## success over %s (%s, %zu scene folders, %d assemblies, %s)\n\n", root.c_str(),

@@ -795,3 +795,30 @@ TEST(Assembly, test_a_plan_does_not_depend_on_where_contour_sampling_starts) {
     }
     EXPECT_EQ(planned, 10);
 }
+
+// The plan simulation checks what the planner promises: the demo's plan is nowhere deeper than the
+// tolerance in the obstacle and holds every contact on its outline; a move detoured through the
+// obstacle, or a finger 2 mm off the outline, fails it.
+TEST(Assembly, test_simulation_fails_a_plan_through_the_obstacle_or_off_the_outline) {
+    const auto &s = demo_scene();
+    auto pb = reactor_problem(s);
+    const auto r = planner::plan(pb);
+    ASSERT_TRUE(r.ok) << r.failure;
+    const auto sim = planner::simulate(pb, r);
+    EXPECT_TRUE(sim.within_tolerance);
+    EXPECT_LE(sim.obstacle_depth_m, pb.options.collision_tol);
+    EXPECT_LT(sim.contact_error_m, 1e-9);
+    auto through = r;
+    auto &m = through.moves.front();
+    const Vector2d held = s.object(m.object)->contour.centroid;
+    const Vector2d into = s.object(s.obstacle)->contour.centroid - m.from.apply(held);
+    m.path.insert(m.path.begin(), Pose2::translation(into) * m.from);
+    const auto crossed = planner::simulate(pb, through);
+    EXPECT_GT(crossed.obstacle_depth_m, 0.003);
+    EXPECT_FALSE(crossed.within_tolerance);
+    auto off = r;
+    off.moves.back().finger1 += Vector2d(0.002, 0.0);
+    const auto slipped = planner::simulate(pb, off);
+    EXPECT_GT(slipped.contact_error_m, 0.0005);
+    EXPECT_FALSE(slipped.within_tolerance);
+}

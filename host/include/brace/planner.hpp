@@ -180,11 +180,18 @@ std::vector<arm::ArmPlacement> auto_placements(const assembly::Scene &scene, con
 // candidate at all the failure says why.
 Result plan_auto_placed(Problem &pb, int tries = 6);
 
-// Poses of every object (relative to its initial contour) after each move.
+// The plan played in the plane: poses of every object (relative to its initial contour) after each
+// move; the assembled pair's error; the deepest any held object goes into the obstacle along its
+// slides (sampled every kSimulationStep of its fastest point's travel); the farthest a grasp contact
+// is from its outline. Within tolerance: the pair within final_tol_m and final_tol_rad, no deeper than
+// collision_tol in the obstacle, every contact within final_tol_m of its outline.
+inline constexpr double kSimulationStep = 0.0001; // m
 struct Simulation {
     std::vector<std::vector<std::pair<int, Pose2>>> after_move;
     double final_error_m = 0, final_error_rad = 0; // relative pose error of the assembled pair
     double pair_error_m = 0;                       // largest distance of the spec's point pairs
+    double obstacle_depth_m = 0;                   // deepest penetration of the obstacle along the moves
+    double contact_error_m = 0;                    // farthest grasp contact from its outline
     bool within_tolerance = false;
 };
 Simulation simulate(const Problem &pb, const Result &r);

@@ -12,13 +12,61 @@ namespace brace::planner {
 
 using Eigen::Vector2d;
 
+namespace {
+
+std::vector<Vector2d> moved(const std::vector<Vector2d> &poly, const Pose2 &X) {
+    std::vector<Vector2d> out;
+    out.reserve(poly.size());
+    for (const auto &p : poly)
+        out.push_back(X.apply(p));
+    return out;
+}
+
+// The deepest the held object goes into the obstacle along move m, sampled so that no point of it
+// moves more than `step` between samples (a dense check beside the planner's proof).
+double move_depth(const Problem &pb, const Move &m, double step) {
+    const auto &poly = pb.scene->object(m.object)->polygon;
+    const auto &O = pb.scene->object(pb.scene->obstacle)->polygon;
+    Leg leg;
+    leg.q = m.from.inverse().apply(0.5 * (m.finger1 + m.finger2));
+    leg.base = pb.placement.waist_table_m();
+    leg.turns = pb.arm->has_roll();
+    leg.a = m.from;
+    double deepest = assembly::penetration(moved(poly, m.from), O);
+    for (const auto &end : m.path) {
+        leg.b = end;
+        const int n = std::max(1, static_cast<int>(std::ceil(leg.speed(poly) / step)));
+        for (int k = 1; k <= n; ++k)
+            deepest = std::max(deepest, assembly::penetration(moved(poly, leg.at(static_cast<double>(k) / n)), O));
+        leg.a = end;
+    }
+    return deepest;
+}
+
+// How far move m's contacts are from the outlines they touch: the fingers on the held object where
+// the move starts, the third contact on the other object (or the obstacle) where it ends.
+double contact_error(const Problem &pb, const Move &m, const std::map<int, Pose2> &pose) {
+    const auto &held = moved(pb.scene->object(m.object)->polygon, m.from);
+    double e = std::max(assembly::distance_to_polygon(held, m.finger1), assembly::distance_to_polygon(held, m.finger2));
+    if (m.third_object != 0) {
+        const auto it = pose.find(m.third_object);
+        const Pose2 X = it == pose.end() ? Pose2{} : it->second;
+        e = std::max(e, assembly::distance_to_polygon(moved(pb.scene->object(m.third_object)->polygon, X), m.third));
+    }
+    return e;
+}
+
+} // namespace
+
 Simulation simulate(const Problem &pb, const Result &r) {
     Simulation sim;
     std::map<int, Pose2> pose;
     for (const auto &o : pb.scene->objects)
         pose[o.id] = Pose2{};
     for (const auto &m : r.moves) {
+        sim.obstacle_depth_m = std::max(sim.obstacle_depth_m, move_depth(pb, m, kSimulationStep));
         pose[m.object] = m.to;
+        sim.contact_error_m = std::max(sim.contact_error_m, contact_error(pb, m, pose));
         std::vector<std::pair<int, Pose2>> snap(pose.begin(), pose.end());
         sim.after_move.push_back(std::move(snap));
     }
@@ -34,8 +82,9 @@ Simulation simulate(const Problem &pb, const Result &r) {
         sim.pair_error_m =
             std::max(sim.pair_error_m, (pose[spec.inserted].apply(pp.inserted) - have.apply(pp.receiving)).norm());
     }
-    sim.within_tolerance =
-        r.ok && sim.pair_error_m <= pb.options.final_tol_m + 1e-9 && sim.final_error_rad <= pb.options.final_tol_rad;
+    const auto &o = pb.options;
+    sim.within_tolerance = r.ok && sim.pair_error_m <= o.final_tol_m + 1e-9 && sim.final_error_rad <= o.final_tol_rad &&
+                           sim.obstacle_depth_m <= o.collision_tol + 1e-12 && sim.contact_error_m <= o.final_tol_m;
     return sim;
 }
 
@@ -160,6 +209,8 @@ nlohmann::json simulation_json(const Simulation &sim) {
             {"final_error_mm", sim.final_error_m * 1000},
             {"final_error_rad", sim.final_error_rad},
             {"pair_error_mm", sim.pair_error_m * 1000},
+            {"obstacle_depth_mm", sim.obstacle_depth_m * 1000},
+            {"contact_error_mm", sim.contact_error_m * 1000},
             {"within_tolerance", sim.within_tolerance}};
 }
 } // namespace
