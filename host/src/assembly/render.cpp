@@ -1,7 +1,9 @@
 // Pictures of a plan: the scene image (if any), then one top view per state (start, after every
-// move), objects at their poses, the arm's base, the fingers (red), the hand's path and the third
-// contact (blue) of each move.
+// move), objects at their poses, the arm's base, the fingers (red), the hand's path with its finger
+// line along it (the roll), and the third contact (blue) of each move.
 #include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -47,6 +49,34 @@ cv::Scalar colour_of(int id, int obstacle) {
     return palette[static_cast<std::size_t>(id) % 5];
 }
 
+// The finger line every 15 mm of the hand's travel (the roll turning it with the held object, or the
+// waist without wrist rotate) and, with wrist rotate, the roll's angle at the grasp and the release.
+void draw_finger_lines(cv::Mat &img, const View &to_px, const Problem &pb, const Move &m) {
+    const double half = 0.5 * (m.finger2 - m.finger1).norm();
+    double travelled = 0;
+    Eigen::Vector2d last = 0.5 * (m.finger1 + m.finger2);
+    for (const auto &h : hand_poses(pb.placement.waist_table_m(), m, 0.001, pb.arm->has_roll())) {
+        travelled += (h.p - last).norm();
+        last = h.p;
+        if (travelled < 0.015)
+            continue;
+        travelled = 0;
+        const Eigen::Vector2d d = half * Eigen::Vector2d(std::cos(h.yaw), std::sin(h.yaw));
+        cv::line(img, to_px(h.p - d), to_px(h.p + d), {40, 40, 200}, 1, cv::LINE_AA);
+    }
+    if (!pb.arm->has_roll())
+        return;
+    const double grip = pb.arm->gripper.closed_at;
+    const auto q = move_joints(pb, move_waypoints(pb, m, grip, grip));
+    if (!q || q->size() < 4)
+        return;
+    const auto roll = static_cast<std::size_t>(pb.arm->roll);
+    char b[96];
+    std::snprintf(b, sizeof b, "wrist roll %+.0f -> %+.0f deg", (*q)[2][roll] * 180 / M_PI,
+                  (*q)[q->size() - 2][roll] * 180 / M_PI);
+    cv::putText(img, b, {8, 38}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {40, 40, 200}, 1, cv::LINE_AA);
+}
+
 cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &pose, const Move *m,
               const std::string &title) {
     cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(235, 240, 235));
@@ -77,6 +107,7 @@ cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &
         // The finger line at the grasp (thin) and at the release (thick): with wrist rotate the roll
         // turns it with the object.
         cv::line(img, to_px(m->finger1), to_px(m->finger2), {0, 0, 160}, 1, cv::LINE_AA);
+        draw_finger_lines(img, to_px, pb, *m);
         cv::line(img, to_px(f.apply(m->finger1)), to_px(f.apply(m->finger2)), {0, 0, 220}, 2, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger1)), 4, {0, 0, 220}, -1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger2)), 4, {0, 0, 220}, -1, cv::LINE_AA);
