@@ -34,6 +34,7 @@ struct Args {
     int points = 1000, repeats = 20;
     long few_triples = -1; // -1: the search's default
     int coarse_keep = -1;  // -1: the search's default
+    int joint_radius = -1; // -1: the search's default
     bool skip_exhaustive = false, place_arm = false;
 };
 
@@ -89,6 +90,7 @@ int main(int argc, char **argv) {
             std::printf("usage: brace-bench-planner [--scene DIR] [--scenes ROOT]... [--points N] [--repeats N]\n"
                         "                           [--model MODEL] [--arm FILE] [--cell FILE | --place-arm]\n"
                         "                           [--json FILE] [--skip-exhaustive]\n"
+                        "                           [--few-triples N] [--coarse-keep N] [--joint-radius N]\n"
                         "defaults: --scene data/scenes/demo, --scenes data/scenes, --points 1000, --repeats 20,\n"
                         "--arm data/arm/reactor.yaml at the base of --cell data/calib/cell.yaml\n");
             return 0;
@@ -112,6 +114,8 @@ int main(int argc, char **argv) {
             a.few_triples = std::stol(next());
         else if (s == "--coarse-keep")
             a.coarse_keep = std::stoi(next());
+        else if (s == "--joint-radius")
+            a.joint_radius = std::stoi(next());
         else if (s == "--json")
             a.json = next();
         else if (s == "--skip-exhaustive")
@@ -154,6 +158,8 @@ int main(int argc, char **argv) {
             L.pb.options.search.few_triples = static_cast<std::uint64_t>(a.few_triples);
         if (a.coarse_keep > 0)
             L.pb.options.search.coarse_keep = a.coarse_keep;
+        if (a.joint_radius >= 0)
+            L.pb.options.search.joint_radius = a.joint_radius;
         if (a.place_arm) {
             const auto bases = planner::auto_placements(L.scene, *arm, L.pb.options.motion);
             if (!bases.empty())
