@@ -109,7 +109,7 @@ struct SearchOptions {
     double coarse_spacing = 0.003;       // pruned: coarse pass finger points every this much contour (m)
     double coarse_turn_deg = 15;         // pruned: ... or every this much turn of the normal (tips, corners)
     double coarse_third_spacing = 0.002; // pruned: coarse pass third contacts every this much (m) or turn
-    int coarse_keep = 32;                // pruned: best distinct coarse candidates refined at full resolution
+    int coarse_keep = 16;                // pruned: best distinct coarse candidates refined at full resolution
     int seed_radius = 1;                 // pruned: their finger pairs differ by more than this many strides
     int joint_radius = 2;                // pruned: joint (i, j, k) moves of up to this many contour points
     int top = 8;                         // distinct grasps returned, best first
