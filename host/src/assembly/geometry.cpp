@@ -61,14 +61,19 @@ Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const 
 }
 
 grasp::Contour transformed(const grasp::Contour &c, const Pose2 &T) {
+    // T.rotate's arithmetic with its cosine and sine taken once, not per point.
+    const double cs = std::cos(T.theta), sn = std::sin(T.theta);
+    auto rot = [cs, sn](const Eigen::Vector2d &v) {
+        return Eigen::Vector2d(cs * v.x() - sn * v.y(), sn * v.x() + cs * v.y());
+    };
     grasp::Contour r;
     r.points.reserve(c.size());
     for (const auto &p : c.points)
-        r.points.push_back(T.apply(p));
+        r.points.push_back(rot(p) + T.t);
     for (const auto &n : c.normals)
-        r.normals.push_back(T.rotate(n));
+        r.normals.push_back(rot(n));
     for (const auto &n : c.smooth_normals)
-        r.smooth_normals.push_back(T.rotate(n));
+        r.smooth_normals.push_back(rot(n));
     r.spread = c.spread;
     r.centroid = T.apply(c.centroid);
     return r;

@@ -35,6 +35,16 @@ std::string deg(double rad) {
     return b;
 }
 
+// poly moved by X (X.apply's arithmetic with the cosine and sine taken once).
+std::vector<Vector2d> moved(const std::vector<Vector2d> &poly, const Pose2 &X) {
+    const double c = std::cos(X.theta), s = std::sin(X.theta);
+    std::vector<Vector2d> out;
+    out.reserve(poly.size());
+    for (const auto &p : poly)
+        out.emplace_back(c * p.x() - s * p.y() + X.t.x(), s * p.x() + c * p.y() + X.t.y());
+    return out;
+}
+
 using State = std::map<int, Pose2>;
 
 enum class Mode { Push, Brace, Free };
@@ -214,12 +224,7 @@ private:
         return {X1, dir, over + o_.pre_insert_margin};
     }
 
-    std::vector<Vector2d> poly(int id, const Pose2 &X) const {
-        std::vector<Vector2d> out;
-        for (const auto &p : sc_.object(id)->polygon)
-            out.push_back(X.apply(p));
-        return out;
-    }
+    std::vector<Vector2d> poly(int id, const Pose2 &X) const { return moved(sc_.object(id)->polygon, X); }
 
     static std::string pose_text(const Pose2 &X) {
         char b[96];
@@ -742,11 +747,7 @@ SweepCheck sweep_check(const Leg &leg, const std::vector<Vector2d> &poly, const 
         ob.extend(p);
     const double V = leg.speed(poly);
     auto gap = [&](double u) {
-        std::vector<Vector2d> P;
-        P.reserve(poly.size());
-        const Pose2 X = leg.at(u);
-        for (const auto &p : poly)
-            P.push_back(X.apply(p));
+        const std::vector<Vector2d> P = moved(poly, leg.at(u));
         ++out.evaluations;
         const double g = gap_bound(P, obstacle, ob);
         if (-g > out.depth)
