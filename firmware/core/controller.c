@@ -79,6 +79,7 @@ static void handle_hello(controller *c) {
 
 static void apply_config(controller *c);
 static void raise_missing(controller *c);
+static void drain_tx(controller *c);
 
 static void handle_config(controller *c, const link_event *ev, const brace_joint_config_t *m) {
     if (!motion_can_reconfigure(&c->motion)) {
@@ -93,7 +94,14 @@ static void handle_config(controller *c, const link_event *ev, const brace_joint
     }
     c->cfg = next;
     motion_drop_pending(&c->motion);
+    /* Setting up the servos blocks the link (about 1 s of bus waits under emulation, several
+     * seconds of wall time under QEMU -icount): acknowledge the frames first, so the host has
+     * nothing outstanding to declare the link down over, and do not count the deaf time as a
+     * silent host. */
+    link_session_ack_now(&c->host.link);
+    drain_tx(c);
     apply_config(c);
+    c->host.link.last_rx_us = hal_micros();
     reply(c, ev, BRACE_LINK_ACK_T_OK, 0, -1, 0.0f);
     /* The new configuration's scan decides which servo is missing: a SERVO_MISSING standing alone
      * from the old one names a joint of that configuration (the boot default's), not of this one. */

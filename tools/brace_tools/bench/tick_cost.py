@@ -27,6 +27,7 @@ HEADER = ("control tick cost (6 joints, Cortex-M4 ELF under QEMU -icount)", "bra
 COUNTS_PER_INSTRUCTION = 0.168
 BUDGET_CYCLES = 3400
 JOINTS = 6
+CONFIGURE_TIMEOUT_S = 120.0
 
 
 def six_joint_config() -> joint_config_t:
@@ -51,11 +52,8 @@ def measure(moves: int, seed: int) -> tuple[list[int], int, int]:
     with Emulator("qemu", ids=range(1, JOINTS + 1), icount=True) as emu:
         with ControllerClient.open(emu.link_path) as c:
             c.hello(timeout_s=10.0)
-            c.link.session.rto_us = (
-                300_000  # reconfiguring 6 servos blocks the controller for ~0.5 s under QEMU
-            )
-            c.configure(six_joint_config())
-            c.link.session.rto_us = 30_000
+            # setting up 6 servos takes about 1 s of guest time, which -icount stretches to 5-30 s
+            c.configure(six_joint_config(), timeout_s=CONFIGURE_TIMEOUT_S)
             c.command(command_t.TORQUE_ON)
             c.on_status = lambda st: moving.append(st.tick_cycles_last) if st.segment_progress > 0 else None
             for _ in range(moves):

@@ -115,6 +115,7 @@ class ControllerClient:
     bad_message_retries: int = 0  # requests sent again after BAD_MESSAGE
     lost_answers: int = 0  # requests sent again because a controller message was rejected whole
     _status_at: float = 0.0  # when self.status last changed
+    _peer_busy: bool = False  # configure(): the controller sets up servos and reads nothing meanwhile
 
     @classmethod
     def open(cls, path: str, fragment: int | None = None) -> ControllerClient:
@@ -167,6 +168,7 @@ class ControllerClient:
         if (
             not silent
             and self.hello_reply is not None
+            and not self._peer_busy
             and time.monotonic() - self._last_tx > KEEPALIVE_S
             and self.link.session.can_send(command_t())
         ):
@@ -307,8 +309,16 @@ class ControllerClient:
         )
         return self.request(self._command_msg(op, arg), f"command {name}")
 
-    def configure(self, cfg: joint_config_t) -> link_ack_t:
-        return self.request(cfg, "joint configuration")
+    def configure(self, cfg: joint_config_t, timeout_s: float | None = None) -> link_ack_t:
+        """Send the joint configuration and wait for its answer. The controller acknowledges the
+        frames, then blocks while it sets up the servos (LINK.md "Handshake"): no keepalive is sent
+        meanwhile, as it would wait unacknowledged and the link would be declared down. timeout_s:
+        for a controller whose set-up takes long in wall time (the ELF under QEMU -icount)."""
+        self._peer_busy = True
+        try:
+            return self.request(cfg, "joint configuration", timeout_s)
+        finally:
+            self._peer_busy = False
 
     def read_status(self) -> controller_status_t:
         """The controller's status now, over the reliable stream: STATUS is answered by a
