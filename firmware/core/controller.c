@@ -15,7 +15,9 @@
 
 /* ---- answers -------------------------------------------------------------------------------- */
 
-static void reply(controller *c, const link_event *ev, int8_t code, int32_t ref, int8_t joint, float value) {
+/* The answer to a request; waypoint: a refused segment's index in its motion, -1 otherwise. */
+static void reply_waypoint(controller *c, const link_event *ev, int8_t code, int32_t ref, int8_t joint, float value,
+                           int16_t waypoint) {
     link_message m;
     memset(&m, 0, sizeof(m));
     m.link_ack.utime = (int64_t)hal_micros();
@@ -27,7 +29,12 @@ static void reply(controller *c, const link_event *ev, int8_t code, int32_t ref,
     m.link_ack.joint = joint;
     m.link_ack.value = value;
     m.link_ack.queue_free = (int16_t)seg_queue_free(&c->motion.queue);
+    m.link_ack.waypoint = waypoint;
     outbox_put(&c->host.outbox, LINK_TYPE_LINK_ACK, &m);
+}
+
+static void reply(controller *c, const link_event *ev, int8_t code, int32_t ref, int8_t joint, float value) {
+    reply_waypoint(c, ev, code, ref, joint, value, -1);
 }
 
 static void set_torque(controller *c, bool on) {
@@ -115,7 +122,7 @@ static void handle_segment(controller *c, const link_event *ev, const brace_segm
     int8_t joint = -1;
     float value = 0.0f;
     int8_t code = motion_accept_segment(&c->motion, &c->cfg, s, &joint, &value);
-    reply(c, ev, code, s->segment_id, joint, value);
+    reply_waypoint(c, ev, code, s->segment_id, joint, value, code == BRACE_LINK_ACK_T_OK ? -1 : s->waypoint);
 }
 
 /* ---- commands: one handler per command_t op, answered with its link_ack_t code --------------- */

@@ -27,6 +27,7 @@ void motion_init(motion *m) {
     m->state = ST_BOOT;
     m->fault_joint = -1;
     m->last_done_segment = -1;
+    m->next_duration = -1.0f;
     seg_queue_init(&m->queue);
 }
 
@@ -46,6 +47,7 @@ void motion_drop_pending(motion *m) {
     seg_queue_clear(&m->queue);
     m->have_current = false;
     m->any_accepted = false;
+    m->open_count = 0;
 }
 
 void motion_start_stop(motion *m, const joint_config *cfg, const float *position, int8_t next_state) {
@@ -56,6 +58,7 @@ void motion_start_stop(motion *m, const joint_config *cfg, const float *position
     if (traj_plan_stop(&cfg->limits, m->goal, m->goal_v, m->goal_a, &m->plan) != BRACE_OK) {
         /* cannot happen with a valid config; hold where we are rather than keep moving */
         m->plan_active = false;
+        m->tail_active = false;
         motion_hold(m, position, cfg->n);
         m->state = next_state;
         return;
@@ -63,6 +66,7 @@ void motion_start_stop(motion *m, const joint_config *cfg, const float *position
     m->plan_active = true;
     m->plan_is_stop = true;
     m->plan_t = 0.0f;
+    m->tail_active = false; /* the stop starts from the goals, which include the tail */
     m->stop_next_state = next_state;
     m->state = ST_STOPPING;
 }
@@ -125,7 +129,8 @@ static int8_t check_segment(const motion *m, const joint_config *cfg, const brac
     if (*joint >= 0) {
         return BRACE_LINK_ACK_T_JOINT_LIMIT;
     }
-    return check_limits(cfg, s, joint, value);
+    code = check_limits(cfg, s, joint, value);
+    return code != BRACE_LINK_ACK_T_OK ? code : motion_check_waypoint(m, s, joint, value);
 }
 
 int8_t motion_accept_segment(motion *m, const joint_config *cfg, const brace_segment_t *s, int8_t *joint,
@@ -133,7 +138,11 @@ int8_t motion_accept_segment(motion *m, const joint_config *cfg, const brace_seg
     *joint = -1;
     *value = 0.0f;
     int8_t code = check_segment(m, cfg, s, joint, value);
+    if (code == BRACE_LINK_ACK_T_DUPLICATE) {
+        return code;
+    }
     if (code != BRACE_LINK_ACK_T_OK) {
+        motion_drop_open(m); /* nothing of a refused motion runs */
         return code;
     }
     if (seg_queue_push(&m->queue, s) != BRACE_OK) {
@@ -143,6 +152,7 @@ int8_t motion_accept_segment(motion *m, const joint_config *cfg, const brace_seg
     }
     m->any_accepted = true;
     m->last_accepted_segment = s->segment_id;
+    motion_note_waypoint(m, s);
     return BRACE_LINK_ACK_T_OK;
 }
 
@@ -168,28 +178,106 @@ static void end_plan(motion *m, uint8_t n) {
     }
 }
 
-/* Plan m->current from the goals (also a paused segment resumed: re-planned from where it stopped). */
-static brace_err begin_segment(motion *m, const joint_config *cfg, int8_t *bad_joint) {
+/* The limits segment s runs at: its own, halved when it may overlap a neighbour (a waypoint motion's
+ * segment that flows on or out of the one before), so that the two together stay within them. */
+static brace_err segment_limits(const joint_config *cfg, const brace_segment_t *s, bool overlaps, traj_limits *lim,
+                                int8_t *bad_joint) {
+    if (safety_segment_limits(cfg, s, lim, bad_joint) != BRACE_OK) {
+        return BRACE_ERR_LIMIT;
+    }
+    if (overlaps || s->blend_tolerance > 0.0f) {
+        for (uint8_t i = 0; i < lim->n; i++) {
+            lim->vmax[i] *= 0.5f;
+            lim->amax[i] *= 0.5f;
+            lim->jmax[i] *= 0.5f;
+        }
+    }
+    return BRACE_OK;
+}
+
+/* Plan m->current from `from` (the goals; a paused segment resumed is re-planned from where it
+ * stopped; a segment flowing out of the one before starts at that one's waypoint). */
+static brace_err begin_segment(motion *m, const joint_config *cfg, const float *from, bool overlaps,
+                               int8_t *bad_joint) {
     brace_segment_t *s = &m->current;
-    if (safety_segment_limits(cfg, s, &m->current_limits, bad_joint) != BRACE_OK ||
-        traj_plan_rest_to_rest(&m->current_limits, m->goal, s->position, s->min_duration, &m->plan) != BRACE_OK) {
+    if (segment_limits(cfg, s, overlaps, &m->current_limits, bad_joint) != BRACE_OK ||
+        traj_plan_rest_to_rest(&m->current_limits, from, s->position, s->min_duration, &m->plan) != BRACE_OK) {
         return BRACE_ERR_LIMIT;
     }
     m->plan_active = true;
     m->plan_is_stop = false;
     m->plan_t = 0.0f;
+    m->next_duration = -1.0f;
     return BRACE_OK;
+}
+
+/* Segments of a motion still being queued wait for the rest of it. */
+static bool runnable(const motion *m) {
+    return seg_queue_count(&m->queue) > m->open_count;
 }
 
 static brace_err next_segment(motion *m, const joint_config *cfg, int8_t *bad_joint) {
     if (m->have_current) {
-        return begin_segment(m, cfg, bad_joint);
+        return begin_segment(m, cfg, m->goal, false, bad_joint);
     }
-    if (seg_queue_pop(&m->queue, &m->current) == BRACE_OK) {
+    if (runnable(m) && seg_queue_pop(&m->queue, &m->current) == BRACE_OK) {
         m->have_current = true;
-        return begin_segment(m, cfg, bad_joint);
+        return begin_segment(m, cfg, m->goal, false, bad_joint);
     }
     return BRACE_OK;
+}
+
+/* The tail's part of this tick's goals: what is left of its move, added to the current segment's. */
+static void add_tail(motion *m, uint8_t n, float dt) {
+    float q[TRAJ_MAX_JOINTS], v[TRAJ_MAX_JOINTS], a[TRAJ_MAX_JOINTS];
+    m->tail_t += dt;
+    traj_eval(&m->tail, m->tail_t, q, v, a);
+    for (uint8_t i = 0; i < n; i++) {
+        m->goal[i] += q[i] - m->tail_end[i];
+        m->goal_v[i] += v[i];
+        m->goal_a[i] += a[i];
+    }
+    if (m->tail_t >= m->tail.duration) {
+        m->tail_active = false;
+    }
+}
+
+/* The current segment flows into the next when every joint is within its tolerance of the waypoint,
+ * nothing else overlaps, the next is queued (a motion runs whole) and ends no sooner than this one. */
+static bool flow_due(motion *m, const joint_config *cfg) {
+    const brace_segment_t *s = &m->current, *next = seg_queue_peek(&m->queue, 0);
+    if (m->state != ST_RUNNING || m->plan_is_stop || m->tail_active || !(s->blend_tolerance > 0.0f) || !runnable(m) ||
+        next->waypoint != s->waypoint + 1) {
+        return false;
+    }
+    for (uint8_t i = 0; i < cfg->n; i++) {
+        if (fabsf(s->position[i] - m->goal[i]) > s->blend_tolerance) {
+            return false;
+        }
+    }
+    if (m->next_duration < 0.0f) {
+        traj_limits lim;
+        int8_t bad = -1;
+        if (segment_limits(cfg, next, true, &lim, &bad) != BRACE_OK) {
+            return false; /* it will fault when it starts */
+        }
+        m->next_duration = traj_sync_duration(&lim, s->position, next->position, next->min_duration);
+    }
+    return m->plan.duration - m->plan_t <= m->next_duration;
+}
+
+/* The current segment has passed its waypoint: it is done, its rest becomes the tail. */
+static brace_err flow_on(motion *m, const joint_config *cfg, int8_t *bad_joint) {
+    m->tail = m->plan;
+    m->tail_t = m->plan_t;
+    m->tail_active = true;
+    for (uint8_t i = 0; i < cfg->n; i++) {
+        m->tail_end[i] = m->current.position[i];
+    }
+    m->segments_done++;
+    m->last_done_segment = m->current.segment_id;
+    (void)seg_queue_pop(&m->queue, &m->current);
+    return begin_segment(m, cfg, m->tail_end, true, bad_joint);
 }
 
 brace_err motion_advance(motion *m, const joint_config *cfg, float dt, int8_t *bad_joint) {
@@ -197,8 +285,13 @@ brace_err motion_advance(motion *m, const joint_config *cfg, float dt, int8_t *b
     if (m->plan_active) {
         m->plan_t += dt;
         traj_eval(&m->plan, m->plan_t, m->goal, m->goal_v, m->goal_a);
-        if (m->plan_t >= m->plan.duration) {
+        if (m->tail_active) {
+            add_tail(m, cfg->n, dt);
+        }
+        if (m->plan_t >= m->plan.duration && !m->tail_active) {
             end_plan(m, cfg->n);
+        } else if (flow_due(m, cfg)) {
+            return flow_on(m, cfg, bad_joint);
         }
     }
     if (!m->plan_active && m->state == ST_RUNNING) {
@@ -255,6 +348,7 @@ int8_t motion_torque_off(motion *m) {
         return BRACE_LINK_ACK_T_BAD_STATE;
     }
     m->plan_active = false;
+    m->tail_active = false;
     if (m->state == ST_RUNNING || m->state == ST_PAUSED || m->state == ST_STOPPING) {
         m->state = m->faults ? ST_FAULT : ST_IDLE;
     }
@@ -264,6 +358,7 @@ int8_t motion_torque_off(motion *m) {
 void motion_flush_queue(motion *m) {
     seg_queue_clear(&m->queue);
     m->any_accepted = false;
+    m->open_count = 0;
 }
 
 bool motion_can_reconfigure(const motion *m) {
@@ -308,6 +403,7 @@ bool motion_fault(motion *m, const joint_config *cfg, const float *position, int
 void motion_estop(motion *m) {
     motion_drop_pending(m);
     m->plan_active = false;
+    m->tail_active = false;
     m->state = ST_ESTOP;
 }
 

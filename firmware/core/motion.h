@@ -29,6 +29,16 @@ typedef struct {
     traj_limits current_limits;
     float goal[JOINTS_MAX], goal_v[JOINTS_MAX], goal_a[JOINTS_MAX]; /* commanded this tick */
     int32_t segments_done, last_done_segment;
+    /* Waypoint motions: the segment passed last still finishing its move under the current one
+     * (each at half its limits, so the two add up to within them), and the motion being queued. */
+    traj_plan tail;
+    bool tail_active;
+    float tail_t;               /* s into the tail */
+    float tail_end[JOINTS_MAX]; /* where the tail ends: the waypoint passed */
+    float next_duration;        /* s the next segment will take when it flows on; < 0: not known */
+    uint8_t open_count;         /* queued segments of a motion whose last waypoint is still to come */
+    int32_t open_first_id;      /* that motion's waypoint 0 */
+    float open_tolerance;       /* the blend tolerance of its last queued waypoint */
 } motion;
 
 /* BOOT, no fault, nothing queued. */
@@ -48,6 +58,15 @@ int8_t motion_accept_segment(motion *m, const joint_config *cfg, const brace_seg
  * BRACE_ERR_LIMIT when that segment cannot be planned (*bad_joint: the joint, -1 if none): the caller
  * raises BRACE_CONTROLLER_STATUS_T_FAULT_LIMIT for m->current. */
 brace_err motion_advance(motion *m, const joint_config *cfg, float dt, int8_t *bad_joint);
+
+/* A segment's waypoint fields (motion_waypoint.c): BRACE_LINK_ACK_T_OK, or the refusal with the
+ * joint (-1 if none) and offending or expected value. Targets and limits are checked before. */
+int8_t motion_check_waypoint(const motion *m, const brace_segment_t *s, int8_t *joint, float *value);
+/* Accepted s: it opens, continues or closes a motion. */
+void motion_note_waypoint(motion *m, const brace_segment_t *s);
+/* A segment of an open motion was refused: drop what is queued of that motion, so none of it runs,
+ * and expect its waypoint 0 (with the same segment_id) next. */
+void motion_drop_open(motion *m);
 
 /* The host's transitions: a BRACE_LINK_ACK_T_* code (BAD_STATE / FAULTED when not allowed now). */
 int8_t motion_start(motion *m, bool torque_on);

@@ -25,6 +25,14 @@ brace_err seg_queue_pop(seg_queue *q, brace_segment_t *out) {
     return BRACE_OK;
 }
 
+const brace_segment_t *seg_queue_peek(const seg_queue *q, uint8_t k) {
+    return k < q->count ? &q->items[(q->head + k) % SEG_QUEUE_CAPACITY] : NULL;
+}
+
+void seg_queue_drop_newest(seg_queue *q, uint8_t n) {
+    q->count = n < q->count ? (uint8_t)(q->count - n) : 0u;
+}
+
 uint8_t seg_queue_count(const seg_queue *q) {
     return q->count;
 }

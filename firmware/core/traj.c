@@ -29,6 +29,18 @@ static brace_err traj_check_finite(const float *x, uint32_t n) {
     return BRACE_OK;
 }
 
+float traj_sync_duration(const traj_limits *lim, const float *q0, const float *q1, float min_duration) {
+    float duration = min_duration;
+    for (uint32_t i = 0; i < lim->n; i++) {
+        const float t = traj_min_time_1d(fabsf(q1[i] - q0[i]), lim->vmax[i], lim->amax[i], lim->jmax[i]);
+        if (!(t <= duration))
+            duration = t; /* also a non-finite t, which then stays */
+        if (!isfinite(duration))
+            return duration;
+    }
+    return duration;
+}
+
 brace_err traj_plan_rest_to_rest(const traj_limits *lim, const float *q0, const float *q1, float min_duration,
                                  traj_plan *out) {
     brace_err err = traj_check_limits(lim);
@@ -39,14 +51,9 @@ brace_err traj_plan_rest_to_rest(const traj_limits *lim, const float *q0, const 
     }
     if (!isfinite(min_duration) || min_duration < 0.0f)
         return BRACE_ERR_BAD_ARG;
-    float duration = min_duration;
-    for (uint32_t i = 0; i < lim->n; i++) {
-        const float t = traj_min_time_1d(fabsf(q1[i] - q0[i]), lim->vmax[i], lim->amax[i], lim->jmax[i]);
-        if (!isfinite(t))
-            return BRACE_ERR_RANGE;
-        if (t > duration)
-            duration = t;
-    }
+    const float duration = traj_sync_duration(lim, q0, q1, min_duration);
+    if (!isfinite(duration))
+        return BRACE_ERR_RANGE;
     for (uint32_t i = 0; i < lim->n; i++) {
         err = traj_profile_rest(&out->joint[i], q0[i], q1[i], lim->vmax[i], lim->amax[i], lim->jmax[i], duration);
         if (err != BRACE_OK)

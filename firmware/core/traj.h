@@ -44,6 +44,10 @@ typedef struct {
 brace_err traj_plan_rest_to_rest(const traj_limits *lim, const float *q0, const float *q1, float min_duration,
                                  traj_plan *out);
 
+/* The duration traj_plan_rest_to_rest gives the move (s): min_duration or the slowest joint's optimum.
+ * Not finite when some joint's optimum is not. Arguments are not validated. */
+float traj_sync_duration(const traj_limits *lim, const float *q0, const float *q1, float min_duration);
+
 /* Plan the fastest stop (v = a = 0) from each joint's state q, v, a within the limits; joints stop
  * independently and the plan lasts until the slowest has stopped. |a| above amax is first ramped back
  * to amax; |a| and |j| never exceed amax/jmax afterwards (|v| may grow past v while a decays: that

@@ -376,7 +376,7 @@ static void test_window_takes_32_frames_of_at_most_8_messages_until_acked(void *
     run(3000, 100, NULL, NULL, NULL);
     link_message m;
     memset(&m, 0, sizeof(m));
-    for (int i = 0; i < 4; i++) { /* 4 x 7 fragments */
+    for (int i = 0; i < 3; i++) { /* 3 x 9 fragments (199 bytes with the check) */
         assert_int_equal(link_session_send(&host_end.s, LINK_TYPE_SEGMENT, &m, now_us, NULL), BRACE_OK);
     }
     assert_int_equal(link_session_send(&host_end.s, LINK_TYPE_SEGMENT, &m, now_us, NULL), BRACE_ERR_FULL);

@@ -706,9 +706,10 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
             "messages": messages,
         }
 
+    seg_fragment = -(-(len(m["segment"].encode()) + 4) // 7)  # 7 fragments (with the CRC-32)
     seg = {
-        fr["seq"]: fr["wire"] for fr in fragmented_case("", "", 2, 1, 24, m["segment"])["frames"]
-    }  # seq 2..8, the last one 17 bytes
+        fr["seq"]: fr["wire"] for fr in fragmented_case("", "", 2, 1, seg_fragment, m["segment"])["frames"]
+    }  # seq 2..8
     hello = [fr["wire"] for fr in fragmented_case("", "", 0, 0, 24, m["hello_host"], RESET)["frames"]]
     wrap = [fr["wire"] for fr in fragmented_case("", "", 250, 9, 24, m["status"])["frames"]]
     filler = bytes((i % 251) + 1 for i in range(24))
@@ -800,7 +801,7 @@ def session_cases(m: dict[str, Any]) -> list[dict[str, Any]]:
             "role": "controller",
             "in_session": True,
             "rx_expected": 2,
-            "note": "segment_t in 24-byte fragments (seq 2..8): nothing is delivered until the fragment without "
+            "note": f"segment_t in {seg_fragment}-byte fragments (seq 2..8): nothing is delivered until the fragment without "
             "MORE; every fragment advances rx_expected",
             "steps": [step(seg[q], "fragment", q + 1) for q in range(2, 8)] + [step(seg[8], "deliver", 9)],
             "tx_after_ack_delay": [f(0, 9, 0)],

@@ -291,12 +291,12 @@ def test_window_takes_32_frames_of_at_most_8_messages_until_acknowledged() -> No
     with pytest.raises(WindowFull):
         p.host.send(_command(99), p.now)
     p.run(3000)
-    for _ in range(4):  # 4 x 7 fragments
+    for _ in range(3):  # 3 x 9 fragments (199 bytes with the check)
         p.host.send(new_message(segment_t), p.now)
     with pytest.raises(WindowFull):
         p.host.send(new_message(segment_t), p.now)
-    p.host.send(_command(100), p.now)  # 28 frames + a command's (25 bytes: 2 at 24)
-    assert len(p.host.unacked) == 28 + p.host.fragments_of(TYPES[3].size + 4)
+    p.host.send(_command(100), p.now)  # 27 frames + a command's (25 bytes: 2 at 24)
+    assert len(p.host.unacked) == 27 + p.host.fragments_of(TYPES[3].size + 4)
     p.run(3000)
     assert p.host.idle and p.ctl_args == list(range(TX_MESSAGES)) + [100]
 

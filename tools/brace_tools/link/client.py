@@ -85,7 +85,9 @@ class RequestRefused(LinkError):
         self.ack = ack
         code = ACK_NAMES.get(ack.code, str(ack.code))
         joint = f" (joint {ack.joint}, value {ack.value:.4g})" if ack.joint >= 0 else ""
-        super().__init__(f"controller refused {what}: {code}{joint}")
+        value = f" (value {ack.value:.4g})" if ack.joint < 0 and ack.value != 0 else ""
+        waypoint = f" at waypoint {ack.waypoint}" if ack.waypoint >= 0 else ""
+        super().__init__(f"controller refused {what}{waypoint}: {code}{joint}{value}")
 
 
 @dataclass
@@ -384,10 +386,39 @@ class ControllerClient:
             if values is not None:
                 setattr(s, name, [float(x) for x in values] + [0.0] * (8 - len(values)))
         s.min_duration = float(min_duration)
+        s.start_position = [0.0] * 8
         return s
 
+    def motion(
+        self,
+        waypoints: Sequence[Sequence[float]],
+        start: Sequence[float],
+        tolerance_rad: float,
+        min_durations: Sequence[float] | None = None,
+        plan_id: int = 0,
+    ) -> list[segment_t]:
+        """A waypoint motion from start (where the previous motion ends) through waypoints: one
+        segment per waypoint, consecutive ids, each passed within tolerance_rad (every joint) without
+        stopping, the last reached at rest (segment_t.lcm). Queue it with run_segments."""
+        out = []
+        for k, q in enumerate(waypoints):
+            s = self.segment(q, (min_durations or [0.0] * len(waypoints))[k], plan_id=plan_id)
+            s.segment_id = self.next_segment_id + k
+            s.waypoint = k
+            s.blend_tolerance = float(tolerance_rad) if k + 1 < len(waypoints) else 0.0
+            if k == 0:
+                s.start_position = [float(x) for x in start] + [0.0] * (8 - len(start))
+            out.append(s)
+        return out
+
     def queue_segment(self, seg: segment_t) -> link_ack_t:
-        ack = self.request(seg, f"segment {seg.segment_id}")
+        try:
+            ack = self.request(seg, f"segment {seg.segment_id}")
+        except RequestRefused as e:
+            if e.ack.code not in (link_ack_t.QUEUE_FULL, link_ack_t.DUPLICATE):
+                # the controller dropped what it had of this motion and expects its waypoint 0 again
+                self.next_segment_id = seg.segment_id - seg.waypoint
+            raise
         self.next_segment_id = seg.segment_id + 1
         return ack
 
