@@ -52,8 +52,9 @@ $(HOBJ)/%.o: %.c
 
 $(HB)/brace-fw-emu: $(HOBJ)/app/main.o $(CORE_HOBJ) $(POSIX_HOBJ) $(GEN_HOBJ)
 	$(HCC) $(HCFLAGS) $^ -lm -o $@
-# brace-traj needs only the trajectory code (no HAL, no generated protocol code).
-$(HB)/brace-traj: $(HOBJ)/app/tool_traj.o $(HOBJ)/core/traj.o $(HOBJ)/core/traj_profile.o
+# brace-traj needs the trajectory code and the motion state machine (no HAL, no generated code).
+$(HB)/brace-traj: $(patsubst %.c,$(HOBJ)/%.o,app/tool_traj.c app/tool_traj_motion.c core/traj.c core/traj_profile.c \
+                  core/motion.c core/motion_waypoint.c core/seg_queue.c core/safety.c)
 	$(HCC) $(HCFLAGS) $^ -lm -o $@
 # brace-link-codec needs only the link codec and the link types' generated code (no HAL).
 $(HB)/brace-link-codec: $(HOBJ)/app/tool_link_codec.o $(patsubst %.c,$(HOBJ)/%.o,core/crc16.c core/cobs.c \

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "tool_traj_motion.h"
 #include "traj.h"
 
 #define TOOL_MAX_SAMPLES 1000000.0 /* per move: T / dt above this is refused */
@@ -20,12 +21,21 @@ static const char tool_usage[] =
     "Reads JSON lines from stdin, one rest-to-rest move each (radians, seconds):\n"
     "  {\"q0\":[..],\"q1\":[..],\"vmax\":[..],\"amax\":[..],\"jmax\":[..],\"dt\":0.005}\n"
     "  (1..8 joints, every array the same length, limits > 0, dt > 0; optional \"min_duration\" >= 0)\n"
+    "or one waypoint motion each, from q0 at rest through every waypoint, each passed within tolerance\n"
+    "(rad, every joint) without stopping, at rest on the last (2..16 waypoints of n joints):\n"
+    "  "
+    "{\"q0\":[..],\"waypoints\":[[..],[..],..],\"tolerance\":0.01,\"vmax\":[..],\"amax\":[..],\"jmax\":[..],\"dt\":0."
+    "005}\n"
     "and prints one JSON line for each, planned and evaluated by the firmware's trajectory code:\n"
     "  {\"duration\":T,\"samples\":[[t,q1..qn],..],\"max_abs_v\":[..],\"max_abs_a\":[..],\"max_abs_j\":[..],\n"
     "   \"plan_time_us\":x}\n"
     "samples are at t = 0, dt, 2 dt, .. and at T; max_abs_* come from the plan's analytic velocity,\n"
     "acceleration and jerk on a fine grid (>= 10 points per dt) plus every phase boundary;\n"
     "plan_time_us is the mean time of one planning call on this machine.\n"
+    "A waypoint motion runs through the firmware's motion state machine at ticks of dt, as the\n"
+    "controller runs it; its line has samples at every tick, max_abs_v/a over the ticks, max_abs_j from\n"
+    "the change of acceleration per tick, waypoint_error and pass_speed (the closest tick to each\n"
+    "intermediate waypoint: its distance, rad, and largest joint speed there, rad/s) and run_time_us.\n"
     "Blank lines are skipped.\n"
     "\n"
     "A line that is not a valid move gets an error on stderr and {\"error\":\"...\"} on stdout (so output\n"
@@ -38,6 +48,7 @@ typedef struct {
     float q0[TRAJ_MAX_JOINTS], q1[TRAJ_MAX_JOINTS];
     traj_limits lim;
     double dt, min_duration;
+    tool_motion motion; /* the waypoint form: motion.count > 0 */
 } tool_move;
 
 /* ---- a small parser for one flat JSON object of numbers and arrays of numbers ---- */
@@ -132,8 +143,71 @@ static uint32_t tool_parse_array(tool_json *j, float *out) {
     }
 }
 
-enum { TOOL_K_Q0, TOOL_K_Q1, TOOL_K_VMAX, TOOL_K_AMAX, TOOL_K_JMAX, TOOL_K_DT, TOOL_K_MIN_DURATION, TOOL_K_COUNT };
-static const char *const tool_keys[TOOL_K_COUNT] = {"q0", "q1", "vmax", "amax", "jmax", "dt", "min_duration"};
+/* [[x, ..], ..] with 1..TOOL_MAX_WAYPOINTS rows of n numbers; returns the row count, 0 on error. */
+static uint32_t tool_parse_rows(tool_json *j, float (*rows)[TRAJ_MAX_JOINTS], uint32_t *n) {
+    if (!tool_expect(j, '[', "expected an array of waypoints"))
+        return 0;
+    for (uint32_t k = 0;; k++) {
+        if (k >= TOOL_MAX_WAYPOINTS) {
+            j->err = "more waypoints than the controller's queue holds (16)";
+            return 0;
+        }
+        const uint32_t len = tool_parse_array(j, rows[k]);
+        if (len == 0u)
+            return 0;
+        if (k > 0u && len != *n) {
+            j->err = "waypoints of different lengths";
+            return 0;
+        }
+        *n = len;
+        tool_skip_ws(j);
+        if (*j->s == ',') {
+            j->s++;
+            continue;
+        }
+        if (!tool_expect(j, ']', "expected ',' or ']' in the waypoints"))
+            return 0;
+        return k + 1u;
+    }
+}
+
+enum {
+    TOOL_K_Q0,
+    TOOL_K_Q1,
+    TOOL_K_VMAX,
+    TOOL_K_AMAX,
+    TOOL_K_JMAX,
+    TOOL_K_DT,
+    TOOL_K_MIN_DURATION,
+    TOOL_K_WAYPOINTS,
+    TOOL_K_TOLERANCE,
+    TOOL_K_COUNT
+};
+static const char *const tool_keys[TOOL_K_COUNT] = {"q0", "q1",           "vmax",      "amax",     "jmax",
+                                                    "dt", "min_duration", "waypoints", "tolerance"};
+
+/* The keys a line must have: either a move (q1) or a waypoint motion (waypoints and tolerance, at
+ * least 2 waypoints), never both. 0 with the reason in j. */
+static int tool_check_form(uint32_t seen, tool_json *j) {
+    const int motion = (seen & (1u << TOOL_K_WAYPOINTS)) != 0u;
+    const uint32_t need = (1u << TOOL_K_Q0) | (1u << TOOL_K_VMAX) | (1u << TOOL_K_AMAX) | (1u << TOOL_K_JMAX) |
+                          (1u << TOOL_K_DT) | (motion ? (1u << TOOL_K_TOLERANCE) : (1u << TOOL_K_Q1));
+    const uint32_t refuse = motion ? (1u << TOOL_K_Q1) | (1u << TOOL_K_MIN_DURATION) : (1u << TOOL_K_TOLERANCE);
+    j->key[0] = '\0';
+    for (uint32_t k = 0; k < TOOL_K_COUNT; k++) {
+        if ((need & (1u << k)) && !(seen & (1u << k))) {
+            snprintf(j->key, sizeof j->key, "%s", tool_keys[k]);
+            j->err = "missing";
+            return 0;
+        }
+        if ((refuse & (1u << k)) && (seen & (1u << k))) {
+            snprintf(j->key, sizeof j->key, "%s", tool_keys[k]);
+            j->err = motion ? "not with waypoints" : "only with waypoints";
+            return 0;
+        }
+    }
+    return 1;
+}
 
 /* Parses one line into m; on failure returns 0 with a reason in why (static text) and the key. */
 static int tool_parse_move(const char *line, tool_move *m, const char **why, char *key, size_t key_size) {
@@ -141,6 +215,7 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
     uint32_t seen = 0, counts[TOOL_K_COUNT] = {0};
     float *arrays[5] = {m->q0, m->q1, m->lim.vmax, m->lim.amax, m->lim.jmax};
     m->min_duration = 0.0;
+    m->motion.count = 0;
     int ok = tool_expect(&j, '{', "expected a JSON object");
     tool_skip_ws(&j);
     if (ok && *j.s == '}') {
@@ -167,6 +242,11 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
             if (k < 5u) {
                 counts[k] = tool_parse_array(&j, arrays[k]);
                 ok = counts[k] > 0u;
+            } else if (k == TOOL_K_WAYPOINTS) {
+                m->motion.count = tool_parse_rows(&j, m->motion.waypoint, &counts[k]);
+                ok = m->motion.count > 0u;
+            } else if (k == TOOL_K_TOLERANCE) {
+                ok = tool_parse_number(&j, &m->motion.tolerance);
             } else {
                 ok = tool_parse_number(&j, k == TOOL_K_DT ? &m->dt : &m->min_duration);
             }
@@ -191,17 +271,13 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
     }
     j.key[sizeof j.key - 1u] = '\0';
     if (ok) {
-        j.key[0] = '\0';
-        for (uint32_t k = 0; k < TOOL_K_MIN_DURATION && ok; k++) {
-            if (!(seen & (1u << k))) {
-                snprintf(j.key, sizeof j.key, "%s", tool_keys[k]);
-                j.err = "missing";
-                ok = 0;
-            }
-        }
+        ok = tool_check_form(seen, &j);
     }
     if (ok) {
         m->n = counts[0];
+        if (m->motion.count > 0u) {
+            counts[TOOL_K_Q1] = counts[TOOL_K_WAYPOINTS];
+        }
         for (uint32_t k = 1; k < 5u && ok; k++) {
             if (counts[k] != m->n) {
                 snprintf(j.key, sizeof j.key, "%s", tool_keys[k]);
@@ -309,6 +385,26 @@ static const char *tool_err_name(brace_err e) {
     }
 }
 
+/* The waypoint form's motion from the parsed line; 0 with the reason when it is not one. */
+static int tool_motion_of(tool_move *m, char *what, size_t size) {
+    tool_motion *mo = &m->motion;
+    if (mo->count < 2u) {
+        snprintf(what, size, "key 'waypoints': a waypoint motion has at least 2 waypoints");
+        return 0;
+    }
+    for (uint32_t i = 0; i < m->n; i++) {
+        if (!(m->lim.vmax[i] > 0.0f) || !(m->lim.amax[i] > 0.0f) || !(m->lim.jmax[i] > 0.0f)) {
+            snprintf(what, size, "%s", tool_err_name(BRACE_ERR_BAD_ARG));
+            return 0;
+        }
+    }
+    mo->n = m->n;
+    memcpy(mo->q0, m->q0, sizeof mo->q0);
+    mo->lim = m->lim;
+    mo->dt = m->dt;
+    return 1;
+}
+
 /* Handles one input line; returns 1 when a plan was printed, 0 when the line was rejected. */
 static int tool_handle_line(const char *line, unsigned long lineno) {
     tool_move m;
@@ -318,6 +414,11 @@ static int tool_handle_line(const char *line, unsigned long lineno) {
     what[0] = '\0';
     if (!tool_parse_move(line, &m, &why, key, sizeof key)) {
         snprintf(what, sizeof what, "%s%s%s%s", key[0] ? "key '" : "", key, key[0] ? "': " : "", why);
+    } else if (m.motion.count > 0u) {
+        if (tool_motion_of(&m, what, sizeof what) && tool_run_motion(&m.motion, TOOL_MAX_SAMPLES, what, sizeof what)) {
+            fflush(stdout);
+            return 1;
+        }
     } else {
         traj_plan plan;
         const double t0 = tool_now_us();
