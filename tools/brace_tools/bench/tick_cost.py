@@ -5,7 +5,9 @@ With -icount shift=0 virtual time advances 1 ns per instruction, and SysTick cou
 clock, so one SysTick count is 1/0.168 instructions. The firmware times its tick's compute part
 (trajectory evaluation, goal packet, safety checks; bus waits and telemetry encoding are I/O) with
 hal_cycles(), which under QEMU is SysTick-derived (DWT CYCCNT on the real chip), and reports it in
-every controller_status_t (tick_cycles_last, tick_cycles_max). The budget is 3,400 cycles (20 us at
+every controller_status_t (tick_cycles_last, tick_cycles_max). Waypoint motions (8 waypoints each,
+flowing from one segment into the next: two plans evaluated per tick while they overlap, the next
+planned in the tick it starts) are measured on their own. The budget is 3,400 cycles (20 us at
 168 MHz); instructions are what QEMU can count, cycles per instruction on the real chip are about 1
 from flash with the ART accelerator.
 """
@@ -28,6 +30,7 @@ COUNTS_PER_INSTRUCTION = 0.168
 BUDGET_CYCLES = 3400
 JOINTS = 6
 CONFIGURE_TIMEOUT_S = 120.0
+MOTION_TOLERANCE = 0.02  # rad
 
 
 def six_joint_config() -> joint_config_t:
@@ -46,9 +49,26 @@ def six_joint_config() -> joint_config_t:
     return cfg
 
 
-def measure(moves: int, seed: int) -> tuple[list[int], int, int]:
+def random_motion(rng: random.Random, start: list[float]) -> list[list[float]]:
+    """8 waypoints 0.1 rad apart in a random direction (a slide), within the joints' range."""
+    step = [rng.uniform(-1.0, 1.0) for _ in range(JOINTS)]
+    norm = max(abs(x) for x in step)
+    return [[max(-2.0, min(2.0, q + 0.1 * k * d / norm)) for q, d in zip(start, step)] for k in range(1, 9)]
+
+
+def run_motions(c: ControllerClient, rng: random.Random, motions: int) -> None:
+    for _ in range(motions):
+        start = list(c.read_status().goal[:JOINTS])
+        segments = c.motion(random_motion(rng, start), start, MOTION_TOLERANCE)
+        result = c.run_segments(segments, timeout_s=60.0, tolerance_rad=0.05)
+        if not result.ok:
+            raise RuntimeError(f"waypoint motion failed under QEMU: {result.reason}")
+
+
+def measure(moves: int, seed: int, motions: int) -> tuple[list[int], list[int], int, int]:
     rng = random.Random(seed)
     moving: list[int] = []
+    flowing: list[int] = []
     with Emulator("qemu", ids=range(1, JOINTS + 1), icount=True) as emu:
         with ControllerClient.open(emu.link_path) as c:
             c.hello(timeout_s=10.0)
@@ -61,25 +81,42 @@ def measure(moves: int, seed: int) -> tuple[list[int], int, int]:
                 result = c.run_segments([c.segment(q)], timeout_s=30.0, tolerance_rad=0.05)
                 if not result.ok:
                     raise RuntimeError(f"move failed under QEMU: {result.reason}")
+            c.on_status = lambda st: flowing.append(st.tick_cycles_last) if st.segment_progress > 0 else None
+            run_motions(c, rng, motions)
             st = c.wait_status(2.0)
-    return moving, st.tick_cycles_max, st.ticks
+    return moving, flowing, st.tick_cycles_max, st.ticks
 
 
-def run(moves: int = 5, seed: int = 3) -> list[tuple[str, ...]]:
+def run(moves: int = 5, seed: int = 3, motions: int = 3) -> list[tuple[str, ...]]:
     if not qemu_available():
         raise RuntimeError("qemu-system-arm is not installed (make setup installs it)")
-    samples, worst, ticks = measure(moves, seed)
-    if not samples:
+    samples, flowing, worst, ticks = measure(moves, seed, motions)
+    if not samples or not flowing:
         raise RuntimeError("no telemetry was received while moving")
     to_insn = lambda counts: counts / COUNTS_PER_INSTRUCTION  # noqa: E731
     median = to_insn(statistics.median(samples))
     p99 = to_insn(sorted(samples)[int(0.99 * (len(samples) - 1))])
     mx = to_insn(worst)
+    flow_median = to_insn(statistics.median(flowing))
+    flow_p99 = to_insn(sorted(flowing)[int(0.99 * (len(flowing) - 1))])
     ok = lambda v: f"<= {BUDGET_CYCLES}" + (" ok" if v <= BUDGET_CYCLES else " MISSED")  # noqa: E731
     return [
         ("ticks sampled while moving", f"{len(samples)} of {ticks}", "", ""),
         ("instructions per tick, median", f"{median:.0f}", f"{BUDGET_CYCLES}", ok(median)),
         ("instructions per tick, 99th percentile", f"{p99:.0f}", f"{BUDGET_CYCLES}", ok(p99)),
+        ("waypoint motions: ticks sampled while moving", f"{len(flowing)}", "", ""),
+        (
+            "waypoint motions: instructions per tick, median",
+            f"{flow_median:.0f}",
+            f"{BUDGET_CYCLES}",
+            ok(flow_median),
+        ),
+        (
+            "waypoint motions: instructions per tick, 99th percentile",
+            f"{flow_p99:.0f}",
+            f"{BUDGET_CYCLES}",
+            ok(flow_p99),
+        ),
         (
             "instructions per tick, max since boot (incl. planning a segment)",
             f"{mx:.0f}",
@@ -97,8 +134,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--moves", type=int, default=5)
     p.add_argument("--seed", type=int, default=3)
+    p.add_argument("--motions", type=int, default=3, help="waypoint motions of 8 waypoints")
     args = p.parse_args(argv)
-    print(format_table(HEADER, run(args.moves, args.seed)))
+    print(format_table(HEADER, run(args.moves, args.seed, args.motions)))
     return 0
 
 
