@@ -17,6 +17,7 @@ from . import format_table
 # (module under brace_tools.bench, keyword arguments of its run())
 BENCHMARKS: list[tuple[str, dict]] = [
     ("traj_vs_ruckig", {"moves": 1000}),
+    ("waypoints_vs_toppra", {"paths": 200}),
     ("bus_schedule", {"seconds": 5.0}),
     ("planner", {"points": 1000}),
     ("tick_cost", {"moves": 5}),
