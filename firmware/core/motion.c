@@ -178,8 +178,8 @@ static void end_plan(motion *m, uint8_t n) {
     }
 }
 
-/* The limits segment s runs at: its own, halved when it may overlap a neighbour (a waypoint motion's
- * segment that flows on or out of the one before), so that the two together stay within them. */
+/* The limits segment s runs at: its own, with half the jerk when it may overlap a neighbour (a waypoint
+ * motion's segment that flows on or out of the one before): in the overlap both may jerk at once. */
 static brace_err segment_limits(const joint_config *cfg, const brace_segment_t *s, bool overlaps, traj_limits *lim,
                                 int8_t *bad_joint) {
     if (safety_segment_limits(cfg, s, lim, bad_joint) != BRACE_OK) {
@@ -187,8 +187,6 @@ static brace_err segment_limits(const joint_config *cfg, const brace_segment_t *
     }
     if (overlaps || s->blend_tolerance > 0.0f) {
         for (uint8_t i = 0; i < lim->n; i++) {
-            lim->vmax[i] *= 0.5f;
-            lim->amax[i] *= 0.5f;
             lim->jmax[i] *= 0.5f;
         }
     }
@@ -242,8 +240,27 @@ static void add_tail(motion *m, uint8_t n, float dt) {
     }
 }
 
+/* The sum of the tail (the current segment's last tau s, its second half: speed falling) and the
+ * next segment's first tau s (its first half, from rest: |v| <= min(A tau, J tau^2 / 2), |a| <= min(A,
+ * J tau)) within joint i's limits: a joint moving on the same way adds speeds (its accelerations
+ * oppose), one turning back adds accelerations (its speeds oppose). */
+static bool overlap_within_limits(const motion *m, const brace_segment_t *next, uint8_t i, float tau) {
+    const traj_limits *lk = &m->current_limits, *ln = &m->next_limits;
+    const float dk = m->current.position[i] - m->plan.joint[i].p0, dn = next->position[i] - m->current.position[i];
+    if (dk == 0.0f || dn == 0.0f) {
+        return true; /* one of the two holds this joint */
+    }
+    if ((dk > 0.0f) == (dn > 0.0f)) {
+        const float v_next = fminf(ln->amax[i] * tau, 0.5f * ln->jmax[i] * tau * tau);
+        return fabsf(m->goal_v[i]) + v_next <= fminf(lk->vmax[i], ln->vmax[i]);
+    }
+    const float a_next = fminf(ln->amax[i], ln->jmax[i] * tau);
+    return traj_profile_max_abs_a(&m->plan.joint[i], m->plan_t) + a_next <= fminf(lk->amax[i], ln->amax[i]);
+}
+
 /* The current segment flows into the next when every joint is within its tolerance of the waypoint,
- * nothing else overlaps, the next is queued (a motion runs whole) and ends no sooner than this one. */
+ * nothing else overlaps, the next is queued (a motion runs whole), the overlap is at most the second
+ * half of this segment and the first half of the next, and the two add up within the limits. */
 static bool flow_due(motion *m, const joint_config *cfg) {
     const brace_segment_t *s = &m->current, *next = seg_queue_peek(&m->queue, 0);
     if (m->state != ST_RUNNING || m->plan_is_stop || m->tail_active || !(s->blend_tolerance > 0.0f) || !runnable(m) ||
@@ -256,14 +273,22 @@ static bool flow_due(motion *m, const joint_config *cfg) {
         }
     }
     if (m->next_duration < 0.0f) {
-        traj_limits lim;
         int8_t bad = -1;
-        if (segment_limits(cfg, next, true, &lim, &bad) != BRACE_OK) {
+        if (segment_limits(cfg, next, true, &m->next_limits, &bad) != BRACE_OK) {
             return false; /* it will fault when it starts */
         }
-        m->next_duration = traj_sync_duration(&lim, s->position, next->position, next->min_duration);
+        m->next_duration = traj_sync_duration(&m->next_limits, s->position, next->position, next->min_duration);
     }
-    return m->plan.duration - m->plan_t <= m->next_duration;
+    const float tau = m->plan.duration - m->plan_t;
+    if (!(tau <= 0.5f * m->next_duration && tau <= 0.5f * m->plan.duration)) {
+        return false;
+    }
+    for (uint8_t i = 0; i < cfg->n; i++) {
+        if (!overlap_within_limits(m, next, i, tau)) {
+            return false;
+        }
+    }
+    return true;
 }
 
 /* The current segment has passed its waypoint: it is done, its rest becomes the tail. */

@@ -29,13 +29,14 @@ typedef struct {
     traj_limits current_limits;
     float goal[JOINTS_MAX], goal_v[JOINTS_MAX], goal_a[JOINTS_MAX]; /* commanded this tick */
     int32_t segments_done, last_done_segment;
-    /* Waypoint motions: the segment passed last still finishing its move under the current one
-     * (each at half its limits, so the two add up to within them), and the motion being queued. */
+    /* Waypoint motions: the segment passed last still finishing its move under the current one (the
+     * two add up within the limits: see flow_due in motion.c), and the motion being queued. */
     traj_plan tail;
     bool tail_active;
     float tail_t;               /* s into the tail */
     float tail_end[JOINTS_MAX]; /* where the tail ends: the waypoint passed */
     float next_duration;        /* s the next segment will take when it flows on; < 0: not known */
+    traj_limits next_limits;    /* ... and the limits it will run at */
     uint8_t open_count;         /* queued segments of a motion whose last waypoint is still to come */
     int32_t open_first_id;      /* that motion's waypoint 0 */
     float open_tolerance;       /* the blend tolerance of its last queued waypoint */

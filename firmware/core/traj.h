@@ -84,6 +84,9 @@ float traj_profile_end(const traj_profile *p);
 /* State at time t (s from the profile start; t < 0 reads the start). Any pointer may be NULL. */
 void traj_profile_eval(const traj_profile *p, float t, float *q, float *v, float *a);
 
+/* The largest |acceleration| from time t to the end (exact: a is linear within each phase). */
+float traj_profile_max_abs_a(const traj_profile *p, float t);
+
 /* Jerk at time t (0 before the start and after the end). */
 float traj_profile_jerk(const traj_profile *p, float t);
 

@@ -282,3 +282,15 @@ float traj_profile_jerk(const traj_profile *p, float t) {
         return 0.0f;
     return p->j[traj_phase_at(p, t)];
 }
+
+float traj_profile_max_abs_a(const traj_profile *p, float t) {
+    if (t >= traj_profile_end(p))
+        return 0.0f;
+    float a = 0.0f;
+    traj_profile_eval(p, t, 0, 0, &a);
+    float peak = fabsf(a);
+    for (uint32_t k = traj_phase_at(p, t < 0.0f ? 0.0f : t) + 1u; k < TRAJ_PHASES; k++) {
+        peak = fmaxf(peak, fabsf(p->as[k]));
+    }
+    return peak;
+}
