@@ -52,7 +52,8 @@ TEST(Names, TablesHoldTheLcmConstantsUnderTheirOwnNames) {
     EXPECT_STREQ(brace_controller_status_t_state_name(brace::controller_status_t::STATE_ESTOP), "ESTOP");
     EXPECT_STREQ(brace_controller_status_t_fault_name(brace::controller_status_t::FAULT_TICK_OVERRUN), "TICK_OVERRUN");
     EXPECT_EQ(BRACE_COMMAND_T_NAME_COUNT, static_cast<unsigned>(brace::command_t::KEEPALIVE) + 1u);
-    EXPECT_EQ(BRACE_LINK_ACK_T_NAME_COUNT, static_cast<unsigned>(brace::link_ack_t::DUPLICATE) + 1u);
+    EXPECT_STREQ(brace_link_ack_t_name(brace::link_ack_t::BAD_WAYPOINT), "BAD_WAYPOINT");
+    EXPECT_EQ(BRACE_LINK_ACK_T_NAME_COUNT, static_cast<unsigned>(brace::link_ack_t::BAD_WAYPOINT) + 1u);
 }
 
 TEST(Names, DaemonTextsNameEveryConstantAndNumberAnUnknownOne) {

@@ -7,9 +7,8 @@
 namespace brace::daemon {
 namespace {
 
-// segment_t inside a plan (no fingerprint): utime 8, segment_id 4, plan_id 4, num_joints 1,
-// four float[8] arrays, min_duration 4.
-constexpr size_t kSegmentBytes = 8 + 4 + 4 + 1 + 4 * 8 * 4 + 4;
+// segment_t inside a plan (no fingerprint): fixed size, from its definition.
+const size_t kSegmentBytes = static_cast<size_t>(brace::segment_t()._getEncodedSizeNoHash());
 
 class Reader {
 public:
