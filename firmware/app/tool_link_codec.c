@@ -130,6 +130,9 @@ static void sample_message(link_type t, link_message *m) {
             fill_f32(&p, s->max_acceleration, N(s->max_acceleration));
             fill_f32(&p, s->max_jerk, N(s->max_jerk));
             fill_f32(&p, &s->min_duration, 1);
+            fill_i16(&p, &s->waypoint, 1);
+            fill_f32(&p, &s->blend_tolerance, 1);
+            fill_f32(&p, s->start_position, N(s->start_position));
             break;
         }
         case LINK_TYPE_COMMAND: {
@@ -149,6 +152,7 @@ static void sample_message(link_type t, link_message *m) {
             fill_i8(&p, &a->joint, 1);
             fill_f32(&p, &a->value, 1);
             fill_i16(&p, &a->queue_free, 1);
+            fill_i16(&p, &a->waypoint, 1);
             break;
         }
         case LINK_TYPE_STATUS: {
