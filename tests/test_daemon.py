@@ -241,6 +241,33 @@ def test_plan_executes_accepted_executing_done_with_joints_at_goal(daemon: Daemo
     assert last.joint_names == ["j0", "j1", "j2", "j3", "j4"]
 
 
+def test_plan_of_one_waypoint_motion_flows_through_braced_and_is_done(daemon: Daemon, bus: Bus) -> None:
+    t0 = time.monotonic()
+    time.sleep(0.2)
+    here = list(bus.get("BRACE_ARM_STATE", t0)[-1].position[:5])
+    slide = [[here[0] + 0.06 * k, here[1] - 0.04 * k] + here[2:] for k in range(1, 9)]
+    plan = make_plan(1004, slide)
+    for k, seg in enumerate(plan.segments):
+        seg.waypoint = k
+        seg.blend_tolerance = 0.025 if k + 1 < len(slide) else 0.0
+    plan.segments[0].start_position = here + [0.0] * 3  # within the tolerance of the controller's goal
+    bus.publish("BRACE_PLAN", plan)
+    done = bus.final(1004, 40)
+    assert done.state == PS.DONE, done.reason
+    assert done.segments_done == len(slide) == done.num_segments
+    time.sleep(0.3)
+    assert at(bus.get("BRACE_ARM_STATE", t0)[-1], slide[-1])
+    # the fields reach the controller: a tolerance beyond half a move is its refusal, nothing runs
+    back = make_plan(1005, slide[::-1][1:] + [here])
+    for k, seg in enumerate(back.segments):
+        seg.waypoint = k
+        seg.blend_tolerance = 0.2 if k + 1 < len(back.segments) else 0.0
+    back.segments[0].start_position = list(slide[-1]) + [0.0] * 3
+    bus.publish("BRACE_PLAN", back)
+    refused = bus.final(1005, 40)
+    assert refused.state != PS.DONE and "BAD_TOLERANCE" in refused.reason, refused.reason
+
+
 def test_arm_state_is_published_at_50_hz_or_more(daemon: Daemon, bus: Bus) -> None:
     t0 = time.monotonic()
     time.sleep(2.0)

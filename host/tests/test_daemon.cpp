@@ -366,6 +366,29 @@ TEST(PlanRun, SegmentsGetConsecutiveControllerIdsAndThePlansLow31Bits) {
     EXPECT_EQ(ids, (std::vector<int32_t>{17, 18, 19}));
 }
 
+TEST(PlanRun, WaypointMotionFieldsReachTheController) {
+    brace::plan_t p = make_plan(1, 3);
+    for (int i = 0; i < 3; i++) {
+        p.segments[static_cast<size_t>(i)].waypoint = static_cast<int16_t>(i);
+        p.segments[static_cast<size_t>(i)].blend_tolerance = i < 2 ? 0.02f : 0.0f;
+    }
+    p.segments[0].start_position[1] = 0.25f;
+    PlanRun run(p, 5, 8, 0);
+    std::vector<brace_segment_t> sent;
+    while (auto s = run.next_segment()) {
+        sent.push_back(*s);
+        if (s->segment_id == 5) {
+            run.on_segment_ack(ack(5, BRACE_LINK_ACK_T_OK, 7));
+        }
+    }
+    ASSERT_EQ(sent.size(), 3u);
+    for (int i = 0; i < 3; i++) {
+        EXPECT_EQ(sent[static_cast<size_t>(i)].waypoint, i);
+        EXPECT_FLOAT_EQ(sent[static_cast<size_t>(i)].blend_tolerance, i < 2 ? 0.02f : 0.0f);
+    }
+    EXPECT_FLOAT_EQ(sent[0].start_position[1], 0.25f);
+}
+
 TEST(PlanRun, NeverMoreInFlightThanTheLastQueueFree) {
     PlanRun run(make_plan(1, 6), 1, 3, 0);
     ASSERT_TRUE(run.next_segment());

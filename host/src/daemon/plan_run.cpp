@@ -23,8 +23,11 @@ PlanRun::PlanRun(const brace::plan_t &plan, int32_t first_segment_id, int queue_
             s.max_velocity[j] = p.max_velocity[j];
             s.max_acceleration[j] = p.max_acceleration[j];
             s.max_jerk[j] = p.max_jerk[j];
+            s.start_position[j] = p.start_position[j];
         }
         s.min_duration = p.min_duration;
+        s.waypoint = p.waypoint; // a waypoint motion flows through its waypoints (LINK.md)
+        s.blend_tolerance = p.blend_tolerance;
         segs_.push_back(s);
     }
     damaged_.assign(segs_.size(), 0);
