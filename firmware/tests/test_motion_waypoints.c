@@ -23,6 +23,12 @@
 static joint_config cfg;
 static motion m;
 static int32_t next_id;
+static uint32_t rng = 12345u;
+
+static float uniform(float lo, float hi) {
+    rng = rng * 1664525u + 1013904223u; /* Numerical Recipes' LCG: a fixed, portable sequence */
+    return lo + (hi - lo) * (float)(rng >> 8) / 16777216.0f;
+}
 
 static int setup(void **state) {
     (void)state;
@@ -298,6 +304,49 @@ static void test_a_motion_longer_than_the_queue_is_refused(void **state) {
     assert_int_equal(seg_queue_count(&m.queue), 0u);
 }
 
+/* Random sharp turns (every joint may reverse at every waypoint), steps of 0.05-0.3 rad, random
+ * tolerances up to what the checks allow, limits per joint over a decade: every limit holds at
+ * every tick, every waypoint is passed within its tolerance, the motion ends at rest on the last. */
+static void test_random_waypoint_motions_hold_every_limit_and_tolerance(void **state) {
+    (void)state;
+    unsigned flowed = 0;
+    for (int run = 0; run < 60; run++) {
+        setup(NULL);
+        for (uint8_t i = 0; i < N; i++) {
+            cfg.limits.vmax[i] = uniform(0.5f, 5.0f);
+            cfg.limits.amax[i] = uniform(2.0f, 30.0f);
+            cfg.limits.jmax[i] = uniform(20.0f, 400.0f);
+        }
+        float wp[MAX_WP][N], prev[N] = {0}, shortest = INFINITY;
+        const uint8_t count = 6;
+        for (uint8_t k = 0; k < count; k++) {
+            float d[N], big = 0.0f;
+            for (uint8_t i = 0; i < N; i++) {
+                d[i] = uniform(-1.0f, 1.0f);
+                big = fmaxf(big, fabsf(d[i]));
+            }
+            const float step = uniform(0.05f, 0.3f) / big;
+            for (uint8_t i = 0; i < N; i++) {
+                wp[k][i] = fmaxf(-2.0f, fminf(2.0f, prev[i] + step * d[i]));
+            }
+            shortest = fminf(shortest, max_abs_diff(wp[k], prev));
+            memcpy(prev, wp[k], sizeof prev);
+        }
+        const float tol = uniform(0.002f, 0.45f * shortest);
+        queue_motion((const float(*)[N])wp, count, tol, m.goal);
+        assert_int_equal(motion_start(&m, true), BRACE_LINK_ACK_T_OK);
+        run_report r = run_to_rest((const float(*)[N])wp, count);
+        for (uint8_t k = 0; k + 1u < count; k++) {
+            assert_true(r.closest[k] <= tol);
+            flowed += r.pass_speed[k] > 0.01f;
+        }
+        assert_ends_at_rest_on(wp[count - 1u]);
+        assert_int_equal(m.segments_done, count);
+    }
+    print_message("%u of 300 waypoints passed at over 0.01 rad/s\n", flowed);
+    assert_true(flowed > 150u);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_waypoint_motion_flows_through_every_waypoint_within_limits_and_ends_at_rest, setup),
@@ -306,6 +355,7 @@ int main(void) {
         cmocka_unit_test_setup(test_pause_in_a_blend_stops_within_limits_and_resume_reaches_the_end, setup),
         cmocka_unit_test_setup(test_bad_waypoint_motions_are_refused_and_nothing_of_them_runs, setup),
         cmocka_unit_test_setup(test_a_motion_longer_than_the_queue_is_refused, setup),
+        cmocka_unit_test_setup(test_random_waypoint_motions_hold_every_limit_and_tolerance, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
