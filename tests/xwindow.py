@@ -93,12 +93,17 @@ def image_origin(shot: np.ndarray) -> tuple[int, int]:
 
 
 def first_frame(disp: str, win: int, timeout_s: float = 20.0) -> tuple[np.ndarray, int, int]:
-    """The window's content once brace has drawn into it, and where the image sits."""
+    """The window's content once brace has drawn into it (its bar is there and two screenshots 0.2 s
+    apart agree: a window caught mid-paint showed the bar over a still black image), and where the
+    image sits."""
     end = time.monotonic() + timeout_s
+    last = None
     while True:
         shot = screenshot(disp, win)
-        if np.all(shot == 0, axis=2).sum(axis=1).max() > 1000 or time.monotonic() > end:
+        drawn = np.all(shot == 0, axis=2).sum(axis=1).max() > 1000
+        if (drawn and last is not None and np.array_equal(shot, last)) or time.monotonic() > end:
             return (shot, *image_origin(shot))
+        last = shot if drawn else None
         time.sleep(0.2)
 
 
