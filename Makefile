@@ -13,7 +13,7 @@ APT_PACKAGES := build-essential cmake ninja-build pkg-config python3 python3-ven
                 gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi \
                 libopencv-dev libeigen3-dev libsvm-dev libsvm-tools libcmocka-dev libgtest-dev \
                 qemu-system-arm clang llvm libclang-rt-14-dev iproute2 \
-                nlohmann-json3-dev libyaml-cpp-dev liburdfdom-dev clang-format xvfb xdotool
+                nlohmann-json3-dev libyaml-cpp-dev liburdfdom-dev clang-format xvfb xdotool python3-tk
 
 # Generated protocol code (never committed): C, C++ and Python from protocol/lcm/*.lcm, and the
 # names of its constants (protocol/gen_names.py).

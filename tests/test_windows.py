@@ -6,6 +6,7 @@ test_calib_capture.py)."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -157,13 +158,9 @@ def _grasp_pixels() -> list[tuple[float, float]]:
     return out
 
 
-def _cv2_has_gui() -> bool:
-    return "GUI:                           NONE" not in cv2.getBuildInformation()
-
-
 @pytest.mark.skipif(
-    not _cv2_has_gui(),
-    reason="the venv's OpenCV is the headless wheel (opencv-python-headless): brace-label's window needs a GUI build",
+    importlib.util.find_spec("tkinter") is None,
+    reason="brace-label's window is Tk: Python without tkinter (make setup installs python3-tk)",
 )
 def test_the_labelling_window_shows_the_outlines_and_g_appends_a_good_grasp(display, tmp_path: Path) -> None:
     out = tmp_path / "labels.svm"
@@ -176,7 +173,8 @@ def test_the_labelling_window_shows_the_outlines_and_g_appends_a_good_grasp(disp
     )
     try:
         win = window(display, "brace-label: 3 clicks, then g/b; u undo, r reset, q quit")
-        shot, ox, oy, corr = wait_drawn(display, win, cv2.imread(str(DEMO / "image.jpg")))
+        # the outlines cross the middle patch the match uses (0.71 with them, 1.00 without)
+        shot, ox, oy, corr = wait_drawn(display, win, cv2.imread(str(DEMO / "image.jpg")), enough=0.6)
         assert corr > 0.6, f"the labelling window does not show the scene (correlation {corr:.2f})"
         orange = (shot[:, :, 0] < 40) & (shot[:, :, 1] > 170) & (shot[:, :, 1] < 230) & (shot[:, :, 2] > 220)
         assert orange.sum() > 300, "no object outlines drawn"

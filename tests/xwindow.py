@@ -132,14 +132,15 @@ def locate(shot: np.ndarray, image: np.ndarray, size: int = 160) -> tuple[int, i
 
 
 def wait_drawn(
-    disp: str, win: int, image: np.ndarray, timeout_s: float = 20.0
+    disp: str, win: int, image: np.ndarray, timeout_s: float = 20.0, enough: float = 0.8
 ) -> tuple[np.ndarray, int, int, float]:
-    """The window's content once it shows `image` (or at the timeout), with where and how well."""
+    """The window's content once it shows `image` (a correlation above `enough`, or at the timeout),
+    with where and how well."""
     end = time.monotonic() + timeout_s
     while True:
         shot = screenshot(disp, win)
         ox, oy, corr = locate(shot, image) if min(shot.shape[:2]) > 200 else (0, 0, 0.0)
-        if corr > 0.8 or time.monotonic() > end:
+        if corr > enough or time.monotonic() > end:
             return shot, ox, oy, corr
         time.sleep(0.2)
 

@@ -195,37 +195,52 @@ def lcm_events(count: int, timeout_s: float) -> list[tuple[list[tuple[float, flo
     return events
 
 
-def interactive(lab: Labeller, session: Session) -> None:  # pragma: no cover - needs a display
+WINDOW_TITLE = "brace-label: 3 clicks, then g/b; u undo, r reset, q quit"
+
+
+def draw(lab: Labeller, session: Session, clicks: list[tuple[float, float]]) -> np.ndarray:
+    """The labelling view, RGB: the scene, its outlines, the clicks so far, the count labelled."""
     import cv2
 
+    img = lab.image.copy()
+    for c in lab.contours.values():
+        cv2.polylines(img, [c.points_px.astype(np.int32)], True, (255, 200, 0), 1)
+    for k, (u, v) in enumerate(clicks):
+        cv2.circle(img, (int(u), int(v)), 5, (255, 0, 0) if k < 2 else (0, 0, 255), -1)
+    cv2.putText(
+        img, f"{len(session.records)} labelled", (10, 25), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 2
+    )
+    return img
+
+
+def interactive(lab: Labeller, session: Session) -> None:  # pragma: no cover - needs a display
+    """A Tk window (the venv's OpenCV is the headless wheel; its GUI wheel would put its own Qt into
+    the environment of every program started from Python)."""
+    import tkinter as tk
+
     clicks: list[tuple[float, float]] = []
-    win = "brace-label: 3 clicks, then g/b; u undo, r reset, q quit"
+    root = tk.Tk()
+    root.title(WINDOW_TITLE)
+    h, w = lab.image.shape[:2]
+    canvas = tk.Canvas(root, width=w, height=h, highlightthickness=0, borderwidth=0)
+    canvas.pack()
+    photo = tk.PhotoImage(width=w, height=h)
+    canvas.create_image(0, 0, image=photo, anchor="nw")
 
-    def on_mouse(event: int, x: int, y: int, *_: object) -> None:
-        if event == cv2.EVENT_LBUTTONDOWN and len(clicks) < 3:
-            clicks.append((float(x), float(y)))
+    def show() -> None:
+        rgb = draw(lab, session, clicks)
+        photo.configure(data=b"P6 %d %d 255 " % (w, h) + rgb.tobytes(), format="ppm")
 
-    cv2.namedWindow(win)
-    cv2.setMouseCallback(win, on_mouse)
-    while True:
-        img = cv2.cvtColor(lab.image, cv2.COLOR_RGB2BGR)
-        for c in lab.contours.values():
-            cv2.polylines(img, [c.points_px.astype(np.int32)], True, (0, 200, 255), 1)
-        for k, (u, v) in enumerate(clicks):
-            cv2.circle(img, (int(u), int(v)), 5, (0, 0, 255) if k < 2 else (255, 0, 0), -1)
-        cv2.putText(
-            img,
-            f"{len(session.records)} labelled",
-            (10, 25),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.7,
-            (255, 255, 255),
-            2,
-        )
-        cv2.imshow(win, img)
-        key = chr(cv2.waitKey(30) & 0xFF)
+    def on_click(ev: tk.Event) -> None:
+        if len(clicks) < 3:
+            clicks.append((float(ev.x), float(ev.y)))
+            show()
+
+    def on_key(ev: tk.Event) -> None:
+        key = ev.char
         if key == "q":
-            break
+            root.destroy()
+            return
         if key == "r":
             clicks.clear()
         elif key == "u":
@@ -236,15 +251,22 @@ def interactive(lab: Labeller, session: Session) -> None:  # pragma: no cover - 
             except LabelError as e:
                 log.warning("%s", e)
             clicks.clear()
-    cv2.destroyAllWindows()
+        show()
+
+    canvas.bind("<Button-1>", on_click)
+    root.bind("<Key>", on_key)
+    show()
+    root.mainloop()
 
 
 def has_display() -> bool:
-    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+    if not os.environ.get("DISPLAY"):
         return False
-    import cv2
-
-    return "GTK" in cv2.getBuildInformation() or "QT" in cv2.getBuildInformation().upper()
+    try:
+        import tkinter  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -279,7 +301,7 @@ def main(argv: list[str] | None = None) -> int:
             interactive(lab, session)
         else:
             print(
-                "brace: error: no display (DISPLAY unset or OpenCV without GUI); use --clicks or --lcm",
+                "brace: error: no display (DISPLAY unset, or Python without tkinter: apt install python3-tk); use --clicks or --lcm",
                 file=sys.stderr,
             )
             return 2
