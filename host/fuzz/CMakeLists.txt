@@ -32,9 +32,11 @@ target_link_libraries(parse_learn PUBLIC parse_calib svm)
 add_library(parse_assembly STATIC ${SRC}/assembly/scene_io.cpp ${SRC}/assembly/geometry.cpp ${SRC}/grasp/contour.cpp)
 target_link_libraries(parse_assembly PUBLIC parse_calib)
 
-add_library(parse_arm STATIC ${SRC}/arm/arm_file.cpp ${SRC}/arm/arm_model.cpp)
+find_package(urdfdom REQUIRED) # an arm model may name a URDF (host/src/arm/urdf_chain.cpp)
+add_library(parse_arm STATIC ${SRC}/arm/arm_file.cpp ${SRC}/arm/arm_model.cpp ${SRC}/arm/urdf_chain.cpp)
 target_include_directories(parse_arm PUBLIC "${CMAKE_SOURCE_DIR}/include" "${PROTOCOL_GEN}/cpp" ${LCM_INCLUDE})
-target_link_libraries(parse_arm PUBLIC Eigen3::Eigen yaml-cpp)
+target_include_directories(parse_arm PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(parse_arm PUBLIC Eigen3::Eigen yaml-cpp ${urdfdom_LIBRARIES})
 
 add_library(parse_daemon STATIC ${SRC}/daemon/arm_config.cpp ${SRC}/daemon/plan_check.cpp ${SRC}/daemon/plan_run.cpp
             ${SRC}/daemon/fault_text.cpp)
