@@ -146,7 +146,8 @@ def test_watchdog_stops_motion_when_host_goes_silent(client: ControllerClient) -
     # Nothing sent until the fault report arrives: under QEMU on a loaded host the guest's clock
     # (counted SysTick periods) was seen to run at a third of the wall clock, and a keepalive sent
     # before the guest's watchdog time has passed would feed it.
-    fault = client.wait_fault(S.FAULT_WATCHDOG, timeout_s=10 * EMULATED_WATCHDOG_MS / 1000, silent=True)
+    with client.quiet():
+        fault = client.wait_fault(S.FAULT_WATCHDOG, timeout_s=10 * EMULATED_WATCHDOG_MS / 1000)
     assert fault.detail == EMULATED_WATCHDOG_MS  # the boot configuration's
     st = client.wait_status(2.0, lambda s: (s.faults & S.FAULT_WATCHDOG) != 0 and s.state == S.STATE_FAULT)
     keep_alive(client, 0.3)  # let it settle; the host stays alive (watchdog)

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -117,7 +118,7 @@ class ControllerClient:
     bad_message_retries: int = 0  # requests sent again after BAD_MESSAGE
     lost_answers: int = 0  # requests sent again because a controller message was rejected whole
     _status_at: float = 0.0  # when self.status last changed
-    _peer_busy: bool = False  # configure(): the controller sets up servos and reads nothing meanwhile
+    _quiet: bool = False  # no keepalives: see quiet()
 
     @classmethod
     def open(cls, path: str, fragment: int | None = None) -> ControllerClient:
@@ -163,14 +164,21 @@ class ControllerClient:
             elif ev.kind is EventKind.MESSAGE and isinstance(ev.msg, controller_fault_t):
                 self.faults.append(ev.msg)
 
-    def pump(self, timeout_s: float = 0.01, silent: bool = False) -> list[Event]:
-        """Process link input for up to timeout_s, keeping the link alive unless silent (a host that
-        has gone quiet: it still acknowledges frames, since a real link layer would, but sends nothing
-        of its own)."""
+    @contextmanager
+    def quiet(self) -> Iterator[None]:
+        """No keepalives inside: frames are still acknowledged, as a real link layer would, but the
+        host sends nothing of its own (a host gone silent, or a controller busy setting up servos)."""
+        self._quiet = True
+        try:
+            yield
+        finally:
+            self._quiet = False
+
+    def pump(self, timeout_s: float = 0.01) -> list[Event]:
+        """Process link input for up to timeout_s, keeping the link alive (unless quiet())."""
         if (
-            not silent
+            not self._quiet
             and self.hello_reply is not None
-            and not self._peer_busy
             and time.monotonic() - self._last_tx > KEEPALIVE_S
             and self.link.session.can_send(command_t())
         ):
@@ -316,11 +324,8 @@ class ControllerClient:
         frames, then blocks while it sets up the servos (LINK.md "Handshake"): no keepalive is sent
         meanwhile, as it would wait unacknowledged and the link would be declared down. timeout_s:
         for a controller whose set-up takes long in wall time (the ELF under QEMU -icount)."""
-        self._peer_busy = True
-        try:
+        with self.quiet():
             return self.request(cfg, "joint configuration", timeout_s)
-        finally:
-            self._peer_busy = False
 
     def read_status(self) -> controller_status_t:
         """The controller's status now, over the reliable stream: STATUS is answered by a
@@ -355,9 +360,8 @@ class ControllerClient:
         )
         raise LinkError(f"no (matching) controller status within {timeout_s:g} s ({seen_text})")
 
-    def wait_fault(self, fault: int, timeout_s: float = 1.0, silent: bool = False) -> controller_fault_t:
-        """The controller_fault_t reporting fault (a FAULT_* bit), waiting for it if needed (without
-        keepalives when silent)."""
+    def wait_fault(self, fault: int, timeout_s: float = 1.0) -> controller_fault_t:
+        """The controller_fault_t reporting fault (a FAULT_* bit), waiting for it if needed."""
         end = time.monotonic() + timeout_s
         while True:
             for f in self.faults:
@@ -365,7 +369,7 @@ class ControllerClient:
                     return f
             if time.monotonic() >= end:
                 raise LinkError(f"no {FAULT_NAMES.get(fault, fault)} fault reported within {timeout_s:g} s")
-            self.pump(0.02, silent)
+            self.pump(0.02)
 
     def segment(
         self,
