@@ -46,6 +46,9 @@ struct QuadCoords {
 // root exists (a point far outside a strongly non-parallel quad).
 Expected<QuadCoords> inverse_bilinear(const Quad &q, const Eigen::Vector2d &p);
 
+// The point H p (p in homogeneous coordinates, divided back).
+Eigen::Vector2d apply_homography(const Eigen::Matrix3d &h, const Eigen::Vector2d &p);
+
 // Homography H with dst ~ H src (H(2,2) = 1), from >= 4 pairs (normalised DLT).
 Expected<Eigen::Matrix3d> fit_homography(const std::vector<Eigen::Vector2d> &src,
                                          const std::vector<Eigen::Vector2d> &dst);

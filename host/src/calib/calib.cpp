@@ -39,11 +39,6 @@ double outside_distance(double a, double b) {
     return d(a) + d(b);
 }
 
-Eigen::Vector2d apply(const Eigen::Matrix3d &h, const Eigen::Vector2d &p) {
-    const Eigen::Vector3d q = h * p.homogeneous();
-    return q.hnormalized();
-}
-
 // Similarity that moves the points' centroid to 0 and their mean distance to sqrt(2) (Hartley).
 Eigen::Matrix3d normaliser(const std::vector<Eigen::Vector2d> &pts) {
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
@@ -170,6 +165,10 @@ Expected<QuadCoords> inverse_bilinear(const Quad &q, const Eigen::Vector2d &p) {
     return Expected<QuadCoords>::ok(best);
 }
 
+Eigen::Vector2d apply_homography(const Eigen::Matrix3d &h, const Eigen::Vector2d &p) {
+    return (h * p.homogeneous()).hnormalized();
+}
+
 Expected<Eigen::Matrix3d> fit_homography(const std::vector<Eigen::Vector2d> &src,
                                          const std::vector<Eigen::Vector2d> &dst) {
     if (src.size() < 4 || src.size() != dst.size()) {
@@ -179,7 +178,7 @@ Expected<Eigen::Matrix3d> fit_homography(const std::vector<Eigen::Vector2d> &src
     const int n = static_cast<int>(src.size());
     Eigen::MatrixXd m(2 * n, 9);
     for (int i = 0; i < n; ++i) {
-        const Eigen::Vector2d s = apply(ts, src[i]), d = apply(td, dst[i]);
+        const Eigen::Vector2d s = apply_homography(ts, src[i]), d = apply_homography(td, dst[i]);
         const double x = s.x(), y = s.y(), u = d.x(), v = d.y();
         m.row(2 * i) << x, y, 1, 0, 0, 0, -u * x, -u * y, -u;
         m.row(2 * i + 1) << 0, 0, 0, x, y, 1, -v * x, -v * y, -v;
@@ -248,7 +247,8 @@ bool inside_convex(const Quad &q, const Eigen::Vector2d &p) {
 
 Expected<Mapped> Calibration::to_table(const Eigen::Vector2d &image_px) const {
     if (method_ == Method::Homography) {
-        return Expected<Mapped>::ok(Mapped{apply(h_image_to_table_, image_px), inside_convex(image_quad_, image_px)});
+        return Expected<Mapped>::ok(
+            Mapped{apply_homography(h_image_to_table_, image_px), inside_convex(image_quad_, image_px)});
     }
     auto ab = inverse_bilinear(image_quad_, image_px);
     if (!ab)
@@ -258,7 +258,8 @@ Expected<Mapped> Calibration::to_table(const Eigen::Vector2d &image_px) const {
 
 Expected<Mapped> Calibration::to_image(const Eigen::Vector2d &table_mm) const {
     if (method_ == Method::Homography) {
-        return Expected<Mapped>::ok(Mapped{apply(h_table_to_image_, table_mm), inside_convex(table_quad_, table_mm)});
+        return Expected<Mapped>::ok(
+            Mapped{apply_homography(h_table_to_image_, table_mm), inside_convex(table_quad_, table_mm)});
     }
     auto ab = inverse_bilinear(table_quad_, table_mm);
     if (!ab)

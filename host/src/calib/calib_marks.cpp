@@ -86,10 +86,6 @@ Quad corner_quad(const std::vector<Eigen::Vector2d> &img) {
     return {lo, Eigen::Vector2d(hi.x(), lo.y()), hi, Eigen::Vector2d(lo.x(), hi.y())};
 }
 
-Eigen::Vector2d through(const Eigen::Matrix3d &h, const Eigen::Vector2d &p) {
-    return (h * p.homogeneous()).hnormalized();
-}
-
 // Each mark predicted by the homography of the others, both ways.
 Expected<Reprojection> leave_one_out(const std::vector<PointPair> &marks) {
     Reprojection r;
@@ -105,8 +101,8 @@ Expected<Reprojection> leave_one_out(const std::vector<PointPair> &marks) {
         auto h = fit_homography(img, tab);
         if (!h)
             return Expected<Reprojection>::fail("without mark " + std::to_string(i + 1) + ", " + h.error);
-        const double emm = (through(*h, marks[i].image_px) - marks[i].table_mm).norm();
-        const double epx = (through(h->inverse(), marks[i].table_mm) - marks[i].image_px).norm();
+        const double emm = (apply_homography(*h, marks[i].image_px) - marks[i].table_mm).norm();
+        const double epx = (apply_homography(h->inverse(), marks[i].table_mm) - marks[i].image_px).norm();
         s_mm += emm * emm, s_px += epx * epx;
         r.max_mm = std::max(r.max_mm, emm), r.max_px = std::max(r.max_px, epx);
         ++r.count;
@@ -154,7 +150,7 @@ Expected<MarksFit> fit_marks(const std::vector<PointPair> &marks) {
     const Quad q = corner_quad(img);
     std::array<PointPair, 4> corners;
     for (int i = 0; i < 4; ++i)
-        corners[i] = PointPair{q[i], through(*h, q[i])};
+        corners[i] = PointPair{q[i], apply_homography(*h, q[i])};
     auto cal = Calibration::fit(corners, Method::Homography);
     if (!cal)
         return R::fail(cal.error + "; the marks do not look like one camera's view of the table");
