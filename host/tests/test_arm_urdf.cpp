@@ -33,10 +33,18 @@ std::vector<std::string> driven(const ArmModel &m) {
     return names;
 }
 
-// The reactor's URDF with one edit, and the servo map pointing at it, in a temporary folder.
-std::string edited_reactor(const std::string &from, const std::string &to, const std::string &tag) {
+// A folder for the edited URDFs of one test, removed with everything in it when the test ends.
+struct ScratchDir {
+    std::filesystem::path dir = std::filesystem::temp_directory_path() / ("brace-urdf-" + std::to_string(::getpid()));
+    ScratchDir() { std::filesystem::create_directories(dir); }
+    ~ScratchDir() { std::filesystem::remove_all(dir); }
+};
+
+// The reactor's URDF with one edit, and the servo map pointing at it, in scratch/tag.
+std::string edited_reactor(const ScratchDir &scratch, const std::string &from, const std::string &to,
+                           const std::string &tag) {
     namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / ("brace-urdf-" + tag + "-" + std::to_string(::getpid()));
+    const fs::path dir = scratch.dir / tag;
     fs::create_directories(dir);
     std::string urdf = read(kRoot + "/data/arm/urdf/reactor.urdf");
     const auto at = urdf.find(from);
@@ -97,9 +105,10 @@ TEST(UrdfArm, bad_urdfs_are_refused_naming_the_joint_and_the_fix) {
          "at 0 rad the URDF's 'elbow' is 38.5 mm off the waist axis"},
         {"<robot name=", "<robt name=", "not a valid URDF"},
     };
+    const ScratchDir scratch;
     int n = 0;
     for (const auto &c : cases) {
-        const auto m = load_arm_model(edited_reactor(c.from, c.to, std::to_string(n++)));
+        const auto m = load_arm_model(edited_reactor(scratch, c.from, c.to, std::to_string(n++)));
         ASSERT_FALSE(m) << c.says;
         EXPECT_NE(m.error.find(c.says), std::string::npos) << m.error;
     }
