@@ -32,6 +32,8 @@ double angle_diff(double a, double b);
 // Least-squares rigid transform with dst_k ~ T(src_k) (>= 2 pairs, not all src coincident).
 Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const std::vector<Eigen::Vector2d> &dst);
 
+// The polygon's points moved by T.
+std::vector<Eigen::Vector2d> moved(const std::vector<Eigen::Vector2d> &poly, const Pose2 &T);
 // The contour moved by T (points and all normals rotated; centroid moved).
 grasp::Contour transformed(const grasp::Contour &c, const Pose2 &T);
 

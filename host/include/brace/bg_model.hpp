@@ -25,6 +25,8 @@
 namespace brace::vision {
 
 inline constexpr int kBgModelVersion = 1;
+// The `kind:` line of every background model file, whichever its method.
+inline constexpr const char *kBgModelKind = "brace-background-model";
 inline constexpr int kDefaultBins = 32;
 // Automatic threshold: the Mahalanobis radius d_q that holds all but this fraction of the training
 // pixels ...

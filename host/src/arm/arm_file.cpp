@@ -146,7 +146,7 @@ GripperMapping parse_gripper(const YAML::Node &g, const std::vector<Joint> &join
     return s;
 }
 
-ArmFile parse(const YAML::Node &root) {
+ArmFile arm_file_from_yaml(const YAML::Node &root) {
     if (!root.IsMap()) {
         throw FieldError{"the file is not a YAML mapping"};
     }
@@ -205,7 +205,7 @@ ArmFile parse(const YAML::Node &root) {
 
 Expected<ArmFile> parse_arm_node(const YAML::Node &root, const std::string &what) {
     try {
-        return Expected<ArmFile>::ok(parse(root));
+        return Expected<ArmFile>::ok(arm_file_from_yaml(root));
     } catch (const FieldError &e) {
         return Expected<ArmFile>::fail(what + ": " + e.what);
     } catch (const YAML::Exception &e) {

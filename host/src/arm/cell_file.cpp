@@ -32,7 +32,7 @@ double field(const YAML::Node &parent, const char *key, const std::string &at) {
     return v;
 }
 
-Cell parse(const YAML::Node &y) {
+Cell cell_from_yaml(const YAML::Node &y) {
     if (!y.IsMap())
         throw CellError{"the file is not a YAML mapping"};
     if (!y["version"] || !y["version"].IsScalar() || y["version"].as<std::string>() != "1")
@@ -60,7 +60,7 @@ Cell parse(const YAML::Node &y) {
 
 Expected<Cell> parse_cell(const std::string &text, const std::string &what) {
     try {
-        return Expected<Cell>::ok(parse(YAML::Load(text)));
+        return Expected<Cell>::ok(cell_from_yaml(YAML::Load(text)));
     } catch (const CellError &e) {
         return Expected<Cell>::fail(what + ": " + e.what);
     } catch (const YAML::Exception &e) {

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "brace/assembly.hpp"
+#include "brace/vec2.hpp"
 
 namespace brace::assembly {
 
@@ -58,6 +59,16 @@ Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const 
     T.theta = std::atan2(h(0, 1) - h(1, 0), h(0, 0) + h(1, 1));
     T.t = cd - T.rotate(cs);
     return Expected<Pose2>::ok(T);
+}
+
+std::vector<Eigen::Vector2d> moved(const std::vector<Eigen::Vector2d> &poly, const Pose2 &T) {
+    // T.apply's arithmetic with its cosine and sine taken once, not per point.
+    const double c = std::cos(T.theta), s = std::sin(T.theta);
+    std::vector<Eigen::Vector2d> out;
+    out.reserve(poly.size());
+    for (const auto &p : poly)
+        out.emplace_back(c * p.x() - s * p.y() + T.t.x(), s * p.x() + c * p.y() + T.t.y());
+    return out;
 }
 
 grasp::Contour transformed(const grasp::Contour &c, const Pose2 &T) {
@@ -158,7 +169,6 @@ namespace {
 // Distance between segments [a, b] and [c, d]: 0 when they cross, else the nearest endpoint-segment.
 double segment_distance(const Eigen::Vector2d &a, const Eigen::Vector2d &b, const Eigen::Vector2d &c,
                         const Eigen::Vector2d &d) {
-    auto cross = [](const Eigen::Vector2d &u, const Eigen::Vector2d &v) { return u.x() * v.y() - u.y() * v.x(); };
     const double d1 = cross(b - a, c - a), d2 = cross(b - a, d - a), d3 = cross(d - c, a - c), d4 = cross(d - c, b - c);
     if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0)))
         return 0;

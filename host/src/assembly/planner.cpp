@@ -35,16 +35,6 @@ std::string deg(double rad) {
     return b;
 }
 
-// poly moved by X (X.apply's arithmetic with the cosine and sine taken once).
-std::vector<Vector2d> moved(const std::vector<Vector2d> &poly, const Pose2 &X) {
-    const double c = std::cos(X.theta), s = std::sin(X.theta);
-    std::vector<Vector2d> out;
-    out.reserve(poly.size());
-    for (const auto &p : poly)
-        out.emplace_back(c * p.x() - s * p.y() + X.t.x(), s * p.x() + c * p.y() + X.t.y());
-    return out;
-}
-
 using State = std::map<int, Pose2>;
 
 enum class Mode { Push, Brace, Free };
@@ -224,7 +214,7 @@ private:
         return {X1, dir, over + o_.pre_insert_margin};
     }
 
-    std::vector<Vector2d> poly(int id, const Pose2 &X) const { return moved(sc_.object(id)->polygon, X); }
+    std::vector<Vector2d> poly(int id, const Pose2 &X) const { return assembly::moved(sc_.object(id)->polygon, X); }
 
     static std::string pose_text(const Pose2 &X) {
         char b[96];
@@ -747,7 +737,7 @@ SweepCheck sweep_check(const Leg &leg, const std::vector<Vector2d> &poly, const 
         ob.extend(p);
     const double V = leg.speed(poly);
     auto gap = [&](double u) {
-        const std::vector<Vector2d> P = moved(poly, leg.at(u));
+        const std::vector<Vector2d> P = assembly::moved(poly, leg.at(u));
         ++out.evaluations;
         const double g = gap_bound(P, obstacle, ob);
         if (-g > out.depth)

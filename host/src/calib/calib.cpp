@@ -1,5 +1,6 @@
 // Bilinear and homography camera <-> table maps (see brace/calib.hpp).
 #include "brace/calib.hpp"
+#include "brace/vec2.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -8,10 +9,6 @@
 namespace brace::calib {
 
 namespace {
-
-double cross(const Eigen::Vector2d &a, const Eigen::Vector2d &b) {
-    return a.x() * b.y() - a.y() * b.x();
-}
 
 constexpr double kInsideTol = 1e-9;
 // Relative tolerances: a point pair closer than this fraction of the quad size is "repeated"; three

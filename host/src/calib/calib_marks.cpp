@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "brace/calib.hpp"
+#include "brace/vec2.hpp"
 
 namespace brace::calib {
 
@@ -28,10 +29,6 @@ double spread_across_line(const std::vector<Eigen::Vector2d> &pts) {
     cov /= static_cast<double>(pts.size());
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
     return std::sqrt(std::max(0.0, eig.eigenvalues()(0)));
-}
-
-double cross(const Eigen::Vector2d &a, const Eigen::Vector2d &b) {
-    return a.x() * b.y() - a.y() * b.x();
 }
 
 // Indices of the convex hull of pts, counter-clockwise (monotone chain).

@@ -13,7 +13,6 @@
 namespace brace::vision {
 namespace {
 
-constexpr const char *kKind = "brace-background-model";
 const std::string kRetrain = "retrain it with brace bg train --images 'FRAMES' -o MODEL.yml";
 
 std::string indented(const std::string &text) {
@@ -60,16 +59,17 @@ std::string bg_model_file_to_yaml(const BgModelFile &f) {
            "# Gaussian (--method original), trained from the same frames; colours are 8-bit B, G, R\n"
            "# (shading.colours: B, G, R of each cell of cell_px x cell_px pixels, row by row)\n"
            "version: " +
-           std::to_string(kBgModelFileVersion) + "\nkind: " + kKind + "\nmethods: [shading, original]\nshading:\n" +
-           indented(shading_model_to_yaml(*f.shading)) + "original: |\n" + indented(bg_model_to_yaml(f.original));
+           std::to_string(kBgModelFileVersion) + "\nkind: " + kBgModelKind +
+           "\nmethods: [shading, original]\nshading:\n" + indented(shading_model_to_yaml(*f.shading)) +
+           "original: |\n" + indented(bg_model_to_yaml(f.original));
 }
 
 Expected<BgModelFile> bg_model_file_from_yaml(const std::string &text) {
     using R = Expected<BgModelFile>;
     try {
         const YAML::Node doc = YAML::Load(text);
-        if (!doc.IsMap() || !doc["kind"] || doc["kind"].as<std::string>() != kKind || !doc["version"])
-            return R::fail(std::string("not a brace background model (no version/kind: ") + kKind + ")");
+        if (!doc.IsMap() || !doc["kind"] || doc["kind"].as<std::string>() != kBgModelKind || !doc["version"])
+            return R::fail(std::string("not a brace background model (no version/kind: ") + kBgModelKind + ")");
         const int version = doc["version"].as<int>();
         if (version == kBgModelVersion) {
             auto o = bg_model_from_yaml(text);

@@ -15,13 +15,12 @@ namespace {
 
 using calib::exact_number;
 
-constexpr const char *kKind = "brace-background-model";
 constexpr const char *kChannels[3] = {"b", "g", "r"};
 
 // Every stored number as exact text, in a fixed order: what the checksum covers.
 std::string canonical(const BgModel &m) {
-    std::string s = std::string(kKind) + "/" + std::to_string(kBgModelVersion) + "/" + std::to_string(m.bins) + "/" +
-                    std::to_string(m.pixels) + "/" + exact_number(m.threshold) + "/" +
+    std::string s = std::string(kBgModelKind) + "/" + std::to_string(kBgModelVersion) + "/" + std::to_string(m.bins) +
+                    "/" + std::to_string(m.pixels) + "/" + exact_number(m.threshold) + "/" +
                     (m.threshold_auto ? "auto" : "user");
     for (int i = 0; i < 3; ++i)
         s += "/" + exact_number(m.mean(i));
@@ -51,7 +50,7 @@ std::string bg_model_to_yaml(const BgModel &m) {
     out << YAML::Comment("brace background colour model (brace bg train); colours are 8-bit B, G, R");
     out << YAML::BeginMap;
     out << YAML::Key << "version" << YAML::Value << kBgModelVersion;
-    out << YAML::Key << "kind" << YAML::Value << kKind;
+    out << YAML::Key << "kind" << YAML::Value << kBgModelKind;
     out << YAML::Key << "bins" << YAML::Value << m.bins;
     out << YAML::Key << "pixels" << YAML::Value << m.pixels;
     out << YAML::Key << "threshold" << YAML::Value << exact_number(m.threshold);
@@ -86,8 +85,8 @@ Expected<BgModel> bg_model_from_yaml(const std::string &text) {
         return R::fail(std::string("background model is not YAML (") + e.what() + ")");
     }
     try {
-        if (!doc.IsMap() || !doc["kind"] || doc["kind"].as<std::string>() != kKind || !doc["version"]) {
-            return R::fail(std::string("not a brace background model (no version/kind: ") + kKind + ")");
+        if (!doc.IsMap() || !doc["kind"] || doc["kind"].as<std::string>() != kBgModelKind || !doc["version"]) {
+            return R::fail(std::string("not a brace background model (no version/kind: ") + kBgModelKind + ")");
         }
         const int version = doc["version"].as<int>();
         if (version != kBgModelVersion) {
