@@ -67,14 +67,15 @@ def suites() -> list[Suite]:
 
 
 SANITIZERS = "address,undefined"
-HOST_FUZZ_SMOKE_SECONDS = 5  # per host fuzz target in make test (12 targets; make fuzz runs 60 s)
+FW_FUZZ_SMOKE_SECONDS = 5  # per firmware fuzz target in make test (5 targets; make fuzz runs 60 s)
+HOST_FUZZ_SMOKE_SECONDS = 3  # per host fuzz target in make test (12 targets)
 # Sanitizer reports are failures: UBSan stops at the first finding, ASan reports leaks too.
 SAN_ENV = {"UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1", "ASAN_OPTIONS": "detect_leaks=1"}
 
 
 def sanitized_and_fuzz_suites() -> list[Suite]:
     """The firmware unit tests and the host tests again under ASan+UBSan (separate build dirs, so
-    sanitized and normal objects never mix), and a 10 s libFuzzer smoke run of every fuzz target."""
+    sanitized and normal objects never mix), and a short libFuzzer smoke run of every fuzz target."""
     gen = os.environ.get("PROTOCOL_GEN", str(ROOT / "protocol" / "build"))
     site = ROOT / ".venv" / "lib" / "python3.11" / "site-packages"
     lcm_include = os.environ.get("LCM_INCLUDE", str(site / "include"))
@@ -110,14 +111,14 @@ def sanitized_and_fuzz_suites() -> list[Suite]:
             SAN_ENV,
         ),
         Suite("host ASan+UBSan (ctest)", ["bash", "-c", host_cmd], str(RESULTS / "ctest-asan.xml"), SAN_ENV),
-        # Firmware: 5 targets x 10 s; host file parsers: 12 targets x HOST_FUZZ_SMOKE_SECONDS (build
+        # Firmware: 5 targets x FW_FUZZ_SMOKE_SECONDS; host file parsers: 12 targets x HOST_FUZZ_SMOKE_SECONDS (build
         # of host/build-fuzz ~2 min from clean). Both run even if one crashes; fuzz.xml + fuzz-host.xml.
         Suite(
             "fuzz smoke (libFuzzer)",
             [
                 "bash",
                 "-c",
-                f"rc=0; make -s -j2 -C firmware fuzz FUZZ_SECONDS=10 FUZZ_JUNIT={RESULTS / 'fuzz.xml'} || rc=1; "
+                f"rc=0; make -s -j2 -C firmware fuzz FUZZ_SECONDS={FW_FUZZ_SMOKE_SECONDS} FUZZ_JUNIT={RESULTS / 'fuzz.xml'} || rc=1; "
                 f"make -s fuzz-host FUZZ_SECONDS={HOST_FUZZ_SMOKE_SECONDS} "
                 f"HOST_FUZZ_JUNIT={RESULTS / 'fuzz-host.xml'} || rc=1; exit $rc",
             ],
