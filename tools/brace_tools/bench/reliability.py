@@ -6,6 +6,9 @@
   segments sent, executed (the firmware's segments_done / last_done_segment, read at the end over the
   same faulty line with STATUS, which link v2 answers reliably), duplicated, lost, and the
   retransmissions and rejected frames on both ends.
+- Rates: 300 tiny segments through braced at 0%, 1% + 1%, 2% + 2% and 3% + 3% byte faults.
+- Quiet: a clean line through braced, native and QEMU: retransmits and the worst request -> ack
+  round trip during 60 s of motion.
 - Bus: the simulator's fault injection (lost replies, corrupted checksums, a servo unplugged
   mid-move, overload on one joint, low voltage): time from injection to the controller reporting the
   fault (controller_fault_t) and to motion stopped (every joint's velocity ~0), and recovery after
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -153,6 +157,33 @@ def braced_rate_rows(
     return [braced_rate_row(segments, seed, r) for r in rates]
 
 
+# A good line: long enough for 60 s of motion after the joint configuration (tiny segments ~45 ms).
+QUIET_SEGMENTS = 1400
+
+
+def quiet_row(mode: str, segments: int = QUIET_SEGMENTS, seed: int = 1) -> tuple[str, str, str]:
+    """A clean line through braced: retransmits and the worst request -> ack round trip during motion
+    (braced's once-a-second BRACE_LINK_STATS from the second after the controller was ready), and what
+    the connection and configuration before it cost."""
+    with Emulator(mode) as emu:
+        run = run_plan_through_braced(emu, segments, LinkFaults(), seed, progress=True, plan_segments=100)
+    what = f"good line via braced, {mode}: {segments} tiny segments, 0% faults"
+    motion = run.stats[run.stats_at_ready + 1 :]
+    if not run.exact or len(motion) < 2:
+        return what, f"FAILED ({run.outcome}; {len(motion)} s of link statistics in motion)", run.log[-300:]
+    before = motion[0].retransmits - (run.stats[0].retransmits if run.stats else 0)
+    during = motion[-1].retransmits - motion[0].retransmits
+    worst = max(s.rtt_ms_max for s in motion)
+    mean = statistics.fmean(s.rtt_ms_mean for s in motion if s.rtt_ms_mean > 0)
+    outcome = f"{during} retransmits in {len(motion) - 1} s of motion, worst round trip {worst:.1f} ms"
+    detail = (
+        f"every segment once, in order; round trip mean {mean:.1f} ms; connected after {run.connect_s:.1f} s, "
+        f"{before} retransmits up to the first second of motion (hello + joint configuration); "
+        f"{run.elapsed_s:.1f} s in all"
+    )
+    return what, outcome, detail
+
+
 # ---- bus faults --------------------------------------------------------------------------------
 
 
@@ -239,13 +270,15 @@ def host_fuzz_rows() -> list[tuple[str, str, str]]:
 def run(
     segments: int = 2000,
     seed: int = 1,
-    parts: tuple[str, ...] = ("link", "braced", "rates", "bus", "process", "fuzz"),
+    parts: tuple[str, ...] = ("link", "braced", "rates", "quiet", "bus", "process", "fuzz"),
     rate_segments: int = 300,
     rates: tuple[float, ...] = LINK_RATES,
 ) -> list[tuple[str, str, str]]:
     rows: list[tuple[str, str, str]] = []
     if "rates" in parts:
         rows += braced_rate_rows(rate_segments, seed, rates)
+    if "quiet" in parts:
+        rows += [quiet_row(m) for m in ("native", "qemu")]
     if "link" in parts:
         rows += link_rows(segments, seed)
     if "braced" in parts:
@@ -267,7 +300,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--segments", type=int, default=2000, help="segments in the link run (default 2000)")
     p.add_argument("--seed", type=int, default=1, help="link proxy seed (default 1)")
-    p.add_argument("--parts", default="link,braced,rates,bus,process,fuzz", help="comma-separated subset")
+    p.add_argument(
+        "--parts", default="link,braced,rates,quiet,bus,process,fuzz", help="comma-separated subset"
+    )
     p.add_argument(
         "--rate-segments", type=int, default=300, help="segments per rate in part rates (default 300)"
     )

@@ -41,6 +41,7 @@ class BracedRun:
     log: str = ""
     totals: dict[str, int] = field(default_factory=dict)  # braced's exit line: what it sent and rejected
     connect_s: float = 0.0  # start to the controller ready (link up, idle)
+    stats_at_ready: int = 0  # how many BRACE_LINK_STATS had arrived when the controller was ready
     faults: list[str] = field(default_factory=list)  # BRACE_FAULT messages, "<s after start>: <text>"
 
     @property
@@ -187,6 +188,7 @@ def run_plan_through_braced(
             start = time.monotonic()
             controller_idle.wait(60.0)  # braced: link up, controller idle, no faults
             run.connect_s = time.monotonic() - start
+            run.stats_at_ready = len(stats)
             end = start + (timeout_s or 120.0 + 0.5 * segments)
             run.ok, run.outcome = True, "DONE"
             for first in range(0, segments, plan_segments):
