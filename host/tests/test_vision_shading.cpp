@@ -200,6 +200,14 @@ TEST(ShadingFile, round_trips_exactly_and_holds_the_original_model_beside_it) {
     EXPECT_EQ(back->shading->gain_max, file.shading->gain_max);
     EXPECT_EQ(back->original.cov, file.original.cov);
     EXPECT_EQ(bg_model_file_to_yaml(*back), text);
+    // The colours block is read without YAML when laid out as written; an explicit indentation
+    // indicator (the same YAML value) takes the full parse: both give the same model.
+    std::string relaid = text;
+    relaid.replace(relaid.find("colours: |"), 10, "colours: |2");
+    auto full = bg_model_file_from_yaml(relaid);
+    ASSERT_TRUE(full) << full.error;
+    EXPECT_EQ(full->shading->colour, back->shading->colour);
+    EXPECT_EQ(bg_model_file_to_yaml(*full), text);
 
     std::string corrupt = text;
     const auto at = corrupt.find_first_of("123456789", corrupt.find("colours: |"));

@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "brace/atomic_file.hpp"
@@ -25,11 +26,35 @@ std::string indented(const std::string &text) {
     return out;
 }
 
-Expected<BgModelFile> from_version2(const YAML::Node &doc) {
+// The shading part's colours block (50 KB of numbers for 1280 x 800) cut out of a version-2 file's
+// text as bg_model_file_to_yaml lays it out: a literal block of lines indented by 4 spaces after
+// "  colours: |". yaml-cpp scanned it in milliseconds; strtof reads it in a fraction of that. Returns
+// {the text with an empty block, the block's value as YAML reads it}, or nullopt when the text is laid
+// out otherwise (then YAML reads all of it). The checksum covers the block, so a wrong cut is refused.
+std::optional<std::pair<std::string, std::string>> cut_colours(const std::string &text) {
+    const std::string key = "\n  colours: |\n";
+    const std::size_t at = text.find(key), shading = text.find("\nshading:\n"), original = text.find("\noriginal:");
+    if (at == std::string::npos || shading == std::string::npos || at < shading || at > original)
+        return std::nullopt;
+    std::string block;
+    std::size_t line = at + key.size();
+    while (line < text.size() && text.compare(line, 4, "    ") == 0) {
+        const std::size_t end = text.find('\n', line);
+        if (end == std::string::npos || end == line + 4)
+            return std::nullopt; // a last line without a newline, a line of spaces: left to YAML's rules
+        block.append(text, line + 4, end - line - 4).push_back('\n');
+        line = end + 1;
+    }
+    if (block.empty() || line >= text.size() || text[line] == '\n')
+        return std::nullopt;
+    return std::pair{text.substr(0, at) + "\n  colours: \"\"\n" + text.substr(line), std::move(block)};
+}
+
+Expected<BgModelFile> from_version2(const YAML::Node &doc, const std::string *colours) {
     using R = Expected<BgModelFile>;
     if (!doc["shading"] || !doc["original"])
         return R::fail("background model version 2 lacks its shading or original part (truncated?); " + kRetrain);
-    auto s = shading_model_from_node(doc["shading"]);
+    auto s = shading_model_from_node(doc["shading"], colours);
     if (!s)
         return R::fail(s.error + "; " + kRetrain);
     auto o = bg_model_from_yaml(doc["original"].as<std::string>());
@@ -67,7 +92,8 @@ std::string bg_model_file_to_yaml(const BgModelFile &f) {
 Expected<BgModelFile> bg_model_file_from_yaml(const std::string &text) {
     using R = Expected<BgModelFile>;
     try {
-        const YAML::Node doc = YAML::Load(text);
+        const auto cut = cut_colours(text);
+        const YAML::Node doc = YAML::Load(cut ? cut->first : text);
         if (!doc.IsMap() || !doc["kind"] || doc["kind"].as<std::string>() != kBgModelKind || !doc["version"])
             return R::fail(std::string("not a brace background model (no version/kind: ") + kBgModelKind + ")");
         const int version = doc["version"].as<int>();
@@ -76,7 +102,7 @@ Expected<BgModelFile> bg_model_file_from_yaml(const std::string &text) {
             return o ? R::ok(BgModelFile{std::nullopt, std::move(*o.value)}) : R::fail(o.error);
         }
         if (version == kBgModelFileVersion)
-            return from_version2(doc);
+            return from_version2(doc, cut ? &cut->second : nullptr);
         return R::fail("background model version " + std::to_string(version) + " (this brace reads versions " +
                        std::to_string(kBgModelVersion) + " and " + std::to_string(kBgModelFileVersion) + "); " +
                        kRetrain);

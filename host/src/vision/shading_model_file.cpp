@@ -117,7 +117,7 @@ Expected<ShadingModel> shading_model_from_yaml(const std::string &text) {
     }
 }
 
-Expected<ShadingModel> shading_model_from_node(const YAML::Node &doc) {
+Expected<ShadingModel> shading_model_from_node(const YAML::Node &doc, const std::string *colours_cut) {
     using R = Expected<ShadingModel>;
     try {
         ShadingModel m;
@@ -134,7 +134,9 @@ Expected<ShadingModel> shading_model_from_node(const YAML::Node &doc) {
         const YAML::Node tol = doc["tolerances"];
         m.tol = {tol[kTolNames[0]].as<double>(), tol[kTolNames[1]].as<double>(), tol[kTolNames[2]].as<double>(),
                  tol[kTolNames[3]].as<double>()};
-        const std::string colours = doc["colours"] ? doc["colours"].as<std::string>() : "";
+        const std::string colours = colours_cut != nullptr ? *colours_cut
+                                    : doc["colours"]       ? doc["colours"].as<std::string>()
+                                                           : "";
         if (!parse_colours(colours, m)) {
             return R::fail("background model colours do not hold 3 x " + std::to_string(m.cols * m.rows) +
                            " numbers (truncated?)");

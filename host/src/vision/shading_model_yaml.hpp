@@ -4,11 +4,15 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <string>
+
 #include "brace/expected.hpp"
 #include "brace/shading_model.hpp"
 
 namespace brace::vision {
 
-Expected<ShadingModel> shading_model_from_node(const YAML::Node &doc);
+// colours: the node's colours block when the caller has cut it out of the text (see bg_method.cpp);
+// null: the node's own.
+Expected<ShadingModel> shading_model_from_node(const YAML::Node &doc, const std::string *colours = nullptr);
 
 } // namespace brace::vision
