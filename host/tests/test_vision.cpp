@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "brace/assembly.hpp"
 #include "brace/scene_files.hpp"
 #include "brace/vision.hpp"
 
@@ -575,6 +576,45 @@ TEST(Components, json_carries_version_and_every_field) {
                             "\"normals\"", "\"smoothed_normals\"", "\"obstacle_id\":null"}) {
         EXPECT_NE(j.find(key), std::string::npos) << key;
     }
+}
+
+// brace run hands the planner the components' outlines rounded as components.json writes them: the
+// objects equal those brace plan --components reads back from that file, bit for bit.
+TEST(Components, planner_objects_in_memory_equal_those_read_back_from_the_components_json) {
+    cv::Mat mask = cv::Mat::zeros(200, 300, CV_8UC1);
+    cv::ellipse(mask, {90, 100}, {60, 14}, 30, 0, 360, 255, cv::FILLED);
+    cv::rectangle(mask, {180, 40}, {260, 160}, 255, cv::FILLED);
+    std::array<brace::calib::PointPair, 4> corners{
+        {{{0, 0}, {0, 0}}, {{300, 0}, {157, 3}}, {{300, 200}, {151, 104}}, {{0, 200}, {-2, 99}}}};
+    auto cal = brace::calib::Calibration::fit(corners, brace::calib::Method::Homography);
+    ASSERT_TRUE(cal);
+    ComponentOptions o;
+    o.calibration = &*cal;
+    o.obstacle_id = 2;
+    auto comps = find_components(mask, o);
+    ASSERT_TRUE(comps) << comps.error;
+    ASSERT_EQ(comps->size(), 2u);
+    auto read = brace::assembly::components_from_json(components_to_json(*comps, o, "x.png", mask.size()), "c.json",
+                                                      0.001, 0.01);
+    std::vector<brace::assembly::ComponentOutline> outlines;
+    for (const auto &c : *comps) {
+        outlines.push_back({c.id, c.obstacle, {}});
+        for (const auto &p : c.contour_table_mm)
+            outlines.back().table_mm.push_back(quantised(p, kComponentsQuantum));
+    }
+    auto direct = brace::assembly::objects_from_components(outlines, "c.json", 0.001, 0.01);
+    ASSERT_TRUE(read) << read.error;
+    ASSERT_TRUE(direct) << direct.error;
+    ASSERT_EQ(read->size(), direct->size());
+    for (std::size_t i = 0; i < read->size(); ++i) {
+        const auto &a = (*read)[i], &b = (*direct)[i];
+        EXPECT_EQ(a.id, b.id);
+        EXPECT_EQ(a.name, b.name);
+        EXPECT_EQ(a.polygon, b.polygon) << i;
+        EXPECT_EQ(a.contour.points, b.contour.points) << i;
+        EXPECT_EQ(a.contour.normals, b.contour.normals) << i;
+    }
+    EXPECT_EQ((*direct)[1].name, "obstacle");
 }
 
 TEST(MaskScore, counts_known_overlaps) {

@@ -83,6 +83,16 @@ struct Scene {
 Expected<Scene> load_scene_folder(const std::string &folder, double spacing, double finger_width, int index = 0);
 // A vision components JSON (`brace segment --components`): contour points (table mm) with normals.
 Expected<std::vector<Object>> load_components(const std::string &path, double spacing, double finger_width);
+// One component as the planner takes it: its id, whether it is the obstacle, its outline (table mm).
+struct ComponentOutline {
+    int id = 0;
+    bool obstacle = false;
+    std::vector<Eigen::Vector2d> table_mm;
+};
+// The planner's objects of components already in memory (brace run: no file round trip), as
+// load_components makes them; `what` names them in errors.
+Expected<std::vector<Object>> objects_from_components(const std::vector<ComponentOutline> &comps,
+                                                      const std::string &what, double spacing, double finger_width);
 // The same from the document's text (`what` names it in errors).
 Expected<std::vector<Object>> components_from_json(const std::string &text, const std::string &what, double spacing,
                                                    double finger_width);

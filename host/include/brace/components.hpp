@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -20,6 +21,13 @@
 namespace brace::vision {
 
 inline constexpr int kComponentsVersion = 1;
+// The components JSON writes its coordinates (pixels, table mm) as multiples of this.
+inline constexpr double kComponentsQuantum = 1e-4;
+
+// p rounded to multiples of quantum, as the components JSON writes it.
+inline Eigen::Vector2d quantised(const Eigen::Vector2d &p, double quantum) {
+    return {std::round(p.x() / quantum) * quantum, std::round(p.y() / quantum) * quantum};
+}
 
 struct ComponentOptions {
     double min_area_px = 50;

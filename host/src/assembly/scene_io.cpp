@@ -55,11 +55,11 @@ int json_int(const nlohmann::json &v, const char *what) {
 // most kMaxPerimeterMm long: contour_from_polygon places a point every spacing along it, so a 43 km
 // coordinate would take 43 million points at 1 mm (minutes) and 1e300 would overflow its int count.
 constexpr double kMaxTableMm = 10000.0, kMaxPerimeterMm = 20000.0;
-std::vector<Eigen::Vector2d> outline_m(const nlohmann::json &pts, const std::string &what) {
+std::vector<Eigen::Vector2d> outline_m(const std::vector<Eigen::Vector2d> &pts_mm, const std::string &what) {
     std::vector<Eigen::Vector2d> out;
+    out.reserve(pts_mm.size());
     double perimeter = 0;
-    for (const auto &p : pts) {
-        const Eigen::Vector2d mm(p.at(0).get<double>(), p.at(1).get<double>());
+    for (const Eigen::Vector2d &mm : pts_mm) {
         if (!mm.allFinite() || mm.cwiseAbs().maxCoeff() > kMaxTableMm) {
             throw BadField(what + " has a point off the table (|x|, |y| <= " +
                            std::to_string(static_cast<int>(kMaxTableMm)) + " mm)");
@@ -75,6 +75,14 @@ std::vector<Eigen::Vector2d> outline_m(const nlohmann::json &pts, const std::str
                        std::to_string(static_cast<int>(kMaxPerimeterMm)) + " mm: table mm expected)");
     }
     return out;
+}
+
+std::vector<Eigen::Vector2d> outline_m(const nlohmann::json &pts, const std::string &what) {
+    std::vector<Eigen::Vector2d> mm;
+    mm.reserve(pts.size());
+    for (const auto &p : pts)
+        mm.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+    return outline_m(mm, what);
 }
 
 bool version_is_1(const nlohmann::json &d) {
@@ -201,35 +209,70 @@ Expected<std::vector<Object>> load_components(const std::string &path, double sp
     return components_from_json(text, path, spacing, finger_width);
 }
 
+namespace {
+
+// An outline that encloses no area (too_few_points says why and what to give).
+struct NoArea : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+// The planner's object of one component; throws BadField or NoArea for an outline it cannot take.
+Object object_of(const ComponentOutline &c, double spacing, double finger_width) {
+    Object ob;
+    ob.id = c.id;
+    ob.name = c.obstacle ? "obstacle" : "component " + std::to_string(ob.id);
+    const std::string what = "component " + std::to_string(ob.id) + " contour_table_mm";
+    ob.polygon = outline_m(c.table_mm, what);
+    if (auto bad = too_few_points(ob.polygon, what); !bad.empty())
+        throw NoArea(bad);
+    ob.contour = short_outline(ob.polygon) ? grasp::contour_from_polygon(ob.polygon, spacing, finger_width)
+                                           : contour_from_samples(ob.polygon, spacing, finger_width);
+    return ob;
+}
+
+} // namespace
+
+Expected<std::vector<Object>> objects_from_components(const std::vector<ComponentOutline> &comps,
+                                                      const std::string &what, double spacing, double finger_width) {
+    std::vector<Object> out;
+    out.reserve(comps.size());
+    try {
+        for (const auto &c : comps)
+            out.push_back(object_of(c, spacing, finger_width));
+    } catch (const BadField &e) {
+        return Expected<std::vector<Object>>::fail(what + ": does not follow the components schema (" +
+                                                   std::string(e.what()) + ")");
+    } catch (const NoArea &e) {
+        return Expected<std::vector<Object>>::fail(what + ": " + e.what());
+    }
+    return Expected<std::vector<Object>>::ok(std::move(out));
+}
+
 Expected<std::vector<Object>> components_from_json(const std::string &text, const std::string &path, double spacing,
                                                    double finger_width) {
     using E = Expected<std::vector<Object>>;
+    std::vector<ComponentOutline> comps;
     try {
         const auto d = nlohmann::json::parse(text);
         if (!version_is_1(d))
             return E::fail(path + ": version is not 1 (unknown components format)");
-        std::vector<Object> out;
         for (const auto &c : d.at("components")) {
-            Object ob;
-            ob.id = json_int(c.at("id"), "component id");
-            ob.name = c.value("obstacle", false) ? "obstacle" : "component " + std::to_string(ob.id);
+            ComponentOutline co;
+            co.id = json_int(c.at("id"), "component id");
+            co.obstacle = c.value("obstacle", false);
             if (!c.contains("contour_table_mm"))
-                return E::fail(path + ": component " + std::to_string(ob.id) +
+                return E::fail(path + ": component " + std::to_string(co.id) +
                                " has no contour_table_mm (run brace segment with a calibration)");
-            const std::string what = "component " + std::to_string(ob.id) + " contour_table_mm";
-            ob.polygon = outline_m(c.at("contour_table_mm"), what);
-            if (auto bad = too_few_points(ob.polygon, what); !bad.empty())
-                return E::fail(path + ": " + bad);
-            ob.contour = short_outline(ob.polygon) ? grasp::contour_from_polygon(ob.polygon, spacing, finger_width)
-                                                   : contour_from_samples(ob.polygon, spacing, finger_width);
-            out.push_back(std::move(ob));
+            for (const auto &p : c.at("contour_table_mm"))
+                co.table_mm.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+            comps.push_back(std::move(co));
         }
-        return E::ok(std::move(out));
     } catch (const nlohmann::json::exception &e) {
         return E::fail(path + ": does not follow the components schema (" + std::string(e.what()) + ")");
     } catch (const BadField &e) {
         return E::fail(path + ": does not follow the components schema (" + std::string(e.what()) + ")");
     }
+    return objects_from_components(comps, path, spacing, finger_width);
 }
 
 Expected<SpecFile> load_spec_file(const std::string &path) {

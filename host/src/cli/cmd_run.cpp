@@ -87,6 +87,18 @@ double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+// Stage timings in ms, in the order the stages ran (run.json's timings_ms and the summary).
+using Timings = nlohmann::ordered_json;
+
+// f()'s result, its time recorded as ms[key].
+template <class F>
+auto timed(Timings &ms, const char *key, F &&f) {
+    const auto t0 = Clock::now();
+    auto r = f();
+    ms[key] = ms_since(t0);
+    return r;
+}
+
 Eigen::Vector2d xy(const YAML::Node &n, const std::string &what) {
     if (!n.IsSequence() || n.size() != 2)
         throw std::runtime_error(what + " must be [x, y] in mm");
@@ -356,21 +368,25 @@ struct RunInputs {
     Planning planning;
 };
 
-// Every input file, read before anything is written so that bad input leaves no output behind.
-RunInputs load_inputs(const RunArgs &a) {
-    const cv::Mat image = a.camera ? grab_frame(static_cast<int>(*a.camera))
-                                   : must(vision::read_colour_image(scene_image_path(a.scene_dir)));
-    cv::Mat fov;
-    const std::string fov_path = a.fov.value_or(a.camera ? "" : (a.scene_dir / "fov.png").string());
-    if (!fov_path.empty() && (a.fov || fs::exists(fov_path)))
-        fov = must(vision::read_mask(fov_path, image.size()));
+// Every input file, read before anything is written so that bad input leaves no output behind; the
+// time of each into ms.
+RunInputs load_inputs(const RunArgs &a, Timings &ms) {
+    const cv::Mat image = timed(ms, "load: image", [&] {
+        return a.camera ? grab_frame(static_cast<int>(*a.camera))
+                        : must(vision::read_colour_image(scene_image_path(a.scene_dir)));
+    });
+    const cv::Mat fov = timed(ms, "load: field of view", [&] {
+        const std::string path = a.fov.value_or(a.camera ? "" : (a.scene_dir / "fov.png").string());
+        return !path.empty() && (a.fov || fs::exists(path)) ? must(vision::read_mask(path, image.size())) : cv::Mat();
+    });
     // a braced list is evaluated left to right: the files are read (and fail) in this order
-    return RunInputs{image,
-                     fov,
-                     must(vision::load_bg_model_file(a.bg_path)),
-                     must(calib::load_calibration(a.calib_path)),
-                     a.interactive ? RunSpec{} : load_run_spec(a.spec_path),
-                     load_planning(a.arm_path, a.model_path)};
+    return RunInputs{
+        image,
+        fov,
+        timed(ms, "load: background model", [&] { return must(vision::load_bg_model_file(a.bg_path)); }),
+        timed(ms, "load: calibration", [&] { return must(calib::load_calibration(a.calib_path)); }),
+        timed(ms, "load: assembly spec", [&] { return a.interactive ? RunSpec{} : load_run_spec(a.spec_path); }),
+        timed(ms, "load: arm and grasp model", [&] { return load_planning(a.arm_path, a.model_path); })};
 }
 
 // What the camera saw: the foreground mask and its components in table coordinates.
@@ -380,7 +396,7 @@ struct Perception {
     std::vector<vision::Component> comps;
 };
 
-Perception perceive(const RunArgs &a, const RunInputs &in, nlohmann::json &timings) {
+Perception perceive(const RunArgs &a, const RunInputs &in, Timings &timings) {
     Perception p;
     auto t = Clock::now();
     const SeeOptions see{a.method, a.bg_path, a.refine,
@@ -419,12 +435,27 @@ RunSpec spec_by_clicks(const RunArgs &a, const RunInputs &in, Perception &p) {
     return r;
 }
 
-// The planner's scene from the components file just written, with the spec resolved onto its objects.
+// The planner's objects of the components, as brace plan makes them from the components.json that
+// brace run writes (the same rounded table mm), without the file's round trip.
+std::vector<assembly::Object> planner_objects(const RunInputs &in, const Perception &seen,
+                                              const std::string &comps_path) {
+    std::vector<assembly::ComponentOutline> outlines;
+    for (const auto &c : seen.comps) {
+        assembly::ComponentOutline o{c.id, c.obstacle, {}};
+        o.table_mm.reserve(c.contour_table_mm.size());
+        for (const auto &p : c.contour_table_mm)
+            o.table_mm.push_back(vision::quantised(p, vision::kComponentsQuantum));
+        outlines.push_back(std::move(o));
+    }
+    return must(assembly::objects_from_components(outlines, comps_path, 0.001, in.planning.arm.gripper.finger_width));
+}
+
+// The planner's scene of the components, with the spec resolved onto its objects.
 assembly::Scene resolve_scene(const RunArgs &a, const RunInputs &in, const Perception &seen,
                               const std::string &comps_path) {
     assembly::Scene scene;
     scene.id = a.scene_dir.filename().string();
-    scene.objects = must(assembly::load_components(comps_path, 0.001, in.planning.arm.gripper.finger_width));
+    scene.objects = planner_objects(in, seen, comps_path);
     scene.image = scene_image_path(a.scene_dir);
     for (const auto &c : seen.comps) {
         if (c.obstacle)
@@ -522,8 +553,8 @@ void print_planned(int64_t plan_id, const Planned &planned) {
 }
 
 // run.json, the stage timings on stdout and, with --execute, how it went (a failure throws).
-void report(const RunArgs &a, const Planned &planned, const Outcome &outcome, const nlohmann::json &timings) {
-    nlohmann::json run_json = {
+void report(const RunArgs &a, const Planned &planned, const Outcome &outcome, const Timings &timings) {
+    nlohmann::ordered_json run_json = {
         {"version", 1},
         {"plan_id", a.plan_id},
         {"scene", a.scene_dir.string()},
@@ -540,7 +571,7 @@ void report(const RunArgs &a, const Planned &planned, const Outcome &outcome, co
     };
     calib::write_file_atomic((a.out / "run.json").string(), run_json.dump(2) + "\n");
     for (const auto &[k, v] : timings.items())
-        std::printf("  %-28s %8.1f ms\n", k.c_str(), v.get<double>());
+        std::printf("  %-34s %8.1f ms\n", k.c_str(), v.get<double>());
     if (a.execute) {
         std::printf("execution: %s\n", outcome.status.c_str());
         if (!outcome.executed) {
@@ -550,35 +581,60 @@ void report(const RunArgs &a, const Planned &planned, const Outcome &outcome, co
     }
 }
 
+void write_components(const RunArgs &a, const RunInputs &in, const Perception &seen, const std::string &path) {
+    calib::write_file_atomic(
+        path, vision::components_to_json(seen.comps, seen.copt, scene_image_path(a.scene_dir), in.image.size()));
+}
+
+// The scene's plan, each stage timed ("assembly plan" and its parts, the planner's own search apart);
+// when there is none, components.json is written for the diagnosis before the error is thrown.
+Planned plan_stage(const RunArgs &a, const RunInputs &in, const Perception &seen, assembly::Scene &scene,
+                   Timings &timings) {
+    const std::string comps_path = (a.out / "components.json").string();
+    const auto t = Clock::now();
+    timings["assembly plan"] = 0.0; // the total, first in the summary
+    Planned planned;
+    try {
+        scene = timed(timings, "plan: scene from components", [&] { return resolve_scene(a, in, seen, comps_path); });
+        planned = plan_assembly(in.planning, scene, a.plan, "assemble " + scene.id);
+        timings["plan: planner search"] = planned.ms.planner;
+        timings["plan: simulation check"] = planned.ms.simulation;
+        timings["plan: arm motions"] = planned.ms.arm_motions;
+        if (!planned.result.ok)
+            throw std::runtime_error(no_plan_message(scene, planned.result));
+    } catch (...) {
+        write_components(a, in, seen, comps_path);
+        throw;
+    }
+    timings["assembly plan"] = ms_since(t);
+    return planned;
+}
+
 int run(const std::vector<std::string> &args) {
     const RunArgs a = parse_run_args(args);
     if (a.help) {
         std::printf("%s", kHelp);
         return 0;
     }
-    nlohmann::json timings;
+    Timings timings;
     const auto t_start = Clock::now();
     auto t = Clock::now();
-    RunInputs in = load_inputs(a);
+    timings["load inputs"] = 0.0; // the total, first in the summary
+    RunInputs in = load_inputs(a, timings);
     timings["load inputs"] = ms_since(t);
     Perception seen = perceive(a, in, timings);
     if (a.interactive)
         in.spec = spec_by_clicks(a, in, seen); // the image -> plan time then includes the clicking
 
     fs::create_directories(a.out);
-    const std::string comps_path = (a.out / "components.json").string();
-    calib::write_file_atomic(
-        comps_path, vision::components_to_json(seen.comps, seen.copt, scene_image_path(a.scene_dir), in.image.size()));
-
-    t = Clock::now();
-    const assembly::Scene scene = resolve_scene(a, in, seen, comps_path);
-    const Planned planned = plan_assembly(in.planning, scene, a.plan, "assemble " + scene.id);
-    if (!planned.result.ok)
-        throw std::runtime_error(no_plan_message(scene, planned.result));
-    timings["assembly plan"] = ms_since(t);
+    assembly::Scene scene;
+    const Planned planned = plan_stage(a, in, seen, scene, timings);
     const std::string plan_path = (a.out / "plan.json").string(), seq_path = (a.out / "sequence.png").string();
-    calib::write_file_atomic(plan_path,
-                             planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
+    timed(timings, "write plan.json", [&] {
+        calib::write_file_atomic(plan_path,
+                                 planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
+        return 0;
+    });
 
     t = Clock::now();
     PlanChannel channel(a.lcm_url, a.plan_id);
@@ -586,11 +642,12 @@ int run(const std::vector<std::string> &args) {
     timings["publish plan"] = ms_since(t);
     timings["image -> plan published"] = ms_since(t_start);
 
-    // pictures after publishing: they are for people, the arm need not wait for them
+    // components and pictures after publishing: they are for people, the arm need not wait for them
     t = Clock::now();
+    write_components(a, in, seen, (a.out / "components.json").string());
     planner::write_sequence_png(planned.problem, planned.result, planned.simulation, seq_path);
     write_pipeline_png((a.out / "pipeline.png").string(), in.image, seen.mask, seen.comps, seq_path);
-    timings["pictures"] = ms_since(t);
+    timings["components.json and pictures"] = ms_since(t);
     print_planned(a.plan_id, planned);
 
     Outcome outcome;

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <stdexcept>
 
@@ -10,6 +11,19 @@
 namespace brace::cli {
 
 namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// ms from t0 to now, and t0 moved to now (for consecutive stages).
+double lap(Clock::time_point &t0) {
+    const auto now = Clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - t0).count();
+    t0 = now;
+    return ms;
+}
+
+} // namespace
 
 std::string repo_path(const std::string &rel) {
     char buf[4096];
@@ -50,11 +64,15 @@ Planned plan_assembly(const Planning &planning, const assembly::Scene &scene, co
     pb.options.fingers.max_opening = planning.arm.gripper.max_opening;
     pb.options.fingers.finger_width = planning.arm.gripper.finger_width;
     pb.placement = options.base;
+    auto t = Clock::now();
     out.result = options.place_arm ? planner::plan_auto_placed(pb) : planner::plan(pb);
+    out.ms.planner = lap(t);
     if (!out.result.ok)
         return out;
     out.simulation = planner::simulate(pb, out.result);
+    out.ms.simulation = lap(t);
     auto ap = planner::arm_plan(pb, out.result, name);
+    out.ms.arm_motions = lap(t);
     if (!ap)
         throw std::runtime_error("the plan's arm motions are impossible (" + ap.error +
                                  "); check the cell's arm_base, or see --place-arm");

@@ -39,11 +39,17 @@ struct PlanOptions {
 // runtime error for an unreadable cell file.
 void base_options(const Options &o, PlanOptions &po);
 
+// Where plan_assembly's time went, ms: the planner's search, the plan's simulation, the arm motions.
+struct PlanTimes {
+    double planner = 0, simulation = 0, arm_motions = 0;
+};
+
 struct Planned {
     planner::Problem problem;
     planner::Result result;
     planner::Simulation simulation;
     arm::Plan plan;
+    PlanTimes ms;
 };
 
 // Plan the scene's assembly. When the planner finds none, result.ok is false (result.failure and

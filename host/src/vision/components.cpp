@@ -121,7 +121,8 @@ std::string options_problem(const ComponentOptions &o) {
 }
 
 nlohmann::json xy(const Eigen::Vector2d &p, double quantum) {
-    return nlohmann::json::array({std::round(p.x() / quantum) * quantum, std::round(p.y() / quantum) * quantum});
+    const Eigen::Vector2d q = quantised(p, quantum);
+    return nlohmann::json::array({q.x(), q.y()});
 }
 
 nlohmann::json xy_list(const std::vector<Eigen::Vector2d> &v, double quantum) {
@@ -293,17 +294,17 @@ std::string components_to_json(const std::vector<Component> &comps, const Compon
         if (c.area_mm2)
             j["area_mm2"] = std::round(*c.area_mm2 * 1000) / 1000;
         j["bbox"] = {c.bbox.x, c.bbox.y, c.bbox.width, c.bbox.height};
-        j["centroid"] = xy(c.centroid, 1e-4);
+        j["centroid"] = xy(c.centroid, kComponentsQuantum);
         if (c.centroid_table_mm)
-            j["centroid_table_mm"] = xy(*c.centroid_table_mm, 1e-4);
+            j["centroid_table_mm"] = xy(*c.centroid_table_mm, kComponentsQuantum);
         j["obstacle"] = c.obstacle;
         if (c.obstacle)
             doc["obstacle_id"] = c.id;
-        j["contour"] = xy_list(c.contour, 1e-4);
+        j["contour"] = xy_list(c.contour, kComponentsQuantum);
         j["normals"] = xy_list(c.normals, 1e-6);
         j["smoothed_normals"] = xy_list(c.smoothed_normals, 1e-6);
         if (!c.contour_table_mm.empty())
-            j["contour_table_mm"] = xy_list(c.contour_table_mm, 1e-4);
+            j["contour_table_mm"] = xy_list(c.contour_table_mm, kComponentsQuantum);
         list.push_back(std::move(j));
     }
     doc["components"] = std::move(list);

@@ -59,8 +59,9 @@ def prepared_inputs(out: Path) -> tuple[Path, Path]:
     return bg, calib
 
 
-def image_to_plan_ms(out: Path, bg: Path, calib: Path, url: str, runs: int) -> list[float]:
-    times = []
+def image_to_plan_runs(out: Path, bg: Path, calib: Path, url: str, runs: int) -> list[dict[str, float]]:
+    """Each run's stage timings (run.json's timings_ms, ms)."""
+    timings = []
     for k in range(runs):
         demo.run_cli(
             [
@@ -79,10 +80,39 @@ def image_to_plan_ms(out: Path, bg: Path, calib: Path, url: str, runs: int) -> l
             ],
             "brace run",
         )
-        times.append(
-            json.loads((out / f"run{k}" / "run.json").read_text())["timings_ms"]["image -> plan published"]
-        )
-    return times
+        timings.append(json.loads((out / f"run{k}" / "run.json").read_text())["timings_ms"])
+    return timings
+
+
+# The stages between the image and the published plan, as brace run names them in run.json; the
+# planner's own stages are reported apart (issue 13 works on them).
+VISION_STAGES = (
+    "load inputs",
+    "background subtraction",
+    "components and contours",
+    "plan: scene from components",
+)
+PLANNER_STAGES = ("plan: planner search", "plan: simulation check", "plan: arm motions")
+OUTPUT_STAGES = ("write plan.json", "publish plan")
+
+
+def breakdown(timings: list[dict[str, float]]) -> tuple[str, str]:
+    """The median of every stage: (the stages outside the planner with the loads' parts, the planner's)."""
+
+    def med(key: str) -> float:
+        return statistics.median(t.get(key, 0.0) for t in timings)
+
+    loads = ", ".join(
+        f"{k.removeprefix('load: ')} {med(k):.1f}" for k in timings[0] if k.startswith("load: ")
+    )
+    parts = [f"{k} {med(k):.1f}" + (f" ({loads})" if k == "load inputs" else "") for k in VISION_STAGES]
+    parts += [f"{k} {med(k):.1f}" for k in OUTPUT_STAGES]
+    rest = sum(med(k) for k in VISION_STAGES + OUTPUT_STAGES)
+    planner = sum(med(k) for k in PLANNER_STAGES)
+    return (
+        f"{rest:.1f} = " + " + ".join(parts),
+        f"{planner:.1f} = " + " + ".join(f"{k.removeprefix('plan: ')} {med(k):.1f}" for k in PLANNER_STAGES),
+    )
 
 
 class Recorder:
@@ -192,7 +222,9 @@ def run(runs: int = 10, trials: int = 5) -> list[tuple[str, ...]]:
     lcm_env.ensure_multicast_route()
     out = Path(tempfile.mkdtemp(prefix="brace-bench-e2e-"))
     bg, calib = prepared_inputs(out)
-    plan_ms = image_to_plan_ms(out, bg, calib, lcm_env.unique_test_url(), runs)
+    plan_runs = image_to_plan_runs(out, bg, calib, lcm_env.unique_test_url(), runs)
+    plan_ms = [t["image -> plan published"] for t in plan_runs]
+    outside_planner, planner_share = breakdown(plan_runs)
     native = controller_metrics("native", out, trials)
     qemu = (
         controller_metrics("qemu", out, trials) if qemu_available() and paths.FIRMWARE_ELF.exists() else None
@@ -207,9 +239,11 @@ def run(runs: int = 10, trials: int = 5) -> list[tuple[str, ...]]:
             f"image -> plan published, demo scene 1280x800 (median of {runs}, ms)",
             f"{med:.1f}",
             "(host only)",
-            "<= 100" + (" ok" if med <= 100 else " MISSED"),
+            "<= 30" + (" ok" if med <= 30 else " MISSED"),
         ),
         ("image -> plan published, worst (ms)", f"{max(plan_ms):.1f}", "", ""),
+        ("image -> plan: stages outside the planner (medians, ms)", outside_planner, "", ""),
+        ("image -> plan: the planner's share (medians, ms)", planner_share, "", ""),
         (
             f"plan published -> first motion (median of {trials}, ms)",
             f"{native['first_motion_ms']:.1f}",
