@@ -12,6 +12,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -630,30 +631,39 @@ int run(const std::vector<std::string> &args) {
     assembly::Scene scene;
     const Planned planned = plan_stage(a, in, seen, scene, timings);
     const std::string plan_path = (a.out / "plan.json").string(), seq_path = (a.out / "sequence.png").string();
-    timed(timings, "write plan.json", [&] {
+    const auto write_plan = [&] {
         calib::write_file_atomic(plan_path,
                                  planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
-        return 0;
-    });
+    };
 
     t = Clock::now();
-    PlanChannel channel(a.lcm_url, a.plan_id);
-    channel.publish(planned.plan);
+    std::optional<PlanChannel> channel;
+    try {
+        channel.emplace(a.lcm_url, a.plan_id);
+        channel->publish(planned.plan);
+    } catch (...) {
+        write_plan(); // the files stay (brace-send-plan) when LCM is unreachable
+        write_components(a, in, seen, (a.out / "components.json").string());
+        throw;
+    }
     timings["publish plan"] = ms_since(t);
     timings["image -> plan published"] = ms_since(t_start);
 
-    // components and pictures after publishing: they are for people, the arm need not wait for them
+    // the files and pictures after publishing: they are for people, the arm need not wait for them
     t = Clock::now();
+    write_plan();
     write_components(a, in, seen, (a.out / "components.json").string());
+    timings["plan.json and components.json"] = ms_since(t);
+    t = Clock::now();
     planner::write_sequence_png(planned.problem, planned.result, planned.simulation, seq_path);
     write_pipeline_png((a.out / "pipeline.png").string(), in.image, seen.mask, seen.comps, seq_path);
-    timings["components.json and pictures"] = ms_since(t);
+    timings["pictures"] = ms_since(t);
     print_planned(a.plan_id, planned);
 
     Outcome outcome;
     if (a.execute) {
         t = Clock::now();
-        const auto last = channel.follow(a.timeout_s);
+        const auto last = channel->follow(a.timeout_s);
         timings["execution on the arm"] = ms_since(t);
         outcome = execution_outcome(last);
     }

@@ -93,7 +93,7 @@ VISION_STAGES = (
     "plan: scene from components",
 )
 PLANNER_STAGES = ("plan: planner search", "plan: simulation check", "plan: arm motions")
-OUTPUT_STAGES = ("write plan.json", "publish plan")
+OUTPUT_STAGES = ("publish plan",)
 
 
 def breakdown(timings: list[dict[str, float]]) -> tuple[str, str]:
