@@ -41,7 +41,7 @@ background/fov.png for training, s*/ with image.png or image.jpg, fov.png, mask.
     goes: the shading model's light estimate, per-cell tests (with the field of view's row spans) and
     lookup, the original's lookup, each the median of N repeats per scene (default 20); the
     refinement of each mask timed on its own;
-  * components + contours + normals per frame;
+  * components + contours + normals per frame (the median of N/4 repeats per scene);
   * bytes touched per frame by brace's lookup (fov and mask everywhere, colour inside each row's
     field-of-view span) / its time, beside a memcpy of the same bytes;
   * calibration: both methods fitted to the 4 sheet corners of each scene, their error against the
@@ -347,9 +347,10 @@ int main(int argc, char **argv) {
     for (const auto &s : scenes) {
         bench_original(seg, s, repeat, r.original);
         const cv::Mat refined = bench_shading(shading, s, repeat, r.shading);
-        t0 = Clock::now();
-        auto comps = vision::find_components(refined, vision::ComponentOptions{});
-        r.comp_ms.push_back(ms_since(t0));
+        // timed as often as the refinement: a single sample per scene was at the machine's mercy
+        Expected<std::vector<vision::Component>> comps = Expected<std::vector<vision::Component>>::fail("");
+        timed(std::max(1, repeat / 4), r.comp_ms,
+              [&] { comps = vision::find_components(refined, vision::ComponentOptions{}); });
         r.comps_total += comps ? comps->size() : 0;
         bench_peers(*mog2, *knn, s, r.peers);
     }
