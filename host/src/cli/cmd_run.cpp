@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -86,6 +87,14 @@ const char *kHelp =
 
 double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// The process's CPU time in ms (all threads): beside the wall times, what the work costs when other
+// processes share the cores.
+double cpu_ms() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
 // Stage timings in ms, in the order the stages ran (run.json's timings_ms and the summary).
@@ -611,6 +620,26 @@ Planned plan_stage(const RunArgs &a, const RunInputs &in, const Perception &seen
     return planned;
 }
 
+void write_plan(const RunArgs &a, const Planned &planned) {
+    calib::write_file_atomic((a.out / "plan.json").string(),
+                             planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
+}
+
+// BRACE_PLAN out, and the channel that follows its status; when LCM cannot be opened, plan.json (for
+// brace-send-plan) and components.json are written before the error is thrown.
+std::unique_ptr<PlanChannel> publish_plan(const RunArgs &a, const RunInputs &in, const Perception &seen,
+                                          const Planned &planned) {
+    try {
+        auto channel = std::make_unique<PlanChannel>(a.lcm_url, a.plan_id);
+        channel->publish(planned.plan);
+        return channel;
+    } catch (...) {
+        write_plan(a, planned);
+        write_components(a, in, seen, (a.out / "components.json").string());
+        throw;
+    }
+}
+
 int run(const std::vector<std::string> &args) {
     const RunArgs a = parse_run_args(args);
     if (a.help) {
@@ -619,6 +648,7 @@ int run(const std::vector<std::string> &args) {
     }
     Timings timings;
     const auto t_start = Clock::now();
+    const double cpu_start = cpu_ms();
     auto t = Clock::now();
     timings["load inputs"] = 0.0; // the total, first in the summary
     RunInputs in = load_inputs(a, timings);
@@ -630,28 +660,16 @@ int run(const std::vector<std::string> &args) {
     fs::create_directories(a.out);
     assembly::Scene scene;
     const Planned planned = plan_stage(a, in, seen, scene, timings);
-    const std::string plan_path = (a.out / "plan.json").string(), seq_path = (a.out / "sequence.png").string();
-    const auto write_plan = [&] {
-        calib::write_file_atomic(plan_path,
-                                 planner::plan_json(planned.problem, planned.result, planned.simulation, planned.plan));
-    };
-
+    const std::string seq_path = (a.out / "sequence.png").string();
     t = Clock::now();
-    std::optional<PlanChannel> channel;
-    try {
-        channel.emplace(a.lcm_url, a.plan_id);
-        channel->publish(planned.plan);
-    } catch (...) {
-        write_plan(); // the files stay (brace-send-plan) when LCM is unreachable
-        write_components(a, in, seen, (a.out / "components.json").string());
-        throw;
-    }
+    const auto channel = publish_plan(a, in, seen, planned);
     timings["publish plan"] = ms_since(t);
     timings["image -> plan published"] = ms_since(t_start);
+    timings["image -> plan published, CPU"] = cpu_ms() - cpu_start;
 
     // the files and pictures after publishing: they are for people, the arm need not wait for them
     t = Clock::now();
-    write_plan();
+    write_plan(a, planned);
     write_components(a, in, seen, (a.out / "components.json").string());
     timings["plan.json and components.json"] = ms_since(t);
     t = Clock::now();

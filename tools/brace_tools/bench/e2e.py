@@ -242,6 +242,12 @@ def run(runs: int = 10, trials: int = 5) -> list[tuple[str, ...]]:
             "<= 30" + (" ok" if med <= 30 else " MISSED"),
         ),
         ("image -> plan published, worst (ms)", f"{max(plan_ms):.1f}", "", ""),
+        (
+            "image -> plan published, CPU time of brace run (median, ms; the wall times wait for the cores)",
+            f"{statistics.median(t.get('image -> plan published, CPU', 0.0) for t in plan_runs):.1f}",
+            "",
+            "",
+        ),
         ("image -> plan: stages outside the planner (medians, ms)", outside_planner, "", ""),
         ("image -> plan: the planner's share (medians, ms)", planner_share, "", ""),
         (
