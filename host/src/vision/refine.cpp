@@ -449,6 +449,15 @@ static inline int run_sums(const Add &add, int y, int x, int end, int w, int h, 
     const int u0 = std::max(0, x - win), u1 = std::min(w - 1, end + win);
     V *pre = sums.prefix.data() - u0; // pre[u + 1]: columns u0..u
     pre[u0] = V{};
+    // The row that enters these columns' windows on the next row: its colours and classes are far
+    // from this row's in memory, and the next row's band is most likely near this run.
+    if (y + 1 + win <= h - 1) {
+        const std::size_t v = static_cast<std::size_t>(y + 1 + win);
+        const std::uint8_t *c = ws.rows[v] + 3 * u0;
+        for (int b = 0; b < 3 * (u1 - u0 + 1); b += 64)
+            __builtin_prefetch(c + b);
+        __builtin_prefetch(ws.cls.data() + v * static_cast<std::size_t>(w) + static_cast<std::size_t>(u0));
+    }
     for (int u = u0; u <= u1; ++u) {
         V &a = sums.col[static_cast<std::size_t>(u)];
         int &at = ws.col_row[static_cast<std::size_t>(u)];
