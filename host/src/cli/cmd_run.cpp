@@ -16,6 +16,7 @@
 #include <optional>
 #include <sstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -646,6 +647,9 @@ int run(const std::vector<std::string> &args) {
         std::printf("%s", kHelp);
         return 0;
     }
+    // OpenCV's work here is a few ms at a time: waking its worker threads costs more than it saves,
+    // and on a busy machine a woken worker waits for a core while the stage waits for it.
+    cv::setNumThreads(1);
     Timings timings;
     const auto t_start = Clock::now();
     const double cpu_start = cpu_ms();
