@@ -74,10 +74,40 @@ double torque_scale(const Contour &c);
 // strictly inside it (> 1e-12), else 0 (a flat hull included). rho > 0, in the units of p.
 double grasp_epsilon(const std::array<Eigen::Vector2d, 3> &p, const std::array<Eigen::Vector2d, 3> &force, double mu,
                      const Eigen::Vector2d &centre, double rho);
+// grasp_epsilon with the first two contacts (the fingers) fixed: their four wrenches and the planes
+// through three of them are computed once, for a search that tries many third contacts per finger
+// pair. epsilon(p3, force3) is grasp_epsilon of the three (grasp_epsilon is built on it).
+class FingerHull {
+public:
+    FingerHull(const Eigen::Vector2d &p1, const Eigen::Vector2d &p2, const Eigen::Vector2d &force1,
+               const Eigen::Vector2d &force2, double mu, const Eigen::Vector2d &centre, double rho);
+    double epsilon(const Eigen::Vector2d &p3, const Eigen::Vector2d &force3) const;
+
+    using Wrench = std::array<double, 3>; // (fx, fy, tau / rho)
+    struct Plane {
+        Wrench n{};                        // normal (unnormalised)
+        double len2 = 0, off = 0;          // |n|^2, n . (a point on it)
+        bool above = false, below = false; // wrenches seen beyond it on either side
+    };
+
+private:
+    std::array<Wrench, 6> w_;     // contact c's cone edges at slots c and c + 3 (the third: 2 and 5)
+    std::array<Plane, 4> planes_; // through three finger wrenches (the fourth's side known)
+    double mu_, rho_;
+    Eigen::Vector2d centre_;
+};
 // Features of fingers at a[i], a[j] and the third contact at b[k]; `out` has feature_dim(f) slots.
 // rho: torque_scale(a), computed here when 0 (pass it when calling in a loop).
 void grasp_features(const Contour &a, int i, int j, const Contour &b, int k, FeatureSet f, double max_opening,
                     double *out, double rho = 0);
+// The two halves of grasp_features, each filling only its own slots of `out`: the features of the
+// fingers alone (feature_uses_third false), and those that change with the third contact (f15's
+// epsilon among them), so a search that keeps the fingers computes the first once per pair.
+void finger_features(const Contour &a, int i, int j, FeatureSet f, double max_opening, double *out);
+// third_features takes f15's hull of the fingers when the caller keeps one (FingerHull(a[i], a[j],
+// -n_i, -n_j, kFeatureMu, a.centroid, rho)).
+void third_features(const Contour &a, int i, int j, const Contour &b, int k, FeatureSet f, double *out, double rho = 0,
+                    const FingerHull *hull = nullptr);
 
 struct FingerLimits {
     double max_opening = 0.030;    // m, from the arm model's gripper

@@ -13,10 +13,11 @@
 
 #include "brace/grasp.hpp"
 
-// The two kernels over the support vectors are built for AVX2 + FMA too and picked at load time
-// (GCC function multi-versioning); other compilers and targets get the portable build.
+// The kernels over the support vectors are built for x86-64-v3 (AVX2 + FMA) too and picked at load
+// time (GCC function multi-versioning); other compilers and targets get the portable build. The
+// level, not a CPU name: "arch=haswell" dispatches on the CPU being a Haswell, so AMD never gets it.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define BRACE_SIMD_CLONES __attribute__((target_clones("arch=haswell", "default")))
+#define BRACE_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define BRACE_SIMD_CLONES
 #endif
@@ -172,22 +173,27 @@ public:
             k_sv_.push_back(sv_[static_cast<std::size_t>(d)].data());
         raw_.resize(static_cast<std::size_t>(dim_));
         qpair_.resize(coef_.size());
+        zero_.assign(coef_.size(), 0.0f);
         q_.resize(coef_.size());
         t_.resize(coef_.size());
         bits_.resize(coef_.size());
     }
     // Fixes the fingers (i, j) for the following score_k calls.
-    void set_pair(const Contour &a, int i, int j, const Contour &b) {
+    void set_pair(const Contour &a, int i, int j) {
         if (i == pair_i_ && j == pair_j_)
             return;
         pair_i_ = i;
         pair_j_ = j;
-        grasp_features(a, i, j, b, 0, fs_, max_opening_, raw_.data(), rho_a_);
+        finger_features(a, i, j, fs_, max_opening_, raw_.data());
         accumulate(pair_dims_, qpair_.data(), nullptr);
+        if (fs_ == FeatureSet::Extended && rho_a_ > 0) {
+            const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j);
+            hull_.emplace(a.points[ui], a.points[uj], -a.normals[ui], -a.normals[uj], kFeatureMu, a.centroid, rho_a_);
+        }
     }
     // The SVM decision value of fingers (set_pair) and the third contact at b[k].
     double score_k(const Contour &a, int i, int j, const Contour &b, int k) {
-        grasp_features(a, i, j, b, k, fs_, max_opening_, raw_.data(), rho_a_);
+        third_features(a, i, j, b, k, fs_, raw_.data(), rho_a_, hull_ ? &*hull_ : nullptr);
         if (k_sv_.size() >= 5) {
             // The first five third-contact features in one pass, the rest (f15) one at a time.
             float x[5];
@@ -210,19 +216,25 @@ public:
     }
 
 private:
-    // q = base + sum over dims of (scaled x_d - sv_d)^2 (base null: 0).
+    // q = base + sum over dims of (scaled x_d - sv_d)^2 (base null: 0), five features a pass (the
+    // last padded with zeros, which add exactly 0).
     void accumulate(const std::vector<int> &dims, float *q, const float *base) {
         const std::size_t n = coef_.size();
-        const float *from = base;
-        for (int d : dims) {
-            const auto u = static_cast<std::size_t>(d);
-            add_squared(sv_[u].data(), static_cast<float>(a_[u] * raw_[u] + b_[u]), from, q, n);
+        const float *from = base ? base : zero_.data();
+        for (std::size_t d0 = 0; d0 < dims.size(); d0 += 5) {
+            const float *s[5];
+            float x[5];
+            for (std::size_t e = 0; e < 5; ++e) {
+                const bool pad = d0 + e >= dims.size();
+                const auto u = pad ? 0 : static_cast<std::size_t>(dims[d0 + e]);
+                s[e] = pad ? zero_.data() : sv_[u].data();
+                x[e] = pad ? 0.0f : static_cast<float>(a_[u] * raw_[u] + b_[u]);
+            }
+            add_squared5(s, x, from, q, n);
             from = q;
         }
-        if (dims.empty()) {
-            for (std::size_t v = 0; v < n; ++v)
-                q[v] = base ? base[v] : 0.0f;
-        }
+        if (dims.empty())
+            std::copy(from, from + n, q);
     }
 
     FeatureSet fs_;
@@ -233,10 +245,11 @@ private:
     double rho_ = 0;
     std::vector<double> a_, b_, raw_;
     std::vector<int> pair_dims_, k_dims_;
-    int pair_i_ = -1, pair_j_ = -1; // the pair qpair_ holds
+    int pair_i_ = -1, pair_j_ = -1; // the pair qpair_ (and hull_, f15's hull of its fingers) holds
+    std::optional<FingerHull> hull_;
     std::vector<std::vector<float>> sv_;
     std::vector<const float *> k_sv_; // sv_ of the k-dependent features
-    std::vector<float> coef_, qpair_, q_, t_;
+    std::vector<float> coef_, qpair_, q_, t_, zero_;
     std::vector<std::int32_t> bits_;
 };
 
@@ -416,7 +429,7 @@ struct Pass {
 
     // Fingers (i, j) scored with each third contact of `thirds` into heap.
     void score_pair(int i, int j, const std::vector<int> &thirds, TopHeap &heap) {
-        fs.set_pair(a, i, j, b);
+        fs.set_pair(a, i, j);
         for (int k : thirds) {
             ++st.scored;
             heap.push({fs.score_k(a, i, j, b, k), i, j, k});
@@ -500,7 +513,7 @@ private:
         ++p_.st.enumerated;
         if (auto it = seen_.find(key); it != seen_.end())
             return Cand{it->second, i, j, k};
-        p_.fs.set_pair(p_.a, i, j, p_.b);
+        p_.fs.set_pair(p_.a, i, j);
         ++p_.st.scored;
         const Cand t{p_.fs.score_k(p_.a, i, j, p_.b, k), i, j, k};
         seen_.emplace(key, t.s);
