@@ -12,6 +12,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -92,6 +93,24 @@ Result plan(const Problem &pb);
 // polygon (within contact_tol) with the outward normal facing the push (n . dir >= brace_cos).
 std::vector<char> braced_contacts(const grasp::Contour &b, const std::vector<Eigen::Vector2d> &obstacle,
                                   const Eigen::Vector2d &dir, const Options &o);
+
+// A pose of an object braced against the obstacle, and the push that presses it there (unit, table
+// frame); `turn` (rad) is how far it turned from where it was.
+struct BracedPlacement {
+    Pose2 X;
+    Eigen::Vector2d dir = Eigen::Vector2d::UnitX();
+    double turn = 0;
+};
+
+// Where `object` (now at pose X, relative to its initial contour) may be braced before a push along
+// unit `dir`: touching the obstacle ahead of it, straight along dir or lined up with points of the
+// obstacle's faces that oppose dir; with a hand that `turns`, also turned about its centroid so that
+// the push meets each face of the obstacle head-on (a face the random layout did not point it at
+// may be the one inside the arm's reach). Those `in_reach` accepts first, then by the travel of the
+// object's farthest point; at most options.placements, 4 mm or 0.01 rad apart.
+std::vector<BracedPlacement> braced_placements(const assembly::Object &object, const Pose2 &X,
+                                               const assembly::Object &obstacle, const Eigen::Vector2d &dir, bool turns,
+                                               const Options &o, const std::function<bool(const Pose2 &)> &in_reach);
 
 // One leg of a slide: the held object's pose at u in [0, 1] (u = 0: a, u = 1: b) with its held point
 // q (object frame: the initial contour's) on the straight line between its ends (a hand that `turns`)

@@ -119,7 +119,8 @@ private:
     // placement in turn until one works, whose moves are appended; the others add their reasons.
     bool insert_after_bracing(const State &st, const Object *mover, const Object *fixed, const Vector2d &dir, int depth,
                               std::vector<Move> &moves, const std::string &ind, std::vector<std::string> &reasons) {
-        for (const Pose2 &Xf : braced_placements(st, fixed, dir)) {
+        for (const BracedPlacement &bp : placements(st, mover, fixed, dir)) {
+            const Pose2 &Xf = bp.X;
             State st2 = st;
             st2[fixed->id] = Xf;
             const auto [X1b, dirb, Lb] = target(st2, mover, fixed);
@@ -132,7 +133,7 @@ private:
                 std::to_string(depth - 1) + ")");
             std::vector<Move> sub;
             std::string bwhy;
-            if (!bring(st, fixed->id, Xf, dir, depth - 1, sub, ind + "    ", &bwhy)) {
+            if (!bring(st, fixed->id, Xf, bp.dir, depth - 1, sub, ind + "    ", &bwhy)) {
                 reasons.push_back("bracing " + fixed->name + ": " + bwhy);
                 continue;
             }
@@ -254,55 +255,34 @@ private:
                " (the hand cannot turn: a push without a turn must run along a line through the waist)";
     }
 
-    // Poses of `fixed` (relative to its initial contour) touching the obstacle ahead of it along dir,
-    // nearest first: straight along dir, and lined up with points of the obstacle's faces that oppose dir.
-    std::vector<Pose2> braced_placements(const State &st, const Object *fixed, const Vector2d &dir) const {
-        const Pose2 Xf = st.at(fixed->id);
-        const auto P = poly(fixed->id, Xf);
-        const auto &O = obstacle_->polygon;
-        std::vector<Vector2d> shifts;
-        if (auto s = assembly::sweep_contact(P, O, dir); s && *s <= o_.max_travel)
-            shifts.push_back(*s * dir);
-        const Vector2d side(-dir.y(), dir.x());
-        // The fixed object's leading point: the one furthest along dir.
-        Vector2d lead = P.front();
-        for (const auto &p : P) {
-            if (p.dot(dir) > lead.dot(dir))
-                lead = p;
+    // Where `fixed` may be braced for the push along dir (planner::braced_placements), those that
+    // leave the assembly in the hand's reach first.
+    std::vector<BracedPlacement> placements(const State &st, const Object *mover, const Object *fixed,
+                                            const Vector2d &dir) const {
+        auto in_reach = [&](const Pose2 &Xf) {
+            return assembly_in_reach(Xf, fixed, mover == ins_ ? Xf * M_.inverse() : Xf * M_, mover); // as target()
+        };
+        return braced_placements(*fixed, st.at(fixed->id), *obstacle_, dir, turns(), o_, in_reach);
+    }
+
+    // Whether the hand reaches, from the table and from approach height, where the assembled pair
+    // is worked on: the point pairs' midpoint (the insertion) and both objects' centroids.
+    bool assembly_in_reach(const Pose2 &Xf, const Object *fixed, const Pose2 &X1, const Object *mover) const {
+        std::string unused;
+        for (const Vector2d &p :
+             {Xf.apply(pairs_mid(fixed)), Xf.apply(fixed->contour.centroid), X1.apply(mover->contour.centroid)}) {
+            if (!reach(p, o_.motion.grasp_height, &unused) || !reach(p, o_.motion.approach_height, &unused))
+                return false;
         }
-        const auto &oc = obstacle_->contour;
-        const int step = std::max(1, static_cast<int>(oc.size() / 40));
-        for (std::size_t q = 0; q < oc.size(); q += static_cast<std::size_t>(step)) {
-            if (oc.normals[q].dot(dir) > -o_.brace_cos)
-                continue;
-            const Vector2d lateral = ((oc.points[q] - lead).dot(side)) * side;
-            const Vector2d start = lateral + ((oc.points[q] - lead).dot(dir) - 0.05) * dir;
-            std::vector<Vector2d> Ps;
-            for (const auto &p : P)
-                Ps.push_back(p + start);
-            if (assembly::penetration(Ps, O) > 0)
-                continue;
-            if (auto s = assembly::sweep_contact(Ps, O, dir))
-                shifts.push_back(start + *s * dir);
-        }
-        std::stable_sort(shifts.begin(), shifts.end(),
-                         [](const Vector2d &a, const Vector2d &b) { return a.norm() < b.norm(); });
-        std::vector<Pose2> out;
-        std::vector<Vector2d> kept;
-        for (const auto &t : shifts) {
-            if (t.norm() > o_.max_travel)
-                continue;
-            bool dup = false;
-            for (const auto &k : kept)
-                dup = dup || (k - t).norm() < 0.004;
-            if (dup)
-                continue;
-            kept.push_back(t);
-            out.push_back(Pose2::translation(t) * Xf);
-            if (static_cast<int>(out.size()) >= o_.placements)
-                break;
-        }
-        return out;
+        return true;
+    }
+
+    // The midpoint of an object's point pairs (its initial frame).
+    Vector2d pairs_mid(const Object *ob) const {
+        Vector2d mid = Vector2d::Zero();
+        for (const auto &p : sc_.spec.pairs)
+            mid += ob == ins_ ? p.inserted : p.receiving;
+        return mid / static_cast<double>(sc_.spec.pairs.size());
     }
 
     // The recursive call: slide `id` to Xf (against the obstacle), its third contact on the obstacle.
