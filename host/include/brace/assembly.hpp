@@ -42,6 +42,8 @@ double distance_to_polygon(const std::vector<Eigen::Vector2d> &poly, const Eigen
 // How deep two closed contours overlap: the largest distance of a point of one inside the other to
 // the other's boundary (0 when they are disjoint or only touch).
 double penetration(const std::vector<Eigen::Vector2d> &a, const std::vector<Eigen::Vector2d> &b);
+// Whether the segment from a to b meets the closed polygon (crosses an edge or lies inside it).
+bool segment_crosses(const std::vector<Eigen::Vector2d> &poly, const Eigen::Vector2d &a, const Eigen::Vector2d &b);
 // penetration() as a signed gap: the boundaries' distance when the contours are apart (> 0), 0 when
 // they touch or their edges cross, minus penetration() when a point of one is inside the other. Moving
 // one contour by at most d changes it by at most d (what a swept-path check relies on).

@@ -106,11 +106,12 @@ struct BracedPlacement {
 // unit `dir`: touching the obstacle ahead of it, straight along dir or lined up with points of the
 // obstacle's faces that oppose dir; with a hand that `turns`, also turned about its centroid so that
 // the push meets each face of the obstacle head-on (a face the random layout did not point it at
-// may be the one inside the arm's reach). Those `in_reach` accepts first, then by the travel of the
-// object's farthest point; at most options.placements, 4 mm or 0.01 rad apart.
+// may be the one inside the arm's reach). Ranked by `misses` (what the placement leaves unworkable,
+// counted; fewest first), then by the travel of the object's farthest point; at most
+// options.placements, 4 mm or 0.01 rad apart.
 std::vector<BracedPlacement> braced_placements(const assembly::Object &object, const Pose2 &X,
                                                const assembly::Object &obstacle, const Eigen::Vector2d &dir, bool turns,
-                                               const Options &o, const std::function<bool(const Pose2 &)> &in_reach);
+                                               const Options &o, const std::function<int(const Pose2 &)> &misses);
 
 // One leg of a slide: the held object's pose at u in [0, 1] (u = 0: a, u = 1: b) with its held point
 // q (object frame: the initial contour's) on the straight line between its ends (a hand that `turns`)

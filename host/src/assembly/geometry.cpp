@@ -197,6 +197,18 @@ double signed_gap(const std::vector<Eigen::Vector2d> &a, const std::vector<Eigen
     return best;
 }
 
+bool segment_crosses(const std::vector<Eigen::Vector2d> &poly, const Eigen::Vector2d &a, const Eigen::Vector2d &b) {
+    if (poly.size() < 3)
+        return false;
+    if (point_in_polygon(poly, a))
+        return true;
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+        if (segment_distance(a, b, poly[i], poly[(i + 1) % poly.size()]) == 0)
+            return true;
+    }
+    return false;
+}
+
 std::optional<double> sweep_contact(const std::vector<Eigen::Vector2d> &a, const std::vector<Eigen::Vector2d> &b,
                                     const Eigen::Vector2d &d) {
     std::optional<double> best;

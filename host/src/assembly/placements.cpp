@@ -90,7 +90,7 @@ std::vector<Vector2d> face_normals(const std::vector<Vector2d> &O) {
 
 std::vector<BracedPlacement> braced_placements(const assembly::Object &object, const Pose2 &X,
                                                const assembly::Object &obstacle, const Vector2d &dir, bool turns,
-                                               const Options &o, const std::function<bool(const Pose2 &)> &in_reach) {
+                                               const Options &o, const std::function<int(const Pose2 &)> &misses) {
     std::vector<double> turn_by{0.0};
     if (turns) {
         for (const Vector2d &n : face_normals(obstacle.polygon)) {
@@ -110,7 +110,7 @@ std::vector<BracedPlacement> braced_placements(const assembly::Object &object, c
     struct Cand {
         BracedPlacement p;
         double cost;
-        bool reach;
+        int miss;
     };
     std::vector<Cand> cands;
     for (double turn : turn_by) {
@@ -120,12 +120,12 @@ std::vector<BracedPlacement> braced_placements(const assembly::Object &object, c
             if (s.norm() > o.max_travel)
                 continue;
             const BracedPlacement bp{Pose2::translation(s) * Xt, d, turn};
-            cands.push_back({bp, s.norm() + std::abs(turn) * radius, !in_reach || in_reach(bp.X)});
+            cands.push_back({bp, s.norm() + std::abs(turn) * radius, misses ? misses(bp.X) : 0});
         }
     }
-    // Reachable first, then the shortest motion.
+    // The fewest misses first, then the shortest motion.
     std::stable_sort(cands.begin(), cands.end(),
-                     [](const Cand &a, const Cand &b) { return a.reach != b.reach ? a.reach : a.cost < b.cost; });
+                     [](const Cand &a, const Cand &b) { return a.miss != b.miss ? a.miss < b.miss : a.cost < b.cost; });
     std::vector<BracedPlacement> out;
     for (const auto &cd : cands) {
         const bool dup = std::any_of(out.begin(), out.end(), [&](const BracedPlacement &k) {

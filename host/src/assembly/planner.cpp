@@ -73,6 +73,11 @@ public:
         if (d.norm() < 1e-6)
             return *why = "the inserted point pairs are at the object's centroid (no insertion axis)", false;
         dir_ins_ = d.normalized();
+        // How far the inserted object reaches past its point pairs along the axis: the overlap (the
+        // same at every pose).
+        over_ = 0;
+        for (const auto &p : ins_->contour.points)
+            over_ = std::max(over_, (p - mid_ins_).dot(dir_ins_));
         return true;
     }
 
@@ -197,22 +202,14 @@ private:
         const Pose2 Xf = st.at(fixed->id);
         Pose2 X1;
         Vector2d dir;
-        Pose2 Xi; // the inserted object's pose in the assembled configuration
         if (mover == ins_) {
             X1 = Xf * M_.inverse();
-            Xi = X1;
             dir = X1.rotate(dir_ins_);
         } else {
             X1 = Xf * M_;
-            Xi = Xf;
             dir = -Xf.rotate(dir_ins_);
         }
-        // How far the inserted object reaches past its point pairs along the axis: the overlap.
-        const Vector2d mid = Xi.apply(mid_ins_), di = Xi.rotate(dir_ins_);
-        double over = 0;
-        for (const auto &p : ins_->contour.points)
-            over = std::max(over, (Xi.apply(p) - mid).dot(di));
-        return {X1, dir, over + o_.pre_insert_margin};
+        return {X1, dir, over_ + o_.pre_insert_margin};
     }
 
     std::vector<Vector2d> poly(int id, const Pose2 &X) const { return assembly::moved(sc_.object(id)->polygon, X); }
@@ -256,25 +253,35 @@ private:
     }
 
     // Where `fixed` may be braced for the push along dir (planner::braced_placements), those that
-    // leave the assembly in the hand's reach first.
+    // leave the assembly workable first.
     std::vector<BracedPlacement> placements(const State &st, const Object *mover, const Object *fixed,
                                             const Vector2d &dir) const {
-        auto in_reach = [&](const Pose2 &Xf) {
-            return assembly_in_reach(Xf, fixed, mover == ins_ ? Xf * M_.inverse() : Xf * M_, mover); // as target()
+        auto misses = [&](const Pose2 &Xf) {
+            State st2 = st;
+            st2[fixed->id] = Xf;
+            return placement_misses(st, Xf, fixed, target(st2, mover, fixed), mover);
         };
-        return braced_placements(*fixed, st.at(fixed->id), *obstacle_, dir, turns(), o_, in_reach);
+        return braced_placements(*fixed, st.at(fixed->id), *obstacle_, dir, turns(), o_, misses);
     }
 
-    // Whether the hand reaches, from the table and from approach height, where the assembled pair
-    // is worked on: the point pairs' midpoint (the insertion) and both objects' centroids.
-    bool assembly_in_reach(const Pose2 &Xf, const Object *fixed, const Pose2 &X1, const Object *mover) const {
+    // What a placement Xf of `fixed` leaves unworkable, counted: where the assembled pair is worked
+    // on (the point pairs' midpoint, fixed's centroid, the mover's at the end and at the pre-insertion
+    // pose) out of the hand's reach at the table or at approach height, and either object's
+    // centroid crossing the obstacle on the straight way there.
+    int placement_misses(const State &st, const Pose2 &Xf, const Object *fixed, const Target &t,
+                         const Object *mover) const {
         std::string unused;
-        for (const Vector2d &p :
-             {Xf.apply(pairs_mid(fixed)), Xf.apply(fixed->contour.centroid), X1.apply(mover->contour.centroid)}) {
-            if (!reach(p, o_.motion.grasp_height, &unused) || !reach(p, o_.motion.approach_height, &unused))
-                return false;
+        const Pose2 pre = Pose2::translation(-t.L * t.dir) * t.X1;
+        int n = 0;
+        for (const Vector2d &p : {Xf.apply(pairs_mid(fixed)), Xf.apply(fixed->contour.centroid),
+                                  t.X1.apply(mover->contour.centroid), pre.apply(mover->contour.centroid)}) {
+            n += !reach(p, o_.motion.grasp_height, &unused) || !reach(p, o_.motion.approach_height, &unused);
         }
-        return true;
+        const auto &O = obstacle_->polygon;
+        const Vector2d cf = fixed->contour.centroid, cm = mover->contour.centroid;
+        n += assembly::segment_crosses(O, st.at(fixed->id).apply(cf), Xf.apply(cf));
+        n += assembly::segment_crosses(O, st.at(mover->id).apply(cm), pre.apply(cm));
+        return n;
     }
 
     // The midpoint of an object's point pairs (its initial frame).
@@ -650,6 +657,7 @@ private:
     const Object *obstacle_ = nullptr, *ins_ = nullptr, *rec_ = nullptr;
     mutable Pose2 M_;
     mutable Vector2d mid_ins_ = Vector2d::Zero(), dir_ins_ = Vector2d::UnitX();
+    mutable double over_ = 0; // m, the inserted object's reach past its point pairs
     std::vector<std::string> last_reasons_;
 };
 
