@@ -1,7 +1,7 @@
 """Planner benchmark: host/build/brace-bench-planner (grasp search at 1,000 contour points, pruned vs
 exhaustive in one run; whole plan time of the demo scene; success over the scene folders with the
 failure reasons counted: the bundled scenes, 100 generated at random within the fixed arm's reach
-and 50 work cells laid out for the 4-DOF arm). The default arm (data/arm/reactor.yaml, wrist rotate) stands at the work cell's fixed base
+on the tuning seed and 100 on a hold-out seed, and 50 work cells laid out for the 4-DOF arm). The default arm (data/arm/reactor.yaml, wrist rotate) stands at the work cell's fixed base
 (data/calib/cell.yaml); the Pincher's success rates beside it, its base placed per scene by the layout
 helper (--place-arm), as it needs. Rows from its --json output."""
 
@@ -22,11 +22,14 @@ BENCH = paths.ROOT / "host" / "build" / "brace-bench-planner"
 
 
 # Generated scene sets the success rates are measured on (made once, reused): random layouts within
-# the fixed arm's reach (the default cell), and work cells laid out for the 4-DOF arm whose hand
+# the fixed arm's reach (the default cell) of the seed the planner was tuned on (brace-scenes'
+# default, 1000) and of a hold-out seed (1401), and work cells laid out for the 4-DOF arm whose hand
 # cannot turn.
 CELL = paths.DATA / "calib" / "cell.yaml"
+FIXED = ["--no-grasps", "--prefix", "f", "--cell", str(CELL)]
 GENERATED = (
-    ("scenes-fixed", "generate", 100, ["--no-grasps", "--prefix", "f", "--cell", str(CELL)]),
+    ("scenes-fixed", "generate", 100, FIXED),
+    ("scenes-fixed-1401", "generate", 100, [*FIXED, "--seed", "1401"]),
     ("scenes-cell", "cells", 50, []),
 )
 
@@ -116,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         "--scenes",
         action="append",
         default=[],
-        help="scene roots (default data/scenes, out/scenes-fixed and out/scenes-cell, generated if missing)",
+        help="scene roots (default data/scenes, out/scenes-fixed, out/scenes-fixed-1401 and out/scenes-cell, "
+        "generated if missing)",
     )
     a = ap.parse_args(argv)
     print(format_table(HEADER, run(a.points, tuple(a.scenes))))
