@@ -614,6 +614,33 @@ TEST(Assembly, test_layout_helper_places_a_wrist_rotate_arm_where_the_pincher_ha
     EXPECT_TRUE(planner::arm_plan(pb, r, "s007"));
 }
 
+// At the fixed base a wrist-rotate hand turns the receiving object onto an obstacle face that keeps
+// the assembly in reach: in s002 the marker cap's closed end points at no face it could be slid
+// against within reach, so it is turned (by about 1 rad) as it is braced, then the marker goes in.
+TEST(Assembly, test_reactor_turns_the_braced_object_onto_an_obstacle_face_in_reach) {
+    auto s = assembly::load_scene_folder(root() + "/data/scenes/s002", 0.001, 0.01);
+    ASSERT_TRUE(s) << s.error;
+    auto pb = reactor_problem(*s);
+    const auto r = planner::plan(pb);
+    ASSERT_TRUE(r.ok) << r.failure;
+    ASSERT_EQ(r.moves.size(), 2u);
+    const auto &brace = r.moves.front();
+    EXPECT_EQ(brace.purpose, "brace");
+    EXPECT_EQ(brace.object, s->spec.receiving);
+    EXPECT_GT(std::abs(assembly::angle_diff(brace.to.theta, brace.from.theta)), 0.5);
+    // Braced: against the obstacle, not into it.
+    const auto *cap = s->object(brace.object);
+    std::vector<Vector2d> placed;
+    for (const auto &p : cap->polygon)
+        placed.push_back(brace.to.apply(p));
+    const double gap = assembly::signed_gap(placed, s->object(s->obstacle)->polygon);
+    EXPECT_LE(gap, pb.options.contact_tol);
+    EXPECT_GE(gap, -pb.options.collision_tol);
+    EXPECT_EQ(r.moves.back().purpose, "insert");
+    EXPECT_TRUE(planner::simulate(pb, r).within_tolerance);
+    EXPECT_TRUE(planner::arm_plan(pb, r, "s002"));
+}
+
 // ---- swept paths, camera-like outlines, short outlines ----------------------------------------
 
 namespace {
