@@ -32,10 +32,10 @@ double angle_diff(double a, double b);
 // Least-squares rigid transform with dst_k ~ T(src_k) (>= 2 pairs, not all src coincident).
 Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const std::vector<Eigen::Vector2d> &dst);
 
-// The polygon's points moved by T.
-std::vector<Eigen::Vector2d> moved(const std::vector<Eigen::Vector2d> &poly, const Pose2 &T);
 // The contour moved by T (points and all normals rotated; centroid moved).
 grasp::Contour transformed(const grasp::Contour &c, const Pose2 &T);
+// The points moved by T (T.apply's arithmetic with the cosine and sine taken once).
+std::vector<Eigen::Vector2d> transformed(const std::vector<Eigen::Vector2d> &poly, const Pose2 &T);
 
 bool point_in_polygon(const std::vector<Eigen::Vector2d> &poly, const Eigen::Vector2d &p);
 double distance_to_polygon(const std::vector<Eigen::Vector2d> &poly, const Eigen::Vector2d &p);

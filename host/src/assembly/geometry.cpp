@@ -61,7 +61,7 @@ Expected<Pose2> rigid_from_pairs(const std::vector<Eigen::Vector2d> &src, const 
     return Expected<Pose2>::ok(T);
 }
 
-std::vector<Eigen::Vector2d> moved(const std::vector<Eigen::Vector2d> &poly, const Pose2 &T) {
+std::vector<Eigen::Vector2d> transformed(const std::vector<Eigen::Vector2d> &poly, const Pose2 &T) {
     // T.apply's arithmetic with its cosine and sine taken once, not per point.
     const double c = std::cos(T.theta), s = std::sin(T.theta);
     std::vector<Eigen::Vector2d> out;

@@ -12,14 +12,6 @@ using Eigen::Vector2d;
 
 namespace {
 
-std::vector<Vector2d> moved(const std::vector<Vector2d> &poly, const Pose2 &X) {
-    std::vector<Vector2d> out;
-    out.reserve(poly.size());
-    for (const auto &p : poly)
-        out.push_back(X.apply(p));
-    return out;
-}
-
 // The shifts that bring outline P (table frame) into contact with the obstacle moving along unit d:
 // straight, and lined up with points of the obstacle's faces that oppose d (started 50 mm short).
 std::vector<Vector2d> contact_shifts(const std::vector<Vector2d> &P, const assembly::Object &obstacle,
@@ -116,7 +108,7 @@ std::vector<BracedPlacement> braced_placements(const assembly::Object &object, c
     for (double turn : turn_by) {
         const Pose2 Xt = Pose2{c, turn} * Pose2::translation(-c) * X;
         const Vector2d d = Eigen::Rotation2Dd(turn) * dir;
-        for (const Vector2d &s : contact_shifts(moved(object.polygon, Xt), obstacle, d, o)) {
+        for (const Vector2d &s : contact_shifts(assembly::transformed(object.polygon, Xt), obstacle, d, o)) {
             if (s.norm() > o.max_travel)
                 continue;
             const BracedPlacement bp{Pose2::translation(s) * Xt, d, turn};

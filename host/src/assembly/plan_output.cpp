@@ -24,13 +24,13 @@ double move_depth(const Problem &pb, const Move &m, double step) {
     leg.base = pb.placement.waist_table_m();
     leg.turns = pb.arm->has_roll();
     leg.a = m.from;
-    double deepest = assembly::penetration(assembly::moved(poly, m.from), O);
+    double deepest = assembly::penetration(assembly::transformed(poly, m.from), O);
     for (const auto &end : m.path) {
         leg.b = end;
         const int n = std::max(1, static_cast<int>(std::ceil(leg.speed(poly) / step)));
         for (int k = 1; k <= n; ++k)
-            deepest =
-                std::max(deepest, assembly::penetration(assembly::moved(poly, leg.at(static_cast<double>(k) / n)), O));
+            deepest = std::max(
+                deepest, assembly::penetration(assembly::transformed(poly, leg.at(static_cast<double>(k) / n)), O));
         leg.a = end;
     }
     return deepest;
@@ -39,13 +39,13 @@ double move_depth(const Problem &pb, const Move &m, double step) {
 // How far move m's contacts are from the outlines they touch: the fingers on the held object where
 // the move starts, the third contact on the other object (or the obstacle) where it ends.
 double contact_error(const Problem &pb, const Move &m, const std::map<int, Pose2> &pose) {
-    const auto &held = assembly::moved(pb.scene->object(m.object)->polygon, m.from);
+    const auto &held = assembly::transformed(pb.scene->object(m.object)->polygon, m.from);
     double e = std::max(assembly::distance_to_polygon(held, m.finger1), assembly::distance_to_polygon(held, m.finger2));
     if (m.third_object != 0) {
         const auto it = pose.find(m.third_object);
         const Pose2 X = it == pose.end() ? Pose2{} : it->second;
-        e = std::max(
-            e, assembly::distance_to_polygon(assembly::moved(pb.scene->object(m.third_object)->polygon, X), m.third));
+        e = std::max(e, assembly::distance_to_polygon(
+                            assembly::transformed(pb.scene->object(m.third_object)->polygon, X), m.third));
     }
     return e;
 }

@@ -212,7 +212,9 @@ private:
         return {X1, dir, over_ + o_.pre_insert_margin};
     }
 
-    std::vector<Vector2d> poly(int id, const Pose2 &X) const { return assembly::moved(sc_.object(id)->polygon, X); }
+    std::vector<Vector2d> poly(int id, const Pose2 &X) const {
+        return assembly::transformed(sc_.object(id)->polygon, X);
+    }
 
     static std::string pose_text(const Pose2 &X) {
         char b[96];
@@ -725,7 +727,7 @@ SweepCheck sweep_check(const Leg &leg, const std::vector<Vector2d> &poly, const 
         ob.extend(p);
     const double V = leg.speed(poly);
     auto gap = [&](double u) {
-        const std::vector<Vector2d> P = assembly::moved(poly, leg.at(u));
+        const std::vector<Vector2d> P = assembly::transformed(poly, leg.at(u));
         ++out.evaluations;
         const double g = gap_bound(P, obstacle, ob);
         if (-g > out.depth)
