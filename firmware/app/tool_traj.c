@@ -26,6 +26,8 @@ static const char tool_usage[] =
     "  "
     "{\"q0\":[..],\"waypoints\":[[..],[..],..],\"tolerance\":0.01,\"vmax\":[..],\"amax\":[..],\"jmax\":[..],\"dt\":0."
     "005}\n"
+    "  (optional \"vmax_each\", \"amax_each\", \"jmax_each\": one row of limits per waypoint, the limits\n"
+    "   of the segment to it, as a host sends each segment's own)\n"
     "and prints one JSON line for each, planned and evaluated by the firmware's trajectory code:\n"
     "  {\"duration\":T,\"samples\":[[t,q1..qn],..],\"max_abs_v\":[..],\"max_abs_a\":[..],\"max_abs_j\":[..],\n"
     "   \"plan_time_us\":x}\n"
@@ -181,10 +183,15 @@ enum {
     TOOL_K_MIN_DURATION,
     TOOL_K_WAYPOINTS,
     TOOL_K_TOLERANCE,
+    TOOL_K_VMAX_EACH,
+    TOOL_K_AMAX_EACH,
+    TOOL_K_JMAX_EACH,
     TOOL_K_COUNT
 };
-static const char *const tool_keys[TOOL_K_COUNT] = {"q0", "q1",           "vmax",      "amax",     "jmax",
-                                                    "dt", "min_duration", "waypoints", "tolerance"};
+static const char *const tool_keys[TOOL_K_COUNT] = {"q0",        "q1",        "vmax",         "amax",
+                                                    "jmax",      "dt",        "min_duration", "waypoints",
+                                                    "tolerance", "vmax_each", "amax_each",    "jmax_each"};
+#define TOOL_EACH_KEYS ((1u << TOOL_K_VMAX_EACH) | (1u << TOOL_K_AMAX_EACH) | (1u << TOOL_K_JMAX_EACH))
 
 /* The keys a line must have: either a move (q1) or a waypoint motion (waypoints and tolerance, at
  * least 2 waypoints), never both. 0 with the reason in j. */
@@ -192,7 +199,8 @@ static int tool_check_form(uint32_t seen, tool_json *j) {
     const int motion = (seen & (1u << TOOL_K_WAYPOINTS)) != 0u;
     const uint32_t need = (1u << TOOL_K_Q0) | (1u << TOOL_K_VMAX) | (1u << TOOL_K_AMAX) | (1u << TOOL_K_JMAX) |
                           (1u << TOOL_K_DT) | (motion ? (1u << TOOL_K_TOLERANCE) : (1u << TOOL_K_Q1));
-    const uint32_t refuse = motion ? (1u << TOOL_K_Q1) | (1u << TOOL_K_MIN_DURATION) : (1u << TOOL_K_TOLERANCE);
+    const uint32_t refuse =
+        motion ? (1u << TOOL_K_Q1) | (1u << TOOL_K_MIN_DURATION) : (1u << TOOL_K_TOLERANCE) | TOOL_EACH_KEYS;
     j->key[0] = '\0';
     for (uint32_t k = 0; k < TOOL_K_COUNT; k++) {
         if ((need & (1u << k)) && !(seen & (1u << k))) {
@@ -212,10 +220,11 @@ static int tool_check_form(uint32_t seen, tool_json *j) {
 /* Parses one line into m; on failure returns 0 with a reason in why (static text) and the key. */
 static int tool_parse_move(const char *line, tool_move *m, const char **why, char *key, size_t key_size) {
     tool_json j = {.s = line, .err = NULL, .key = ""};
-    uint32_t seen = 0, counts[TOOL_K_COUNT] = {0};
+    uint32_t seen = 0, counts[TOOL_K_COUNT] = {0}, each_len[3] = {0};
     float *arrays[5] = {m->q0, m->q1, m->lim.vmax, m->lim.amax, m->lim.jmax};
     m->min_duration = 0.0;
     m->motion.count = 0;
+    m->motion.each_given = 0;
     int ok = tool_expect(&j, '{', "expected a JSON object");
     tool_skip_ws(&j);
     if (ok && *j.s == '}') {
@@ -245,6 +254,11 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
             } else if (k == TOOL_K_WAYPOINTS) {
                 m->motion.count = tool_parse_rows(&j, m->motion.waypoint, &counts[k]);
                 ok = m->motion.count > 0u;
+            } else if (k >= TOOL_K_VMAX_EACH) {
+                tool_motion *mo = &m->motion;
+                counts[k] = tool_parse_rows(&j, mo->each[k - TOOL_K_VMAX_EACH], &each_len[k - TOOL_K_VMAX_EACH]);
+                mo->each_given |= 1u << (k - TOOL_K_VMAX_EACH);
+                ok = counts[k] > 0u;
             } else if (k == TOOL_K_TOLERANCE) {
                 ok = tool_parse_number(&j, &m->motion.tolerance);
             } else {
@@ -282,6 +296,13 @@ static int tool_parse_move(const char *line, tool_move *m, const char **why, cha
             if (counts[k] != m->n) {
                 snprintf(j.key, sizeof j.key, "%s", tool_keys[k]);
                 j.err = "array length differs from q0";
+                ok = 0;
+            }
+        }
+        for (uint32_t k = TOOL_K_VMAX_EACH; k < TOOL_K_COUNT && ok; k++) {
+            if ((seen & (1u << k)) && (counts[k] != m->motion.count || each_len[k - TOOL_K_VMAX_EACH] != m->n)) {
+                snprintf(j.key, sizeof j.key, "%s", tool_keys[k]);
+                j.err = "needs one row per waypoint, each as long as q0";
                 ok = 0;
             }
         }
@@ -396,6 +417,16 @@ static int tool_motion_of(tool_move *m, char *what, size_t size) {
         if (!(m->lim.vmax[i] > 0.0f) || !(m->lim.amax[i] > 0.0f) || !(m->lim.jmax[i] > 0.0f)) {
             snprintf(what, size, "%s", tool_err_name(BRACE_ERR_BAD_ARG));
             return 0;
+        }
+    }
+    for (uint32_t e = 0; e < 3u; e++) {
+        for (uint32_t k = 0; (mo->each_given & (1u << e)) && k < mo->count; k++) {
+            for (uint32_t i = 0; i < m->n; i++) {
+                if (!(mo->each[e][k][i] > 0.0f) || !isfinite(mo->each[e][k][i])) {
+                    snprintf(what, size, "key '%s': every limit must be > 0", tool_keys[TOOL_K_VMAX_EACH + e]);
+                    return 0;
+                }
+            }
         }
     }
     mo->n = m->n;

@@ -44,6 +44,11 @@ static int tool_queue(const tool_motion *mo, const joint_config *cfg, motion *m,
         s.waypoint = (int16_t)k;
         s.blend_tolerance = k + 1u < mo->count ? (float)mo->tolerance : 0.0f;
         memcpy(s.position, mo->waypoint[k], sizeof(float) * mo->n);
+        float *limits[3] = {s.max_velocity, s.max_acceleration, s.max_jerk};
+        for (uint32_t e = 0; e < 3u; e++) {
+            if (mo->each_given & (1u << e))
+                memcpy(limits[e], mo->each[e][k], sizeof(float) * mo->n);
+        }
         memcpy(s.start_position, mo->q0, sizeof(float) * mo->n);
         int8_t joint = -1;
         float value = 0.0f;

@@ -15,6 +15,10 @@ typedef struct {
     float q0[TRAJ_MAX_JOINTS];
     float waypoint[TOOL_MAX_WAYPOINTS][TRAJ_MAX_JOINTS];
     traj_limits lim;
+    /* Optional per-waypoint limits (vmax, amax, jmax rows), as a host sends each segment's own;
+     * bit k of each_given says row set k was given, else the segment uses lim. */
+    float each[3][TOOL_MAX_WAYPOINTS][TRAJ_MAX_JOINTS];
+    uint32_t each_given;
     double tolerance, dt;
 } tool_motion;
 

@@ -66,6 +66,18 @@ def test_waypoint_motion_is_faster_than_each_waypoint_at_rest() -> None:
     assert flowing < 0.9 * stop_and_go
 
 
+def test_each_waypoints_own_limits_bind_its_segment() -> None:
+    move = corner_path()
+    slow = [[0.3, 1.0, 0.5] if k < 4 else LIMITS["vmax"] for k in range(len(move["waypoints"]))]
+    rc, (base, limited), _ = run_tool(move, {**move, "vmax_each": slow})
+    assert rc == 0
+    # the four segments along joint 0 run at up to 0.3 rad/s, the rest keep the motion's limits
+    assert base["max_abs_v"][0] > 0.5
+    assert limited["max_abs_v"][0] <= 0.3 * (1 + 1e-4)
+    assert limited["duration"] > base["duration"]
+    assert max(limited["waypoint_error"]) <= move["tolerance"]
+
+
 @pytest.mark.parametrize(
     ("change", "says"),
     [
@@ -75,6 +87,8 @@ def test_waypoint_motion_is_faster_than_each_waypoint_at_rest() -> None:
         ({"q1": [1, 1, 1]}, "key 'q1': not with waypoints"),
         ({"waypoints": [[0.1, 0.0, 0.0]] * 17}, "more waypoints than the controller's queue holds"),
         ({"waypoints": [[0.1, 0.0], [0.2, 0.0]]}, "array length differs from q0"),
+        ({"vmax_each": [[1.0, 1.0, 1.0]]}, "key 'vmax_each': needs one row per waypoint"),
+        ({"jmax_each": [[100.0, 0.0, 100.0]] * 8}, "key 'jmax_each': every limit must be > 0"),
     ],
 )
 def test_bad_waypoint_motion_gets_one_error_line_naming_it(change: dict, says: str) -> None:
