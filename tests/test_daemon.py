@@ -569,6 +569,26 @@ def test_arm_file_is_uploaded_and_brace_send_plan_runs_a_plan_to_the_end(
         last = bus.get("BRACE_ARM_STATE")[-1]
         assert at(last, target)
         assert abs(last.gripper_opening - (0.02 + 0.03 * last.position[4])) < 1e-6
+        # plan.json's waypoint fields reach the controller: a motion flows on from where the arm is
+        plan["plan_id"] = 7009
+        wps = [[0.2 + 0.05 * k, -0.1, 0.3, 0.0, 0.5] for k in range(1, 4)]
+        plan["segments"] = [
+            {"position": q, "waypoint": k, "blend_tolerance": 0.02 if k < 2 else 0.0}
+            for k, q in enumerate(wps)
+        ]
+        plan["segments"][0]["start_position"] = target
+        (tmp_path / "flow.json").write_text(json.dumps(plan))
+        res = subprocess.run([*send, str(tmp_path / "flow.json")], capture_output=True, text=True, timeout=60)
+        assert res.returncode == 0, res.stderr
+        time.sleep(0.3)
+        assert at(bus.get("BRACE_ARM_STATE")[-1], wps[-1])
+        plan["plan_id"] = 7010
+        plan["segments"][0]["start_position"] = [0.0] * 5  # not where the arm is: refused, nothing runs
+        (tmp_path / "astray.json").write_text(json.dumps(plan))
+        res = subprocess.run(
+            [*send, str(tmp_path / "astray.json")], capture_output=True, text=True, timeout=60
+        )
+        assert res.returncode == 1 and "BAD_START" in res.stderr, res.stderr
         # a target outside the arm file's limits is rejected before anything moves; the CLI exits 1
         plan["plan_id"] = 7008
         plan["segments"] = [{"position": [2.5, 0, 0, 0, 0]}]

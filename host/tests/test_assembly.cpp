@@ -498,8 +498,12 @@ TEST(Assembly, test_reactor_demo_plan_at_the_cell_base_keeps_the_grasp_with_the_
         const auto way = planner::move_waypoints(pb, m, 0, 0);
         const Vector2d mid0 = 0.5 * (m.finger1 + m.finger2), q = m.from.inverse().apply(mid0);
         const double yaw0 = std::atan2((m.finger2 - m.finger1).y(), (m.finger2 - m.finger1).x());
-        for (std::size_t k = 0; k < way.size(); ++k, ++seg) {
-            const auto &joints = ap->segments[seg].position;
+        for (std::size_t k = 0; k < way.size(); ++k) {
+            // A flowing run is thinned: the plan sends the waypoints whose planned fingertip it holds.
+            const Eigen::Vector3d tip(way[k].hand.p.x(), way[k].hand.p.y(), way[k].z);
+            if (seg >= ap->segments.size() || (ap->segments[seg].fingertip - tip).norm() > 1e-12)
+                continue;
+            const auto &joints = ap->segments[seg++].position;
             EXPECT_EQ(arm::limit_violation(A, joints), "");
             const Eigen::Vector3d p = arm::fk(A, joints);
             const Vector2d t = pb.placement.arm_m_to_table_mm(p.head<2>()) / 1000.0;
@@ -513,6 +517,57 @@ TEST(Assembly, test_reactor_demo_plan_at_the_cell_base_keeps_the_grasp_with_the_
     }
     EXPECT_EQ(seg, ap->segments.size());
     EXPECT_GT(roll_span, 0.05); // the roll, not the waist, turns the fingers onto the grasps
+}
+
+// Approaches, slides and retreats go as waypoint motions the controller accepts (consecutive
+// waypoints, a tolerance at most half of each move, waypoint 0 starting where the arm is), each
+// segment with limits in proportion to its joints' moves (one profile shape: a straight joint line)
+// and within the arm's; stop-and-go sends every waypoint alone, as many as move_waypoints gives.
+TEST(Assembly, test_reactor_demo_plan_flows_through_waypoint_motions_on_straight_joint_lines) {
+    auto pb = reactor_problem(demo_scene());
+    const auto r = planner::plan(pb);
+    ASSERT_TRUE(r.ok) << r.failure;
+    auto ap = planner::arm_plan(pb, r, "demo");
+    ASSERT_TRUE(ap) << ap.error;
+    const auto &A = reactor();
+    int motions = 0;
+    for (std::size_t k = 1; k < ap->segments.size(); ++k) {
+        const auto &s = ap->segments[k], &before = ap->segments[k - 1];
+        double longest = 0, per_rad = -1;
+        for (std::size_t j = 0; j < s.position.size(); ++j)
+            longest = std::max(longest, std::abs(s.position[j] - before.position[j]));
+        if (s.waypoint == 0 && s.blend_tolerance > 0) {
+            ++motions;
+            EXPECT_EQ(s.start_position, before.position);
+        }
+        if (s.waypoint > 0)
+            EXPECT_EQ(s.waypoint, before.waypoint + 1);
+        EXPECT_LE(s.blend_tolerance, 0.5 * longest);
+        EXPECT_LE(before.blend_tolerance, 0.5 * longest);
+        for (std::size_t j = 0; j < s.position.size(); ++j) {
+            EXPECT_LE(s.max_velocity[j], A.joints[j].vmax * (1 + 1e-12));
+            EXPECT_LE(s.max_jerk[j], A.joints[j].jmax * (1 + 1e-12));
+            const double d = std::abs(s.position[j] - before.position[j]);
+            if (s.waypoint == 0 && s.blend_tolerance == 0 && before.blend_tolerance == 0)
+                continue; // a lone segment keeps the arm's limits
+            if (d >= 0.02 * longest && per_rad < 0)
+                per_rad = s.max_velocity[j] / d;
+            else if (d >= 0.02 * longest)
+                EXPECT_NEAR(s.max_velocity[j] / d, per_rad, 1e-9 * per_rad) << k << " joint " << j;
+        }
+    }
+    // the way down and up of every move, and at least one slide (the brace's short push may be one
+    // segment: its straight joint line needs no waypoint between)
+    EXPECT_GE(motions, 2 * static_cast<int>(r.moves.size()) + 1);
+    pb.options.motion.flow = false;
+    auto stop = planner::arm_plan(pb, r, "demo");
+    ASSERT_TRUE(stop) << stop.error;
+    std::size_t n = 0;
+    for (const auto &m : r.moves)
+        n += planner::move_waypoints(pb, m, 0, 0).size();
+    EXPECT_EQ(stop->segments.size(), n);
+    for (const auto &s : stop->segments)
+        EXPECT_EQ(s.blend_tolerance, 0.0);
 }
 
 // A held object turned by more than the roll spans (three quarter-and-more turns about the held point)

@@ -4,9 +4,11 @@ BRACE_PLAN_STATUS until the plan is done (exit 0) or failed/rejected/duplicate (
 plan.json:
     {"version": 1, "plan_id": 17, "name": "pen into cap", "joint_names": ["base", ...],
      "segments": [{"position": [...], "max_velocity": [...], "max_acceleration": [...],
-                   "max_jerk": [...], "min_duration": 0.5}, ...],
+                   "max_jerk": [...], "min_duration": 0.5, "waypoint": 0, "blend_tolerance": 0.0,
+                   "start_position": [...]}, ...],
      "steps": [{"name": "approach", "first_segment": 0}, ...]}
-Limits may be left out (0 = the arm's); plan_id defaults to the current time in microseconds.
+Limits may be left out (0 = the arm's); plan_id defaults to the current time in microseconds. The
+waypoint fields (segment_t.lcm) may be left out too: a lone rest-to-rest segment.
 """
 
 from __future__ import annotations
@@ -80,6 +82,12 @@ def plan_from_json(doc: dict[str, Any]) -> plan_t:
         seg.max_acceleration = _floats(s.get("max_acceleration"), n, f"{where}.max_acceleration", 0.0)
         seg.max_jerk = _floats(s.get("max_jerk"), n, f"{where}.max_jerk", 0.0)
         seg.min_duration = float(s.get("min_duration", 0.0))
+        # a waypoint motion (brace plan's approach, slide, retreat) flows through its waypoints
+        seg.waypoint = s.get("waypoint", 0)
+        if not isinstance(seg.waypoint, int) or not 0 <= seg.waypoint < 2**15:
+            raise PlanError(f"{where}.waypoint must be an integer 0..32767")
+        seg.blend_tolerance = _floats([s.get("blend_tolerance", 0.0)], 1, f"{where}.blend_tolerance")[0]
+        seg.start_position = _floats(s.get("start_position"), n, f"{where}.start_position", 0.0)
         p.segments.append(seg)
     p.num_segments = len(p.segments)
     steps = doc.get("steps", [])

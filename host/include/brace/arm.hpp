@@ -176,7 +176,19 @@ struct MotionParams {
     double squeeze = 0.002;         // m, closed tighter than the object by this (grip force)
     double slide_step = 0.010;      // m, at most this between slide waypoints
     double slide_speed_scale = 0.5; // fraction of each joint's vmax while sliding
-    double min_duration = 0.2;      // s, the shortest segment
+    double min_duration = 0.2;      // s, the shortest lone segment
+    // Approach, slide and retreat as waypoint motions that flow through their waypoints; false: every
+    // waypoint a rest-to-rest segment (stop-and-go).
+    bool flow = true;
+    // A motion's blend tolerance as a fraction of its shortest move (largest joint displacement); the
+    // firmware allows at most 0.5.
+    double blend_fraction = 0.45;
+    // A flowing run's waypoints are thinned while the joint-space line between the ones sent keeps
+    // the fingertip within chord_tol of the planned path and the finger line within chord_yaw_tol.
+    double chord_tol = 0.0003;        // m
+    double flow_sample_step = 0.0025; // m, between the candidates a flowing run is thinned from
+    double chord_yaw_tol = 0.005;     // rad
+    int max_waypoints = 16;           // per motion: the controller's segment queue (hello_t.queue_capacity)
 };
 
 // One joint-space waypoint, as brace::segment_t carries it.
@@ -184,6 +196,10 @@ struct Segment {
     JointVector position;
     JointVector max_velocity, max_acceleration, max_jerk;
     double min_duration = 0;
+    int waypoint = 0;                   // index in its waypoint motion (0 for a lone segment)
+    double blend_tolerance = 0;         // rad; > 0: flows on into the next segment without stopping
+    JointVector start_position;         // waypoint 0 of a motion that flows: where it starts
+    Eigen::Vector3d fingertip{0, 0, 0}; // the planned fingertip centre at the target (table frame, m)
 };
 
 struct Step {

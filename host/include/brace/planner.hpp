@@ -173,10 +173,12 @@ struct Waypoint {
     std::string step;
     HandPose hand;
     double z = 0, grip = 0, speed = 1, min_duration = 0;
+    bool flows = false; // in a waypoint motion: with the neighbours of its step that flow too
 };
 
 // A move's waypoints: approach above the grasp, down, close, the slide, open, retreat. `open` and
-// `closed` are the gripper angles.
+// `closed` are the gripper angles. With motion.flow the way down and up has a waypoint every
+// slide_step, and it and the slide flow (each a waypoint motion).
 std::vector<Waypoint> move_waypoints(const Problem &pb, const Move &m, double open, double closed);
 
 // The joint angles of a move's waypoints (IK of each, the roll continuous through the move), or why
@@ -216,6 +218,14 @@ struct Simulation {
 };
 Simulation simulate(const Problem &pb, const Result &r);
 
+// The indices of a move's waypoints worth sending (q: their joints): along a flowing run, a waypoint
+// is left out when the straight joint-space line between its kept neighbours follows the planned
+// path within motion.chord_tol (fingertip) and motion.chord_yaw_tol (finger line).
+std::vector<std::size_t> kept_waypoints(const Problem &pb, const std::vector<Waypoint> &way,
+                                        const std::vector<arm::JointVector> &q);
+// Makes a move's flowing waypoints (way[k] is plan.segments[first + k]) waypoint motions: each run of
+// one step, split into motions of at most mp.max_waypoints, every segment on its straight joint line.
+void join_motions(arm::Plan &plan, std::size_t first, const std::vector<Waypoint> &way, const arm::MotionParams &mp);
 // Arm motions of the moves: approach, grasp, slide, release, retreat -> joint segments with limits.
 Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::string &name);
 

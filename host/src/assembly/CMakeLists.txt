@@ -4,7 +4,8 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-add_library(brace_assembly STATIC geometry.cpp scene_io.cpp suggest.cpp pairing.cpp planner.cpp placements.cpp plan_output.cpp render.cpp)
+add_library(brace_assembly STATIC geometry.cpp scene_io.cpp suggest.cpp pairing.cpp planner.cpp placements.cpp
+            plan_output.cpp plan_motions.cpp render.cpp)
 target_include_directories(brace_assembly PUBLIC "${CMAKE_SOURCE_DIR}/include" ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(brace_assembly PUBLIC brace_grasp brace_arm brace_calib Eigen3::Eigen yaml-cpp
                       nlohmann_json::nlohmann_json ${OpenCV_LIBS})

@@ -82,21 +82,38 @@ Simulation simulate(const Problem &pb, const Result &r) {
     return sim;
 }
 
+namespace {
+// The heights after `from` up to and including `to`, at most `step` apart: the way down or up.
+std::vector<double> heights(double from, double to, double step) {
+    const int n = std::max(1, static_cast<int>(std::ceil(std::abs(to - from) / step - 1e-9)));
+    std::vector<double> z;
+    for (int i = 1; i <= n; ++i)
+        z.push_back(from + (to - from) * i / n);
+    return z;
+}
+} // namespace
+
 std::vector<Waypoint> move_waypoints(const Problem &pb, const Move &m, double open, double closed) {
     const std::string obj = pb.scene->object(m.object)->name;
     const auto &mp = pb.options.motion;
     // The fingertip centre follows the object along the planner's slides: at most slide_step of
     // travel between waypoints.
-    const std::vector<HandPose> way = hand_poses(pb.placement.waist_table_m(), m, mp.slide_step, pb.arm->has_roll());
+    // Flowing, the candidates are denser: arm_plan sends only those the joint-space lines need.
+    const double step = mp.flow ? std::min(mp.slide_step, mp.flow_sample_step) : mp.slide_step;
+    const std::vector<HandPose> way = hand_poses(pb.placement.waist_table_m(), m, step, pb.arm->has_roll());
     const double d = mp.min_duration;
-    std::vector<Waypoint> out{{"approach " + obj, way.front(), mp.approach_height, open, 1.0, d},
-                              {"approach " + obj, way.front(), mp.grasp_height, open, 1.0, d},
-                              {"grasp " + obj, way.front(), mp.grasp_height, closed, 1.0, d}};
+    // Waypoints on the vertical keep a flowing fingertip on it; stop-and-go goes down in one segment.
+    const double vertical_step = mp.flow ? step : mp.approach_height;
+    std::vector<Waypoint> out{{"approach " + obj, way.front(), mp.approach_height, open, 1.0, d}};
+    for (const double z : heights(mp.approach_height, mp.grasp_height, vertical_step))
+        out.push_back({"approach " + obj, way.front(), z, open, 1.0, d, mp.flow});
+    out.push_back({"grasp " + obj, way.front(), mp.grasp_height, closed, 1.0, d});
     for (std::size_t k = 1; k < way.size(); ++k)
-        out.push_back(
-            {"slide " + obj + " (" + m.purpose + ")", way[k], mp.grasp_height, closed, mp.slide_speed_scale, d});
+        out.push_back({"slide " + obj + " (" + m.purpose + ")", way[k], mp.grasp_height, closed, mp.slide_speed_scale,
+                       d, mp.flow});
     out.push_back({"release " + obj, way.back(), mp.grasp_height, open, 1.0, d});
-    out.push_back({"retreat", way.back(), mp.approach_height, open, 1.0, d});
+    for (const double z : heights(mp.grasp_height, mp.approach_height, vertical_step))
+        out.push_back({"retreat", way.back(), z, open, 1.0, d, mp.flow});
     return out;
 }
 
@@ -136,11 +153,17 @@ Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::stri
         auto q = move_joints(pb, way);
         if (!q)
             return E::fail(q.error);
-        for (std::size_t k = 0; k < way.size(); ++k) {
-            if (k == 0 || way[k].step != way[k - 1].step)
+        const std::size_t first = plan.segments.size();
+        std::vector<Waypoint> sent;
+        for (const std::size_t k : kept_waypoints(pb, way, *q)) {
+            if (sent.empty() || way[k].step != sent.back().step)
                 plan.steps.push_back({way[k].step, static_cast<int>(plan.segments.size())});
             arm::add_segment(plan, A, (*q)[k], way[k].speed, way[k].min_duration);
+            const Vector2d p = way[k].hand.p;
+            plan.segments.back().fingertip = Eigen::Vector3d(p.x(), p.y(), way[k].z);
+            sent.push_back(way[k]);
         }
+        join_motions(plan, first, sent, mp);
     }
     return E::ok(std::move(plan));
 }
@@ -157,12 +180,18 @@ nlohmann::json segments_json(const arm::Plan &ap) {
     nlohmann::json segs = nlohmann::json::array();
     for (std::size_t i = 0; i < ap.segments.size(); ++i) {
         const auto &s = ap.segments[i];
-        segs.push_back({{"segment_id", i},
-                        {"position", s.position},
-                        {"max_velocity", s.max_velocity},
-                        {"max_acceleration", s.max_acceleration},
-                        {"max_jerk", s.max_jerk},
-                        {"min_duration", s.min_duration}});
+        nlohmann::json j = {{"segment_id", i},
+                            {"position", s.position},
+                            {"max_velocity", s.max_velocity},
+                            {"max_acceleration", s.max_acceleration},
+                            {"max_jerk", s.max_jerk},
+                            {"min_duration", s.min_duration},
+                            {"waypoint", s.waypoint},
+                            {"blend_tolerance", s.blend_tolerance},
+                            {"fingertip_mm", {s.fingertip.x() * 1000, s.fingertip.y() * 1000, s.fingertip.z() * 1000}}};
+        if (!s.start_position.empty())
+            j["start_position"] = s.start_position;
+        segs.push_back(std::move(j));
     }
     return segs;
 }
@@ -218,8 +247,14 @@ std::string plan_json(const Problem &pb, const Result &r, const Simulation &sim,
     d["ok"] = r.ok;
     d["num_joints"] = ap.joint_names.size();
     d["joint_names"] = ap.joint_names;
-    d["units"] = {{"position", "rad"},     {"max_velocity", "rad/s"}, {"max_acceleration", "rad/s^2"},
-                  {"max_jerk", "rad/s^3"}, {"min_duration", "s"},     {"table", "mm (scene table frame)"}};
+    d["units"] = {{"position", "rad"},
+                  {"max_velocity", "rad/s"},
+                  {"max_acceleration", "rad/s^2"},
+                  {"max_jerk", "rad/s^3"},
+                  {"min_duration", "s"},
+                  {"table", "mm (scene table frame)"},
+                  {"blend_tolerance", "rad"},
+                  {"fingertip_mm", "mm (table frame, z above the table)"}};
     d["num_segments"] = ap.segments.size();
     d["segments"] = segments_json(ap);
     d["num_steps"] = ap.steps.size();

@@ -67,13 +67,22 @@ void draw_finger_lines(cv::Mat &img, const View &to_px, const Problem &pb, const
     if (!pb.arm->has_roll())
         return;
     const double grip = pb.arm->gripper.closed_at;
-    const auto q = move_joints(pb, move_waypoints(pb, m, grip, grip));
-    if (!q || q->size() < 4)
+    const auto way = move_waypoints(pb, m, grip, grip);
+    const auto q = move_joints(pb, way);
+    if (!q)
         return;
+    // The roll where the fingers close and where they open.
+    std::size_t at_grasp = 0, at_release = 0;
+    for (std::size_t k = 0; k < way.size(); ++k) {
+        if (way[k].step.rfind("grasp", 0) == 0 && at_grasp == 0)
+            at_grasp = k;
+        if (way[k].step.rfind("release", 0) == 0)
+            at_release = k;
+    }
     const auto roll = static_cast<std::size_t>(pb.arm->roll);
     char b[96];
-    std::snprintf(b, sizeof b, "wrist roll %+.0f -> %+.0f deg", (*q)[2][roll] * 180 / M_PI,
-                  (*q)[q->size() - 2][roll] * 180 / M_PI);
+    std::snprintf(b, sizeof b, "wrist roll %+.0f -> %+.0f deg", (*q)[at_grasp][roll] * 180 / M_PI,
+                  (*q)[at_release][roll] * 180 / M_PI);
     cv::putText(img, b, {8, 38}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {40, 40, 200}, 1, cv::LINE_AA);
 }
 

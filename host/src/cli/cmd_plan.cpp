@@ -38,6 +38,8 @@ const char *kHelp = "usage: brace plan SPEC -o plan.json [--png sequence.png] [o
                     "  --suggest           print the automatic pairing suggestions (ranked by boundary fit); with -o\n"
                     "                      and no pairing in SPEC, plan the best one\n"
                     "  --trace             print the planner's decisions\n"
+                    "  --stop-and-go       every waypoint a rest-to-rest segment (no waypoint motions; for\n"
+                    "                      comparison)\n"
                     "Exit 0 with a plan, 1 when there is none (the reasons are printed), 2 on usage errors.\n";
 
 struct Args {
@@ -52,7 +54,7 @@ Args parse(const std::vector<std::string> &argv) {
     const Options o(
         std::vector<std::string>(argv.begin() + 1, argv.end()),
         {"--output", "--png", "--model", "--arm", "--cell", "--arm-base", "--depth", "--spacing", "--assembly"},
-        {"--exhaustive", "--suggest", "--trace", "--place-arm"}, {{"-o", "--output"}});
+        {"--exhaustive", "--suggest", "--trace", "--place-arm", "--stop-and-go"}, {{"-o", "--output"}});
     Args r;
     if (o.help())
         return r;
@@ -77,6 +79,7 @@ Args parse(const std::vector<std::string> &argv) {
         throw UsageError("--spacing is 0.1..10 mm");
     r.plan.depth = r.depth;
     r.plan.exhaustive = r.exhaustive;
+    r.plan.stop_and_go = o.flag("--stop-and-go");
     base_options(o, r.plan);
     return r;
 }

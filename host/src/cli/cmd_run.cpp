@@ -207,8 +207,11 @@ brace::plan_t to_lcm(const arm::Plan &p, int64_t plan_id) {
             seg.max_velocity[j] = j < s.max_velocity.size() ? static_cast<float>(s.max_velocity[j]) : 0.0f;
             seg.max_acceleration[j] = j < s.max_acceleration.size() ? static_cast<float>(s.max_acceleration[j]) : 0.0f;
             seg.max_jerk[j] = j < s.max_jerk.size() ? static_cast<float>(s.max_jerk[j]) : 0.0f;
+            seg.start_position[j] = j < s.start_position.size() ? static_cast<float>(s.start_position[j]) : 0.0f;
         }
         seg.min_duration = static_cast<float>(s.min_duration);
+        seg.waypoint = static_cast<int16_t>(s.waypoint); // a waypoint motion flows through its waypoints
+        seg.blend_tolerance = static_cast<float>(s.blend_tolerance);
         m.segments.push_back(seg);
     }
     m.num_steps = static_cast<int32_t>(p.steps.size());

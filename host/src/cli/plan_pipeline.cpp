@@ -63,6 +63,7 @@ Planned plan_assembly(const Planning &planning, const assembly::Scene &scene, co
     pb.options.search.exhaustive = options.exhaustive;
     pb.options.fingers.max_opening = planning.arm.gripper.max_opening;
     pb.options.fingers.finger_width = planning.arm.gripper.finger_width;
+    pb.options.motion.flow = !options.stop_and_go;
     pb.placement = options.base;
     auto t = Clock::now();
     out.result = options.place_arm ? planner::plan_auto_placed(pb) : planner::plan(pb);

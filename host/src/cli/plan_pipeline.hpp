@@ -29,9 +29,10 @@ Planning load_planning(const std::string &arm_path, const std::string &model_pat
 struct PlanOptions {
     int depth = 2;
     bool exhaustive = false;
-    arm::ArmPlacement base;  // the installation's: the cell file's arm_base or --arm-base
-    bool place_arm = false;  // --place-arm: search bases near the objects instead (a layout helper)
-    std::string base_source; // where base came from, for the summary and plan.json
+    arm::ArmPlacement base;   // the installation's: the cell file's arm_base or --arm-base
+    bool place_arm = false;   // --place-arm: search bases near the objects instead (a layout helper)
+    bool stop_and_go = false; // --stop-and-go: every waypoint a rest-to-rest segment, no waypoint motions
+    std::string base_source;  // where base came from, for the summary and plan.json
 };
 
 // The arm's base from --place-arm, else --arm-base X,Y,TH (mm, mm, rad), else the cell file (--cell
