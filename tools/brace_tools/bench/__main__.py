@@ -18,6 +18,7 @@ from . import format_table
 BENCHMARKS: list[tuple[str, dict]] = [
     ("traj_vs_ruckig", {"moves": 1000}),
     ("waypoints_vs_toppra", {"paths": 200}),
+    ("plan_flow", {}),
     ("bus_schedule", {"seconds": 5.0}),
     ("planner", {"points": 1000}),
     ("tick_cost", {"moves": 5}),
