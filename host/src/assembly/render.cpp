@@ -86,6 +86,29 @@ void draw_finger_lines(cv::Mat &img, const View &to_px, const Problem &pb, const
     cv::putText(img, b, {8, 38}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {40, 40, 200}, 1, cv::LINE_AA);
 }
 
+// The slide's waypoints as the arm plan sends them (rings), and whether the hand stops at them: a
+// flowing plan passes them moving (one waypoint motion per up to max_waypoints of them).
+void draw_sent_waypoints(cv::Mat &img, const View &to_px, const Problem &pb, const Move &m) {
+    const double grip = pb.arm->gripper.closed_at;
+    const auto way = move_waypoints(pb, m, grip, grip);
+    const auto q = move_joints(pb, way);
+    if (!q)
+        return;
+    std::size_t n = 0;
+    for (const std::size_t k : kept_waypoints(pb, way, *q)) {
+        if (way[k].step.rfind("slide", 0) != 0)
+            continue;
+        cv::circle(img, to_px(way[k].hand.p), 3, {0, 120, 0}, 1, cv::LINE_AA);
+        ++n;
+    }
+    const auto &mp = pb.options.motion;
+    const std::size_t stops = mp.flow ? (n + mp.max_waypoints - 1) / static_cast<std::size_t>(mp.max_waypoints) : n;
+    char b[96];
+    std::snprintf(b, sizeof b, "slide: %zu waypoints, stops at %zu", n, stops);
+    cv::putText(img, mp.flow && stops == 1 ? "slide: " + std::to_string(n) + " waypoints, no stop until the end" : b,
+                {8, 56}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 120, 0}, 1, cv::LINE_AA);
+}
+
 cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &pose, const Move *m,
               const std::string &title) {
     cv::Mat img(kH, kW, CV_8UC3, cv::Scalar(235, 240, 235));
@@ -117,6 +140,7 @@ cv::Mat panel(const Problem &pb, const View &to_px, const std::map<int, Pose2> &
         // turns it with the object.
         cv::line(img, to_px(m->finger1), to_px(m->finger2), {0, 0, 160}, 1, cv::LINE_AA);
         draw_finger_lines(img, to_px, pb, *m);
+        draw_sent_waypoints(img, to_px, pb, *m);
         cv::line(img, to_px(f.apply(m->finger1)), to_px(f.apply(m->finger2)), {0, 0, 220}, 2, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger1)), 4, {0, 0, 220}, -1, cv::LINE_AA);
         cv::circle(img, to_px(f.apply(m->finger2)), 4, {0, 0, 220}, -1, cv::LINE_AA);
