@@ -196,6 +196,7 @@ static void sample_message(link_type t, link_message *m) {
             fill_i32(&p, &s->tick_overruns, 1);
             fill_i32(&p, &s->tick_cycles_max, 1);
             fill_i32(&p, &s->tick_cycles_last, 1);
+            fill_i32(&p, &s->accept_cycles_max, 1);
             fill_i16(&p, &s->control_hz, 1);
             break;
         }

@@ -178,6 +178,7 @@ static void status_counters(const controller *c, brace_controller_status_t *s) {
     s->tick_overruns = (int32_t)c->tick.overruns;
     s->tick_cycles_max = (int32_t)c->tick.cycles_max;
     s->tick_cycles_last = (int32_t)c->tick.cycles_last;
+    s->accept_cycles_max = (int32_t)c->tick.accept_cycles_max;
 }
 
 void control_tick_send_status(controller *c) {

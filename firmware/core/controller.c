@@ -121,7 +121,13 @@ static void handle_config(controller *c, const link_event *ev, const brace_joint
 static void handle_segment(controller *c, const link_event *ev, const brace_segment_t *s) {
     int8_t joint = -1;
     float value = 0.0f;
+    /* Timed like the tick: a waypoint motion's checks run here, in the link handler. */
+    const uint32_t cyc0 = hal_cycles();
     int8_t code = motion_accept_segment(&c->motion, &c->cfg, s, &joint, &value);
+    const uint32_t cycles = hal_cycles() - cyc0;
+    if (cycles > c->tick.accept_cycles_max) {
+        c->tick.accept_cycles_max = cycles;
+    }
     reply_waypoint(c, ev, code, s->segment_id, joint, value, code == BRACE_LINK_ACK_T_OK ? -1 : s->waypoint);
 }
 

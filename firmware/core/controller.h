@@ -39,6 +39,7 @@ typedef struct {
     uint32_t count;                   /* ticks since boot */
     uint32_t overruns;                /* ticks that started a period or more late */
     uint32_t cycles_max, cycles_last; /* a tick's compute cost, CPU cycles */
+    uint32_t accept_cycles_max;       /* the slowest segment acceptance (link handler), CPU cycles */
     uint32_t telemetry_every, telemetry_count;
 } controller_ticks;
 

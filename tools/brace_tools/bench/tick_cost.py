@@ -5,7 +5,9 @@ With -icount shift=0 virtual time advances 1 ns per instruction, and SysTick cou
 clock, so one SysTick count is 1/0.168 instructions. The firmware times its tick's compute part
 (trajectory evaluation, goal packet, safety checks; bus waits and telemetry encoding are I/O) with
 hal_cycles(), which under QEMU is SysTick-derived (DWT CYCCNT on the real chip), and reports it in
-every controller_status_t (tick_cycles_last, tick_cycles_max). Waypoint motions (8 waypoints each,
+every controller_status_t (tick_cycles_last, tick_cycles_max); it times accepting a segment (the link
+handler's checks, a waypoint motion's among them, and queueing) the same way (accept_cycles_max,
+read after the lone segments and again after the motions). Waypoint motions (8 waypoints each,
 flowing from one segment into the next: two plans evaluated per tick while they overlap, the next
 planned in the tick it starts) are measured on their own. The budget is 3,400 cycles (20 us at
 168 MHz); instructions are what QEMU can count, cycles per instruction on the real chip are about 1
@@ -65,7 +67,9 @@ def run_motions(c: ControllerClient, rng: random.Random, motions: int) -> None:
             raise RuntimeError(f"waypoint motion failed under QEMU: {result.reason}")
 
 
-def measure(moves: int, seed: int, motions: int) -> tuple[list[int], list[int], int, int]:
+def measure(moves: int, seed: int, motions: int) -> tuple[list[int], list[int], int, int, tuple[int, int]]:
+    """Per tick while moving (lone segments, then waypoint motions), the slowest tick, the tick count,
+    and the slowest segment acceptance after the lone segments and after the motions."""
     rng = random.Random(seed)
     moving: list[int] = []
     flowing: list[int] = []
@@ -81,16 +85,17 @@ def measure(moves: int, seed: int, motions: int) -> tuple[list[int], list[int], 
                 result = c.run_segments([c.segment(q)], timeout_s=30.0, tolerance_rad=0.05)
                 if not result.ok:
                     raise RuntimeError(f"move failed under QEMU: {result.reason}")
+            lone_accept = c.read_status().accept_cycles_max
             c.on_status = lambda st: flowing.append(st.tick_cycles_last) if st.segment_progress > 0 else None
             run_motions(c, rng, motions)
-            st = c.wait_status(2.0)
-    return moving, flowing, st.tick_cycles_max, st.ticks
+            st = c.read_status()
+    return moving, flowing, st.tick_cycles_max, st.ticks, (lone_accept, st.accept_cycles_max)
 
 
 def run(moves: int = 5, seed: int = 3, motions: int = 3) -> list[tuple[str, ...]]:
     if not qemu_available():
         raise RuntimeError("qemu-system-arm is not installed (make setup installs it)")
-    samples, flowing, worst, ticks = measure(moves, seed, motions)
+    samples, flowing, worst, ticks, accept = measure(moves, seed, motions)
     if not samples or not flowing:
         raise RuntimeError("no telemetry was received while moving")
     to_insn = lambda counts: counts / COUNTS_PER_INSTRUCTION  # noqa: E731
@@ -116,6 +121,14 @@ def run(moves: int = 5, seed: int = 3, motions: int = 3) -> list[tuple[str, ...]
             f"{flow_p99:.0f}",
             f"{BUDGET_CYCLES}",
             ok(flow_p99),
+        ),
+        ("waypoint motions: instructions per tick, max sampled", f"{to_insn(max(flowing)):.0f}", "", ""),
+        ("accepting a segment (link handler), max: lone segments", f"{to_insn(accept[0]):.0f}", "", ""),
+        (
+            "accepting a segment (link handler), max: with waypoint motions",
+            f"{to_insn(accept[1]):.0f}",
+            "",
+            "",
         ),
         (
             "instructions per tick, max since boot (incl. planning a segment)",

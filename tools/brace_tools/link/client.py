@@ -330,7 +330,7 @@ class ControllerClient:
     def read_status(self) -> controller_status_t:
         """The controller's status now, over the reliable stream: STATUS is answered by a
         controller_status_t as DATA ahead of its link_ack_t (LINK.md v2), so this works on a line that
-        telemetry datagrams (291 bytes in one frame) rarely cross intact."""
+        telemetry datagrams (295 bytes in one frame) rarely cross intact."""
         self.reliable_status = None
         self.command(command_t.STATUS)
         if self.reliable_status is None:
