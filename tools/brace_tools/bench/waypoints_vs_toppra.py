@@ -97,7 +97,7 @@ def run(paths: int = 200, seed: int = 1, tool: Path = BRACE_TRAJ) -> list[tuple[
     rng = random.Random(seed)
     cases = [random_path(rng) for _ in range(paths)]
     outs = iter(brace_runs(cases, tool))
-    flow, stop, topp, bad, missed = [], [], [], 0, 0
+    flow, stop, topp, topp_rest, bad, missed = [], [], [], [], 0, 0
     for start, wps in cases:
         motion = next(outs)
         legs = [next(outs) for _ in wps]
@@ -106,6 +106,8 @@ def run(paths: int = 200, seed: int = 1, tool: Path = BRACE_TRAJ) -> list[tuple[
         flow.append(motion["duration"])
         stop.append(sum(leg["duration"] for leg in legs))
         topp.append(toppra_duration(start, wps))
+        # TOPP-RA stopping at every waypoint too: what resting costs without a jerk limit
+        topp_rest.append(sum(toppra_duration(a, [b]) for a, b in zip([start] + wps, wps)))
         bad += violations(motion) + sum(violations(leg) for leg in legs)
         missed += sum(
             e > TOLERANCE or s <= 0.0 for e, s in zip(motion["waypoint_error"], motion["pass_speed"])
@@ -123,6 +125,18 @@ def run(paths: int = 200, seed: int = 1, tool: Path = BRACE_TRAJ) -> list[tuple[
         ),
         ("duration / TOPP-RA, 95th percentile", f"{pct(r_flow, 0.95):.2f}", f"{pct(r_stop, 0.95):.2f}", ""),
         ("duration / stop-and-go, median", f"{statistics.median(vs_stop):.2f}", "1", ""),
+        (
+            "TOPP-RA at rest at every waypoint / TOPP-RA, median",
+            "",
+            f"{statistics.median([r / t for r, t in zip(topp_rest, topp)]):.2f}",
+            "",
+        ),
+        (
+            "duration / TOPP-RA at rest at every waypoint, median",
+            f"{statistics.median([f / r for f, r in zip(flow, topp_rest)]):.2f}",
+            f"{statistics.median([s / r for s, r in zip(stop, topp_rest)]):.2f}",
+            "",
+        ),
         ("paths over a limit (v, a, j per tick)", f"{bad}", "", "0"),
         ("waypoints missed or passed at rest", f"{missed}", "", "0"),
     ]
