@@ -135,8 +135,28 @@ def wait_for_log(out: Path, name: str, needle: str, proc: subprocess.Popen, time
     raise DemoError(f"{name} did not print {needle!r} within {timeout:.0f} s; see {path}")
 
 
+def step_starts(events: list[tuple[str, bytes]]) -> list[tuple[float, str]]:
+    """(utime s, name) where each step of the logged plan began: when BRACE_PLAN_STATUS first says
+    the segments before the step's first are done."""
+    from brace import plan_status_t, plan_t
+
+    plan = next((plan_t.decode(d) for ch, d in events if ch == "BRACE_PLAN"), None)
+    if plan is None:
+        return []
+    steps = list(zip(plan.step_first_segment, plan.step_names))
+    out: list[tuple[float, str]] = []
+    for ch, d in events:
+        if ch != "BRACE_PLAN_STATUS":
+            continue
+        st = plan_status_t.decode(d)
+        while st.plan_id == plan.plan_id and steps and st.segments_done >= steps[0][0]:
+            out.append((st.utime / 1e6, steps.pop(0)[1]))
+    return out
+
+
 def plot_joints(lcmlog: Path, png: Path) -> int:
-    """Commanded (goal) vs simulated (position) joint angles over time from BRACE_ARM_STATE."""
+    """Commanded (goal) vs simulated (position) joint angles over time from BRACE_ARM_STATE, with
+    where each step of the plan began."""
     import lcm
     import matplotlib
 
@@ -146,10 +166,11 @@ def plot_joints(lcmlog: Path, png: Path) -> int:
     from brace import arm_state_t
 
     t, goal, pos, names = [], [], [], []
-    for ev in lcm.EventLog(str(lcmlog), "r"):
-        if ev.channel != "BRACE_ARM_STATE":
+    events = [(ev.channel, ev.data) for ev in lcm.EventLog(str(lcmlog), "r")]
+    for channel, data in events:
+        if channel != "BRACE_ARM_STATE":
             continue
-        m = arm_state_t.decode(ev.data)
+        m = arm_state_t.decode(data)
         if m.num_joints == 0 or not m.link_up:
             continue  # before the handshake or while the link is down: no joints to draw
         t.append(m.utime / 1e6)
@@ -165,9 +186,23 @@ def plot_joints(lcmlog: Path, png: Path) -> int:
         ax.plot([x - t0 for x in t], [p[j] for p in pos], label="simulated servo", lw=1, ls="--")
         ax.set_ylabel(f"{names[j]}\n[rad]")
         ax.grid(alpha=0.3)
+        for ts, _ in step_starts(events):
+            ax.axvline(ts - t0, color="0.6", lw=0.6, ls=":")
+    # the steps by name: a way down, a slide and a way up each run as one waypoint motion
+    for ts, name in step_starts(events):
+        axes[0].annotate(
+            name.split()[0],
+            (ts - t0, 1.0),
+            xycoords=("data", "axes fraction"),
+            fontsize=7,
+            rotation=90,
+            va="bottom",
+            ha="center",
+            color="0.35",
+        )
     axes[0].legend(loc="upper right")
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle("brace demo: joint angles on the emulated arm (BRACE_ARM_STATE)")
+    fig.suptitle("brace demo: joint angles on the emulated arm (BRACE_ARM_STATE), steps dotted", y=0.995)
     fig.tight_layout()
     tmp = png.with_suffix(".tmp.png")
     fig.savefig(tmp, dpi=90)
