@@ -76,12 +76,15 @@ def test_demo_fingertip_stays_within_half_a_mm_of_the_planned_path(demo_plans) -
     assert flow_s < 0.9 * stop_s, (flow_s, stop_s)
 
 
-@pytest.mark.parametrize("scene", ["s003", "s006", "s009", "s011"])
+@pytest.mark.parametrize("scene", ["s003", "s006", "s009", "s011", "demo-pincher"])
 def test_generated_scene_fingertip_stays_within_half_a_mm_of_the_planned_path(
     scene: str, tmp_path: Path
 ) -> None:
-    p = plan(scene, tmp_path / "plan.json")
-    runs = [r for r in run_plan(p, ARM) if r.checked]
+    # the 4-DOF Pincher's slides are waist slides: arcs about the base, not straight lines
+    arm = DATA / "arm" / "pincher.yaml" if scene.endswith("pincher") else ARM
+    extra = ("--arm", str(arm), "--place-arm") if scene.endswith("pincher") else ()
+    p = plan(scene.split("-")[0], tmp_path / "plan.json", *extra)
+    runs = [r for r in run_plan(p, arm) if r.checked]
     assert any(len(r.segments) > 1 for r in runs)
     worst = max(runs, key=lambda r: r.deviation_mm)
     assert worst.deviation_mm <= MAX_DEVIATION_MM, (worst.step, worst.deviation_mm)

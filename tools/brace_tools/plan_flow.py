@@ -5,10 +5,11 @@ Every motion of the plan (a waypoint motion: consecutive segments with waypoint 
 tolerance; else a lone rest-to-rest segment) goes through ``brace-traj``, the firmware's own
 trajectory code and motion state machine built for the host, at the control tick. Forward kinematics
 of the arm file (the links and joints ``brace plan`` used) turns each tick's goals into the
-fingertip centre, which is compared with the planned path: the polyline through the planned
-fingertip centres (plan.json's ``fingertip_mm``, the planner's own targets) of the motion, from where
-it starts. The transit to the first approach pose of a move has no planned path (it is free motion
-above the table) and is timed but not checked.
+fingertip centre, which is compared with the planned path: the polyline through the planner's own
+fingertip centres of the motion from where it starts (plan.json's ``fingertip_mm`` of each waypoint
+sent and ``path_mm``, the planned points between that were left out, every 2.5 mm at most). The
+transit to the first approach pose of a move has no planned path (it is free motion above the
+table) and is timed but not checked.
 """
 
 from __future__ import annotations
@@ -176,13 +177,21 @@ def run_plan(
         transit = k == 0 or (first and step.startswith("approach"))
         run = MotionRun(g, step, float(ans["duration"]), not transit, 0.0, samples)
         if run.checked:
-            prev = plan["segments"][g[0] - 1]
-            path = np.array([prev["fingertip_mm"]] + [plan["segments"][i]["fingertip_mm"] for i in g])
+            path = np.array(planned_path(plan, g))
             run.deviation_mm = float(
                 _polyline_distance(table_mm(plan, fk.fingertip(samples[:, 1:])), path).max()
             )
         runs.append(run)
     return runs
+
+
+def planned_path(plan: dict[str, Any], group: list[int]) -> list[list[float]]:
+    """The planned fingertip path of segments `group` (table mm): from where the first starts through
+    every planned point (the waypoints sent, and between them those left out: path_mm)."""
+    out = [plan["segments"][group[0] - 1]["fingertip_mm"]]
+    for i in group:
+        out += plan["segments"][i].get("path_mm", []) + [plan["segments"][i]["fingertip_mm"]]
+    return out
 
 
 def fk_agreement_mm(plan: dict[str, Any], arm_file: Path) -> float:

@@ -200,6 +200,7 @@ struct Segment {
     double blend_tolerance = 0;         // rad; > 0: flows on into the next segment without stopping
     JointVector start_position;         // waypoint 0 of a motion that flows: where it starts
     Eigen::Vector3d fingertip{0, 0, 0}; // the planned fingertip centre at the target (table frame, m)
+    std::vector<Eigen::Vector3d> path;  // the planned path's points before it (waypoints not sent)
 };
 
 struct Step {

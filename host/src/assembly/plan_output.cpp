@@ -155,12 +155,18 @@ Expected<arm::Plan> arm_plan(const Problem &pb, const Result &r, const std::stri
             return E::fail(q.error);
         const std::size_t first = plan.segments.size();
         std::vector<Waypoint> sent;
+        std::size_t after = 0; // the first waypoint not yet in a segment
         for (const std::size_t k : kept_waypoints(pb, way, *q)) {
             if (sent.empty() || way[k].step != sent.back().step)
                 plan.steps.push_back({way[k].step, static_cast<int>(plan.segments.size())});
             arm::add_segment(plan, A, (*q)[k], way[k].speed, way[k].min_duration);
-            const Vector2d p = way[k].hand.p;
-            plan.segments.back().fingertip = Eigen::Vector3d(p.x(), p.y(), way[k].z);
+            for (; after <= k; ++after) {
+                const Eigen::Vector3d tip(way[after].hand.p.x(), way[after].hand.p.y(), way[after].z);
+                if (after < k)
+                    plan.segments.back().path.push_back(tip); // left out: the straight joint line follows it
+                else
+                    plan.segments.back().fingertip = tip;
+            }
             sent.push_back(way[k]);
         }
         join_motions(plan, first, sent, mp);
@@ -191,6 +197,12 @@ nlohmann::json segments_json(const arm::Plan &ap) {
                             {"fingertip_mm", {s.fingertip.x() * 1000, s.fingertip.y() * 1000, s.fingertip.z() * 1000}}};
         if (!s.start_position.empty())
             j["start_position"] = s.start_position;
+        if (!s.path.empty()) {
+            nlohmann::json path = nlohmann::json::array();
+            for (const auto &p : s.path)
+                path.push_back({p.x() * 1000, p.y() * 1000, p.z() * 1000});
+            j["path_mm"] = path;
+        }
         segs.push_back(std::move(j));
     }
     return segs;
