@@ -89,7 +89,7 @@ TEST(Calibration, bilinear_is_exact_for_a_camera_looking_straight_down) {
         img[i] = apply(affine, kTable[i]);
     auto c = Calibration::fit(pairs_from(img, kTable), Method::Bilinear);
     ASSERT_TRUE(c) << c.error;
-    for (const Vector2d t : {Vector2d(10, 20), Vector2d(260, 170), Vector2d(500, 300), Vector2d(-30, 400)}) {
+    for (const Vector2d &t : {Vector2d(10, 20), Vector2d(260, 170), Vector2d(500, 300), Vector2d(-30, 400)}) {
         auto m = c->to_table(apply(affine, t));
         ASSERT_TRUE(m);
         EXPECT_LT((m->point - t).norm(), 1e-9);
