@@ -220,7 +220,11 @@ def controller_metrics(mode: str, out: Path, trials: int) -> dict[str, float]:
 
 def run(runs: int = 10, trials: int = 5) -> list[tuple[str, ...]]:
     lcm_env.ensure_multicast_route()
-    out = Path(tempfile.mkdtemp(prefix="brace-bench-e2e-"))
+    with tempfile.TemporaryDirectory(prefix="brace-bench-e2e-") as tmp:
+        return _rows(Path(tmp), runs, trials)
+
+
+def _rows(out: Path, runs: int, trials: int) -> list[tuple[str, ...]]:
     bg, calib = prepared_inputs(out)
     plan_runs = image_to_plan_runs(out, bg, calib, lcm_env.unique_test_url(), runs)
     plan_ms = [t["image -> plan published"] for t in plan_runs]
